@@ -1,0 +1,14 @@
+//! Physical parameters of one actuator (the paper's rod: l, I, k, c, A, Ψ(Q)), the Table II
+//! presets, and the calibration that turns the rod into an N-segment chain with the same static
+//! deflection, first natural frequency and first-mode damping ratio.
+//!
+//! Owns numbers only: no Rapier types (the physics module builds bodies from a
+//! [`ChainCalibration`]).
+
+mod calibration;
+mod params;
+mod presets;
+
+pub use calibration::{ChainCalibration, ChainMatrices};
+pub use params::{ActuatorParams, Hysteresis, lpm_to_m3s, m3s_to_lpm};
+pub use presets::{PRESET_NAMES, Preset, TABLE_II_FLOWS_LPM};

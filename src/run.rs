@@ -1,0 +1,224 @@
+//! A whole run: scene → [`Sim`] → trace (every step) and frames (at the scene's fps) →
+//! analysis → files. The only place that ties the stages together.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use glam::DVec3;
+
+use crate::actuator::m3s_to_lpm;
+use crate::analysis::{Oscillation, Signal, analyse};
+use crate::error::{Error, Result};
+use crate::output::{StagedDir, write_atomic, write_gif, write_png};
+use crate::physics::Sim;
+use crate::render::{Frame, RenderSettings, Renderer};
+use crate::scene::Scene;
+
+/// Fraction of the run treated as transient by the analysis: the first half.
+pub const TRANSIENT_FRACTION: f64 = 0.5;
+
+/// Every step's state, per actuator.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Trace {
+    /// Actuator names (column prefixes).
+    pub names: Vec<String>,
+    /// Sample times (s).
+    pub t: Vec<f64>,
+    /// Chord angle θ (rad), `[actuator][sample]`.
+    pub theta: Vec<Vec<f64>>,
+    /// Switch sign s = ±1, `[actuator][sample]`.
+    pub side: Vec<Vec<i8>>,
+    /// Tip position (m), `[actuator][sample]`.
+    pub tip: Vec<Vec<DVec3>>,
+}
+
+impl Trace {
+    fn record(&mut self, sim: &Sim) {
+        self.t.push(sim.time());
+        for (i, s) in sim.states().into_iter().enumerate() {
+            self.theta[i].push(s.chord_angle);
+            self.side[i].push(s.side.sign() as i8);
+            self.tip[i].push(s.tip);
+        }
+    }
+
+    /// The trace as CSV: `t_s`, then per actuator `<name>_theta_deg,<name>_s,<name>_tip_{x,y,z}_mm`.
+    /// Fixed decimal places, so identical runs give identical bytes.
+    pub fn to_csv(&self) -> String {
+        let mut out = String::from("t_s");
+        for n in &self.names {
+            let _ = write!(out, ",{n}_theta_deg,{n}_s,{n}_tip_x_mm,{n}_tip_y_mm,{n}_tip_z_mm");
+        }
+        out.push('\n');
+        for k in 0..self.t.len() {
+            let _ = write!(out, "{:.6}", self.t[k]);
+            for i in 0..self.names.len() {
+                let p = self.tip[i][k] * 1e3;
+                let _ = write!(out, ",{:.6},{},{:.6},{:.6},{:.6}", self.theta[i][k].to_degrees(), self.side[i][k], p.x, p.y, p.z);
+            }
+            out.push('\n');
+        }
+        out
+    }
+}
+
+/// What a run produced, in memory.
+#[derive(Debug)]
+pub struct RunResult {
+    /// The trace of every step.
+    pub trace: Trace,
+    /// Frames captured at the scene's fps (empty when not rendering).
+    pub frames: Vec<Frame>,
+    /// Per-actuator analysis, in scene order.
+    pub oscillations: Vec<Oscillation>,
+}
+
+/// Simulates `scene` for its duration. `capture` takes frames at the scene's fps;
+/// `progress(done, total)` is called every few hundred steps.
+pub fn simulate(scene: &Scene, capture: bool, progress: &mut dyn FnMut(usize, usize)) -> Result<RunResult> {
+    let mut sim = Sim::new(scene);
+    let n = scene.actuators.len();
+    let steps = scene.sim.steps();
+    let mut trace = Trace {
+        names: scene.actuators.iter().map(|a| a.name.clone()).collect(),
+        theta: vec![Vec::with_capacity(steps + 1); n],
+        side: vec![Vec::with_capacity(steps + 1); n],
+        tip: vec![Vec::with_capacity(steps + 1); n],
+        t: Vec::with_capacity(steps + 1),
+    };
+    let mut frames = Vec::new();
+    let steps_per_frame = 1.0 / (scene.render.fps * scene.sim.dt);
+    let mut next_frame = 0usize;
+    trace.record(&sim);
+    for k in 0..=steps {
+        if capture && (next_frame as f64 * steps_per_frame).round() as usize == k {
+            frames.push(sim.frame());
+            next_frame += 1;
+        }
+        if k == steps {
+            break;
+        }
+        sim.step()?;
+        trace.record(&sim);
+        if k % 500 == 0 {
+            progress(k, steps);
+        }
+    }
+    progress(steps, steps);
+    let transient = TRANSIENT_FRACTION * scene.sim.duration;
+    let oscillations = trace.theta.iter().map(|y| analyse(Signal { t: &trace.t, y }, transient)).collect();
+    Ok(RunResult { trace, frames, oscillations })
+}
+
+/// `summary.json`: the scene, the engine and each actuator's result.
+pub fn summary_json(scene: &Scene, osc: &[Oscillation]) -> String {
+    let actuators: Vec<serde_json::Value> = scene
+        .actuators
+        .iter()
+        .zip(osc)
+        .map(|(a, o)| {
+            serde_json::json!({
+                "name": a.name,
+                "preset": a.preset.map(|p| p.name()),
+                "segments": a.segments,
+                "flow_lpm": m3s_to_lpm(a.flow),
+                "frequency_hz": o.frequency_hz,
+                "amplitude_deg": o.amplitude_deg,
+                "sustained": o.sustained,
+                "cycles": o.cycles,
+                "psi_deg": a.params.hysteresis.psi(a.flow).to_degrees(),
+                "thrust_n": a.params.thrust(scene.sim.air_density, a.flow),
+                "rod_natural_frequency_hz": a.params.natural_frequency(),
+            })
+        })
+        .collect();
+    let v = serde_json::json!({
+        "scene": scene.name,
+        "engine": "rapier",
+        "dt_s": scene.sim.dt,
+        "duration_s": scene.sim.duration,
+        "transient_s": TRANSIENT_FRACTION * scene.sim.duration,
+        "actuators": actuators,
+    });
+    serde_json::to_string_pretty(&v).expect("a JSON value always serialises") + "\n"
+}
+
+/// Options of [`run_to_dir`].
+#[derive(Clone, Debug)]
+pub struct RunOptions {
+    /// Output directory (replaced if it exists).
+    pub out: PathBuf,
+    /// Render frames and GIF as the scene asks (false: `--no-render`).
+    pub render: bool,
+}
+
+/// Progress reports of [`run_to_dir`].
+pub enum Progress {
+    /// Simulated `done` of `total` steps.
+    Simulating {
+        /// Steps done.
+        done: usize,
+        /// All steps.
+        total: usize,
+    },
+    /// Rendered `done` of `total` frames.
+    Rendering {
+        /// Frames done.
+        done: usize,
+        /// All frames.
+        total: usize,
+    },
+    /// Encoding the GIF.
+    Encoding,
+}
+
+/// Runs a scene and writes `summary.json`, `trace.csv`, `frames/` and `<scene>.gif` into
+/// `opts.out`, all or nothing. The renderer is created first, so a machine without a graphics
+/// adapter fails before simulating.
+pub fn run_to_dir(scene: &Scene, opts: &RunOptions, progress: &mut dyn FnMut(Progress)) -> Result<RunResult> {
+    let want_frames = opts.render && scene.render.frames;
+    let want_gif = opts.render && scene.render.gif;
+    let mut renderer = if want_frames || want_gif {
+        Some(Renderer::new(RenderSettings { width: scene.render.width, height: scene.render.height, background: [1.0, 1.0, 1.0] })?)
+    } else {
+        None
+    };
+    let result = simulate(scene, renderer.is_some(), &mut |done, total| progress(Progress::Simulating { done, total }))?;
+    let stage = StagedDir::new(&opts.out)?;
+    let dir = stage.path().to_path_buf();
+    write_atomic(&dir.join("summary.json"), summary_json(scene, &result.oscillations).as_bytes())?;
+    write_atomic(&dir.join("trace.csv"), result.trace.to_csv().as_bytes())?;
+    if let Some(r) = renderer.as_mut() {
+        let frames_dir = dir.join("frames");
+        if want_frames {
+            std::fs::create_dir(&frames_dir).map_err(|source| Error::Io { path: frames_dir.clone(), action: "cannot create frames directory", source })?;
+        }
+        let mut images = Vec::with_capacity(result.frames.len());
+        for (k, f) in result.frames.iter().enumerate() {
+            let img = r.render(f, &scene.render.camera)?;
+            if want_frames {
+                write_png(&img, &frames_dir.join(frame_name(k)))?;
+            }
+            if want_gif {
+                images.push(img);
+            }
+            progress(Progress::Rendering { done: k + 1, total: result.frames.len() });
+        }
+        if want_gif {
+            progress(Progress::Encoding);
+            write_gif(&dir.join(format!("{}.gif", scene.name)), &images, scene.render.fps)?;
+        }
+    }
+    stage.commit()?;
+    Ok(result)
+}
+
+/// `frame_00042.png`.
+pub fn frame_name(k: usize) -> String {
+    format!("frame_{k:05}.png")
+}
+
+/// The default output directory for a scene: `out/<scene>`.
+pub fn default_out_dir(scene: &Scene) -> PathBuf {
+    Path::new("out").join(&scene.name)
+}

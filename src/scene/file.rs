@@ -1,0 +1,110 @@
+//! The scene format exactly as written in a `.toml` file. Every table denies unknown fields, so
+//! a typo is an error, not a silent default. Units are in the field names where they are not SI
+//! (`_mm`, `_lpm`, `_deg`); defaults are applied and documented in validation.
+
+use serde::Deserialize;
+
+/// A whole scene file.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneFile {
+    /// `[sim]`: time stepping and world settings.
+    #[serde(default)]
+    pub sim: SimFile,
+    /// `[[actuator]]`: one table per actuator.
+    #[serde(default, rename = "actuator")]
+    pub actuators: Vec<ActuatorFile>,
+    /// `[render]`: image size, frame rate, camera.
+    #[serde(default)]
+    pub render: RenderFile,
+}
+
+/// `[sim]`.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimFile {
+    /// Time step (s). Default 0.0005.
+    pub dt: Option<f64>,
+    /// Simulated time (s). Default 10.
+    pub duration: Option<f64>,
+    /// Gravity vector (m/s²). Default [0, −9.81, 0] (Y up).
+    pub gravity: Option<[f64; 3]>,
+    /// Rapier constraint-solver iterations per step. Default 4.
+    pub solver_iterations: Option<usize>,
+    /// Air density ρ (kg/m³). Default 1.2.
+    pub air_density: Option<f64>,
+}
+
+/// `[[actuator]]`: a Table II preset, or explicit parameters, or a preset with overrides.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ActuatorFile {
+    /// Name used in outputs. Default `actuator<i>`.
+    pub name: Option<String>,
+    /// "A", "B", "C" or "D": Table II of the paper.
+    pub preset: Option<String>,
+    /// Body length l (mm).
+    pub length_mm: Option<f64>,
+    /// Moment of inertia about the base I (kg·m²).
+    pub inertia: Option<f64>,
+    /// Torsional stiffness k (N·m/rad).
+    pub stiffness: Option<f64>,
+    /// Torsional damping c (N·m·s/rad).
+    pub damping: Option<f64>,
+    /// Flow-path cross-section A (m²).
+    pub channel_area: Option<f64>,
+    /// Ψ table: `[[flow_lpm, psi_deg], …]`, flows in L/min, angles in degrees.
+    pub hysteresis: Option<Vec<[f64; 2]>>,
+    /// Air flow into the actuator (L/min).
+    pub flow_lpm: Option<f64>,
+    /// Number of rigid segments N. Default 8.
+    pub segments: Option<i64>,
+    /// Initial chord angle (degrees). Default 57.2958 (1 rad, as in the paper).
+    pub initial_angle_deg: Option<f64>,
+    /// Pivot of the base joint (mm). Default [0, 0, 0].
+    pub base_mm: Option<[f64; 3]>,
+    /// Direction of the straight actuator, base to tip. Default [1, 0, 0].
+    pub axis: Option<[f64; 3]>,
+    /// Normal of the bending plane (the joints' axis). Default [0, 1, 0]: bending in the
+    /// horizontal plane, so gravity does not bend the actuator.
+    pub bend_normal: Option<[f64; 3]>,
+    /// Outer size in the bending direction (mm). Default 12.
+    pub thickness_mm: Option<f64>,
+    /// Outer size along the bending-plane normal (mm). Default 10.
+    pub width_mm: Option<f64>,
+}
+
+/// `[render]`.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RenderFile {
+    /// Image width (px). Default 480.
+    pub width: Option<i64>,
+    /// Image height (px). Default 360.
+    pub height: Option<i64>,
+    /// Frames per simulated second. Default 25.
+    pub fps: Option<f64>,
+    /// Write `frames/frame_00000.png …`. Default true.
+    pub frames: Option<bool>,
+    /// Write `<scene>.gif`. Default true.
+    pub gif: Option<bool>,
+    /// Height of the drawn reference plane (mm); omit for none. Default: 15 mm below the
+    /// lowest base.
+    pub plane_y_mm: Option<f64>,
+    /// `[render.camera]`.
+    pub camera: Option<CameraFile>,
+}
+
+/// `[render.camera]`.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CameraFile {
+    /// Eye position (mm). Default: above and in front of the actuators.
+    pub position_mm: Option<[f64; 3]>,
+    /// Point looked at (mm). Default: the middle of the straight actuators.
+    pub target_mm: Option<[f64; 3]>,
+    /// Up direction. Default [0, 1, 0].
+    pub up: Option<[f64; 3]>,
+    /// Vertical field of view (degrees). Default 40.
+    pub fov_deg: Option<f64>,
+}

@@ -1,0 +1,11 @@
+//! Scene files: the TOML format as written ([`SceneFile`]), and the validated scene in SI units
+//! ([`Scene`]). Parse, then validate, then build: unit conversion happens once, here.
+//!
+//! Owns the file format and its checks; knows nothing of Rapier or wgpu.
+
+mod file;
+mod locate;
+mod validate;
+
+pub use file::{ActuatorFile, CameraFile, RenderFile, SceneFile, SimFile};
+pub use validate::{ActuatorSpec, Overrides, RenderSpec, Scene, SimParams};

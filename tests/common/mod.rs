@@ -1,0 +1,138 @@
+//! Shared test helpers: an independent rod integrator (the reference the engine is checked
+//! against), Table II as printed in the paper, and small utilities.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+
+/// Table II, typed in from the paper (not read from the library's presets):
+/// (name, l m, I kg·m², k N·m/rad, c N·m·s/rad, [(Q L/min, Ψ deg); 2]); A = 2.80e-5 m².
+pub const TABLE_II: [(&str, f64, f64, f64, f64, [(f64, f64); 2]); 4] = [
+    ("A", 0.080, 2.58e-5, 0.0391, 2.22e-4, [(30.0, 6.0), (60.0, 10.0)]),
+    ("B", 0.100, 4.03e-5, 0.0206, 1.96e-4, [(20.0, 10.0), (60.0, 19.0)]),
+    ("C", 0.120, 5.80e-5, 0.0173, 1.92e-4, [(20.0, 10.0), (60.0, 24.0)]),
+    ("D", 0.140, 7.90e-5, 0.0163, 2.57e-4, [(30.0, 21.0), (60.0, 35.0)]),
+];
+pub const AREA: f64 = 2.80e-5;
+pub const RHO: f64 = 1.2;
+
+/// The paper's rod: I θ'' + c θ' + k θ = s·F·l.
+#[derive(Clone, Copy, Debug)]
+pub struct Rod {
+    pub l: f64,
+    pub i: f64,
+    pub k: f64,
+    pub c: f64,
+    /// F (N).
+    pub f: f64,
+    /// Ψ (rad).
+    pub psi: f64,
+}
+
+impl Rod {
+    /// Model `m` (0..4 = A..D) of Table II at flow `q_lpm`, Ψ interpolated linearly between the two
+    /// table points (and extrapolated), clamped at 0.
+    pub fn table(m: usize, q_lpm: f64) -> Self {
+        let (_, l, i, k, c, [(q0, p0), (q1, p1)]) = TABLE_II[m];
+        let psi_deg = (p0 + (p1 - p0) * (q_lpm - q0) / (q1 - q0)).max(0.0);
+        let q = q_lpm / 60_000.0;
+        Self { l, i, k, c, f: RHO * q * q / AREA, psi: psi_deg.to_radians() }
+    }
+
+    fn accel(&self, th: f64, om: f64, s: f64) -> f64 {
+        (s * self.f * self.l - self.c * om - self.k * th) / self.i
+    }
+
+    fn rk4(&self, th: f64, om: f64, s: f64, h: f64) -> (f64, f64) {
+        let (k1t, k1o) = (om, self.accel(th, om, s));
+        let (k2t, k2o) = (om + 0.5 * h * k1o, self.accel(th + 0.5 * h * k1t, om + 0.5 * h * k1o, s));
+        let (k3t, k3o) = (om + 0.5 * h * k2o, self.accel(th + 0.5 * h * k2t, om + 0.5 * h * k2o, s));
+        let (k4t, k4o) = (om + h * k3o, self.accel(th + h * k3t, om + h * k3o, s));
+        (th + h / 6.0 * (k1t + 2.0 * k2t + 2.0 * k3t + k4t), om + h / 6.0 * (k1o + 2.0 * k2o + 2.0 * k3o + k4o))
+    }
+
+    /// Integrates from θ₀ at rest with small RK4 steps `h`; a switch (s → −1 at θ ≥ Ψ,
+    /// s → +1 at θ ≤ −Ψ) inside a step is located by bisection on the step length. Returns
+    /// upward zero-crossing times (located by bisection too) and the samples at each step.
+    pub fn run(&self, theta0: f64, duration: f64, h: f64) -> RodRun {
+        let mut s = if theta0 > 0.0 { -1.0 } else { 1.0 };
+        let (mut t, mut th, mut om) = (0.0, theta0, 0.0);
+        let mut ups = Vec::new();
+        let mut samples = vec![(t, th)];
+        let crosses = |s: f64, th: f64| (s > 0.0 && th >= self.psi) || (s < 0.0 && th <= -self.psi);
+        while t < duration {
+            let (nt, no) = self.rk4(th, om, s, h);
+            if crosses(s, nt) {
+                // Bisect for the switching instant within this step.
+                let (mut lo, mut hi) = (0.0, h);
+                for _ in 0..60 {
+                    let mid = 0.5 * (lo + hi);
+                    if crosses(s, self.rk4(th, om, s, mid).0) { hi = mid } else { lo = mid }
+                }
+                let (st, so) = self.rk4(th, om, s, hi);
+                if th < 0.0 && st >= 0.0 {
+                    ups.push(t + self.bisect_zero(th, om, s, hi));
+                }
+                t += hi;
+                th = st;
+                om = so;
+                s = -s;
+            } else {
+                if th < 0.0 && nt >= 0.0 {
+                    ups.push(t + self.bisect_zero(th, om, s, h));
+                }
+                t += h;
+                th = nt;
+                om = no;
+            }
+            samples.push((t, th));
+        }
+        RodRun { ups, samples }
+    }
+
+    fn bisect_zero(&self, th: f64, om: f64, s: f64, h: f64) -> f64 {
+        let (mut lo, mut hi) = (0.0, h);
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            if self.rk4(th, om, s, mid).0 >= 0.0 { hi = mid } else { lo = mid }
+        }
+        0.5 * (lo + hi)
+    }
+}
+
+pub struct RodRun {
+    pub ups: Vec<f64>,
+    pub samples: Vec<(f64, f64)>,
+}
+
+impl RodRun {
+    /// Mean frequency over the upward crossings at t ≥ `from`.
+    pub fn frequency(&self, from: f64) -> Option<f64> {
+        let u: Vec<f64> = self.ups.iter().copied().filter(|&t| t >= from).collect();
+        (u.len() >= 2).then(|| (u.len() - 1) as f64 / (u[u.len() - 1] - u[0]))
+    }
+
+    /// Still oscillating in the last second: half peak-to-peak > 1° and a zero crossing.
+    pub fn sustained(&self) -> bool {
+        let end = self.samples.last().unwrap().0;
+        let tail: Vec<f64> = self.samples.iter().filter(|s| s.0 >= end - 1.0).map(|s| s.1).collect();
+        let hi = tail.iter().cloned().fold(f64::MIN, f64::max);
+        let lo = tail.iter().cloned().fold(f64::MAX, f64::min);
+        let crosses = tail.windows(2).any(|w| (w[0] < 0.0) != (w[1] < 0.0));
+        0.5 * (hi - lo) > 1f64.to_radians() && crosses
+    }
+}
+
+/// The repository root.
+pub fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// A bundled scene's path.
+pub fn scene(name: &str) -> PathBuf {
+    root().join("scenes").join(name)
+}
+
+/// Loads a scene with overrides.
+pub fn load(path: &Path, segments: Option<usize>, flow_lpm: Option<f64>, duration: Option<f64>) -> jetflex::scene::Scene {
+    jetflex::scene::Scene::load(path, &jetflex::scene::Overrides { segments, flow_lpm, duration }).expect("bundled scene loads")
+}

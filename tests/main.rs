@@ -1,0 +1,7 @@
+//! jetflex's integration tests, one binary (one link on 2 cores): physics against independent
+//! references, the CLI on the real binary, rendering on the machine's adapter.
+
+mod common;
+
+#[path = "rod_reference.rs"]
+mod rod_reference;
