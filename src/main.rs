@@ -4,6 +4,7 @@
 use clap::Parser as _;
 
 fn main() -> std::process::ExitCode {
+    quiet_vulkan_loader();
     let cli = jetflex::cli::Cli::parse();
     match jetflex::cli::run(cli) {
         Ok(()) => std::process::ExitCode::SUCCESS,
@@ -12,5 +13,25 @@ fn main() -> std::process::ExitCode {
             let bad_input = e.chain().any(|c| c.downcast_ref::<jetflex::Error>().is_some_and(jetflex::Error::is_bad_input));
             std::process::ExitCode::from(if bad_input { 2 } else { 1 })
         }
+    }
+}
+
+/// Mesa's Vulkan drivers print "error: XDG_RUNTIME_DIR is invalid or not set" on headless
+/// machines (CI, servers, root shells) although nothing is wrong. Point it at a private
+/// directory when it is unset, so the only `error:` line a user sees is jetflex's own.
+fn quiet_vulkan_loader() {
+    if std::env::var_os("XDG_RUNTIME_DIR").is_some() {
+        return;
+    }
+    let dir = std::env::temp_dir().join(format!("jetflex-runtime-{}", std::process::id()));
+    if std::fs::create_dir_all(&dir).is_ok() {
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt as _;
+            let _ = std::fs::set_permissions(&dir, std::fs::Permissions::from_mode(0o700));
+        }
+        // SAFETY: called first thing in main, before any thread exists, so nothing reads the
+        // environment concurrently.
+        unsafe { std::env::set_var("XDG_RUNTIME_DIR", &dir) };
     }
 }

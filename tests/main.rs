@@ -1,7 +1,10 @@
 //! jetflex's integration tests, one binary (one link on 2 cores): physics against independent
 //! references, the CLI on the real binary, rendering on the machine's adapter.
 
+mod calibration;
+mod chain;
+mod cli;
 mod common;
-
-#[path = "rod_reference.rs"]
+mod render;
 mod rod_reference;
+mod scenes;

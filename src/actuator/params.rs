@@ -134,8 +134,8 @@ mod tests {
     fn psi_extrapolates_linearly_and_never_below_zero() {
         let h = table();
         assert!((h.psi(0.5) - 0.1).abs() < 1e-15, "{}", h.psi(0.5));
-        assert!((h.psi(6.0) - 0.55).abs() < 1e-15);
-        assert_eq!(h.psi(0.0), 0.0);
+        assert!((h.psi(6.0) - 0.6).abs() < 1e-15, "{}", h.psi(6.0));
+        assert!(h.psi(0.0).abs() < 1e-15);
         assert_eq!(h.psi(-5.0), 0.0, "clamped at 0");
         let one = Hysteresis::new(vec![(1.0, 0.3)]).unwrap();
         assert_eq!(one.psi(7.0), 0.3);

@@ -1,0 +1,148 @@
+//! Contract: the real `jetflex` binary — a good run writes summary.json, trace.csv, PNG frames
+//! and a GIF that decodes with the expected frame count, size and delays; bad input exits 2 with
+//! a one-line error naming the file, the field and the line, and writes no output directory.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+use crate::common::root;
+
+fn jetflex(dir: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_jetflex")).args(args).current_dir(dir).output().expect("the binary runs")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// The error line (the driver may print its own noise on stderr before it).
+fn error_line(o: &Output) -> String {
+    stderr(o).lines().filter(|l| l.starts_with("error: ")).last().unwrap_or_default().to_string()
+}
+
+#[test]
+fn run_writes_all_outputs() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = root().join("scenes/model_d.toml");
+    let out = tmp.path().join("run");
+    let o = jetflex(tmp.path(), &["run", scene.to_str().unwrap(), "--duration", "1.2", "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.contains("model_d"), "{stdout}");
+
+    let summary: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["scene"], "model_d");
+    assert_eq!(summary["engine"], "rapier");
+    let a = &summary["actuators"][0];
+    assert_eq!(a["segments"], 8);
+    assert_eq!(a["flow_lpm"], 60.0);
+    assert!(a["frequency_hz"].as_f64().unwrap() > 1.0);
+    assert!(a["amplitude_deg"].as_f64().unwrap() > 1.0);
+    assert!(a["sustained"].is_boolean());
+
+    let trace = std::fs::read_to_string(out.join("trace.csv")).unwrap();
+    let mut lines = trace.lines();
+    assert_eq!(lines.next().unwrap(), "t_s,model_d_theta_deg,model_d_s,model_d_tip_x_mm,model_d_tip_y_mm,model_d_tip_z_mm");
+    let rows: Vec<Vec<f64>> = lines.map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect();
+    assert_eq!(rows.len(), 2401, "one row per 0.5 ms step, t = 0 included");
+    assert!((rows[0][1] - 57.2958).abs() < 1e-3, "starts at 1 rad");
+    assert!(rows.iter().all(|r| r[2] == 1.0 || r[2] == -1.0));
+
+    // 25 fps over 1.2 s: frames at t = 0, 0.04, …, 1.2.
+    let frames: Vec<_> = std::fs::read_dir(out.join("frames")).unwrap().map(|e| e.unwrap().file_name().into_string().unwrap()).collect();
+    assert_eq!(frames.len(), 31);
+    let first = image::open(out.join("frames/frame_00000.png")).unwrap().to_rgba8();
+    assert_eq!(first.dimensions(), (480, 360));
+    assert!(out.join("frames/frame_00030.png").exists());
+
+    let file = std::fs::File::open(out.join("model_d.gif")).unwrap();
+    let mut opts = gif::DecodeOptions::new();
+    opts.set_color_output(gif::ColorOutput::RGBA);
+    let mut dec = opts.read_info(file).unwrap();
+    assert_eq!((dec.width(), dec.height()), (480, 360));
+    let mut n = 0;
+    while let Some(f) = dec.read_next_frame().unwrap() {
+        assert_eq!(f.delay, 4, "25 fps = 4 cs per frame");
+        n += 1;
+    }
+    assert_eq!(n, 31);
+    assert_eq!(dec.repeat(), gif::Repeat::Infinite);
+    // Nothing but the output directory was created.
+    assert_eq!(std::fs::read_dir(tmp.path()).unwrap().count(), 1);
+}
+
+#[test]
+fn check_accepts_every_bundled_scene() {
+    for m in ["a", "b", "c", "d"] {
+        let p = root().join(format!("scenes/model_{m}.toml"));
+        let o = jetflex(&root(), &["check", p.to_str().unwrap()]);
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+}
+
+fn bad_scene(body: &str, args: &[&str]) -> (Output, tempfile::TempDir) {
+    let tmp = tempfile::tempdir().unwrap();
+    std::fs::write(tmp.path().join("bad.toml"), body).unwrap();
+    let mut all = vec!["run", "bad.toml"];
+    all.extend_from_slice(args);
+    let o = jetflex(tmp.path(), &all);
+    (o, tmp)
+}
+
+fn assert_bad(body: &str, args: &[&str], must_contain: &[&str]) {
+    let (o, tmp) = bad_scene(body, args);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let line = error_line(&o);
+    for s in must_contain {
+        assert!(line.contains(s), "`{s}` missing in: {line}");
+    }
+    assert_eq!(stderr(&o).lines().filter(|l| l.starts_with("error")).count(), 1, "one error line: {}", stderr(&o));
+    assert!(!tmp.path().join("out").exists(), "no output directory after bad input");
+    let left: Vec<_> = std::fs::read_dir(tmp.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert_eq!(left, vec![std::ffi::OsString::from("bad.toml")], "nothing written");
+}
+
+const GOOD: &str = "# test\n[sim]\nduration = 0.1\n\n[[actuator]]\npreset = \"D\"\nflow_lpm = 60\n";
+
+#[test]
+fn unknown_field_names_file_field_and_line() {
+    assert_bad(&format!("{GOOD}stifness = 0.01\n"), &[], &["bad.toml:8:", "stifness"]);
+}
+
+#[test]
+fn negative_stiffness_names_file_field_and_line() {
+    assert_bad(&format!("{GOOD}stiffness = -0.01\n"), &[], &["bad.toml:8:1", "actuator[0].stiffness", "positive"]);
+}
+
+#[test]
+fn zero_segments_names_file_field_and_line() {
+    assert_bad(&format!("{GOOD}segments = 0\n"), &[], &["bad.toml:8:1", "actuator[0].segments", "at least one"]);
+    assert_bad(GOOD, &["--segments", "0"], &["--segments"]);
+}
+
+#[test]
+fn unparseable_toml_names_file_and_line() {
+    assert_bad("[sim\ndt = 0.001\n", &[], &["bad.toml:1:"]);
+    assert_bad(&format!("{GOOD}flow_lpm = \"lots\"\n"), &[], &["bad.toml:"]);
+}
+
+#[test]
+fn missing_file_exits_2() {
+    let tmp = tempfile::tempdir().unwrap();
+    let o = jetflex(tmp.path(), &["run", "nope.toml"]);
+    assert_eq!(o.status.code(), Some(2));
+    let line = error_line(&o);
+    assert!(line.contains("nope.toml") && line.contains("cannot read scene"), "{line}");
+    assert_eq!(std::fs::read_dir(tmp.path()).unwrap().count(), 0);
+}
+
+#[test]
+fn no_render_needs_no_adapter_and_writes_no_images() {
+    let tmp = tempfile::tempdir().unwrap();
+    std::fs::write(tmp.path().join("s.toml"), GOOD).unwrap();
+    let o = jetflex(tmp.path(), &["run", "s.toml", "--no-render"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = tmp.path().join("out/s");
+    assert!(out.join("summary.json").exists() && out.join("trace.csv").exists());
+    assert!(!out.join("frames").exists() && !out.join("s.gif").exists());
+}

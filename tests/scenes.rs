@@ -1,0 +1,58 @@
+//! Contract: every bundled scene passes validation and runs 0.5 s with finite, bounded state;
+//! the same scene run twice gives identical trace bytes.
+
+use crate::common::{load, root};
+use jetflex::run::simulate;
+
+fn bundled() -> Vec<std::path::PathBuf> {
+    let mut v: Vec<_> = std::fs::read_dir(root().join("scenes"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn every_bundled_scene_loads_and_runs_half_a_second_sanely() {
+    let scenes = bundled();
+    assert!(scenes.len() >= 4, "model_a … model_d at least");
+    for path in scenes {
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert!(text.starts_with('#'), "{}: begins with a comment saying where its numbers come from", path.display());
+        let s = load(&path, None, None, Some(0.5));
+        let run = simulate(&s, true, &mut |_, _| {}).unwrap();
+        for (i, a) in s.actuators.iter().enumerate() {
+            for (k, (&th, tip)) in run.trace.theta[i].iter().zip(&run.trace.tip[i]).enumerate() {
+                assert!(th.is_finite() && th.abs() < 1.6, "{}: θ = {th} at sample {k}", path.display());
+                assert!(tip.is_finite() && (*tip - a.base).length() <= a.params.length * 1.0001, "{}: tip {tip} leaves the actuator's reach", path.display());
+            }
+        }
+        // Frames at the scene's fps over 0.5 s: t = 0, 1/fps, … up to 0.5 s.
+        assert_eq!(run.frames.len(), (0.5 * s.render.fps + 1e-9).floor() as usize + 1, "{}", path.display());
+    }
+}
+
+#[test]
+fn same_scene_twice_gives_identical_trace_bytes() {
+    let s = load(&root().join("scenes/model_c.toml"), None, None, Some(2.0));
+    let a = simulate(&s, false, &mut |_, _| {}).unwrap().trace.to_csv();
+    let b = simulate(&s, false, &mut |_, _| {}).unwrap().trace.to_csv();
+    assert!(a.len() > 10_000);
+    assert!(a == b, "trace differs between two runs of the same scene");
+}
+
+#[test]
+fn bundled_models_lie_in_a_horizontal_bending_plane() {
+    // The paper's model has no external force: gravity must act along the joints' axes.
+    for name in ["model_a", "model_b", "model_c", "model_d"] {
+        let s = load(&root().join(format!("scenes/{name}.toml")), None, None, None);
+        for a in &s.actuators {
+            let g = s.sim.gravity;
+            let in_plane = (g - a.normal * g.dot(a.normal)).length();
+            assert!(in_plane < 1e-9, "{name}: gravity has {in_plane} m/s² in the bending plane");
+            assert_eq!(a.flow, 1.0e-3, "{name}: 60 L/min");
+        }
+    }
+}
