@@ -85,10 +85,12 @@ fn grid_lines(p: vec2<f32>, spacing: f32, width_px: f32) -> f32 {
     let c = p / spacing;
     let w = max(fwidth(c), vec2<f32>(1e-7));
     let d = abs(fract(c - 0.5) - 0.5) / w;
-    let line = 1.0 - clamp(min(d.x, d.y) - (width_px - 1.0) * 0.5, 0.0, 1.0);
-    // Fade lines out where a cell shrinks to a few pixels (avoids moiré near the horizon).
-    let fade = 1.0 - smoothstep(0.12, 0.35, max(w.x, w.y));
-    return line * fade;
+    let line = vec2<f32>(1.0) - clamp(d - vec2<f32>((width_px - 1.0) * 0.5), vec2<f32>(0.0), vec2<f32>(1.0));
+    // Fade each family of lines out where its cells shrink to a few pixels (avoids moiré near
+    // the horizon). Per axis: a fade on max(w.x, w.y) would draw its V-shaped contour.
+    let fade = vec2<f32>(1.0) - smoothstep(vec2<f32>(0.12), vec2<f32>(0.35), w);
+    let l = line * fade;
+    return max(l.x, l.y);
 }
 
 fn shade(base: vec3<f32>, n: vec3<f32>, v: vec3<f32>, spec_strength: f32, direct: f32) -> vec3<f32> {

@@ -55,7 +55,13 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Check { scene } => {
             let s = Scene::load(&scene, &Overrides::default())?;
-            println!("{}: ok — {} actuator(s), {} s at dt = {} s", scene.display(), s.actuators.len(), s.sim.duration, s.sim.dt);
+            println!(
+                "{}: ok — {} actuator(s), {} s at dt = {} s",
+                scene.display(),
+                s.actuators.len(),
+                s.sim.duration,
+                s.sim.dt
+            );
             for a in &s.actuators {
                 println!(
                     "  {:<12} l = {:.0} mm, N = {}, Q = {:.1} L/min, Ψ = {:.1}°, rod f₀ = {:.3} Hz",
@@ -69,8 +75,19 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             }
             Ok(())
         }
-        Command::Run { scene, out, segments, flow, duration, no_render } => {
-            let ov = Overrides { segments, flow_lpm: flow, duration };
+        Command::Run {
+            scene,
+            out,
+            segments,
+            flow,
+            duration,
+            no_render,
+        } => {
+            let ov = Overrides {
+                segments,
+                flow_lpm: flow,
+                duration,
+            };
             let s = Scene::load(&scene, &ov)?;
             let out = out.unwrap_or_else(|| default_out_dir(&s));
             let bar = ProgressBar::new(1);
@@ -79,28 +96,40 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                     .expect("the template is valid")
                     .progress_chars("=> "),
             );
-            let result = run_to_dir(&s, &RunOptions { out: out.clone(), render: !no_render }, &mut |p| match p {
-                Progress::Simulating { done, total } => {
-                    bar.set_prefix("simulate");
-                    bar.set_length(total as u64);
-                    bar.set_position(done as u64);
-                }
-                Progress::Rendering { done, total } => {
-                    bar.set_prefix("render");
-                    bar.set_length(total as u64);
-                    bar.set_position(done as u64);
-                }
-                Progress::Encoding => {
-                    bar.set_prefix("gif");
-                    bar.set_message("encoding");
-                }
-            })
+            let result = run_to_dir(
+                &s,
+                &RunOptions {
+                    out: out.clone(),
+                    render: !no_render,
+                },
+                &mut |p| match p {
+                    Progress::Simulating { done, total } => {
+                        bar.set_prefix("simulate");
+                        bar.set_length(total as u64);
+                        bar.set_position(done as u64);
+                    }
+                    Progress::Rendering { done, total } => {
+                        bar.set_prefix("render");
+                        bar.set_length(total as u64);
+                        bar.set_position(done as u64);
+                    }
+                    Progress::Encoding => {
+                        bar.set_prefix("gif");
+                        bar.set_message("encoding");
+                    }
+                },
+            )
             .with_context(|| format!("run of {} failed", scene.display()))?;
             bar.finish_and_clear();
             println!("{} → {}", scene.display(), out.display());
-            println!("  {:<12} {:>4} {:>9} {:>12} {:>13} {:>9}", "actuator", "N", "Q L/min", "f (Hz)", "amplitude °", "sustained");
+            println!(
+                "  {:<12} {:>4} {:>9} {:>12} {:>13} {:>9}",
+                "actuator", "N", "Q L/min", "f (Hz)", "amplitude °", "sustained"
+            );
             for (a, o) in s.actuators.iter().zip(&result.oscillations) {
-                let f = o.frequency_hz.map_or_else(|| "—".to_string(), |f| format!("{f:.3}"));
+                let f = o
+                    .frequency_hz
+                    .map_or_else(|| "—".to_string(), |f| format!("{f:.3}"));
                 println!(
                     "  {:<12} {:>4} {:>9.1} {:>12} {:>13.1} {:>9}",
                     a.name,

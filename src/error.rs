@@ -73,11 +73,12 @@ pub enum Error {
     },
     /// The simulation produced a non-finite or runaway state.
     #[error(
-        "scene {scene}: simulation blew up at t = {time:.4} s ({what}): reduce `sim.dt` or check the actuator's parameters"
+        "{}: simulation blew up at t = {time:.4} s ({what}): reduce `sim.dt` or check the actuator's parameters",
+        scene.display()
     )]
     Diverged {
-        /// Scene name.
-        scene: String,
+        /// The scene file.
+        scene: PathBuf,
         /// Simulated time (s).
         time: f64,
         /// What was found (which actuator, which quantity).
@@ -104,8 +105,7 @@ impl Error {
         matches!(
             self,
             Error::SceneSyntax { .. } | Error::SceneField { .. } | Error::BadArgument { .. }
-        )
-            || matches!(self, Error::Io { action, .. } if *action == READ_SCENE)
+        ) || matches!(self, Error::Io { action, .. } if *action == READ_SCENE)
     }
 }
 

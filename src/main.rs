@@ -10,7 +10,10 @@ fn main() -> std::process::ExitCode {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e:#}");
-            let bad_input = e.chain().any(|c| c.downcast_ref::<jetflex::Error>().is_some_and(jetflex::Error::is_bad_input));
+            let bad_input = e.chain().any(|c| {
+                c.downcast_ref::<jetflex::Error>()
+                    .is_some_and(jetflex::Error::is_bad_input)
+            });
             std::process::ExitCode::from(if bad_input { 2 } else { 1 })
         }
     }

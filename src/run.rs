@@ -47,14 +47,25 @@ impl Trace {
     pub fn to_csv(&self) -> String {
         let mut out = String::from("t_s");
         for n in &self.names {
-            let _ = write!(out, ",{n}_theta_deg,{n}_s,{n}_tip_x_mm,{n}_tip_y_mm,{n}_tip_z_mm");
+            let _ = write!(
+                out,
+                ",{n}_theta_deg,{n}_s,{n}_tip_x_mm,{n}_tip_y_mm,{n}_tip_z_mm"
+            );
         }
         out.push('\n');
         for k in 0..self.t.len() {
             let _ = write!(out, "{:.6}", self.t[k]);
             for i in 0..self.names.len() {
                 let p = self.tip[i][k] * 1e3;
-                let _ = write!(out, ",{:.6},{},{:.6},{:.6},{:.6}", self.theta[i][k].to_degrees(), self.side[i][k], p.x, p.y, p.z);
+                let _ = write!(
+                    out,
+                    ",{:.6},{},{:.6},{:.6},{:.6}",
+                    self.theta[i][k].to_degrees(),
+                    self.side[i][k],
+                    p.x,
+                    p.y,
+                    p.z
+                );
             }
             out.push('\n');
         }
@@ -75,7 +86,11 @@ pub struct RunResult {
 
 /// Simulates `scene` for its duration. `capture` takes frames at the scene's fps;
 /// `progress(done, total)` is called every few hundred steps.
-pub fn simulate(scene: &Scene, capture: bool, progress: &mut dyn FnMut(usize, usize)) -> Result<RunResult> {
+pub fn simulate(
+    scene: &Scene,
+    capture: bool,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<RunResult> {
     let mut sim = Sim::new(scene);
     let n = scene.actuators.len();
     let steps = scene.sim.steps();
@@ -106,8 +121,16 @@ pub fn simulate(scene: &Scene, capture: bool, progress: &mut dyn FnMut(usize, us
     }
     progress(steps, steps);
     let transient = TRANSIENT_FRACTION * scene.sim.duration;
-    let oscillations = trace.theta.iter().map(|y| analyse(Signal { t: &trace.t, y }, transient)).collect();
-    Ok(RunResult { trace, frames, oscillations })
+    let oscillations = trace
+        .theta
+        .iter()
+        .map(|y| analyse(Signal { t: &trace.t, y }, transient))
+        .collect();
+    Ok(RunResult {
+        trace,
+        frames,
+        oscillations,
+    })
 }
 
 /// `summary.json`: the scene, the engine and each actuator's result.
@@ -175,23 +198,40 @@ pub enum Progress {
 /// Runs a scene and writes `summary.json`, `trace.csv`, `frames/` and `<scene>.gif` into
 /// `opts.out`, all or nothing. The renderer is created first, so a machine without a graphics
 /// adapter fails before simulating.
-pub fn run_to_dir(scene: &Scene, opts: &RunOptions, progress: &mut dyn FnMut(Progress)) -> Result<RunResult> {
+pub fn run_to_dir(
+    scene: &Scene,
+    opts: &RunOptions,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<RunResult> {
     let want_frames = opts.render && scene.render.frames;
     let want_gif = opts.render && scene.render.gif;
     let mut renderer = if want_frames || want_gif {
-        Some(Renderer::new(RenderSettings { width: scene.render.width, height: scene.render.height, background: [1.0, 1.0, 1.0] })?)
+        Some(Renderer::new(RenderSettings {
+            width: scene.render.width,
+            height: scene.render.height,
+            background: [1.0, 1.0, 1.0],
+        })?)
     } else {
         None
     };
-    let result = simulate(scene, renderer.is_some(), &mut |done, total| progress(Progress::Simulating { done, total }))?;
+    let result = simulate(scene, renderer.is_some(), &mut |done, total| {
+        progress(Progress::Simulating { done, total })
+    })?;
     let stage = StagedDir::new(&opts.out)?;
     let dir = stage.path().to_path_buf();
-    write_atomic(&dir.join("summary.json"), summary_json(scene, &result.oscillations).as_bytes())?;
+    write_atomic(
+        &dir.join("summary.json"),
+        summary_json(scene, &result.oscillations).as_bytes(),
+    )?;
     write_atomic(&dir.join("trace.csv"), result.trace.to_csv().as_bytes())?;
     if let Some(r) = renderer.as_mut() {
         let frames_dir = dir.join("frames");
         if want_frames {
-            std::fs::create_dir(&frames_dir).map_err(|source| Error::Io { path: frames_dir.clone(), action: "cannot create frames directory", source })?;
+            std::fs::create_dir(&frames_dir).map_err(|source| Error::Io {
+                path: frames_dir.clone(),
+                action: "cannot create frames directory",
+                source,
+            })?;
         }
         let mut images = Vec::with_capacity(result.frames.len());
         for (k, f) in result.frames.iter().enumerate() {
@@ -202,11 +242,18 @@ pub fn run_to_dir(scene: &Scene, opts: &RunOptions, progress: &mut dyn FnMut(Pro
             if want_gif {
                 images.push(img);
             }
-            progress(Progress::Rendering { done: k + 1, total: result.frames.len() });
+            progress(Progress::Rendering {
+                done: k + 1,
+                total: result.frames.len(),
+            });
         }
         if want_gif {
             progress(Progress::Encoding);
-            write_gif(&dir.join(format!("{}.gif", scene.name)), &images, scene.render.fps)?;
+            write_gif(
+                &dir.join(format!("{}.gif", scene.name)),
+                &images,
+                scene.render.fps,
+            )?;
         }
     }
     stage.commit()?;

@@ -4,6 +4,11 @@
 //! here from finite differences of the nonlinear planar kinematics with a Jacobi eigensolver, and
 //! on the Rapier chain itself (static deflection under a constant tip force, free decay).
 
+#![expect(
+    clippy::needless_range_loop,
+    reason = "index loops mirror the matrix formulas"
+)]
+
 use crate::common::TABLE_II;
 use jetflex::actuator::ChainCalibration;
 use jetflex::analysis::{Signal, analyse};
@@ -12,9 +17,12 @@ use jetflex::scene::{Overrides, Scene};
 
 const NS: [usize; 5] = [1, 2, 4, 8, 16];
 
+/// Segment centres, absolute angles, tip.
+type Kinematics = (Vec<(f64, f64)>, Vec<f64>, (f64, f64));
+
 /// Planar kinematics of a chain with relative joint angles q: segment centres (x, y) and
 /// absolute angles, and the tip.
-fn kinematics(q: &[f64], h: f64) -> (Vec<(f64, f64)>, Vec<f64>, (f64, f64)) {
+fn kinematics(q: &[f64], h: f64) -> Kinematics {
     let (mut x, mut y, mut phi) = (0.0, 0.0, 0.0);
     let mut centres = Vec::new();
     let mut angles = Vec::new();
@@ -41,7 +49,10 @@ fn mass_matrix_fd(n: usize, h: f64, m: f64, j: f64) -> Vec<Vec<f64>> {
         let (cp, ap, _) = kinematics(&qp, h);
         let (cm, am, _) = kinematics(&qm, h);
         for i in 0..n {
-            jac_c[i][d] = ((cp[i].0 - cm[i].0) / (2.0 * eps), (cp[i].1 - cm[i].1) / (2.0 * eps));
+            jac_c[i][d] = (
+                (cp[i].0 - cm[i].0) / (2.0 * eps),
+                (cp[i].1 - cm[i].1) / (2.0 * eps),
+            );
             jac_a[i][d] = (ap[i] - am[i]) / (2.0 * eps);
         }
     }
@@ -49,7 +60,8 @@ fn mass_matrix_fd(n: usize, h: f64, m: f64, j: f64) -> Vec<Vec<f64>> {
     for r in 0..n {
         for c in 0..n {
             for i in 0..n {
-                mm[r][c] += m * (jac_c[i][r].0 * jac_c[i][c].0 + jac_c[i][r].1 * jac_c[i][c].1) + j * jac_a[i][r] * jac_a[i][c];
+                mm[r][c] += m * (jac_c[i][r].0 * jac_c[i][c].0 + jac_c[i][r].1 * jac_c[i][c].1)
+                    + j * jac_a[i][r] * jac_a[i][c];
             }
         }
     }
@@ -80,7 +92,10 @@ fn jacobi(mut a: Vec<Vec<f64>>) -> (Vec<f64>, Vec<Vec<f64>>) {
         row[i] = 1.0;
     }
     for _sweep in 0..100 {
-        let off: f64 = (0..n).flat_map(|p| (0..n).filter(move |&q| q != p).map(move |q| (p, q))).map(|(p, q)| a[p][q] * a[p][q]).sum();
+        let off: f64 = (0..n)
+            .flat_map(|p| (0..n).filter(move |&q| q != p).map(move |q| (p, q)))
+            .map(|(p, q)| a[p][q] * a[p][q])
+            .sum();
         if off < 1e-30 {
             break;
         }
@@ -129,33 +144,60 @@ fn calibration_meets_a_b_c_on_an_independent_linearisation() {
             let theta: f64 = g.iter().map(|gj| gj * f * l * gj / kappa).sum();
             let a_err = (theta - f * l / k) / (f * l / k);
             // (b) K^{-1/2} M K^{-1/2} has eigenvalues 1/ω².
-            let scaled: Vec<Vec<f64>> = mm.iter().map(|row| row.iter().map(|x| x / kappa).collect()).collect();
+            let scaled: Vec<Vec<f64>> = mm
+                .iter()
+                .map(|row| row.iter().map(|x| x / kappa).collect())
+                .collect();
             let (mu, vecs) = jacobi(scaled);
-            let (imax, mu1) = mu.iter().cloned().enumerate().fold((0, f64::MIN), |b, (j, x)| if x > b.1 { (j, x) } else { b });
+            let (imax, mu1) = mu
+                .iter()
+                .cloned()
+                .enumerate()
+                .fold((0, f64::MIN), |b, (j, x)| if x > b.1 { (j, x) } else { b });
             let w1 = (1.0 / mu1).sqrt();
             let b_err = (w1 - (k / i).sqrt()) / (k / i).sqrt();
             // (c) modal damping ratio φᵀDφ / (2 ω₁ φᵀMφ), D = d·𝟙.
             let phi: Vec<f64> = vecs.iter().map(|row| row[imax]).collect();
-            let phi_m_phi: f64 = (0..n).map(|r| (0..n).map(|s| phi[r] * mm[r][s] * phi[s]).sum::<f64>()).sum();
+            let phi_m_phi: f64 = (0..n)
+                .map(|r| (0..n).map(|s| phi[r] * mm[r][s] * phi[s]).sum::<f64>())
+                .sum();
             let phi_d_phi: f64 = phi.iter().map(|p| p * p * cal.joint_damping).sum();
             let zeta = phi_d_phi / (2.0 * w1 * phi_m_phi);
             let zeta_rod = c / (2.0 * (k * i).sqrt());
             let c_err = (zeta - zeta_rod) / zeta_rod;
-            eprintln!("model {name} N={n:>2}: (a) {:+.1e} (b) {:+.1e} (c) {:+.1e}  α = {:.4}", a_err, b_err, c_err, cal.mass_scale);
-            assert!(a_err.abs() < 1e-6 && b_err.abs() < 1e-6 && c_err.abs() < 1e-6, "model {name} N={n}: {a_err} {b_err} {c_err}");
+            eprintln!(
+                "model {name} N={n:>2}: (a) {:+.1e} (b) {:+.1e} (c) {:+.1e}  α = {:.4}",
+                a_err, b_err, c_err, cal.mass_scale
+            );
+            assert!(
+                a_err.abs() < 1e-6 && b_err.abs() < 1e-6 && c_err.abs() < 1e-6,
+                "model {name} N={n}: {a_err} {b_err} {c_err}"
+            );
         }
     }
 }
 
 /// A scene for model `m` of Table II with `n` segments. `psi_deg` sets a constant Ψ.
-fn explicit_scene(m: usize, n: usize, flow_lpm: f64, theta0_deg: f64, psi_deg: f64, duration: f64) -> Scene {
+fn explicit_scene(
+    m: usize,
+    n: usize,
+    flow_lpm: f64,
+    theta0_deg: f64,
+    psi_deg: f64,
+    duration: f64,
+) -> Scene {
     let (_, l, i, k, c, _) = TABLE_II[m];
     let src = format!(
         "[sim]\ndt = 0.0005\nduration = {duration}\n[[actuator]]\nlength_mm = {}\ninertia = {i}\nstiffness = {k}\ndamping = {c}\n\
          channel_area = 2.8e-5\nhysteresis = [[0.0, {psi_deg}]]\nflow_lpm = {flow_lpm}\nsegments = {n}\ninitial_angle_deg = {theta0_deg}\n",
         l * 1e3
     );
-    Scene::parse(std::path::Path::new("calibration.toml"), &src, &Overrides::default()).unwrap()
+    Scene::parse(
+        std::path::Path::new("calibration.toml"),
+        &src,
+        &Overrides::default(),
+    )
+    .unwrap()
 }
 
 #[test]
@@ -167,11 +209,24 @@ fn rapier_chain_static_chord_angle_is_f_l_over_k() {
         let q = 12.0 / 60_000.0;
         let expected = 1.2 * q * q / 2.8e-5 * l / k;
         for n in NS {
-            let run = simulate(&explicit_scene(m, n, 12.0, 0.0, 80.0, 5.0), false, &mut |_, _| {}).unwrap();
+            let run = simulate(
+                &explicit_scene(m, n, 12.0, 0.0, 80.0, 5.0),
+                false,
+                &mut |_, _| {},
+            )
+            .unwrap();
             let theta = *run.trace.theta[0].last().unwrap();
             let err = (theta - expected) / expected;
-            eprintln!("model {name} N={n:>2}: static chord {:.5}°, F·l/k {:.5}°, {:+.3}%", theta.to_degrees(), expected.to_degrees(), 100.0 * err);
-            assert!(err.abs() < 0.01, "model {name} N={n}: {theta} vs {expected}");
+            eprintln!(
+                "model {name} N={n:>2}: static chord {:.5}°, F·l/k {:.5}°, {:+.3}%",
+                theta.to_degrees(),
+                expected.to_degrees(),
+                100.0 * err
+            );
+            assert!(
+                err.abs() < 0.01,
+                "model {name} N={n}: {theta} vs {expected}"
+            );
         }
     }
 }
@@ -185,17 +240,32 @@ fn rapier_chain_free_decay_has_the_rod_frequency_and_damping() {
         let zeta_rod = c / (2.0 * (k * i).sqrt());
         let fd = (k / i).sqrt() * (1.0 - zeta_rod * zeta_rod).sqrt() / std::f64::consts::TAU;
         for n in NS {
-            let run = simulate(&explicit_scene(m, n, 0.0, 5.0, 80.0, 2.0), false, &mut |_, _| {}).unwrap();
+            let run = simulate(
+                &explicit_scene(m, n, 0.0, 5.0, 80.0, 2.0),
+                false,
+                &mut |_, _| {},
+            )
+            .unwrap();
             let y = &run.trace.theta[0];
             let o = analyse(Signal { t: &run.trace.t, y }, 0.0);
             let f = o.frequency_hz.unwrap();
-            let peaks: Vec<f64> = (1..y.len() - 1).filter(|&j| y[j] > y[j - 1] && y[j] >= y[j + 1] && y[j] > 0.0).map(|j| y[j]).collect();
+            let peaks: Vec<f64> = (1..y.len() - 1)
+                .filter(|&j| y[j] > y[j - 1] && y[j] >= y[j + 1] && y[j] > 0.0)
+                .map(|j| y[j])
+                .collect();
             let delta = (peaks[0] / peaks[2]).ln() / 2.0;
             let zeta = delta / (std::f64::consts::TAU.powi(2) + delta * delta).sqrt();
             let (f_err, z_err) = ((f - fd) / fd, (zeta - zeta_rod) / zeta_rod);
-            eprintln!("model {name} N={n:>2}: f {f:.4} Hz vs {fd:.4} ({:+.2}%), ζ {zeta:.4} vs {zeta_rod:.4} ({:+.1}%)", 100.0 * f_err, 100.0 * z_err);
+            eprintln!(
+                "model {name} N={n:>2}: f {f:.4} Hz vs {fd:.4} ({:+.2}%), ζ {zeta:.4} vs {zeta_rod:.4} ({:+.1}%)",
+                100.0 * f_err,
+                100.0 * z_err
+            );
             assert!(f_err.abs() < 0.01, "model {name} N={n}: f {f} vs {fd}");
-            assert!(z_err.abs() < 0.05, "model {name} N={n}: ζ {zeta} vs {zeta_rod}");
+            assert!(
+                z_err.abs() < 0.05,
+                "model {name} N={n}: ζ {zeta} vs {zeta_rod}"
+            );
         }
     }
 }

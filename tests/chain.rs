@@ -7,7 +7,12 @@
 use crate::common::{Rod, TABLE_II, load, scene};
 use jetflex::run::simulate;
 
-const SCENES: [&str; 4] = ["model_a.toml", "model_b.toml", "model_c.toml", "model_d.toml"];
+const SCENES: [&str; 4] = [
+    "model_a.toml",
+    "model_b.toml",
+    "model_c.toml",
+    "model_d.toml",
+];
 const FLOWS: [[f64; 2]; 4] = [[30.0, 60.0], [20.0, 60.0], [20.0, 60.0], [30.0, 60.0]];
 
 #[test]
@@ -17,23 +22,27 @@ fn chain_sustains_where_the_rod_does_at_its_frequency() {
         for q in FLOWS[m] {
             let rod = Rod::table(m, q).run(1.0, 10.0, 1e-5);
             let f_rod = rod.frequency(5.0);
-            let mut line = format!("model {} {q:>4} L/min: rod {:>8} sustained={}", TABLE_II[m].0, f_rod.map_or("-".into(), |f| format!("{f:.4}")), rod.sustained());
-            for n in [8usize] {
-                let s = load(&scene(file), Some(n), Some(q), Some(10.0));
-                let run = simulate(&s, false, &mut |_, _| {}).unwrap();
-                let o = &run.oscillations[0];
-                let diff = match (o.frequency_hz, f_rod) {
-                    (Some(f), Some(r)) if o.sustained => format!("{f:.4} ({:+.2}%)", 100.0 * (f - r) / r),
-                    _ => format!("sustained={}", o.sustained),
-                };
-                line += &format!(" | N={n}: {diff}");
-                if n == 8 {
-                    assert_eq!(o.sustained, rod.sustained(), "{line}");
-                    if let (true, Some(f), Some(r)) = (o.sustained, o.frequency_hz, f_rod) {
-                        worst = worst.max(((f - r) / r).abs());
-                        assert!(((f - r) / r).abs() < 0.05, "{line}");
-                    }
+            let mut line = format!(
+                "model {} {q:>4} L/min: rod {:>8} sustained={}",
+                TABLE_II[m].0,
+                f_rod.map_or("-".into(), |f| format!("{f:.4}")),
+                rod.sustained()
+            );
+            let n = 8;
+            let s = load(&scene(file), Some(n), Some(q), Some(10.0));
+            let run = simulate(&s, false, &mut |_, _| {}).unwrap();
+            let o = &run.oscillations[0];
+            let diff = match (o.frequency_hz, f_rod) {
+                (Some(f), Some(r)) if o.sustained => {
+                    format!("{f:.4} ({:+.2}%)", 100.0 * (f - r) / r)
                 }
+                _ => format!("sustained={}", o.sustained),
+            };
+            line += &format!(" | N={n}: {diff}");
+            assert_eq!(o.sustained, rod.sustained(), "{line}");
+            if let (true, Some(f), Some(r)) = (o.sustained, o.frequency_hz, f_rod) {
+                worst = worst.max(((f - r) / r).abs());
+                assert!(((f - r) / r).abs() < 0.05, "{line}");
             }
             eprintln!("{line}");
         }

@@ -8,7 +8,11 @@ use std::process::{Command, Output};
 use crate::common::root;
 
 fn jetflex(dir: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_jetflex")).args(args).current_dir(dir).output().expect("the binary runs")
+    Command::new(env!("CARGO_BIN_EXE_jetflex"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("the binary runs")
 }
 
 fn stderr(o: &Output) -> String {
@@ -17,7 +21,11 @@ fn stderr(o: &Output) -> String {
 
 /// The error line (the driver may print its own noise on stderr before it).
 fn error_line(o: &Output) -> String {
-    stderr(o).lines().filter(|l| l.starts_with("error: ")).last().unwrap_or_default().to_string()
+    stderr(o)
+        .lines()
+        .rfind(|l| l.starts_with("error: "))
+        .unwrap_or_default()
+        .to_string()
 }
 
 #[test]
@@ -25,12 +33,23 @@ fn run_writes_all_outputs() {
     let tmp = tempfile::tempdir().unwrap();
     let scene = root().join("scenes/model_d.toml");
     let out = tmp.path().join("run");
-    let o = jetflex(tmp.path(), &["run", scene.to_str().unwrap(), "--duration", "1.2", "--out", out.to_str().unwrap()]);
+    let o = jetflex(
+        tmp.path(),
+        &[
+            "run",
+            scene.to_str().unwrap(),
+            "--duration",
+            "1.2",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+    );
     assert!(o.status.success(), "{}", stderr(&o));
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(stdout.contains("model_d"), "{stdout}");
 
-    let summary: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["scene"], "model_d");
     assert_eq!(summary["engine"], "rapier");
     let a = &summary["actuators"][0];
@@ -42,30 +61,40 @@ fn run_writes_all_outputs() {
 
     let trace = std::fs::read_to_string(out.join("trace.csv")).unwrap();
     let mut lines = trace.lines();
-    assert_eq!(lines.next().unwrap(), "t_s,model_d_theta_deg,model_d_s,model_d_tip_x_mm,model_d_tip_y_mm,model_d_tip_z_mm");
-    let rows: Vec<Vec<f64>> = lines.map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect();
+    assert_eq!(
+        lines.next().unwrap(),
+        "t_s,model_d_theta_deg,model_d_s,model_d_tip_x_mm,model_d_tip_y_mm,model_d_tip_z_mm"
+    );
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
     assert_eq!(rows.len(), 2401, "one row per 0.5 ms step, t = 0 included");
     assert!((rows[0][1] - 57.2958).abs() < 1e-3, "starts at 1 rad");
     assert!(rows.iter().all(|r| r[2] == 1.0 || r[2] == -1.0));
 
-    // 25 fps over 1.2 s: frames at t = 0, 0.04, …, 1.2.
-    let frames: Vec<_> = std::fs::read_dir(out.join("frames")).unwrap().map(|e| e.unwrap().file_name().into_string().unwrap()).collect();
-    assert_eq!(frames.len(), 31);
-    let first = image::open(out.join("frames/frame_00000.png")).unwrap().to_rgba8();
-    assert_eq!(first.dimensions(), (480, 360));
-    assert!(out.join("frames/frame_00030.png").exists());
+    // 20 fps over 1.2 s: frames at t = 0, 0.05, …, 1.2.
+    let frames: Vec<_> = std::fs::read_dir(out.join("frames"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    assert_eq!(frames.len(), 25);
+    let first = image::open(out.join("frames/frame_00000.png"))
+        .unwrap()
+        .to_rgba8();
+    assert_eq!(first.dimensions(), (360, 270));
+    assert!(out.join("frames/frame_00024.png").exists());
 
     let file = std::fs::File::open(out.join("model_d.gif")).unwrap();
     let mut opts = gif::DecodeOptions::new();
     opts.set_color_output(gif::ColorOutput::RGBA);
     let mut dec = opts.read_info(file).unwrap();
-    assert_eq!((dec.width(), dec.height()), (480, 360));
+    assert_eq!((dec.width(), dec.height()), (360, 270));
     let mut n = 0;
     while let Some(f) = dec.read_next_frame().unwrap() {
-        assert_eq!(f.delay, 4, "25 fps = 4 cs per frame");
+        assert_eq!(f.delay, 5, "20 fps = 5 cs per frame");
         n += 1;
     }
-    assert_eq!(n, 31);
+    assert_eq!(n, 25);
     assert_eq!(dec.repeat(), gif::Repeat::Infinite);
     // Nothing but the output directory was created.
     assert_eq!(std::fs::read_dir(tmp.path()).unwrap().count(), 1);
@@ -96,27 +125,57 @@ fn assert_bad(body: &str, args: &[&str], must_contain: &[&str]) {
     for s in must_contain {
         assert!(line.contains(s), "`{s}` missing in: {line}");
     }
-    assert_eq!(stderr(&o).lines().filter(|l| l.starts_with("error")).count(), 1, "one error line: {}", stderr(&o));
-    assert!(!tmp.path().join("out").exists(), "no output directory after bad input");
-    let left: Vec<_> = std::fs::read_dir(tmp.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
-    assert_eq!(left, vec![std::ffi::OsString::from("bad.toml")], "nothing written");
+    assert_eq!(
+        stderr(&o)
+            .lines()
+            .filter(|l| l.starts_with("error"))
+            .count(),
+        1,
+        "one error line: {}",
+        stderr(&o)
+    );
+    assert!(
+        !tmp.path().join("out").exists(),
+        "no output directory after bad input"
+    );
+    let left: Vec<_> = std::fs::read_dir(tmp.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(
+        left,
+        vec![std::ffi::OsString::from("bad.toml")],
+        "nothing written"
+    );
 }
 
 const GOOD: &str = "# test\n[sim]\nduration = 0.1\n\n[[actuator]]\npreset = \"D\"\nflow_lpm = 60\n";
 
 #[test]
 fn unknown_field_names_file_field_and_line() {
-    assert_bad(&format!("{GOOD}stifness = 0.01\n"), &[], &["bad.toml:8:", "stifness"]);
+    assert_bad(
+        &format!("{GOOD}stifness = 0.01\n"),
+        &[],
+        &["bad.toml:8:", "stifness"],
+    );
 }
 
 #[test]
 fn negative_stiffness_names_file_field_and_line() {
-    assert_bad(&format!("{GOOD}stiffness = -0.01\n"), &[], &["bad.toml:8:1", "actuator[0].stiffness", "positive"]);
+    assert_bad(
+        &format!("{GOOD}stiffness = -0.01\n"),
+        &[],
+        &["bad.toml:8:1", "actuator[0].stiffness", "positive"],
+    );
 }
 
 #[test]
 fn zero_segments_names_file_field_and_line() {
-    assert_bad(&format!("{GOOD}segments = 0\n"), &[], &["bad.toml:8:1", "actuator[0].segments", "at least one"]);
+    assert_bad(
+        &format!("{GOOD}segments = 0\n"),
+        &[],
+        &["bad.toml:8:1", "actuator[0].segments", "at least one"],
+    );
     assert_bad(GOOD, &["--segments", "0"], &["--segments"]);
 }
 
@@ -132,7 +191,10 @@ fn missing_file_exits_2() {
     let o = jetflex(tmp.path(), &["run", "nope.toml"]);
     assert_eq!(o.status.code(), Some(2));
     let line = error_line(&o);
-    assert!(line.contains("nope.toml") && line.contains("cannot read scene"), "{line}");
+    assert!(
+        line.contains("nope.toml") && line.contains("cannot read scene"),
+        "{line}"
+    );
     assert_eq!(std::fs::read_dir(tmp.path()).unwrap().count(), 0);
 }
 
@@ -145,4 +207,48 @@ fn no_render_needs_no_adapter_and_writes_no_images() {
     let out = tmp.path().join("out/s");
     assert!(out.join("summary.json").exists() && out.join("trace.csv").exists());
     assert!(!out.join("frames").exists() && !out.join("s.gif").exists());
+}
+
+#[test]
+fn a_simulation_that_blows_up_exits_1_and_writes_nothing() {
+    // 900 L/min through a 0.1 mm² channel: a thrust no actuator survives.
+    let (o, tmp) = bad_scene(
+        "# blow-up\n[sim]\nduration = 1\n[[actuator]]\npreset = \"A\"\nflow_lpm = 900\nchannel_area = 1e-7\n",
+        &[],
+    );
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let line = error_line(&o);
+    assert!(
+        line.contains("bad.toml") && line.contains("blew up") && line.contains("sim.dt"),
+        "{line}"
+    );
+    assert_eq!(
+        std::fs::read_dir(tmp.path()).unwrap().count(),
+        1,
+        "only the scene file remains"
+    );
+}
+
+#[test]
+fn no_graphics_adapter_is_a_clear_error_naming_the_setup_script() {
+    // Ask wgpu for a backend this Linux machine cannot have.
+    let tmp = tempfile::tempdir().unwrap();
+    std::fs::write(tmp.path().join("s.toml"), GOOD).unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_jetflex"))
+        .args(["run", "s.toml"])
+        .env("WGPU_BACKEND", "dx12")
+        .current_dir(tmp.path())
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let line = error_line(&o);
+    assert!(
+        line.contains("no graphics adapter") && line.contains("scripts/setup"),
+        "{line}"
+    );
+    assert_eq!(
+        std::fs::read_dir(tmp.path()).unwrap().count(),
+        1,
+        "no output directory"
+    );
 }

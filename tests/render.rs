@@ -9,17 +9,31 @@ use jetflex::run::simulate;
 fn bundled_scene_renders_visible_actuator() {
     let s = load(&root().join("scenes/model_b.toml"), None, None, Some(0.2));
     let run = simulate(&s, true, &mut |_, _| {}).unwrap();
-    let mut r = Renderer::new(RenderSettings { width: 160, height: 120, background: [1.0, 1.0, 1.0] })
-        .expect("an adapter (run scripts/setup for lavapipe)");
+    let mut r = Renderer::new(RenderSettings {
+        width: 160,
+        height: 120,
+        background: [1.0, 1.0, 1.0],
+    })
+    .expect("an adapter (run scripts/setup for lavapipe)");
     let frame = &run.frames[0];
     let img = r.render(frame, &s.render.camera).unwrap();
     // Same frame with no actuator: pixels that change are the actuator (and its shadow, jet).
     let mut empty = frame.clone();
     empty.actuators.clear();
     let bg = r.render(&empty, &s.render.camera).unwrap();
-    let changed = img.pixels().zip(bg.pixels()).filter(|(a, b)| a.0.iter().zip(b.0.iter()).any(|(x, y)| x.abs_diff(*y) > 24)).count();
+    let changed = img
+        .pixels()
+        .zip(bg.pixels())
+        .filter(|(a, b)| a.0.iter().zip(b.0.iter()).any(|(x, y)| x.abs_diff(*y) > 24))
+        .count();
     let total = (img.width() * img.height()) as usize;
-    assert!(changed > total / 200, "only {changed} of {total} pixels show the actuator");
+    assert!(
+        changed > total / 200,
+        "only {changed} of {total} pixels show the actuator"
+    );
     // The actuator is orange-ish: red well above blue somewhere.
-    assert!(img.pixels().any(|p| p.0[0] as i32 - p.0[2] as i32 > 80), "no actuator-coloured pixel");
+    assert!(
+        img.pixels().any(|p| p.0[0] as i32 - p.0[2] as i32 > 80),
+        "no actuator-coloured pixel"
+    );
 }

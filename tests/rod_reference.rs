@@ -7,7 +7,12 @@ use crate::common::{Rod, TABLE_II, load, scene};
 use jetflex::analysis::{Signal, analyse};
 use jetflex::run::simulate;
 
-const SCENES: [&str; 4] = ["model_a.toml", "model_b.toml", "model_c.toml", "model_d.toml"];
+const SCENES: [&str; 4] = [
+    "model_a.toml",
+    "model_b.toml",
+    "model_c.toml",
+    "model_d.toml",
+];
 
 #[test]
 fn one_segment_free_vibration_matches_the_damped_natural_frequency() {
@@ -17,10 +22,21 @@ fn one_segment_free_vibration_matches_the_damped_natural_frequency() {
         // No flow: no thrust, a free decay from the paper's 1 rad.
         let s = load(&scene(file), Some(1), Some(0.0), Some(3.0));
         let run = simulate(&s, false, &mut |_, _| {}).unwrap();
-        let o = analyse(Signal { t: &run.trace.t, y: &run.trace.theta[0] }, 0.0);
-        let f = o.frequency_hz.expect("a decaying oscillation still crosses zero");
+        let o = analyse(
+            Signal {
+                t: &run.trace.t,
+                y: &run.trace.theta[0],
+            },
+            0.0,
+        );
+        let f = o
+            .frequency_hz
+            .expect("a decaying oscillation still crosses zero");
         let err = (f - expected) / expected;
-        eprintln!("model {name}: free vibration {f:.5} Hz, analytic {expected:.5} Hz, {:+.3}%", 100.0 * err);
+        eprintln!(
+            "model {name}: free vibration {f:.5} Hz, analytic {expected:.5} Hz, {:+.3}%",
+            100.0 * err
+        );
         assert!(err.abs() < 0.005, "model {name}: {f} Hz vs {expected} Hz");
     }
 }
@@ -36,14 +52,23 @@ fn one_segment_free_decay_matches_the_damping_ratio() {
         let s = load(&scene(file), Some(1), Some(0.0), Some(2.0));
         let run = simulate(&s, false, &mut |_, _| {}).unwrap();
         let y = &run.trace.theta[0];
-        let peaks: Vec<f64> = (1..y.len() - 1).filter(|&j| y[j] > y[j - 1] && y[j] >= y[j + 1] && y[j] > 0.0).map(|j| y[j]).collect();
+        let peaks: Vec<f64> = (1..y.len() - 1)
+            .filter(|&j| y[j] > y[j - 1] && y[j] >= y[j + 1] && y[j] > 0.0)
+            .map(|j| y[j])
+            .collect();
         assert!(peaks.len() >= 3, "model {name}: {} peaks", peaks.len());
         // Log decrement over the first two full periods after the start peak.
         let delta = (y[0] / peaks[1]).ln() / 2.0;
         let zeta_measured = delta / (std::f64::consts::TAU.powi(2) + delta * delta).sqrt();
         let err = (zeta_measured - zeta) / zeta;
-        eprintln!("model {name}: ζ measured {zeta_measured:.5}, analytic {zeta:.5}, {:+.2}%", 100.0 * err);
-        assert!(err.abs() < 0.03, "model {name}: ζ {zeta_measured} vs {zeta}");
+        eprintln!(
+            "model {name}: ζ measured {zeta_measured:.5}, analytic {zeta:.5}, {:+.2}%",
+            100.0 * err
+        );
+        assert!(
+            err.abs() < 0.03,
+            "model {name}: ζ {zeta_measured} vs {zeta}"
+        );
     }
 }
 
@@ -51,13 +76,18 @@ fn one_segment_free_decay_matches_the_damping_ratio() {
 fn one_segment_with_jet_matches_an_independent_rod_integrator() {
     // Model D at 60 L/min, from the paper's 1 rad, 10 s, frequency over the second half.
     let reference = Rod::table(3, 60.0).run(1.0, 10.0, 1e-5);
-    let f_ref = reference.frequency(5.0).expect("the rod sustains at 60 L/min");
+    let f_ref = reference
+        .frequency(5.0)
+        .expect("the rod sustains at 60 L/min");
     let s = load(&scene("model_d.toml"), Some(1), Some(60.0), Some(10.0));
     let run = simulate(&s, false, &mut |_, _| {}).unwrap();
     let o = &run.oscillations[0];
     let f = o.frequency_hz.unwrap();
     let err = (f - f_ref) / f_ref;
-    eprintln!("model D 60 L/min: rapier N=1 {f:.5} Hz, RK4 rod {f_ref:.5} Hz, {:+.3}%", 100.0 * err);
+    eprintln!(
+        "model D 60 L/min: rapier N=1 {f:.5} Hz, RK4 rod {f_ref:.5} Hz, {:+.3}%",
+        100.0 * err
+    );
     assert!(o.sustained);
     assert!(err.abs() < 0.01, "{f} vs {f_ref}");
 }

@@ -20,17 +20,34 @@ fn every_bundled_scene_loads_and_runs_half_a_second_sanely() {
     assert!(scenes.len() >= 4, "model_a … model_d at least");
     for path in scenes {
         let text = std::fs::read_to_string(&path).unwrap();
-        assert!(text.starts_with('#'), "{}: begins with a comment saying where its numbers come from", path.display());
+        assert!(
+            text.starts_with('#'),
+            "{}: begins with a comment saying where its numbers come from",
+            path.display()
+        );
         let s = load(&path, None, None, Some(0.5));
         let run = simulate(&s, true, &mut |_, _| {}).unwrap();
         for (i, a) in s.actuators.iter().enumerate() {
             for (k, (&th, tip)) in run.trace.theta[i].iter().zip(&run.trace.tip[i]).enumerate() {
-                assert!(th.is_finite() && th.abs() < 1.6, "{}: θ = {th} at sample {k}", path.display());
-                assert!(tip.is_finite() && (*tip - a.base).length() <= a.params.length * 1.0001, "{}: tip {tip} leaves the actuator's reach", path.display());
+                assert!(
+                    th.is_finite() && th.abs() < 1.6,
+                    "{}: θ = {th} at sample {k}",
+                    path.display()
+                );
+                assert!(
+                    tip.is_finite() && (*tip - a.base).length() <= a.params.length * 1.0001,
+                    "{}: tip {tip} leaves the actuator's reach",
+                    path.display()
+                );
             }
         }
         // Frames at the scene's fps over 0.5 s: t = 0, 1/fps, … up to 0.5 s.
-        assert_eq!(run.frames.len(), (0.5 * s.render.fps + 1e-9).floor() as usize + 1, "{}", path.display());
+        assert_eq!(
+            run.frames.len(),
+            (0.5 * s.render.fps + 1e-9).floor() as usize + 1,
+            "{}",
+            path.display()
+        );
     }
 }
 
@@ -47,11 +64,19 @@ fn same_scene_twice_gives_identical_trace_bytes() {
 fn bundled_models_lie_in_a_horizontal_bending_plane() {
     // The paper's model has no external force: gravity must act along the joints' axes.
     for name in ["model_a", "model_b", "model_c", "model_d"] {
-        let s = load(&root().join(format!("scenes/{name}.toml")), None, None, None);
+        let s = load(
+            &root().join(format!("scenes/{name}.toml")),
+            None,
+            None,
+            None,
+        );
         for a in &s.actuators {
             let g = s.sim.gravity;
             let in_plane = (g - a.normal * g.dot(a.normal)).length();
-            assert!(in_plane < 1e-9, "{name}: gravity has {in_plane} m/s² in the bending plane");
+            assert!(
+                in_plane < 1e-9,
+                "{name}: gravity has {in_plane} m/s² in the bending plane"
+            );
             assert_eq!(a.flow, 1.0e-3, "{name}: 60 L/min");
         }
     }

@@ -176,7 +176,12 @@ impl ChainCalibration {
         let n = self.segments;
         ChainMatrices {
             n,
-            mass: mass_matrix(n, self.segment_length, self.segment_mass, self.segment_inertia),
+            mass: mass_matrix(
+                n,
+                self.segment_length,
+                self.segment_mass,
+                self.segment_inertia,
+            ),
             stiffness: vec![self.joint_stiffness; n],
             damping: vec![self.joint_damping; n],
             chord: (0..n).map(|j| (n - j) as f64 / n as f64).collect(),

@@ -19,7 +19,8 @@ pub enum Preset {
 pub const PRESET_NAMES: [&str; 4] = ["A", "B", "C", "D"];
 
 /// The two flows (L/min) at which Table II gives Ψ, per model A–D.
-pub const TABLE_II_FLOWS_LPM: [[f64; 2]; 4] = [[30.0, 60.0], [20.0, 60.0], [20.0, 60.0], [30.0, 60.0]];
+pub const TABLE_II_FLOWS_LPM: [[f64; 2]; 4] =
+    [[30.0, 60.0], [20.0, 60.0], [20.0, 60.0], [30.0, 60.0]];
 
 impl Preset {
     /// All four, A to D.
@@ -51,9 +52,27 @@ impl Preset {
         // (l mm, I kg·m², k N·m/rad, c N·m·s/rad, [(Q L/min, Ψ deg); 2]); A = 2.80e-5 m² for all.
         let (l_mm, inertia, stiffness, damping, psi) = match self {
             Self::A => (80.0, 2.58e-5, 0.0391, 2.22e-4, [(30.0, 6.0), (60.0, 10.0)]),
-            Self::B => (100.0, 4.03e-5, 0.0206, 1.96e-4, [(20.0, 10.0), (60.0, 19.0)]),
-            Self::C => (120.0, 5.80e-5, 0.0173, 1.92e-4, [(20.0, 10.0), (60.0, 24.0)]),
-            Self::D => (140.0, 7.90e-5, 0.0163, 2.57e-4, [(30.0, 21.0), (60.0, 35.0)]),
+            Self::B => (
+                100.0,
+                4.03e-5,
+                0.0206,
+                1.96e-4,
+                [(20.0, 10.0), (60.0, 19.0)],
+            ),
+            Self::C => (
+                120.0,
+                5.80e-5,
+                0.0173,
+                1.92e-4,
+                [(20.0, 10.0), (60.0, 24.0)],
+            ),
+            Self::D => (
+                140.0,
+                7.90e-5,
+                0.0163,
+                2.57e-4,
+                [(30.0, 21.0), (60.0, 35.0)],
+            ),
         };
         let points = psi
             .iter()

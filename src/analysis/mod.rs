@@ -55,7 +55,11 @@ pub fn zero_crossings(s: Signal) -> Vec<f64> {
 }
 
 fn half_peak_to_peak(y: &[f64]) -> f64 {
-    let (lo, hi) = y.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+    let (lo, hi) = y
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
+            (lo.min(v), hi.max(v))
+        });
     if y.is_empty() { 0.0 } else { 0.5 * (hi - lo) }
 }
 
@@ -63,7 +67,10 @@ fn half_peak_to_peak(y: &[f64]) -> f64 {
 pub fn analyse(s: Signal, transient: f64) -> Oscillation {
     let n = s.t.len().min(s.y.len());
     let start = s.t[..n].partition_point(|&t| t < transient);
-    let steady = Signal { t: &s.t[start..n], y: &s.y[start..n] };
+    let steady = Signal {
+        t: &s.t[start..n],
+        y: &s.y[start..n],
+    };
     let ups = upward_crossings(steady);
     let (frequency_hz, cycles) = if ups.len() >= 2 {
         let cycles = ups.len() - 1;
@@ -74,9 +81,18 @@ pub fn analyse(s: Signal, transient: f64) -> Oscillation {
     let amplitude_deg = half_peak_to_peak(steady.y).to_degrees();
     let t_end = s.t.get(n.wrapping_sub(1)).copied().unwrap_or(0.0);
     let last = s.t[..n].partition_point(|&t| t < t_end - 1.0);
-    let tail = Signal { t: &s.t[last..n], y: &s.y[last..n] };
-    let sustained = half_peak_to_peak(tail.y).to_degrees() > SUSTAIN_AMPLITUDE_DEG && !zero_crossings(tail).is_empty();
-    Oscillation { frequency_hz, amplitude_deg, sustained, cycles }
+    let tail = Signal {
+        t: &s.t[last..n],
+        y: &s.y[last..n],
+    };
+    let sustained = half_peak_to_peak(tail.y).to_degrees() > SUSTAIN_AMPLITUDE_DEG
+        && !zero_crossings(tail).is_empty();
+    Oscillation {
+        frequency_hz,
+        amplitude_deg,
+        sustained,
+        cycles,
+    }
 }
 
 #[cfg(test)]
@@ -91,7 +107,11 @@ mod tests {
 
     #[test]
     fn sine_frequency_and_amplitude() {
-        let (t, y) = sampled(|t| 0.3 * (std::f64::consts::TAU * 3.7 * t + 0.4).sin(), 1e-3, 10.0);
+        let (t, y) = sampled(
+            |t| 0.3 * (std::f64::consts::TAU * 3.7 * t + 0.4).sin(),
+            1e-3,
+            10.0,
+        );
         let o = analyse(Signal { t: &t, y: &y }, 5.0);
         assert!((o.frequency_hz.unwrap() - 3.7).abs() < 1e-4, "{o:?}");
         assert!((o.amplitude_deg - 0.3f64.to_degrees()).abs() < 0.01);

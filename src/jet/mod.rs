@@ -51,6 +51,10 @@ mod tests {
         // 1.2 · (1e-3)² / 2.8e-5
         assert!((j.thrust - 1.2e-6 / 2.8e-5).abs() < 1e-15);
         assert!((j.switch.psi() - 35f64.to_radians()).abs() < 1e-12);
-        assert_eq!(j.switch.side(), JetSide::Negative, "opposes the initial bend");
+        assert_eq!(
+            j.switch.side(),
+            JetSide::Negative,
+            "opposes the initial bend"
+        );
     }
 }

@@ -1,11 +1,21 @@
-//! Animated GIF output: loops forever, frame delays exact on average for any fps.
+//! Animated GIF output: one global palette, frame differencing, loops forever, frame delays
+//! exact on average for any fps.
+//!
+//! The palette is quantised once (NeuQuant, from `color_quant`) over pixels sampled from every
+//! frame, so colours do not flicker between frames. Each frame after the first stores only the
+//! rectangle that changed, with unchanged pixels transparent over the previous frame: a mostly
+//! still background then costs almost nothing.
 
 use std::path::Path;
 
+use color_quant::NeuQuant;
 use rayon::prelude::*;
 
 use super::write_atomic;
 use crate::error::{Error, Result};
+
+/// Palette index reserved for "unchanged from the previous frame".
+const TRANSPARENT: u8 = 255;
 
 /// Per-frame delays (centiseconds, GIF's unit) for `n` frames at `fps`: frame i lasts
 /// round(100·(i+1)/fps) − round(100·i/fps), so the running total never drifts by more than
@@ -20,34 +30,102 @@ pub fn gif_delays_cs(n: usize, fps: f64) -> Vec<u16> {
         .collect()
 }
 
+/// Builds the global palette: 255 colours from up to ~1 M pixels sampled evenly from all frames.
+fn palette(frames: &[image::RgbaImage]) -> NeuQuant {
+    let total: usize = frames.iter().map(|f| f.as_raw().len() / 4).sum();
+    let stride = (total / 1_000_000).max(1);
+    let mut sample = Vec::with_capacity(4 * total / stride + 4);
+    let mut k = 0usize;
+    for f in frames {
+        for px in f.as_raw().chunks_exact(4) {
+            if k.is_multiple_of(stride) {
+                sample.extend_from_slice(&[px[0], px[1], px[2], 255]);
+            }
+            k += 1;
+        }
+    }
+    NeuQuant::new(10, 255, &sample)
+}
+
 /// Writes `frames` (all the same size) as an animated GIF at `fps`, looping forever, atomically.
-/// Each frame is quantised to its own 256-colour palette (NeuQuant), in parallel.
 pub fn write_gif(path: &Path, frames: &[image::RgbaImage], fps: f64) -> Result<()> {
-    let encode_err = |message: String| Error::Encode { path: path.to_path_buf(), what: "gif", message };
+    let encode_err = |message: String| Error::Encode {
+        path: path.to_path_buf(),
+        what: "gif",
+        message,
+    };
     let Some(first) = frames.first() else {
         return Err(encode_err("no frames to write".into()));
     };
     let (w, h) = first.dimensions();
     if w > u16::MAX as u32 || h > u16::MAX as u32 {
-        return Err(encode_err(format!("{w}×{h} is larger than GIF allows (65535)")));
+        return Err(encode_err(format!(
+            "{w}×{h} is larger than GIF allows (65535)"
+        )));
     }
-    let delays = gif_delays_cs(frames.len(), fps);
-    let quantised: Vec<gif::Frame<'static>> = frames
+    if frames.iter().any(|f| f.dimensions() != (w, h)) {
+        return Err(encode_err("frames differ in size".into()));
+    }
+    let nq = palette(frames);
+    let mut pal = nq.color_map_rgb();
+    pal.extend_from_slice(&[0, 0, 0]); // index 255: transparent
+    let indexed: Vec<Vec<u8>> = frames
         .par_iter()
-        .zip(delays.par_iter())
-        .map(|(img, &delay)| {
-            let mut rgba = img.as_raw().clone();
-            let mut f = gif::Frame::from_rgba_speed(w as u16, h as u16, &mut rgba, 10);
-            f.delay = delay;
-            f
+        .map(|f| {
+            f.as_raw()
+                .chunks_exact(4)
+                .map(|p| nq.index_of(&[p[0], p[1], p[2], 255]) as u8)
+                .collect()
         })
         .collect();
+    let delays = gif_delays_cs(frames.len(), fps);
+    let (wu, hu) = (w as usize, h as usize);
+
     let mut bytes = Vec::new();
     {
-        let mut enc = gif::Encoder::new(&mut bytes, w as u16, h as u16, &[]).map_err(|e| encode_err(e.to_string()))?;
-        enc.set_repeat(gif::Repeat::Infinite).map_err(|e| encode_err(e.to_string()))?;
-        for f in &quantised {
-            enc.write_frame(f).map_err(|e| encode_err(e.to_string()))?;
+        let mut enc = gif::Encoder::new(&mut bytes, w as u16, h as u16, &pal)
+            .map_err(|e| encode_err(e.to_string()))?;
+        enc.set_repeat(gif::Repeat::Infinite)
+            .map_err(|e| encode_err(e.to_string()))?;
+        for (i, idx) in indexed.iter().enumerate() {
+            // The changed rectangle (the whole frame for the first one).
+            let (mut x0, mut y0, mut x1, mut y1) = (0, 0, wu, hu);
+            if i > 0 {
+                let prev = &indexed[i - 1];
+                let (mut a, mut b, mut c, mut d) = (wu, hu, 0, 0);
+                for y in 0..hu {
+                    for x in 0..wu {
+                        if idx[y * wu + x] != prev[y * wu + x] {
+                            a = a.min(x);
+                            b = b.min(y);
+                            c = c.max(x + 1);
+                            d = d.max(y + 1);
+                        }
+                    }
+                }
+                (x0, y0, x1, y1) = if c == 0 { (0, 0, 1, 1) } else { (a, b, c, d) };
+            }
+            let mut buf = Vec::with_capacity((x1 - x0) * (y1 - y0));
+            for y in y0..y1 {
+                for x in x0..x1 {
+                    let v = idx[y * wu + x];
+                    let same = i > 0 && indexed[i - 1][y * wu + x] == v;
+                    buf.push(if same { TRANSPARENT } else { v });
+                }
+            }
+            let frame = gif::Frame {
+                delay: delays[i],
+                dispose: gif::DisposalMethod::Keep,
+                transparent: (i > 0).then_some(TRANSPARENT),
+                left: x0 as u16,
+                top: y0 as u16,
+                width: (x1 - x0) as u16,
+                height: (y1 - y0) as u16,
+                buffer: buf.into(),
+                ..gif::Frame::default()
+            };
+            enc.write_frame(&frame)
+                .map_err(|e| encode_err(e.to_string()))?;
         }
     }
     write_atomic(path, &bytes)
@@ -63,5 +141,55 @@ mod tests {
         let d = gif_delays_cs(30, 30.0);
         assert_eq!(d.iter().map(|&x| x as u32).sum::<u32>(), 100);
         assert!(d.iter().all(|&x| x == 3 || x == 4));
+    }
+
+    #[test]
+    fn decoded_frames_reproduce_the_input() {
+        // Two 64×48 frames of a few flat colours; the second adds a block. Decoding with the
+        // transparency composited must give back (nearly) the input colours everywhere.
+        let (w, h) = (64usize, 48usize);
+        let mut a =
+            image::RgbaImage::from_pixel(w as u32, h as u32, image::Rgba([250, 250, 250, 255]));
+        for x in 0..w as u32 {
+            for y in 10..20 {
+                a.put_pixel(x, y, image::Rgba([230, 120, 40, 255]));
+            }
+        }
+        let mut b = a.clone();
+        for x in 40..56 {
+            for y in 30..42 {
+                b.put_pixel(x, y, image::Rgba([40, 90, 220, 255]));
+            }
+        }
+        let tmp = tempfile::tempdir().unwrap();
+        let p = tmp.path().join("t.gif");
+        write_gif(&p, &[a.clone(), b.clone()], 10.0).unwrap();
+        let mut opts = gif::DecodeOptions::new();
+        opts.set_color_output(gif::ColorOutput::RGBA);
+        let mut dec = opts.read_info(std::fs::File::open(&p).unwrap()).unwrap();
+        let mut canvas = vec![0u8; w * h * 4];
+        let mut rects = Vec::new();
+        for expected in [&a, &b] {
+            let f = dec.read_next_frame().unwrap().unwrap().clone();
+            rects.push((f.left, f.top, f.width, f.height));
+            assert_eq!(f.delay, 10);
+            for y in 0..f.height as usize {
+                for x in 0..f.width as usize {
+                    let s = &f.buffer[(y * f.width as usize + x) * 4..][..4];
+                    if s[3] != 0 {
+                        let o = ((y + f.top as usize) * w + x + f.left as usize) * 4;
+                        canvas[o..o + 4].copy_from_slice(s);
+                    }
+                }
+            }
+            for (c, e) in canvas.chunks(4).zip(expected.as_raw().chunks(4)) {
+                for k in 0..3 {
+                    assert!((c[k] as i32 - e[k] as i32).abs() <= 12, "{c:?} vs {e:?}");
+                }
+            }
+        }
+        assert!(dec.read_next_frame().unwrap().is_none());
+        // The second frame stored only the changed block.
+        assert_eq!(rects, vec![(0, 0, 64, 48), (40, 30, 16, 12)]);
     }
 }

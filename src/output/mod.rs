@@ -16,7 +16,11 @@ use crate::error::{Error, Result};
 pub fn png_bytes(img: &image::RgbaImage, path: &Path) -> Result<Vec<u8>> {
     let mut out = Vec::new();
     img.write_to(&mut std::io::Cursor::new(&mut out), image::ImageFormat::Png)
-        .map_err(|e| Error::Encode { path: path.to_path_buf(), what: "png", message: e.to_string() })?;
+        .map_err(|e| Error::Encode {
+            path: path.to_path_buf(),
+            what: "png",
+            message: e.to_string(),
+        })?;
     Ok(out)
 }
 

@@ -5,18 +5,30 @@ use std::path::{Path, PathBuf};
 use crate::error::{Error, Result};
 
 fn io<'a>(path: &'a Path, action: &'static str) -> impl FnOnce(std::io::Error) -> Error + 'a {
-    move |source| Error::Io { path: path.to_path_buf(), action, source }
+    move |source| Error::Io {
+        path: path.to_path_buf(),
+        action,
+        source,
+    }
 }
 
 /// Writes `bytes` to `path` through a temporary file in the same directory and a rename, so
 /// readers see the old file or the whole new one, never a part.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
     let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
     let result = std::fs::write(&tmp, bytes)
         .map_err(io(path, "cannot write file"))
-        .and_then(|()| std::fs::rename(&tmp, path).map_err(io(path, "cannot move file into place")));
+        .and_then(|()| {
+            std::fs::rename(&tmp, path).map_err(io(path, "cannot move file into place"))
+        });
     if result.is_err() {
         let _ = std::fs::remove_file(&tmp);
     }
@@ -36,7 +48,10 @@ pub struct StagedDir {
 impl StagedDir {
     /// Starts staging output for `target`. Creates `target`'s parent directories if needed.
     pub fn new(target: &Path) -> Result<Self> {
-        let parent = target.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        let parent = target
+            .parent()
+            .filter(|p| !p.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
         std::fs::create_dir_all(parent).map_err(io(parent, "cannot create output directory"))?;
         let name = target
             .file_name()
@@ -48,10 +63,15 @@ impl StagedDir {
             })?;
         let staging = parent.join(format!(".{name}.partial-{}", std::process::id()));
         if staging.exists() {
-            std::fs::remove_dir_all(&staging).map_err(io(&staging, "cannot clear stale staging directory"))?;
+            std::fs::remove_dir_all(&staging)
+                .map_err(io(&staging, "cannot clear stale staging directory"))?;
         }
         std::fs::create_dir(&staging).map_err(io(target, "cannot create output directory"))?;
-        Ok(Self { target: target.to_path_buf(), staging, committed: false })
+        Ok(Self {
+            target: target.to_path_buf(),
+            staging,
+            committed: false,
+        })
     }
 
     /// Where files are written until commit.
@@ -68,18 +88,24 @@ impl StagedDir {
     pub fn commit(mut self) -> Result<PathBuf> {
         let old = self.staging.with_file_name(format!(
             ".{}.old-{}",
-            self.target.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default(),
+            self.target
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_default(),
             std::process::id()
         ));
         let had_old = self.target.exists();
         if had_old {
-            std::fs::rename(&self.target, &old).map_err(io(&self.target, "cannot replace existing output directory"))?;
+            std::fs::rename(&self.target, &old)
+                .map_err(io(&self.target, "cannot replace existing output directory"))?;
         }
         if let Err(e) = std::fs::rename(&self.staging, &self.target) {
             if had_old {
                 let _ = std::fs::rename(&old, &self.target);
             }
-            return Err(io(&self.target, "cannot move output directory into place")(e));
+            return Err(io(&self.target, "cannot move output directory into place")(
+                e,
+            ));
         }
         self.committed = true;
         if had_old {
@@ -110,7 +136,11 @@ mod tests {
             std::fs::write(s.path().join("a.txt"), b"x").unwrap();
         }
         assert!(!target.exists());
-        assert_eq!(std::fs::read_dir(tmp.path()).unwrap().count(), 0, "staging removed");
+        assert_eq!(
+            std::fs::read_dir(tmp.path()).unwrap().count(),
+            0,
+            "staging removed"
+        );
     }
 
     #[test]

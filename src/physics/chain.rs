@@ -40,23 +40,47 @@ pub struct ActuatorBody {
 impl ActuatorBody {
     /// Inserts the actuator into `world`, bent to its initial chord angle through the joint
     /// coordinates and forward kinematics.
-    pub(crate) fn insert(world: &mut PhysicsWorld, spec: &ActuatorSpec, rho: f64, dt: f64, substeps: usize) -> Self {
+    pub(crate) fn insert(
+        world: &mut PhysicsWorld,
+        spec: &ActuatorSpec,
+        rho: f64,
+        dt: f64,
+        substeps: usize,
+    ) -> Self {
         let cal = ChainCalibration::for_params(&spec.params, spec.segments);
         let lateral = spec.lateral();
-        let frame = Quat::from_mat3(&Mat3::from_cols(spec.axis.as_vec3(), lateral.as_vec3(), spec.normal.as_vec3())).normalize();
+        let frame = Quat::from_mat3(&Mat3::from_cols(
+            spec.axis.as_vec3(),
+            lateral.as_vec3(),
+            spec.normal.as_vec3(),
+        ))
+        .normalize();
         let pivot = spec.base.as_vec3();
         let h = cal.segment_length as f32;
         let (t, w) = (spec.thickness as f32, spec.width as f32);
 
         // Base block behind the pivot, a bit larger than the actuator's section.
-        let base_half_extents = Vec3::new(0.5 * (0.15 * spec.params.length as f32).max(t), 0.8 * t, 0.8 * w);
+        let base_half_extents = Vec3::new(
+            0.5 * (0.15 * spec.params.length as f32).max(t),
+            0.8 * t,
+            0.8 * w,
+        );
         let base_offset = Vec3::new(-base_half_extents.x, 0.0, 0.0);
-        let base = world.insert_body(RigidBodyBuilder::fixed().pose(Pose::from_parts(pivot, frame)));
+        let base =
+            world.insert_body(RigidBodyBuilder::fixed().pose(Pose::from_parts(pivot, frame)));
         world.insert_collider(
-            ColliderBuilder::cuboid(base_half_extents.x, base_half_extents.y, base_half_extents.z)
-                .translation(base_offset)
-                .collision_groups(InteractionGroups::new(BASE_GROUP, Group::ALL, InteractionTestMode::And))
-                .density(0.0),
+            ColliderBuilder::cuboid(
+                base_half_extents.x,
+                base_half_extents.y,
+                base_half_extents.z,
+            )
+            .translation(base_offset)
+            .collision_groups(InteractionGroups::new(
+                BASE_GROUP,
+                Group::ALL,
+                InteractionTestMode::And,
+            ))
+            .density(0.0),
             Some(base),
         );
 
@@ -73,15 +97,26 @@ impl ActuatorBody {
         for i in 0..spec.segments {
             let center = pivot + frame * Vec3::new((i as f32 + 0.5) * h, 0.0, 0.0);
             let body = world.insert_body(
-                RigidBodyBuilder::dynamic().pose(Pose::from_parts(center, frame)).additional_mass_properties(mprops).can_sleep(false),
+                RigidBodyBuilder::dynamic()
+                    .pose(Pose::from_parts(center, frame))
+                    .additional_mass_properties(mprops)
+                    .can_sleep(false),
             );
             world.insert_collider(
                 ColliderBuilder::cuboid(0.5 * h, 0.5 * t, 0.5 * w)
                     .density(0.0)
-                    .collision_groups(InteractionGroups::new(SEGMENT_GROUP, Group::ALL, InteractionTestMode::And)),
+                    .collision_groups(InteractionGroups::new(
+                        SEGMENT_GROUP,
+                        Group::ALL,
+                        InteractionTestMode::And,
+                    )),
                 Some(body),
             );
-            let anchor1 = if i == 0 { Vec3::ZERO } else { Vec3::new(0.5 * h, 0.0, 0.0) };
+            let anchor1 = if i == 0 {
+                Vec3::ZERO
+            } else {
+                Vec3::new(0.5 * h, 0.0, 0.0)
+            };
             let joint = RevoluteJointBuilder::new(Vec3::Z)
                 .local_anchor1(anchor1)
                 .local_anchor2(Vec3::new(-0.5 * h, 0.0, 0.0))
@@ -100,7 +135,10 @@ impl ActuatorBody {
         let d_entry = (cal.joint_damping - cal.joint_stiffness * dt / substeps as f64) as f32;
         {
             let last = *joints.last().expect("at least one segment");
-            let (mb, _) = world.multibody_joints.get_mut(last).expect("the chain was just inserted");
+            let (mb, _) = world
+                .multibody_joints
+                .get_mut(last)
+                .expect("the chain was just inserted");
             // Collapse the fixed root's free DoFs now (Rapier would at the first step).
             mb.forward_kinematics(&world.bodies, true);
             mb.set_self_contacts_enabled(false);
@@ -120,7 +158,15 @@ impl ActuatorBody {
         }
 
         let jet = Jet::new(&spec.params, rho, spec.flow, spec.initial_angle);
-        Self { spec: spec.clone(), calibration: cal, jet, base, segments, base_half_extents, base_offset }
+        Self {
+            spec: spec.clone(),
+            calibration: cal,
+            jet,
+            base,
+            segments,
+            base_half_extents,
+            base_offset,
+        }
     }
 
     /// The tip (end of the last segment's centre line) and the tip segment's unit axis and
@@ -130,7 +176,11 @@ impl ActuatorBody {
         let pose = last.position();
         let h = self.calibration.segment_length as f32;
         let dir = pose.rotation * Vec3::X;
-        (pose.translation + dir * (0.5 * h), dir, pose.rotation * Vec3::Y)
+        (
+            pose.translation + dir * (0.5 * h),
+            dir,
+            pose.rotation * Vec3::Y,
+        )
     }
 
     /// Chord angle θ (rad): the angle of the pivot→tip line from the axis, positive toward the

@@ -26,7 +26,7 @@ pub struct ActuatorState {
 pub struct Sim {
     world: PhysicsWorld,
     actuators: Vec<ActuatorBody>,
-    scene_name: String,
+    scene_path: std::path::PathBuf,
     dt: f64,
     time: f64,
     plane_y: Option<f64>,
@@ -42,9 +42,24 @@ impl Sim {
         let actuators = scene
             .actuators
             .iter()
-            .map(|spec| ActuatorBody::insert(&mut world, spec, scene.sim.air_density, scene.sim.dt, scene.sim.solver_iterations))
+            .map(|spec| {
+                ActuatorBody::insert(
+                    &mut world,
+                    spec,
+                    scene.sim.air_density,
+                    scene.sim.dt,
+                    scene.sim.solver_iterations,
+                )
+            })
             .collect();
-        let mut sim = Self { world, actuators, scene_name: scene.name.clone(), dt: scene.sim.dt, time: 0.0, plane_y: scene.render.plane_y };
+        let mut sim = Self {
+            world,
+            actuators,
+            scene_path: scene.path.clone(),
+            dt: scene.sim.dt,
+            time: 0.0,
+            plane_y: scene.render.plane_y,
+        };
         // Make each switch consistent with the initial state.
         for i in 0..sim.actuators.len() {
             let (tip, _, _) = sim.actuators[i].tip(&sim.world.bodies);
@@ -84,7 +99,11 @@ impl Sim {
             .iter()
             .map(|a| {
                 let (tip, _, _) = a.tip(&self.world.bodies);
-                ActuatorState { chord_angle: a.chord_angle(tip), side: a.jet.switch.side(), tip: tip.as_dvec3() }
+                ActuatorState {
+                    chord_angle: a.chord_angle(tip),
+                    side: a.jet.switch.side(),
+                    tip: tip.as_dvec3(),
+                }
             })
             .collect()
     }
@@ -109,9 +128,13 @@ impl Sim {
             let theta = a.chord_angle(tip);
             if !tip.is_finite() || !theta.is_finite() || theta.abs() > RUNAWAY_ANGLE {
                 return Err(Error::Diverged {
-                    scene: self.scene_name.clone(),
+                    scene: self.scene_path.clone(),
                     time: self.time,
-                    what: format!("actuator `{}`: chord angle {:.1}°", a.spec.name, theta.to_degrees()),
+                    what: format!(
+                        "actuator `{}`: chord angle {:.1}°",
+                        a.spec.name,
+                        theta.to_degrees()
+                    ),
                 });
             }
             a.jet.update(theta);

@@ -52,7 +52,10 @@ mod tests {
 
     #[test]
     fn finds_nested_fields() {
-        assert_eq!(locate_field(SRC, "sim.dt"), Some(Location { line: 3, column: 1 }));
+        assert_eq!(
+            locate_field(SRC, "sim.dt"),
+            Some(Location { line: 3, column: 1 })
+        );
         assert_eq!(
             locate_field(SRC, "actuator[1].stiffness"),
             Some(Location { line: 9, column: 3 })

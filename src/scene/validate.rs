@@ -141,12 +141,24 @@ impl Checker<'_> {
     }
 
     /// A finite number within `[lo, hi]` (`lo_open`: strictly above `lo`).
-    fn range(&self, field: &str, v: f64, lo: f64, lo_open: bool, hi: f64, why: &str) -> Result<f64> {
+    fn range(
+        &self,
+        field: &str,
+        v: f64,
+        lo: f64,
+        lo_open: bool,
+        hi: f64,
+        why: &str,
+    ) -> Result<f64> {
         let ok = v.is_finite() && (if lo_open { v > lo } else { v >= lo }) && v <= hi;
         if ok {
             Ok(v)
         } else {
-            let low = if lo_open { format!("> {lo}") } else { format!("≥ {lo}") };
+            let low = if lo_open {
+                format!("> {lo}")
+            } else {
+                format!("≥ {lo}")
+            };
             Err(self.err(field, format!("must be {low} and ≤ {hi} (got {v}): {why}")))
         }
     }
@@ -198,24 +210,63 @@ impl Scene {
 
         // [sim]
         let s = &file.sim;
-        let dt = c.range("sim.dt", s.dt.unwrap_or(DEFAULT_DT), 0.0, true, 0.01, "use a step of at most 10 ms (0.5 ms is the default)")?;
+        let dt = c.range(
+            "sim.dt",
+            s.dt.unwrap_or(DEFAULT_DT),
+            0.0,
+            true,
+            0.01,
+            "use a step of at most 10 ms (0.5 ms is the default)",
+        )?;
         let duration = match ov.duration {
-            Some(d) => check_arg("--duration", d, 0.0, 3600.0, "give the simulated time in seconds")?,
-            None => c.range("sim.duration", s.duration.unwrap_or(DEFAULT_DURATION), 0.0, true, 3600.0, "give the simulated time in seconds")?,
+            Some(d) => check_arg(
+                "--duration",
+                d,
+                0.0,
+                3600.0,
+                "give the simulated time in seconds",
+            )?,
+            None => c.range(
+                "sim.duration",
+                s.duration.unwrap_or(DEFAULT_DURATION),
+                0.0,
+                true,
+                3600.0,
+                "give the simulated time in seconds",
+            )?,
         };
         if duration < dt {
-            return Err(c.err("sim.duration", format!("must be at least one time step (dt = {dt} s)")));
+            return Err(c.err(
+                "sim.duration",
+                format!("must be at least one time step (dt = {dt} s)"),
+            ));
         }
         let gravity = DVec3::from_array(s.gravity.unwrap_or([0.0, -9.81, 0.0]));
         if !gravity.is_finite() || gravity.length() > 1000.0 {
-            return Err(c.err("sim.gravity", "must be a finite vector of at most 1000 m/s²"));
+            return Err(c.err(
+                "sim.gravity",
+                "must be a finite vector of at most 1000 m/s²",
+            ));
         }
         let solver_iterations = s.solver_iterations.unwrap_or(4);
         if !(1..=100).contains(&solver_iterations) {
-            return Err(c.err("sim.solver_iterations", format!("must be between 1 and 100 (got {solver_iterations})")));
+            return Err(c.err(
+                "sim.solver_iterations",
+                format!("must be between 1 and 100 (got {solver_iterations})"),
+            ));
         }
-        let air_density = c.positive("sim.air_density", s.air_density.unwrap_or(AIR_DENSITY), "air is about 1.2 kg/m³")?;
-        let sim = SimParams { dt, duration, gravity, solver_iterations, air_density };
+        let air_density = c.positive(
+            "sim.air_density",
+            s.air_density.unwrap_or(AIR_DENSITY),
+            "air is about 1.2 kg/m³",
+        )?;
+        let sim = SimParams {
+            dt,
+            duration,
+            gravity,
+            solver_iterations,
+            air_density,
+        };
 
         // [[actuator]]
         if file.actuators.is_empty() {
@@ -223,23 +274,39 @@ impl Scene {
         }
         if let Some(n) = ov.segments {
             if !(1..=MAX_SEGMENTS).contains(&n) {
-                return Err(Error::BadArgument { arg: "--segments", message: format!("must be between 1 and {MAX_SEGMENTS} (got {n})") });
+                return Err(Error::BadArgument {
+                    arg: "--segments",
+                    message: format!("must be between 1 and {MAX_SEGMENTS} (got {n})"),
+                });
             }
         }
         if let Some(q) = ov.flow_lpm {
-            check_arg("--flow", q, 0.0, 1000.0, "give the flow in L/min").or_else(|e| if q == 0.0 { Ok(0.0) } else { Err(e) })?;
+            check_arg("--flow", q, 0.0, 1000.0, "give the flow in L/min")
+                .or_else(|e| if q == 0.0 { Ok(0.0) } else { Err(e) })?;
         }
         let mut actuators = Vec::with_capacity(file.actuators.len());
         for (i, a) in file.actuators.iter().enumerate() {
             let spec = validate_actuator(&c, i, a, &sim, ov)?;
             if actuators.iter().any(|b: &ActuatorSpec| b.name == spec.name) {
-                return Err(c.err(&format!("actuator[{i}].name"), format!("`{}` is used by another actuator: names must be unique", spec.name)));
+                return Err(c.err(
+                    &format!("actuator[{i}].name"),
+                    format!(
+                        "`{}` is used by another actuator: names must be unique",
+                        spec.name
+                    ),
+                ));
             }
             actuators.push(spec);
         }
 
         let render = validate_render(&c, &file.render, &actuators)?;
-        Ok(Scene { name, path: path.to_path_buf(), sim, actuators, render })
+        Ok(Scene {
+            name,
+            path: path.to_path_buf(),
+            sim,
+            actuators,
+            render,
+        })
     }
 }
 
@@ -247,20 +314,39 @@ fn check_arg(arg: &'static str, v: f64, lo: f64, hi: f64, why: &str) -> Result<f
     if v.is_finite() && v > lo && v <= hi {
         Ok(v)
     } else {
-        Err(Error::BadArgument { arg, message: format!("must be > {lo} and ≤ {hi} (got {v}): {why}") })
+        Err(Error::BadArgument {
+            arg,
+            message: format!("must be > {lo} and ≤ {hi} (got {v}): {why}"),
+        })
     }
 }
 
 /// The first line of a parser message (toml's messages may carry a snippet).
 fn one_line(msg: &str) -> String {
-    msg.lines().map(str::trim).filter(|l| !l.is_empty()).collect::<Vec<_>>().join("; ")
+    msg.lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .collect::<Vec<_>>()
+        .join("; ")
 }
 
-fn validate_actuator(c: &Checker, i: usize, a: &ActuatorFile, sim: &SimParams, ov: &Overrides) -> Result<ActuatorSpec> {
+fn validate_actuator(
+    c: &Checker,
+    i: usize,
+    a: &ActuatorFile,
+    sim: &SimParams,
+    ov: &Overrides,
+) -> Result<ActuatorSpec> {
     let f = |name: &str| format!("actuator[{i}].{name}");
     let preset = match &a.preset {
         Some(p) => Some(Preset::from_name(p).ok_or_else(|| {
-            c.err(&f("preset"), format!("unknown preset `{p}`: use one of {} (Table II)", PRESET_NAMES.join(", ")))
+            c.err(
+                &f("preset"),
+                format!(
+                    "unknown preset `{p}`: use one of {} (Table II)",
+                    PRESET_NAMES.join(", ")
+                ),
+            )
         })?),
         None => None,
     };
@@ -268,36 +354,97 @@ fn validate_actuator(c: &Checker, i: usize, a: &ActuatorFile, sim: &SimParams, o
     // A field comes from the file, else the preset; without a preset every physical field is required.
     let pick = |name: &str, v: Option<f64>, from: Option<f64>| -> Result<f64> {
         v.or(from).ok_or_else(|| {
-            c.err(&f(name), format!("is missing: set `{name}` or a `preset` (\"A\"..\"D\") that provides it"))
+            c.err(
+                &f(name),
+                format!("is missing: set `{name}` or a `preset` (\"A\"..\"D\") that provides it"),
+            )
         })
     };
-    let length_mm = pick("length_mm", a.length_mm, base.as_ref().map(|p| p.length * 1e3))?;
-    let length = c.range(&f("length_mm"), length_mm, 0.0, true, 2000.0, "give the actuator length in millimetres")? * 1e-3;
-    let inertia = c.positive(&f("inertia"), pick("inertia", a.inertia, base.as_ref().map(|p| p.inertia))?, "the moment of inertia about the base, kg·m²")?;
-    let stiffness = c.positive(&f("stiffness"), pick("stiffness", a.stiffness, base.as_ref().map(|p| p.stiffness))?, "a stiffness ≤ 0 gives no restoring spring (N·m/rad)")?;
+    let length_mm = pick(
+        "length_mm",
+        a.length_mm,
+        base.as_ref().map(|p| p.length * 1e3),
+    )?;
+    let length = c.range(
+        &f("length_mm"),
+        length_mm,
+        0.0,
+        true,
+        2000.0,
+        "give the actuator length in millimetres",
+    )? * 1e-3;
+    let inertia = c.positive(
+        &f("inertia"),
+        pick("inertia", a.inertia, base.as_ref().map(|p| p.inertia))?,
+        "the moment of inertia about the base, kg·m²",
+    )?;
+    let stiffness = c.positive(
+        &f("stiffness"),
+        pick("stiffness", a.stiffness, base.as_ref().map(|p| p.stiffness))?,
+        "a stiffness ≤ 0 gives no restoring spring (N·m/rad)",
+    )?;
     let damping = pick("damping", a.damping, base.as_ref().map(|p| p.damping))?;
-    let damping = c.positive(&f("damping"), damping, "the damper c in N·m·s/rad (Table II: about 2e-4)")?;
-    let channel_area = c.positive(&f("channel_area"), pick("channel_area", a.channel_area, base.as_ref().map(|p| p.channel_area))?, "the flow-path cross-section in m² (Table II: 2.8e-5)")?;
+    let damping = c.positive(
+        &f("damping"),
+        damping,
+        "the damper c in N·m·s/rad (Table II: about 2e-4)",
+    )?;
+    let channel_area = c.positive(
+        &f("channel_area"),
+        pick(
+            "channel_area",
+            a.channel_area,
+            base.as_ref().map(|p| p.channel_area),
+        )?,
+        "the flow-path cross-section in m² (Table II: 2.8e-5)",
+    )?;
     let hysteresis = match (&a.hysteresis, &base) {
         (Some(points), _) => {
-            let pts = points.iter().map(|&[q, deg]| (lpm_to_m3s(q), deg.to_radians())).collect();
-            Hysteresis::new(pts).map_err(|m| c.err(&f("hysteresis"), format!("{m} (points are [flow_lpm, psi_deg])")))?
+            let pts = points
+                .iter()
+                .map(|&[q, deg]| (lpm_to_m3s(q), deg.to_radians()))
+                .collect();
+            Hysteresis::new(pts).map_err(|m| {
+                c.err(
+                    &f("hysteresis"),
+                    format!("{m} (points are [flow_lpm, psi_deg])"),
+                )
+            })?
         }
         (None, Some(p)) => p.hysteresis.clone(),
-        (None, None) => return Err(c.err(&f("hysteresis"), "is missing: set `hysteresis = [[flow_lpm, psi_deg], …]` or a `preset`")),
+        (None, None) => {
+            return Err(c.err(
+                &f("hysteresis"),
+                "is missing: set `hysteresis = [[flow_lpm, psi_deg], …]` or a `preset`",
+            ));
+        }
     };
     // The damping compensation in physics (Rapier's implicit springs add κ·dt of numerical
     // damping, which the joint damping subtracts) needs c/k > dt.
     if damping / stiffness <= sim.dt {
-        return Err(c.err("sim.dt", format!(
-            "must be below c/k = {:.3e} s of actuator {i} (got {} s): use a smaller step", damping / stiffness, sim.dt)));
+        return Err(c.err(
+            "sim.dt",
+            format!(
+                "must be below c/k = {:.3e} s of actuator {i} (got {} s): use a smaller step",
+                damping / stiffness,
+                sim.dt
+            ),
+        ));
     }
     let flow_lpm = match ov.flow_lpm {
         Some(q) => q,
-        None => a.flow_lpm.ok_or_else(|| c.err(&f("flow_lpm"), "is missing: give the air flow in L/min (the paper uses 20–80)"))?,
+        None => a.flow_lpm.ok_or_else(|| {
+            c.err(
+                &f("flow_lpm"),
+                "is missing: give the air flow in L/min (the paper uses 20–80)",
+            )
+        })?,
     };
     if !(flow_lpm.is_finite() && (0.0..=1000.0).contains(&flow_lpm)) {
-        return Err(c.err(&f("flow_lpm"), format!("must be between 0 and 1000 L/min (got {flow_lpm})")));
+        return Err(c.err(
+            &f("flow_lpm"),
+            format!("must be between 0 and 1000 L/min (got {flow_lpm})"),
+        ));
     }
     let segments = match ov.segments {
         Some(n) => n,
@@ -310,7 +457,17 @@ fn validate_actuator(c: &Checker, i: usize, a: &ActuatorFile, sim: &SimParams, o
         }
     };
     let theta0_deg = a.initial_angle_deg.unwrap_or(1f64.to_degrees());
-    let initial_angle = c.range(&f("initial_angle_deg"), theta0_deg.abs(), 0.0, false, 80.0, "the initial chord angle in degrees (the paper uses 1 rad = 57.3°)")?.copysign(theta0_deg).to_radians();
+    let initial_angle = c
+        .range(
+            &f("initial_angle_deg"),
+            theta0_deg.abs(),
+            0.0,
+            false,
+            80.0,
+            "the initial chord angle in degrees (the paper uses 1 rad = 57.3°)",
+        )?
+        .copysign(theta0_deg)
+        .to_radians();
     let base_pos = DVec3::from_array(a.base_mm.unwrap_or([0.0; 3]));
     if !base_pos.is_finite() {
         return Err(c.err(&f("base_mm"), "must be finite"));
@@ -322,16 +479,41 @@ fn validate_actuator(c: &Checker, i: usize, a: &ActuatorFile, sim: &SimParams, o
         return Err(c.err(&f("bend_normal"), "is parallel to `axis`: it must be the normal of the bending plane, perpendicular to the actuator"));
     }
     let normal = normal.normalize();
-    let thickness = c.range(&f("thickness_mm"), a.thickness_mm.unwrap_or(12.0), 0.0, true, 1000.0, "outer size in the bending direction, mm")? * 1e-3;
-    let width = c.range(&f("width_mm"), a.width_mm.unwrap_or(10.0), 0.0, true, 1000.0, "outer size along the bending normal, mm")? * 1e-3;
+    let thickness = c.range(
+        &f("thickness_mm"),
+        a.thickness_mm.unwrap_or(12.0),
+        0.0,
+        true,
+        1000.0,
+        "outer size in the bending direction, mm",
+    )? * 1e-3;
+    let width = c.range(
+        &f("width_mm"),
+        a.width_mm.unwrap_or(10.0),
+        0.0,
+        true,
+        1000.0,
+        "outer size along the bending normal, mm",
+    )? * 1e-3;
     let name = a.name.clone().unwrap_or_else(|| format!("actuator{i}"));
-    if name.is_empty() || !name.chars().all(|ch| ch.is_ascii_alphanumeric() || ch == '_' || ch == '-') {
+    if name.is_empty()
+        || !name
+            .chars()
+            .all(|ch| ch.is_ascii_alphanumeric() || ch == '_' || ch == '-')
+    {
         return Err(c.err(&f("name"), format!("`{name}` must be non-empty ASCII letters, digits, `_` or `-` (it names CSV columns)")));
     }
     Ok(ActuatorSpec {
         name,
         preset,
-        params: ActuatorParams { length, inertia, stiffness, damping, channel_area, hysteresis },
+        params: ActuatorParams {
+            length,
+            inertia,
+            stiffness,
+            damping,
+            channel_area,
+            hysteresis,
+        },
         flow: lpm_to_m3s(flow_lpm),
         segments,
         initial_angle,
@@ -349,17 +531,32 @@ fn validate_render(c: &Checker, r: &RenderFile, actuators: &[ActuatorSpec]) -> R
         if (16..=4096).contains(&v) {
             Ok(v as u32)
         } else {
-            Err(c.err(field, format!("must be between 16 and 4096 pixels (got {v})")))
+            Err(c.err(
+                field,
+                format!("must be between 16 and 4096 pixels (got {v})"),
+            ))
         }
     };
     let width = size("render.width", r.width, 480)?;
     let height = size("render.height", r.height, 360)?;
-    let fps = c.range("render.fps", r.fps.unwrap_or(25.0), 0.0, true, 100.0, "frames per simulated second")?;
+    let fps = c.range(
+        "render.fps",
+        r.fps.unwrap_or(25.0),
+        0.0,
+        true,
+        100.0,
+        "frames per simulated second",
+    )?;
     // Default framing: the bounding box of the straight actuators and their bend range.
     let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
     for a in actuators {
         let l = a.params.length;
-        for p in [a.base, a.base + a.axis * l, a.base + a.lateral() * 0.8 * l, a.base - a.lateral() * 0.8 * l] {
+        for p in [
+            a.base,
+            a.base + a.axis * l,
+            a.base + a.lateral() * 0.8 * l,
+            a.base - a.lateral() * 0.8 * l,
+        ] {
             lo = lo.min(p);
             hi = hi.max(p);
         }
@@ -369,7 +566,13 @@ fn validate_render(c: &Checker, r: &RenderFile, actuators: &[ActuatorSpec]) -> R
     let plane_y = match r.plane_y_mm {
         Some(y) if y.is_finite() => Some(y * 1e-3),
         Some(y) => return Err(c.err("render.plane_y_mm", format!("must be finite (got {y})"))),
-        None => Some(actuators.iter().map(|a| a.base.y).fold(f64::INFINITY, f64::min) - 0.015),
+        None => Some(
+            actuators
+                .iter()
+                .map(|a| a.base.y)
+                .fold(f64::INFINITY, f64::min)
+                - 0.015,
+        ),
     };
     let cam = r.camera.as_ref();
     let vec_mm = |field: &str, v: Option<[f64; 3]>, default: DVec3| -> Result<DVec3> {
@@ -379,16 +582,40 @@ fn validate_render(c: &Checker, r: &RenderFile, actuators: &[ActuatorSpec]) -> R
             None => Ok(default),
         }
     };
-    let target = vec_mm("render.camera.target_mm", cam.and_then(|k| k.target_mm), center)?;
-    let position = vec_mm("render.camera.position_mm", cam.and_then(|k| k.position_mm), center + DVec3::new(0.0, 1.1, 0.75) * extent)?;
-    let up = c.direction("render.camera.up", cam.and_then(|k| k.up).unwrap_or([0.0, 1.0, 0.0]))?;
-    let fov_deg = c.range("render.camera.fov_deg", cam.and_then(|k| k.fov_deg).unwrap_or(40.0), 1.0, false, 150.0, "vertical field of view in degrees")?;
+    let target = vec_mm(
+        "render.camera.target_mm",
+        cam.and_then(|k| k.target_mm),
+        center,
+    )?;
+    let position = vec_mm(
+        "render.camera.position_mm",
+        cam.and_then(|k| k.position_mm),
+        center + DVec3::new(0.0, 1.1, 0.75) * extent,
+    )?;
+    let up = c.direction(
+        "render.camera.up",
+        cam.and_then(|k| k.up).unwrap_or([0.0, 1.0, 0.0]),
+    )?;
+    let fov_deg = c.range(
+        "render.camera.fov_deg",
+        cam.and_then(|k| k.fov_deg).unwrap_or(40.0),
+        1.0,
+        false,
+        150.0,
+        "vertical field of view in degrees",
+    )?;
     let view = target - position;
     if view.length() < 1e-9 {
-        return Err(c.err("render.camera.position_mm", "equals the target: move the camera away from what it looks at"));
+        return Err(c.err(
+            "render.camera.position_mm",
+            "equals the target: move the camera away from what it looks at",
+        ));
     }
     if view.normalize().cross(up).length() < 1e-3 {
-        return Err(c.err("render.camera.up", "is parallel to the viewing direction: choose an up vector across the view"));
+        return Err(c.err(
+            "render.camera.up",
+            "is parallel to the viewing direction: choose an up vector across the view",
+        ));
     }
     Ok(RenderSpec {
         width,
@@ -397,7 +624,12 @@ fn validate_render(c: &Checker, r: &RenderFile, actuators: &[ActuatorSpec]) -> R
         frames: r.frames.unwrap_or(true),
         gif: r.gif.unwrap_or(true),
         plane_y,
-        camera: Camera { position: position.as_vec3(), target: target.as_vec3(), up: up.as_vec3(), fov_deg: fov_deg as f32 },
+        camera: Camera {
+            position: position.as_vec3(),
+            target: target.as_vec3(),
+            up: up.as_vec3(),
+            fov_deg: fov_deg as f32,
+        },
     })
 }
 
@@ -422,7 +654,8 @@ mod tests {
 
     #[test]
     fn unknown_field_names_line() {
-        let e = parse("[[actuator]]\npreset = \"B\"\nflow_lpm = 40\nstifness = 0.03\n").unwrap_err();
+        let e =
+            parse("[[actuator]]\npreset = \"B\"\nflow_lpm = 40\nstifness = 0.03\n").unwrap_err();
         let msg = e.to_string();
         assert!(msg.contains("t.toml:4:"), "{msg}");
         assert!(msg.contains("stifness"), "{msg}");
@@ -431,9 +664,13 @@ mod tests {
 
     #[test]
     fn negative_stiffness_names_field_and_line() {
-        let e = parse("[[actuator]]\npreset = \"B\"\nflow_lpm = 40\nstiffness = -0.03\n").unwrap_err();
+        let e =
+            parse("[[actuator]]\npreset = \"B\"\nflow_lpm = 40\nstiffness = -0.03\n").unwrap_err();
         let msg = e.to_string();
-        assert!(msg.starts_with("t.toml:4:1: field `actuator[0].stiffness`"), "{msg}");
+        assert!(
+            msg.starts_with("t.toml:4:1: field `actuator[0].stiffness`"),
+            "{msg}"
+        );
     }
 
     #[test]
@@ -444,9 +681,26 @@ mod tests {
 
     #[test]
     fn bad_overrides_are_argument_errors() {
-        let ov = Overrides { segments: Some(0), ..Default::default() };
-        let e = Scene::parse(Path::new("t.toml"), "[[actuator]]\npreset=\"A\"\nflow_lpm=30\n", &ov).unwrap_err();
-        assert!(matches!(e, Error::BadArgument { arg: "--segments", .. }), "{e}");
+        let ov = Overrides {
+            segments: Some(0),
+            ..Default::default()
+        };
+        let e = Scene::parse(
+            Path::new("t.toml"),
+            "[[actuator]]\npreset=\"A\"\nflow_lpm=30\n",
+            &ov,
+        )
+        .unwrap_err();
+        assert!(
+            matches!(
+                e,
+                Error::BadArgument {
+                    arg: "--segments",
+                    ..
+                }
+            ),
+            "{e}"
+        );
     }
 
     #[test]

@@ -6,11 +6,42 @@ use std::path::{Path, PathBuf};
 
 /// Table II, typed in from the paper (not read from the library's presets):
 /// (name, l m, I kg·m², k N·m/rad, c N·m·s/rad, [(Q L/min, Ψ deg); 2]); A = 2.80e-5 m².
-pub const TABLE_II: [(&str, f64, f64, f64, f64, [(f64, f64); 2]); 4] = [
-    ("A", 0.080, 2.58e-5, 0.0391, 2.22e-4, [(30.0, 6.0), (60.0, 10.0)]),
-    ("B", 0.100, 4.03e-5, 0.0206, 1.96e-4, [(20.0, 10.0), (60.0, 19.0)]),
-    ("C", 0.120, 5.80e-5, 0.0173, 1.92e-4, [(20.0, 10.0), (60.0, 24.0)]),
-    ("D", 0.140, 7.90e-5, 0.0163, 2.57e-4, [(30.0, 21.0), (60.0, 35.0)]),
+/// (name, l, I, k, c, [(Q, Ψ); 2]) of one model.
+pub type Model = (&'static str, f64, f64, f64, f64, [(f64, f64); 2]);
+
+pub const TABLE_II: [Model; 4] = [
+    (
+        "A",
+        0.080,
+        2.58e-5,
+        0.0391,
+        2.22e-4,
+        [(30.0, 6.0), (60.0, 10.0)],
+    ),
+    (
+        "B",
+        0.100,
+        4.03e-5,
+        0.0206,
+        1.96e-4,
+        [(20.0, 10.0), (60.0, 19.0)],
+    ),
+    (
+        "C",
+        0.120,
+        5.80e-5,
+        0.0173,
+        1.92e-4,
+        [(20.0, 10.0), (60.0, 24.0)],
+    ),
+    (
+        "D",
+        0.140,
+        7.90e-5,
+        0.0163,
+        2.57e-4,
+        [(30.0, 21.0), (60.0, 35.0)],
+    ),
 ];
 pub const AREA: f64 = 2.80e-5;
 pub const RHO: f64 = 1.2;
@@ -35,7 +66,14 @@ impl Rod {
         let (_, l, i, k, c, [(q0, p0), (q1, p1)]) = TABLE_II[m];
         let psi_deg = (p0 + (p1 - p0) * (q_lpm - q0) / (q1 - q0)).max(0.0);
         let q = q_lpm / 60_000.0;
-        Self { l, i, k, c, f: RHO * q * q / AREA, psi: psi_deg.to_radians() }
+        Self {
+            l,
+            i,
+            k,
+            c,
+            f: RHO * q * q / AREA,
+            psi: psi_deg.to_radians(),
+        }
     }
 
     fn accel(&self, th: f64, om: f64, s: f64) -> f64 {
@@ -44,10 +82,19 @@ impl Rod {
 
     fn rk4(&self, th: f64, om: f64, s: f64, h: f64) -> (f64, f64) {
         let (k1t, k1o) = (om, self.accel(th, om, s));
-        let (k2t, k2o) = (om + 0.5 * h * k1o, self.accel(th + 0.5 * h * k1t, om + 0.5 * h * k1o, s));
-        let (k3t, k3o) = (om + 0.5 * h * k2o, self.accel(th + 0.5 * h * k2t, om + 0.5 * h * k2o, s));
+        let (k2t, k2o) = (
+            om + 0.5 * h * k1o,
+            self.accel(th + 0.5 * h * k1t, om + 0.5 * h * k1o, s),
+        );
+        let (k3t, k3o) = (
+            om + 0.5 * h * k2o,
+            self.accel(th + 0.5 * h * k2t, om + 0.5 * h * k2o, s),
+        );
         let (k4t, k4o) = (om + h * k3o, self.accel(th + h * k3t, om + h * k3o, s));
-        (th + h / 6.0 * (k1t + 2.0 * k2t + 2.0 * k3t + k4t), om + h / 6.0 * (k1o + 2.0 * k2o + 2.0 * k3o + k4o))
+        (
+            th + h / 6.0 * (k1t + 2.0 * k2t + 2.0 * k3t + k4t),
+            om + h / 6.0 * (k1o + 2.0 * k2o + 2.0 * k3o + k4o),
+        )
     }
 
     /// Integrates from θ₀ at rest with small RK4 steps `h`; a switch (s → −1 at θ ≥ Ψ,
@@ -66,7 +113,11 @@ impl Rod {
                 let (mut lo, mut hi) = (0.0, h);
                 for _ in 0..60 {
                     let mid = 0.5 * (lo + hi);
-                    if crosses(s, self.rk4(th, om, s, mid).0) { hi = mid } else { lo = mid }
+                    if crosses(s, self.rk4(th, om, s, mid).0) {
+                        hi = mid
+                    } else {
+                        lo = mid
+                    }
                 }
                 let (st, so) = self.rk4(th, om, s, hi);
                 if th < 0.0 && st >= 0.0 {
@@ -93,7 +144,11 @@ impl Rod {
         let (mut lo, mut hi) = (0.0, h);
         for _ in 0..60 {
             let mid = 0.5 * (lo + hi);
-            if self.rk4(th, om, s, mid).0 >= 0.0 { hi = mid } else { lo = mid }
+            if self.rk4(th, om, s, mid).0 >= 0.0 {
+                hi = mid
+            } else {
+                lo = mid
+            }
         }
         0.5 * (lo + hi)
     }
@@ -114,7 +169,12 @@ impl RodRun {
     /// Still oscillating in the last second: half peak-to-peak > 1° and a zero crossing.
     pub fn sustained(&self) -> bool {
         let end = self.samples.last().unwrap().0;
-        let tail: Vec<f64> = self.samples.iter().filter(|s| s.0 >= end - 1.0).map(|s| s.1).collect();
+        let tail: Vec<f64> = self
+            .samples
+            .iter()
+            .filter(|s| s.0 >= end - 1.0)
+            .map(|s| s.1)
+            .collect();
         let hi = tail.iter().cloned().fold(f64::MIN, f64::max);
         let lo = tail.iter().cloned().fold(f64::MAX, f64::min);
         let crosses = tail.windows(2).any(|w| (w[0] < 0.0) != (w[1] < 0.0));
@@ -133,6 +193,19 @@ pub fn scene(name: &str) -> PathBuf {
 }
 
 /// Loads a scene with overrides.
-pub fn load(path: &Path, segments: Option<usize>, flow_lpm: Option<f64>, duration: Option<f64>) -> jetflex::scene::Scene {
-    jetflex::scene::Scene::load(path, &jetflex::scene::Overrides { segments, flow_lpm, duration }).expect("bundled scene loads")
+pub fn load(
+    path: &Path,
+    segments: Option<usize>,
+    flow_lpm: Option<f64>,
+    duration: Option<f64>,
+) -> jetflex::scene::Scene {
+    jetflex::scene::Scene::load(
+        path,
+        &jetflex::scene::Overrides {
+            segments,
+            flow_lpm,
+            duration,
+        },
+    )
+    .expect("bundled scene loads")
 }
