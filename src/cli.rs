@@ -9,7 +9,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::actuator::m3s_to_lpm;
 use crate::run::{Progress, RunOptions, default_out_dir, run_to_dir};
-use crate::scene::{Overrides, Scene};
+use crate::scene::{Engine, Overrides, Scene};
 
 /// jetflex: simulate and render pneumatic jet-switching soft actuators.
 #[derive(Debug, Parser)]
@@ -39,6 +39,9 @@ pub enum Command {
         /// Simulated time in seconds (overrides the scene).
         #[arg(long)]
         duration: Option<f64>,
+        /// Engine (overrides the scene's `sim.engine`).
+        #[arg(long, value_enum)]
+        engine: Option<EngineArg>,
         /// Skip frames and GIF (no graphics adapter needed).
         #[arg(long)]
         no_render: bool,
@@ -48,6 +51,24 @@ pub enum Command {
         /// The scene file (TOML).
         scene: PathBuf,
     },
+}
+
+/// `--engine` for `run`.
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+pub enum EngineArg {
+    /// The calibrated Rapier chain.
+    Rapier,
+    /// The paper's rod, closed form.
+    Rod,
+}
+
+impl From<EngineArg> for Engine {
+    fn from(e: EngineArg) -> Self {
+        match e {
+            EngineArg::Rapier => Engine::Rapier,
+            EngineArg::Rod => Engine::Rod,
+        }
+    }
 }
 
 /// Runs the parsed command line.
@@ -81,12 +102,14 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             segments,
             flow,
             duration,
+            engine,
             no_render,
         } => {
             let ov = Overrides {
                 segments,
                 flow_lpm: flow,
                 duration,
+                engine: engine.map(Engine::from),
             };
             let s = Scene::load(&scene, &ov)?;
             let out = out.unwrap_or_else(|| default_out_dir(&s));
@@ -121,7 +144,12 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             )
             .with_context(|| format!("run of {} failed", scene.display()))?;
             bar.finish_and_clear();
-            println!("{} → {}", scene.display(), out.display());
+            println!(
+                "{} → {} ({} engine)",
+                scene.display(),
+                out.display(),
+                s.sim.engine.name()
+            );
             println!(
                 "  {:<12} {:>4} {:>9} {:>12} {:>13} {:>9}",
                 "actuator", "N", "Q L/min", "f (Hz)", "amplitude °", "sustained"
@@ -133,7 +161,10 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                 println!(
                     "  {:<12} {:>4} {:>9.1} {:>12} {:>13.1} {:>9}",
                     a.name,
-                    a.segments,
+                    match s.sim.engine {
+                        Engine::Rapier => a.segments,
+                        Engine::Rod => 1,
+                    },
                     m3s_to_lpm(a.flow),
                     f,
                     o.amplitude_deg,

@@ -23,7 +23,9 @@ pub mod jet;
 pub mod output;
 pub mod physics;
 pub mod render;
+pub mod rod;
 pub mod run;
 pub mod scene;
+pub mod view;
 
 pub use error::{Error, Result};

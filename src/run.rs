@@ -6,13 +6,20 @@ use std::path::{Path, PathBuf};
 
 use glam::DVec3;
 
+use glam::{Quat, Vec3};
+
 use crate::actuator::m3s_to_lpm;
-use crate::analysis::{Oscillation, Signal, analyse};
+use crate::analysis::{Oscillation, Signal, analyse, analyse_events};
 use crate::error::{Error, Result};
+use crate::jet::Jet;
 use crate::output::{StagedDir, write_atomic, write_gif, write_png};
 use crate::physics::Sim;
+use crate::render::{ActuatorView, Cuboid};
 use crate::render::{Frame, RenderSettings, Renderer};
+use crate::rod::{self, RodSolution};
 use crate::scene::Scene;
+use crate::scene::{ActuatorSpec, Engine};
+use crate::view;
 
 /// Fraction of the run treated as transient by the analysis: the first half.
 pub const TRANSIENT_FRACTION: f64 = 0.5;
@@ -84,31 +91,53 @@ pub struct RunResult {
     pub oscillations: Vec<Oscillation>,
 }
 
-/// Simulates `scene` for its duration. `capture` takes frames at the scene's fps;
-/// `progress(done, total)` is called every few hundred steps.
+/// Simulates `scene` for its duration with the scene's engine. `capture` takes frames at the
+/// scene's fps; `progress(done, total)` is called every few hundred steps.
 pub fn simulate(
     scene: &Scene,
     capture: bool,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<RunResult> {
-    let mut sim = Sim::new(scene);
-    let n = scene.actuators.len();
+    match scene.sim.engine {
+        Engine::Rapier => simulate_rapier(scene, capture, progress),
+        Engine::Rod => Ok(simulate_rod(scene, capture)),
+    }
+}
+
+/// Step index of frame `i` at the scene's fps.
+fn frame_steps(scene: &Scene) -> impl Iterator<Item = usize> + '_ {
     let steps = scene.sim.steps();
-    let mut trace = Trace {
+    let steps_per_frame = 1.0 / (scene.render.fps * scene.sim.dt);
+    (0..)
+        .map(move |i| (i as f64 * steps_per_frame).round() as usize)
+        .take_while(move |&k| k <= steps)
+}
+
+fn empty_trace(scene: &Scene) -> Trace {
+    let (n, steps) = (scene.actuators.len(), scene.sim.steps());
+    Trace {
         names: scene.actuators.iter().map(|a| a.name.clone()).collect(),
         theta: vec![Vec::with_capacity(steps + 1); n],
         side: vec![Vec::with_capacity(steps + 1); n],
         tip: vec![Vec::with_capacity(steps + 1); n],
         t: Vec::with_capacity(steps + 1),
-    };
+    }
+}
+
+fn simulate_rapier(
+    scene: &Scene,
+    capture: bool,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<RunResult> {
+    let mut sim = Sim::new(scene);
+    let steps = scene.sim.steps();
+    let mut trace = empty_trace(scene);
     let mut frames = Vec::new();
-    let steps_per_frame = 1.0 / (scene.render.fps * scene.sim.dt);
-    let mut next_frame = 0usize;
+    let mut frame_at = frame_steps(scene).peekable();
     trace.record(&sim);
     for k in 0..=steps {
-        if capture && (next_frame as f64 * steps_per_frame).round() as usize == k {
+        if capture && frame_at.next_if_eq(&k).is_some() {
             frames.push(sim.frame());
-            next_frame += 1;
         }
         if k == steps {
             break;
@@ -133,6 +162,112 @@ pub fn simulate(
     })
 }
 
+/// The rod engine: each actuator's closed-form solution, sampled every `dt` for the trace and
+/// at the fps for frames; the analysis uses the exact crossing times.
+fn simulate_rod(scene: &Scene, capture: bool) -> RunResult {
+    let sols: Vec<RodSolution> = scene
+        .actuators
+        .iter()
+        .map(|a| solve_actuator(scene, a))
+        .collect();
+    let mut trace = empty_trace(scene);
+    let dt = scene.sim.dt;
+    for k in 0..=scene.sim.steps() {
+        let t = k as f64 * dt;
+        trace.t.push(t);
+        for (i, (a, sol)) in scene.actuators.iter().zip(&sols).enumerate() {
+            let (theta, _, side) = sol.state_at(t);
+            trace.theta[i].push(theta);
+            trace.side[i].push(side.sign() as i8);
+            trace.tip[i].push(rod_tip(a, theta));
+        }
+    }
+    let frames = if capture {
+        frame_steps(scene)
+            .map(|k| rod_frame(scene, &sols, k as f64 * dt))
+            .collect()
+    } else {
+        Vec::new()
+    };
+    let transient = TRANSIENT_FRACTION * scene.sim.duration;
+    let oscillations = sols
+        .iter()
+        .map(|s| analyse_events(&s.events, transient))
+        .collect();
+    RunResult {
+        trace,
+        frames,
+        oscillations,
+    }
+}
+
+/// One actuator of a scene through the rod engine, for the scene's duration.
+pub fn solve_actuator(scene: &Scene, a: &ActuatorSpec) -> RodSolution {
+    let jet = Jet::new(
+        &a.params,
+        scene.sim.air_density,
+        a.flow,
+        a.stall_band,
+        a.initial_angle,
+    );
+    rod::solve(
+        &a.params,
+        jet.thrust,
+        jet.switch.psi(),
+        jet.stalled,
+        a.initial_angle,
+        scene.sim.duration,
+    )
+}
+
+fn rod_tip(a: &ActuatorSpec, theta: f64) -> DVec3 {
+    a.base + a.params.length * (theta.cos() * a.axis + theta.sin() * a.lateral())
+}
+
+fn rod_frame(scene: &Scene, sols: &[RodSolution], t: f64) -> Frame {
+    let mut frame = Frame {
+        time: t as f32,
+        ground_y: scene.render.plane_y.map(|y| y as f32),
+        ..Default::default()
+    };
+    for (a, sol) in scene.actuators.iter().zip(sols) {
+        let (theta, _, side) = sol.state_at(t);
+        let rotation =
+            Quat::from_axis_angle(a.normal.as_vec3(), theta as f32) * view::actuator_frame(a);
+        let l = a.params.length as f32;
+        let dir = rotation * Vec3::X;
+        let lateral = rotation * Vec3::Y;
+        let base = a.base.as_vec3();
+        let rod = Cuboid {
+            center: base + dir * (0.5 * l),
+            rotation,
+            half_extents: Vec3::new(0.5 * l, 0.5 * a.thickness as f32, 0.5 * a.width as f32),
+        };
+        let jet = Jet::new(
+            &a.params,
+            scene.sim.air_density,
+            a.flow,
+            a.stall_band,
+            a.initial_angle,
+        );
+        let jet = view::jet_view(
+            a,
+            a.flow,
+            jet.stalled,
+            side.sign() as f32,
+            base + dir * l,
+            dir,
+            lateral,
+        );
+        frame.bases.push(view::base_cuboid(a));
+        frame.actuators.push(ActuatorView {
+            segments: vec![rod],
+            jet,
+        });
+    }
+    frame
+}
+
 /// `summary.json`: the scene, the engine and each actuator's result.
 pub fn summary_json(scene: &Scene, osc: &[Oscillation]) -> String {
     let actuators: Vec<serde_json::Value> = scene
@@ -143,7 +278,7 @@ pub fn summary_json(scene: &Scene, osc: &[Oscillation]) -> String {
             serde_json::json!({
                 "name": a.name,
                 "preset": a.preset.map(|p| p.name()),
-                "segments": a.segments,
+                "segments": match scene.sim.engine { Engine::Rapier => a.segments, Engine::Rod => 1 },
                 "flow_lpm": m3s_to_lpm(a.flow),
                 "frequency_hz": o.frequency_hz,
                 "amplitude_deg": o.amplitude_deg,
@@ -157,7 +292,7 @@ pub fn summary_json(scene: &Scene, osc: &[Oscillation]) -> String {
         .collect();
     let v = serde_json::json!({
         "scene": scene.name,
-        "engine": "rapier",
+        "engine": scene.sim.engine.name(),
         "dt_s": scene.sim.dt,
         "duration_s": scene.sim.duration,
         "transient_s": TRANSIENT_FRACTION * scene.sim.duration,

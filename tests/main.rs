@@ -6,5 +6,6 @@ mod chain;
 mod cli;
 mod common;
 mod render;
+mod rod_engine;
 mod rod_reference;
 mod scenes;

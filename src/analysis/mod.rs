@@ -28,65 +28,100 @@ pub struct Oscillation {
 /// Amplitude (degrees) below which an oscillation counts as gone.
 pub const SUSTAIN_AMPLITUDE_DEG: f64 = 1.0;
 
-/// Times of upward zero crossings (y goes from < 0 to ≥ 0), linearly interpolated.
-pub fn upward_crossings(s: Signal) -> Vec<f64> {
-    let mut out = Vec::new();
-    for i in 1..s.y.len().min(s.t.len()) {
-        let (y0, y1) = (s.y[i - 1], s.y[i]);
-        if y0 < 0.0 && y1 >= 0.0 {
-            let f = y0 / (y0 - y1);
-            out.push(s.t[i - 1] + f * (s.t[i] - s.t[i - 1]));
-        }
-    }
-    out
+/// The features of a chord-angle history the analysis needs: zero crossings, extrema, the ends.
+/// The Rapier engine derives them from its samples ([`Events::from_signal`]); the rod engine
+/// computes them exactly.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Events {
+    /// Upward zero crossings (θ goes from < 0 to ≥ 0), times (s).
+    pub up: Vec<f64>,
+    /// All zero crossings, times (s).
+    pub zeros: Vec<f64>,
+    /// Local extrema `(t (s), θ (rad))`, in time order.
+    pub extrema: Vec<(f64, f64)>,
+    /// θ at the start (rad).
+    pub start: f64,
+    /// Time (s) and θ (rad) at the end of the run.
+    pub end: (f64, f64),
 }
 
-/// All zero crossings, both directions, linearly interpolated.
-pub fn zero_crossings(s: Signal) -> Vec<f64> {
-    let mut out = Vec::new();
-    for i in 1..s.y.len().min(s.t.len()) {
-        let (y0, y1) = (s.y[i - 1], s.y[i]);
-        if (y0 < 0.0 && y1 >= 0.0) || (y0 >= 0.0 && y1 < 0.0) {
-            let f = y0 / (y0 - y1);
-            out.push(s.t[i - 1] + f * (s.t[i] - s.t[i - 1]));
+impl Events {
+    /// Empty events of a history starting at θ₀ at t = 0.
+    pub fn starting(theta0: f64) -> Self {
+        Self {
+            start: theta0,
+            end: (0.0, theta0),
+            ..Default::default()
         }
     }
-    out
+
+    /// Records the end of the history.
+    pub fn finish(&mut self, t: f64, theta: f64) {
+        self.end = (t, theta);
+    }
+
+    /// Events of a sampled signal: crossings linearly interpolated between samples, extrema at
+    /// the samples that are local extrema.
+    pub fn from_signal(s: Signal) -> Self {
+        let n = s.t.len().min(s.y.len());
+        let mut ev = Events::starting(s.y.first().copied().unwrap_or(0.0));
+        for i in 1..n {
+            let (y0, y1) = (s.y[i - 1], s.y[i]);
+            let crossing = || s.t[i - 1] + y0 / (y0 - y1) * (s.t[i] - s.t[i - 1]);
+            if y0 < 0.0 && y1 >= 0.0 {
+                ev.up.push(crossing());
+                ev.zeros.push(crossing());
+            } else if y0 >= 0.0 && y1 < 0.0 {
+                ev.zeros.push(crossing());
+            }
+            if i + 1 < n {
+                let y2 = s.y[i + 1];
+                if (y1 > y0 && y1 >= y2) || (y1 < y0 && y1 <= y2) {
+                    ev.extrema.push((s.t[i], y1));
+                }
+            }
+        }
+        if n > 0 {
+            ev.finish(s.t[n - 1], s.y[n - 1]);
+        }
+        ev
+    }
 }
 
-fn half_peak_to_peak(y: &[f64]) -> f64 {
-    let (lo, hi) = y
+/// Half the peak-to-peak of the extrema at t ≥ `from`, and of the end value (rad).
+fn half_peak_to_peak(ev: &Events, from: f64) -> f64 {
+    let vals = ev
+        .extrema
         .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
-            (lo.min(v), hi.max(v))
-        });
-    if y.is_empty() { 0.0 } else { 0.5 * (hi - lo) }
+        .filter(|e| e.0 >= from)
+        .map(|e| e.1)
+        .chain(std::iter::once(ev.end.1));
+    let (lo, hi) = vals.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+        (lo.min(v), hi.max(v))
+    });
+    0.5 * (hi - lo)
 }
 
 /// Analyses a chord-angle trace, ignoring everything before `transient` (s).
 pub fn analyse(s: Signal, transient: f64) -> Oscillation {
-    let n = s.t.len().min(s.y.len());
-    let start = s.t[..n].partition_point(|&t| t < transient);
-    let steady = Signal {
-        t: &s.t[start..n],
-        y: &s.y[start..n],
-    };
-    let ups = upward_crossings(steady);
+    analyse_events(&Events::from_signal(s), transient)
+}
+
+/// Analyses events, ignoring everything before `transient` (s): the frequency is the number of
+/// full cycles between the first and last upward crossing after it, divided by their time span
+/// (the mean of 1/T per cycle, weighted by duration, as in the paper's Fig. 10).
+pub fn analyse_events(ev: &Events, transient: f64) -> Oscillation {
+    let ups: Vec<f64> = ev.up.iter().copied().filter(|&t| t >= transient).collect();
     let (frequency_hz, cycles) = if ups.len() >= 2 {
         let cycles = ups.len() - 1;
         (Some(cycles as f64 / (ups[ups.len() - 1] - ups[0])), cycles)
     } else {
         (None, 0)
     };
-    let amplitude_deg = half_peak_to_peak(steady.y).to_degrees();
-    let t_end = s.t.get(n.wrapping_sub(1)).copied().unwrap_or(0.0);
-    let last = s.t[..n].partition_point(|&t| t < t_end - 1.0);
-    let tail = Signal {
-        t: &s.t[last..n],
-        y: &s.y[last..n],
-    };
-    let sustained = half_peak_to_peak(tail.y).to_degrees() > SUSTAIN_AMPLITUDE_DEG
-        && !zero_crossings(tail).is_empty();
+    let amplitude_deg = half_peak_to_peak(ev, transient).to_degrees();
+    let last = ev.end.0 - 1.0;
+    let sustained = half_peak_to_peak(ev, last).to_degrees() > SUSTAIN_AMPLITUDE_DEG
+        && ev.zeros.iter().any(|&t| t >= last);
     Oscillation {
         frequency_hz,
         amplitude_deg,

@@ -19,22 +19,37 @@ pub struct Jet {
     pub flow: f64,
     /// The side switch (holds Ψ(q)).
     pub switch: JetSwitch,
+    /// The flow is inside the actuator's stall band: no thrust, switch frozen.
+    pub stalled: bool,
 }
 
 impl Jet {
     /// The jet of an actuator with parameters `p` at flow `q` (m³/s) and air density `rho`
-    /// (kg/m³), starting from chord angle `theta0` (rad).
-    pub fn new(p: &ActuatorParams, rho: f64, q: f64, theta0: f64) -> Self {
+    /// (kg/m³), starting from chord angle `theta0` (rad). Inside `stall_band` (m³/s, inclusive)
+    /// the free wall is held at the centre (Fig. 12 of the paper): both channels vent, the
+    /// lateral thrusts cancel and the switch is frozen.
+    pub fn new(
+        p: &ActuatorParams,
+        rho: f64,
+        q: f64,
+        stall_band: Option<(f64, f64)>,
+        theta0: f64,
+    ) -> Self {
+        let stalled = stall_band.is_some_and(|(lo, hi)| (lo..=hi).contains(&q));
         Self {
-            thrust: p.thrust(rho, q),
+            thrust: if stalled { 0.0 } else { p.thrust(rho, q) },
             flow: q,
             switch: JetSwitch::new(p.hysteresis.psi(q), theta0),
+            stalled,
         }
     }
 
-    /// Updates the switch with the current chord angle θ (rad) and returns the signed torque
-    /// factor s·F (N): positive pushes toward +θ.
+    /// Updates the switch with the current chord angle θ (rad) and returns the signed thrust
+    /// s·F (N): positive pushes toward +θ. A stalled jet neither switches nor pushes.
     pub fn update(&mut self, theta: f64) -> f64 {
+        if self.stalled {
+            return 0.0;
+        }
         self.switch.update(theta).sign() * self.thrust
     }
 }
@@ -47,7 +62,7 @@ mod tests {
     #[test]
     fn thrust_is_rho_q_squared_over_a() {
         let p = Preset::D.params();
-        let j = Jet::new(&p, 1.2, lpm_to_m3s(60.0), 1.0);
+        let j = Jet::new(&p, 1.2, lpm_to_m3s(60.0), None, 1.0);
         // 1.2 · (1e-3)² / 2.8e-5
         assert!((j.thrust - 1.2e-6 / 2.8e-5).abs() < 1e-15);
         assert!((j.switch.psi() - 35f64.to_radians()).abs() < 1e-12);

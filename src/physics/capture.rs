@@ -3,10 +3,8 @@
 use glam::Vec3;
 
 use super::sim::Sim;
-use crate::render::{ActuatorView, Cuboid, Frame, JetView};
-
-/// Flow at which the drawn jet has its reference length (m³/s): 60 L/min.
-const JET_REFERENCE_FLOW: f64 = 1.0e-3;
+use crate::render::{ActuatorView, Cuboid, Frame};
+use crate::view::{base_cuboid, jet_view};
 
 impl Sim {
     /// The current poses, sizes and jet states as a plain [`Frame`].
@@ -17,13 +15,7 @@ impl Sim {
             ..Default::default()
         };
         for (i, a) in self.actuators().iter().enumerate() {
-            let base = &self.bodies()[a.base];
-            let bp = base.position();
-            frame.bases.push(Cuboid {
-                center: bp.translation + bp.rotation * a.base_offset,
-                rotation: bp.rotation,
-                half_extents: a.base_half_extents,
-            });
+            frame.bases.push(base_cuboid(&a.spec));
             let h = a.calibration.segment_length as f32;
             let half = Vec3::new(
                 0.5 * h,
@@ -39,21 +31,9 @@ impl Sim {
                     half_extents: half,
                 })
                 .collect();
-            let jet = (a.jet.flow > 0.0).then(|| {
-                let (tip, dir, lateral) = a.tip(self.bodies());
-                let s = a.jet.switch.side().sign() as f32;
-                // The air leaves on the side opposite the thrust it produces.
-                let blow = (0.5 * dir - s * lateral).normalize();
-                let length =
-                    (a.spec.params.length as f32 * 0.3 * (a.jet.flow / JET_REFERENCE_FLOW) as f32)
-                        .clamp(0.005, 0.2);
-                JetView {
-                    origin: tip - s * lateral * (0.25 * a.spec.thickness as f32),
-                    direction: blow,
-                    length,
-                    radius: 0.35 * length,
-                }
-            });
+            let (tip, dir, lateral) = a.tip(self.bodies());
+            let s = a.jet.switch.side().sign() as f32;
+            let jet = jet_view(&a.spec, a.jet.flow, a.jet.stalled, s, tip, dir, lateral);
             frame.actuators.push(ActuatorView { segments, jet });
         }
         frame

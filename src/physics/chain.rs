@@ -8,7 +8,7 @@
 //! d − κ·dtₛ, so the discrete chain carries exactly the damping the calibration asks for
 //! (validation guarantees c/k > dt, so the entry stays positive).
 
-use glam::{DVec3, Mat3, Quat, Vec3};
+use glam::{DVec3, Vec3};
 use rapier3d::prelude::*;
 
 use crate::actuator::ChainCalibration;
@@ -29,12 +29,7 @@ pub struct ActuatorBody {
     pub calibration: ChainCalibration,
     /// The jet (thrust and hysteresis switch).
     pub jet: Jet,
-    pub(crate) base: RigidBodyHandle,
     pub(crate) segments: Vec<RigidBodyHandle>,
-    /// Half extents of the base block (m).
-    pub(crate) base_half_extents: Vec3,
-    /// Centre of the base block relative to the pivot, in the actuator frame (m).
-    pub(crate) base_offset: Vec3,
 }
 
 impl ActuatorBody {
@@ -48,33 +43,22 @@ impl ActuatorBody {
         substeps: usize,
     ) -> Self {
         let cal = ChainCalibration::for_params(&spec.params, spec.segments);
-        let lateral = spec.lateral();
-        let frame = Quat::from_mat3(&Mat3::from_cols(
-            spec.axis.as_vec3(),
-            lateral.as_vec3(),
-            spec.normal.as_vec3(),
-        ))
-        .normalize();
+        let frame = crate::view::actuator_frame(spec);
         let pivot = spec.base.as_vec3();
         let h = cal.segment_length as f32;
         let (t, w) = (spec.thickness as f32, spec.width as f32);
 
-        // Base block behind the pivot, a bit larger than the actuator's section.
-        let base_half_extents = Vec3::new(
-            0.5 * (0.15 * spec.params.length as f32).max(t),
-            0.8 * t,
-            0.8 * w,
-        );
-        let base_offset = Vec3::new(-base_half_extents.x, 0.0, 0.0);
+        // The base block (the same box the renderer draws), fixed at the pivot.
+        let block = crate::view::base_cuboid(spec);
         let base =
             world.insert_body(RigidBodyBuilder::fixed().pose(Pose::from_parts(pivot, frame)));
         world.insert_collider(
             ColliderBuilder::cuboid(
-                base_half_extents.x,
-                base_half_extents.y,
-                base_half_extents.z,
+                block.half_extents.x,
+                block.half_extents.y,
+                block.half_extents.z,
             )
-            .translation(base_offset)
+            .translation(frame.inverse() * (block.center - pivot))
             .collision_groups(InteractionGroups::new(
                 BASE_GROUP,
                 Group::ALL,
@@ -157,15 +141,18 @@ impl ActuatorBody {
             mb.update_rigid_bodies(&mut world.bodies, true);
         }
 
-        let jet = Jet::new(&spec.params, rho, spec.flow, spec.initial_angle);
+        let jet = Jet::new(
+            &spec.params,
+            rho,
+            spec.flow,
+            spec.stall_band,
+            spec.initial_angle,
+        );
         Self {
             spec: spec.clone(),
             calibration: cal,
             jet,
-            base,
             segments,
-            base_half_extents,
-            base_offset,
         }
     }
 

@@ -114,7 +114,7 @@ impl Sim {
     pub fn step(&mut self) -> Result<()> {
         for a in &self.actuators {
             let (tip, _, lateral) = a.tip(&self.world.bodies);
-            let force = lateral * (a.jet.switch.side().sign() * a.jet.thrust) as f32;
+            let force = lateral * (a.jet.switch.side().sign() * a.jet.thrust) as f32; // 0 when stalled
             let rb = &mut self.world.bodies[*a.segments.last().expect("at least one segment")];
             // Rapier keeps user forces until reset: clear both, then apply this step's thrust.
             rb.reset_forces(false);

@@ -33,6 +33,8 @@ pub struct SimFile {
     pub solver_iterations: Option<usize>,
     /// Air density ρ (kg/m³). Default 1.2.
     pub air_density: Option<f64>,
+    /// "rapier" (the segment chain, default) or "rod" (the paper's 1-DOF model, closed form).
+    pub engine: Option<String>,
 }
 
 /// `[[actuator]]`: a Table II preset, or explicit parameters, or a preset with overrides.
@@ -68,6 +70,10 @@ pub struct ActuatorFile {
     /// Normal of the bending plane (the joints' axis). Default [0, 1, 0]: bending in the
     /// horizontal plane, so gravity does not bend the actuator.
     pub bend_normal: Option<[f64; 3]>,
+    /// `[lo, hi]` (L/min): while the flow is inside, the free wall is held at the centre by the
+    /// Bernoulli force, both channels vent, and there is no lateral thrust (phenomenological,
+    /// from the paper's observed 40–50 L/min stop band). Default: none.
+    pub stall_band_lpm: Option<[f64; 2]>,
     /// Outer size in the bending direction (mm). Default 12.
     pub thickness_mm: Option<f64>,
     /// Outer size along the bending-plane normal (mm). Default 10.

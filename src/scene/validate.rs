@@ -23,6 +23,34 @@ pub const DEFAULT_SEGMENTS: usize = 8;
 /// Largest number of segments a scene may ask for (cost grows with N³ in Rapier's multibody).
 pub const MAX_SEGMENTS: usize = 64;
 
+/// Which model integrates the actuators.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Engine {
+    /// Rapier: the calibrated N-segment chain.
+    Rapier,
+    /// The paper's rigid rod, solved in closed form (N is ignored).
+    Rod,
+}
+
+impl Engine {
+    /// "rapier" or "rod".
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Rapier => "rapier",
+            Self::Rod => "rod",
+        }
+    }
+
+    /// Parses "rapier" or "rod".
+    pub fn from_name(s: &str) -> Option<Self> {
+        match s {
+            "rapier" => Some(Self::Rapier),
+            "rod" => Some(Self::Rod),
+            _ => None,
+        }
+    }
+}
+
 /// Command-line overrides applied on top of the file, checked like the file's own fields.
 #[derive(Clone, Debug, Default)]
 pub struct Overrides {
@@ -32,6 +60,8 @@ pub struct Overrides {
     pub flow_lpm: Option<f64>,
     /// `--duration`: simulated time (s).
     pub duration: Option<f64>,
+    /// `--engine`.
+    pub engine: Option<Engine>,
 }
 
 /// `[sim]`, validated (SI).
@@ -47,6 +77,8 @@ pub struct SimParams {
     pub solver_iterations: usize,
     /// Air density ρ (kg/m³).
     pub air_density: f64,
+    /// The engine.
+    pub engine: Engine,
 }
 
 impl SimParams {
@@ -77,6 +109,8 @@ pub struct ActuatorSpec {
     pub axis: DVec3,
     /// Unit normal of the bending plane, perpendicular to `axis`.
     pub normal: DVec3,
+    /// Flow band `(lo, hi)` (m³/s) in which the jet stalls, if any.
+    pub stall_band: Option<(f64, f64)>,
     /// Outer size in the bending direction (m).
     pub thickness: f64,
     /// Outer size along the bending-plane normal (m).
@@ -260,12 +294,23 @@ impl Scene {
             s.air_density.unwrap_or(AIR_DENSITY),
             "air is about 1.2 kg/m³",
         )?;
+        let engine = match (ov.engine, &s.engine) {
+            (Some(e), _) => e,
+            (None, None) => Engine::Rapier,
+            (None, Some(name)) => Engine::from_name(name).ok_or_else(|| {
+                c.err(
+                    "sim.engine",
+                    format!("unknown engine `{name}`: use \"rapier\" or \"rod\""),
+                )
+            })?,
+        };
         let sim = SimParams {
             dt,
             duration,
             gravity,
             solver_iterations,
             air_density,
+            engine,
         };
 
         // [[actuator]]
@@ -495,6 +540,18 @@ fn validate_actuator(
         1000.0,
         "outer size along the bending normal, mm",
     )? * 1e-3;
+    let stall_band = match a.stall_band_lpm {
+        None => None,
+        Some([lo, hi]) if lo.is_finite() && hi.is_finite() && 0.0 <= lo && lo < hi => {
+            Some((lpm_to_m3s(lo), lpm_to_m3s(hi)))
+        }
+        Some(v) => {
+            return Err(c.err(
+                &f("stall_band_lpm"),
+                format!("must be [lo, hi] in L/min with 0 ≤ lo < hi (got {v:?}); the paper observed [40, 50]"),
+            ));
+        }
+    };
     let name = a.name.clone().unwrap_or_else(|| format!("actuator{i}"));
     if name.is_empty()
         || !name
@@ -515,6 +572,7 @@ fn validate_actuator(
             hysteresis,
         },
         flow: lpm_to_m3s(flow_lpm),
+        stall_band,
         segments,
         initial_angle,
         base: base_pos * 1e-3,

@@ -205,6 +205,7 @@ pub fn load(
             segments,
             flow_lpm,
             duration,
+            engine: None,
         },
     )
     .expect("bundled scene loads")

@@ -1,0 +1,96 @@
+//! Contract: the rod engine (closed form between switches, exact switching instants) agrees with
+//! an independent RK4 integrator of the paper's rod written in the test to 0.1% for Models A–D
+//! at their Table II flows, its frequency does not depend on the output sample rate, and the
+//! Rapier engine with one segment agrees with it to 0.5%.
+
+use crate::common::{Rod, TABLE_II, load, scene};
+use jetflex::run::simulate;
+use jetflex::scene::Engine;
+
+const SCENES: [&str; 4] = [
+    "model_a.toml",
+    "model_b.toml",
+    "model_c.toml",
+    "model_d.toml",
+];
+const FLOWS: [[f64; 2]; 4] = [[30.0, 60.0], [20.0, 60.0], [20.0, 60.0], [30.0, 60.0]];
+
+fn rod_scene(file: &str, flow: f64, duration: f64, dt: Option<f64>) -> jetflex::scene::Scene {
+    let mut s = load(&scene(file), None, Some(flow), Some(duration));
+    s.sim.engine = Engine::Rod;
+    if let Some(dt) = dt {
+        s.sim.dt = dt;
+    }
+    s
+}
+
+#[test]
+fn rod_engine_matches_an_independent_rk4_integrator() {
+    for (m, file) in SCENES.iter().enumerate() {
+        for q in FLOWS[m] {
+            let reference = Rod::table(m, q).run(1.0, 10.0, 1e-5);
+            let run = simulate(&rod_scene(file, q, 10.0, None), false, &mut |_, _| {}).unwrap();
+            let o = &run.oscillations[0];
+            assert_eq!(
+                o.sustained,
+                reference.sustained(),
+                "model {} {q}",
+                TABLE_II[m].0
+            );
+            if let (Some(f), Some(r)) = (o.frequency_hz, reference.frequency(5.0)) {
+                let err = (f - r) / r;
+                eprintln!(
+                    "model {} {q} L/min: rod engine {f:.6} Hz, RK4 {r:.6} Hz, {:+.4}%",
+                    TABLE_II[m].0,
+                    100.0 * err
+                );
+                assert!(err.abs() < 0.001, "model {} {q}: {f} vs {r}", TABLE_II[m].0);
+            } else {
+                eprintln!("model {} {q} L/min: both stop", TABLE_II[m].0);
+                assert!(!o.sustained);
+            }
+        }
+    }
+}
+
+#[test]
+fn rod_frequency_does_not_depend_on_the_output_sample_rate() {
+    let f = |dt: f64| {
+        simulate(
+            &rod_scene("model_c.toml", 60.0, 10.0, Some(dt)),
+            false,
+            &mut |_, _| {},
+        )
+        .unwrap()
+        .oscillations[0]
+            .frequency_hz
+            .unwrap()
+    };
+    let (a, b) = (f(0.0005), f(0.01));
+    assert_eq!(a, b, "0.5 ms vs 10 ms output sampling");
+}
+
+#[test]
+fn rapier_one_segment_matches_the_rod_engine() {
+    for (m, file) in SCENES.iter().enumerate() {
+        let q = 60.0;
+        let rod = simulate(&rod_scene(file, q, 10.0, None), false, &mut |_, _| {}).unwrap();
+        let rapier = simulate(
+            &load(&scene(file), Some(1), Some(q), Some(10.0)),
+            false,
+            &mut |_, _| {},
+        )
+        .unwrap();
+        let (fr, fp) = (
+            rod.oscillations[0].frequency_hz.unwrap(),
+            rapier.oscillations[0].frequency_hz.unwrap(),
+        );
+        let err = (fp - fr) / fr;
+        eprintln!(
+            "model {}: rapier N=1 {fp:.5} Hz, rod {fr:.5} Hz, {:+.3}%",
+            TABLE_II[m].0,
+            100.0 * err
+        );
+        assert!(err.abs() < 0.005);
+    }
+}
