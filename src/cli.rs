@@ -10,6 +10,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use crate::actuator::m3s_to_lpm;
 use crate::run::{Progress, RunOptions, default_out_dir, run_to_dir};
 use crate::scene::{Engine, Overrides, Scene};
+use crate::sweep::{FlowRange, SweepSpec, read_measured};
 
 /// jetflex: simulate and render pneumatic jet-switching soft actuators.
 #[derive(Debug, Parser)]
@@ -46,6 +47,36 @@ pub enum Command {
         #[arg(long)]
         no_render: bool,
     },
+    /// Run many (scene, engine, segments, flow) cases without rendering; write sweep.csv and
+    /// frequency_vs_flow.png/.svg.
+    Sweep {
+        /// Scene files (TOML).
+        #[arg(required = true)]
+        scenes: Vec<PathBuf>,
+        /// Flows in L/min: lo:hi:step (inclusive), or one flow.
+        #[arg(long, value_parser = parse_flow_range)]
+        flow: FlowRange,
+        /// Engine(s) to run.
+        #[arg(long, value_enum, default_value = "rod")]
+        engine: SweepEngine,
+        /// Segment counts for the Rapier engine, comma-separated [default: each scene's own].
+        #[arg(long, value_delimiter = ',')]
+        segments: Vec<usize>,
+        /// Worker threads [default: all cores].
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Measured points to overlay: CSV with columns scene,flow_lpm,frequency_hz.
+        #[arg(long)]
+        measured: Option<PathBuf>,
+        /// Output directory; replaced if it exists.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Write the paper's figures (waveform, hysteresis, zero crossings) for a run directory.
+    Plot {
+        /// A directory written by `jetflex run`.
+        dir: PathBuf,
+    },
     /// Validate a scene file and print what it describes.
     Check {
         /// The scene file (TOML).
@@ -71,9 +102,122 @@ impl From<EngineArg> for Engine {
     }
 }
 
+/// `--engine` for `sweep`.
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+pub enum SweepEngine {
+    /// The paper's rod, closed form.
+    Rod,
+    /// The calibrated Rapier chain.
+    Rapier,
+    /// Both.
+    Both,
+}
+
+fn parse_flow_range(s: &str) -> Result<FlowRange, String> {
+    FlowRange::parse(s)
+}
+
+fn progress_bar(prefix: &'static str) -> ProgressBar {
+    let bar = ProgressBar::new(1);
+    bar.set_style(
+        ProgressStyle::with_template("{prefix:>10} [{bar:40}] {pos}/{len} {msg}")
+            .expect("the template is valid")
+            .progress_chars("=> "),
+    );
+    bar.set_prefix(prefix);
+    bar
+}
+
 /// Runs the parsed command line.
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
+        Command::Sweep {
+            scenes,
+            flow,
+            engine,
+            segments,
+            jobs,
+            measured,
+            out,
+        } => {
+            let engines = match engine {
+                SweepEngine::Rod => vec![Engine::Rod],
+                SweepEngine::Rapier => vec![Engine::Rapier],
+                SweepEngine::Both => vec![Engine::Rod, Engine::Rapier],
+            };
+            if let Some(&n) = segments
+                .iter()
+                .find(|&&n| n == 0 || n > crate::scene::MAX_SEGMENTS)
+            {
+                return Err(crate::Error::BadArgument {
+                    arg: "--segments",
+                    message: format!(
+                        "each must be between 1 and {} (got {n})",
+                        crate::scene::MAX_SEGMENTS
+                    ),
+                }
+                .into());
+            }
+            if jobs == Some(0) {
+                return Err(crate::Error::BadArgument {
+                    arg: "--jobs",
+                    message: "must be at least 1".into(),
+                }
+                .into());
+            }
+            let scenes = scenes
+                .iter()
+                .map(|p| Scene::load(p, &Overrides::default()))
+                .collect::<Result<Vec<_>, _>>()?;
+            let measured = match &measured {
+                Some(p) => read_measured(p)?,
+                None => Vec::new(),
+            };
+            let segments = if segments.is_empty() {
+                let mut own: Vec<usize> = scenes
+                    .iter()
+                    .flat_map(|s| s.actuators.iter().map(|a| a.segments))
+                    .collect();
+                own.sort_unstable();
+                own.dedup();
+                own
+            } else {
+                segments
+            };
+            let spec = SweepSpec {
+                scenes,
+                engines,
+                segments,
+                flows: flow.flows(),
+            };
+            let jobs =
+                jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+            let bar = progress_bar("sweep");
+            let started = std::time::Instant::now();
+            let rows = crate::sweep::run_to_dir(&spec, jobs, &measured, &out, &|done, total| {
+                bar.set_length(total as u64);
+                bar.set_position(done as u64);
+            })?;
+            bar.finish_and_clear();
+            let sustained = rows.iter().filter(|r| r.oscillation.sustained).count();
+            println!(
+                "{} cases ({} rows, {} sustained) in {:.2} s on {jobs} thread(s) → {}",
+                spec.cases().len(),
+                rows.len(),
+                sustained,
+                started.elapsed().as_secs_f64(),
+                out.display()
+            );
+            Ok(())
+        }
+        Command::Plot { dir } => {
+            let files = crate::plot::plot_run_dir(&dir)?;
+            println!("{} → {} figures", dir.display(), files.len());
+            for f in files {
+                println!("  {}", f.display());
+            }
+            Ok(())
+        }
         Command::Check { scene } => {
             let s = Scene::load(&scene, &Overrides::default())?;
             println!(
@@ -113,12 +257,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             };
             let s = Scene::load(&scene, &ov)?;
             let out = out.unwrap_or_else(|| default_out_dir(&s));
-            let bar = ProgressBar::new(1);
-            bar.set_style(
-                ProgressStyle::with_template("{prefix:>10} [{bar:40}] {pos}/{len} {msg}")
-                    .expect("the template is valid")
-                    .progress_chars("=> "),
-            );
+            let bar = progress_bar("simulate");
             let result = run_to_dir(
                 &s,
                 &RunOptions {

@@ -105,12 +105,15 @@ impl Error {
         matches!(
             self,
             Error::SceneSyntax { .. } | Error::SceneField { .. } | Error::BadArgument { .. }
-        ) || matches!(self, Error::Io { action, .. } if *action == READ_SCENE)
+        ) || matches!(self, Error::Io { action, .. } if *action == READ_SCENE || *action == READ_INPUT)
     }
 }
 
 /// The `action` of an [`Error::Io`] raised when a scene file cannot be read.
 pub const READ_SCENE: &str = "cannot read scene file (check the path)";
+/// The `action` of an [`Error::Io`] raised when an input file (measured data, run directory)
+/// cannot be read.
+pub const READ_INPUT: &str = "cannot read input file (check the path)";
 
 /// The library's result type.
 pub type Result<T, E = Error> = std::result::Result<T, E>;

@@ -22,10 +22,12 @@ pub mod error;
 pub mod jet;
 pub mod output;
 pub mod physics;
+pub mod plot;
 pub mod render;
 pub mod rod;
 pub mod run;
 pub mod scene;
+pub mod sweep;
 pub mod view;
 
 pub use error::{Error, Result};

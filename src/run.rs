@@ -275,6 +275,7 @@ pub fn summary_json(scene: &Scene, osc: &[Oscillation]) -> String {
         .iter()
         .zip(osc)
         .map(|(a, o)| {
+            let jet = Jet::new(&a.params, scene.sim.air_density, a.flow, a.stall_band, a.initial_angle);
             serde_json::json!({
                 "name": a.name,
                 "preset": a.preset.map(|p| p.name()),
@@ -285,7 +286,12 @@ pub fn summary_json(scene: &Scene, osc: &[Oscillation]) -> String {
                 "sustained": o.sustained,
                 "cycles": o.cycles,
                 "psi_deg": a.params.hysteresis.psi(a.flow).to_degrees(),
-                "thrust_n": a.params.thrust(scene.sim.air_density, a.flow),
+                "stalled": jet.stalled,
+                "thrust_n": jet.thrust,
+                "length_m": a.params.length,
+                "inertia_kg_m2": a.params.inertia,
+                "stiffness_nm_per_rad": a.params.stiffness,
+                "damping_nms_per_rad": a.params.damping,
                 "rod_natural_frequency_hz": a.params.natural_frequency(),
             })
         })

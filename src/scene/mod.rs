@@ -8,4 +8,4 @@ mod locate;
 mod validate;
 
 pub use file::{ActuatorFile, CameraFile, RenderFile, SceneFile, SimFile};
-pub use validate::{ActuatorSpec, Engine, Overrides, RenderSpec, Scene, SimParams};
+pub use validate::{ActuatorSpec, Engine, MAX_SEGMENTS, Overrides, RenderSpec, Scene, SimParams};

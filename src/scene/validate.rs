@@ -225,6 +225,51 @@ impl Scene {
         Self::parse(path, &src, overrides)
     }
 
+    /// The scene with command-line overrides applied, each checked like the file's own field.
+    pub fn with_overrides(&self, ov: &Overrides) -> Result<Self> {
+        let mut s = self.clone();
+        if let Some(n) = ov.segments {
+            if !(1..=MAX_SEGMENTS).contains(&n) {
+                return Err(Error::BadArgument {
+                    arg: "--segments",
+                    message: format!(
+                        "must be between 1 and {MAX_SEGMENTS} (got {n}): an actuator needs at least one segment"
+                    ),
+                });
+            }
+            s.actuators.iter_mut().for_each(|a| a.segments = n);
+        }
+        if let Some(q) = ov.flow_lpm {
+            if !(q.is_finite() && (0.0..=1000.0).contains(&q)) {
+                return Err(Error::BadArgument {
+                    arg: "--flow",
+                    message: format!("must be between 0 and 1000 L/min (got {q})"),
+                });
+            }
+            s.actuators.iter_mut().for_each(|a| a.flow = lpm_to_m3s(q));
+        }
+        if let Some(d) = ov.duration {
+            check_arg(
+                "--duration",
+                d,
+                0.0,
+                3600.0,
+                "give the simulated time in seconds",
+            )?;
+            if d < s.sim.dt {
+                return Err(Error::BadArgument {
+                    arg: "--duration",
+                    message: format!("must be at least one time step (dt = {} s)", s.sim.dt),
+                });
+            }
+            s.sim.duration = d;
+        }
+        if let Some(e) = ov.engine {
+            s.sim.engine = e;
+        }
+        Ok(s)
+    }
+
     /// Parses and validates scene text; `path` names it in errors and gives the scene's name.
     pub fn parse(path: &Path, src: &str, overrides: &Overrides) -> Result<Self> {
         let file: SceneFile = toml::from_str(src).map_err(|e| Error::SceneSyntax {
@@ -232,10 +277,10 @@ impl Scene {
             location: e.span().map(|s| location_of(src, s.start)),
             message: one_line(e.message()),
         })?;
-        Self::validate(path, src, file, overrides)
+        Self::validate(path, src, file)?.with_overrides(overrides)
     }
 
-    fn validate(path: &Path, src: &str, file: SceneFile, ov: &Overrides) -> Result<Self> {
+    fn validate(path: &Path, src: &str, file: SceneFile) -> Result<Self> {
         let c = Checker { path, src };
         let name = path
             .file_stem()
@@ -252,23 +297,14 @@ impl Scene {
             0.01,
             "use a step of at most 10 ms (0.5 ms is the default)",
         )?;
-        let duration = match ov.duration {
-            Some(d) => check_arg(
-                "--duration",
-                d,
-                0.0,
-                3600.0,
-                "give the simulated time in seconds",
-            )?,
-            None => c.range(
-                "sim.duration",
-                s.duration.unwrap_or(DEFAULT_DURATION),
-                0.0,
-                true,
-                3600.0,
-                "give the simulated time in seconds",
-            )?,
-        };
+        let duration = c.range(
+            "sim.duration",
+            s.duration.unwrap_or(DEFAULT_DURATION),
+            0.0,
+            true,
+            3600.0,
+            "give the simulated time in seconds",
+        )?;
         if duration < dt {
             return Err(c.err(
                 "sim.duration",
@@ -294,10 +330,9 @@ impl Scene {
             s.air_density.unwrap_or(AIR_DENSITY),
             "air is about 1.2 kg/m³",
         )?;
-        let engine = match (ov.engine, &s.engine) {
-            (Some(e), _) => e,
-            (None, None) => Engine::Rapier,
-            (None, Some(name)) => Engine::from_name(name).ok_or_else(|| {
+        let engine = match &s.engine {
+            None => Engine::Rapier,
+            Some(name) => Engine::from_name(name).ok_or_else(|| {
                 c.err(
                     "sim.engine",
                     format!("unknown engine `{name}`: use \"rapier\" or \"rod\""),
@@ -317,21 +352,9 @@ impl Scene {
         if file.actuators.is_empty() {
             return Err(c.err("actuator", "the scene has no [[actuator]] table: add one, e.g. `[[actuator]]` with `preset = \"D\"` and `flow_lpm = 60`"));
         }
-        if let Some(n) = ov.segments {
-            if !(1..=MAX_SEGMENTS).contains(&n) {
-                return Err(Error::BadArgument {
-                    arg: "--segments",
-                    message: format!("must be between 1 and {MAX_SEGMENTS} (got {n})"),
-                });
-            }
-        }
-        if let Some(q) = ov.flow_lpm {
-            check_arg("--flow", q, 0.0, 1000.0, "give the flow in L/min")
-                .or_else(|e| if q == 0.0 { Ok(0.0) } else { Err(e) })?;
-        }
         let mut actuators = Vec::with_capacity(file.actuators.len());
         for (i, a) in file.actuators.iter().enumerate() {
-            let spec = validate_actuator(&c, i, a, &sim, ov)?;
+            let spec = validate_actuator(&c, i, a, &sim)?;
             if actuators.iter().any(|b: &ActuatorSpec| b.name == spec.name) {
                 return Err(c.err(
                     &format!("actuator[{i}].name"),
@@ -380,7 +403,6 @@ fn validate_actuator(
     i: usize,
     a: &ActuatorFile,
     sim: &SimParams,
-    ov: &Overrides,
 ) -> Result<ActuatorSpec> {
     let f = |name: &str| format!("actuator[{i}].{name}");
     let preset = match &a.preset {
@@ -476,31 +498,23 @@ fn validate_actuator(
             ),
         ));
     }
-    let flow_lpm = match ov.flow_lpm {
-        Some(q) => q,
-        None => a.flow_lpm.ok_or_else(|| {
-            c.err(
-                &f("flow_lpm"),
-                "is missing: give the air flow in L/min (the paper uses 20–80)",
-            )
-        })?,
-    };
+    let flow_lpm = a.flow_lpm.ok_or_else(|| {
+        c.err(
+            &f("flow_lpm"),
+            "is missing: give the air flow in L/min (the paper uses 20–80)",
+        )
+    })?;
     if !(flow_lpm.is_finite() && (0.0..=1000.0).contains(&flow_lpm)) {
         return Err(c.err(
             &f("flow_lpm"),
             format!("must be between 0 and 1000 L/min (got {flow_lpm})"),
         ));
     }
-    let segments = match ov.segments {
-        Some(n) => n,
-        None => {
-            let n = a.segments.unwrap_or(DEFAULT_SEGMENTS as i64);
-            if n < 1 || n > MAX_SEGMENTS as i64 {
-                return Err(c.err(&f("segments"), format!("must be between 1 and {MAX_SEGMENTS} (got {n}): an actuator needs at least one segment")));
-            }
-            n as usize
-        }
-    };
+    let n = a.segments.unwrap_or(DEFAULT_SEGMENTS as i64);
+    if n < 1 || n > MAX_SEGMENTS as i64 {
+        return Err(c.err(&f("segments"), format!("must be between 1 and {MAX_SEGMENTS} (got {n}): an actuator needs at least one segment")));
+    }
+    let segments = n as usize;
     let theta0_deg = a.initial_angle_deg.unwrap_or(1f64.to_degrees());
     let initial_angle = c
         .range(

@@ -1,0 +1,396 @@
+//! Sweeps: every (scene, engine, segments, flow) case run without rendering, in parallel, then
+//! `sweep.csv` and the frequency-against-flow figure (Fig. 11 style), with a user's measured
+//! points overlaid.
+
+mod measured;
+
+pub use measured::{Measured, read_measured};
+
+use std::fmt::Write as _;
+use std::path::Path;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use rayon::prelude::*;
+
+use crate::actuator::m3s_to_lpm;
+use crate::analysis::Oscillation;
+use crate::error::{Error, Result};
+use crate::output::{StagedDir, write_atomic};
+use crate::plot::{FrequencyVsFlow, Series};
+use crate::scene::{Engine, Overrides, Scene};
+
+/// `lo:hi:step` (L/min), inclusive of `hi` when the steps land on it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FlowRange {
+    /// First flow (L/min).
+    pub lo: f64,
+    /// Last flow (L/min).
+    pub hi: f64,
+    /// Step (L/min).
+    pub step: f64,
+}
+
+impl FlowRange {
+    /// Parses `lo:hi:step` or a single flow `q`.
+    pub fn parse(s: &str) -> std::result::Result<Self, String> {
+        let parts: Vec<&str> = s.split(':').collect();
+        let num = |p: &str, what: &str| -> std::result::Result<f64, String> {
+            p.trim()
+                .parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| {
+                    format!(
+                        "`{p}` is not a number ({what}); use lo:hi:step in L/min, e.g. 10:80:2.5"
+                    )
+                })
+        };
+        let r = match parts.as_slice() {
+            [q] => {
+                let q = num(q, "flow")?;
+                Self {
+                    lo: q,
+                    hi: q,
+                    step: 1.0,
+                }
+            }
+            [lo, hi, step] => Self {
+                lo: num(lo, "lo")?,
+                hi: num(hi, "hi")?,
+                step: num(step, "step")?,
+            },
+            _ => {
+                return Err(format!(
+                    "`{s}` is not lo:hi:step; use e.g. 10:80:2.5 (L/min)"
+                ));
+            }
+        };
+        if r.lo < 0.0 {
+            return Err(format!("flows must be ≥ 0 L/min (lo = {})", r.lo));
+        }
+        if r.hi < r.lo {
+            return Err(format!(
+                "hi ({}) is below lo ({}); use lo:hi:step with lo ≤ hi",
+                r.hi, r.lo
+            ));
+        }
+        if r.step <= 0.0 {
+            return Err(format!("step must be positive (got {})", r.step));
+        }
+        if r.hi > 1000.0 {
+            return Err(format!("hi ({}) is above 1000 L/min", r.hi));
+        }
+        if (r.hi - r.lo) / r.step > 10_000.0 {
+            return Err("more than 10000 flows: use a larger step".into());
+        }
+        Ok(r)
+    }
+
+    /// The flows (L/min): lo, lo + step, … ≤ hi (with a tolerance of 1e-9 step).
+    pub fn flows(&self) -> Vec<f64> {
+        let n = ((self.hi - self.lo) / self.step + 1e-9).floor() as usize;
+        (0..=n).map(|i| self.lo + i as f64 * self.step).collect()
+    }
+}
+
+/// One case of a sweep.
+#[derive(Clone, Debug)]
+pub struct Case {
+    /// Scene index in the sweep's scene list.
+    pub scene: usize,
+    /// Engine.
+    pub engine: Engine,
+    /// Segments (1 for the rod).
+    pub segments: usize,
+    /// Flow (L/min).
+    pub flow_lpm: f64,
+}
+
+/// One row of `sweep.csv`: a case and one actuator's result.
+#[derive(Clone, Debug)]
+pub struct Row {
+    /// Scene stem.
+    pub scene: String,
+    /// Actuator name.
+    pub actuator: String,
+    /// The case.
+    pub case: Case,
+    /// The result.
+    pub oscillation: Oscillation,
+}
+
+/// What to sweep.
+#[derive(Clone, Debug)]
+pub struct SweepSpec {
+    /// The scenes, validated.
+    pub scenes: Vec<Scene>,
+    /// Engines to run.
+    pub engines: Vec<Engine>,
+    /// Segment counts for the Rapier engine.
+    pub segments: Vec<usize>,
+    /// Flows (L/min).
+    pub flows: Vec<f64>,
+}
+
+impl SweepSpec {
+    /// Every case, in a fixed order (scene, engine, segments, flow).
+    pub fn cases(&self) -> Vec<Case> {
+        let mut out = Vec::new();
+        for scene in 0..self.scenes.len() {
+            for &engine in &self.engines {
+                let segs: Vec<usize> = match engine {
+                    Engine::Rod => vec![1],
+                    Engine::Rapier => self.segments.clone(),
+                };
+                for segments in segs {
+                    for &flow_lpm in &self.flows {
+                        out.push(Case {
+                            scene,
+                            engine,
+                            segments,
+                            flow_lpm,
+                        });
+                    }
+                }
+            }
+        }
+        out
+    }
+}
+
+/// Runs one case: the scene with the case's engine, segments and flow, no rendering.
+pub fn run_case(scene: &Scene, case: &Case) -> Result<Vec<Oscillation>> {
+    let ov = Overrides {
+        segments: Some(case.segments),
+        flow_lpm: Some(case.flow_lpm),
+        duration: None,
+        engine: Some(case.engine),
+    };
+    let s = scene.with_overrides(&ov)?;
+    match case.engine {
+        // The rod needs no trace: analyse its exact events directly.
+        Engine::Rod => {
+            let transient = crate::run::TRANSIENT_FRACTION * s.sim.duration;
+            Ok(s.actuators
+                .iter()
+                .map(|a| {
+                    crate::analysis::analyse_events(
+                        &crate::run::solve_actuator(&s, a).events,
+                        transient,
+                    )
+                })
+                .collect())
+        }
+        Engine::Rapier => Ok(crate::run::simulate(&s, false, &mut |_, _| {})?.oscillations),
+    }
+}
+
+/// Runs every case on `jobs` threads; `progress(done, total)` after each case.
+pub fn run(
+    spec: &SweepSpec,
+    jobs: usize,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Vec<Row>> {
+    let cases = spec.cases();
+    let total = cases.len();
+    let done = AtomicUsize::new(0);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs.max(1))
+        .build()
+        .map_err(|e| Error::BadArgument {
+            arg: "--jobs",
+            message: e.to_string(),
+        })?;
+    let results: Vec<Result<Vec<Oscillation>>> = pool.install(|| {
+        cases
+            .par_iter()
+            .map(|c| {
+                let r = run_case(&spec.scenes[c.scene], c);
+                progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
+                r
+            })
+            .collect()
+    });
+    let mut rows = Vec::new();
+    for (case, result) in cases.into_iter().zip(results) {
+        let scene = &spec.scenes[case.scene];
+        for (a, o) in scene.actuators.iter().zip(result?) {
+            rows.push(Row {
+                scene: scene.name.clone(),
+                actuator: a.name.clone(),
+                case: case.clone(),
+                oscillation: o,
+            });
+        }
+    }
+    Ok(rows)
+}
+
+/// `sweep.csv`: `scene,actuator,engine,segments,flow_lpm,frequency_hz,amplitude_deg,sustained`
+/// (`frequency_hz` empty when no frequency was found).
+pub fn to_csv(rows: &[Row]) -> String {
+    let mut out = String::from(
+        "scene,actuator,engine,segments,flow_lpm,frequency_hz,amplitude_deg,sustained\n",
+    );
+    for r in rows {
+        let f = r
+            .oscillation
+            .frequency_hz
+            .map_or(String::new(), |f| format!("{f:.6}"));
+        let _ = writeln!(
+            out,
+            "{},{},{},{},{},{},{:.4},{}",
+            r.scene,
+            r.actuator,
+            r.case.engine.name(),
+            r.case.segments,
+            r.case.flow_lpm,
+            f,
+            r.oscillation.amplitude_deg,
+            r.oscillation.sustained
+        );
+    }
+    out
+}
+
+/// The Fig. 11 figure: one series per (scene, actuator, engine, segments), broken where the
+/// actuator does not sustain; measured points per scene.
+pub fn figure(rows: &[Row], measured: &[Measured]) -> FrequencyVsFlow {
+    let mut model: Vec<(String, Series)> = Vec::new();
+    let mut scenes: Vec<&str> = Vec::new();
+    for r in rows {
+        if !scenes.contains(&r.scene.as_str()) {
+            scenes.push(&r.scene);
+        }
+    }
+    let scene_index = |name: &str| {
+        scenes
+            .iter()
+            .position(|s| *s == name)
+            .unwrap_or(scenes.len())
+    };
+    let mut segment_counts: Vec<usize> = rows
+        .iter()
+        .filter(|r| r.case.engine == Engine::Rapier)
+        .map(|r| r.case.segments)
+        .collect();
+    segment_counts.sort_unstable();
+    segment_counts.dedup();
+    // Name the actuator in labels only when some scene has more than one.
+    let multi_actuator = rows.iter().any(|r| {
+        rows.iter()
+            .any(|q| q.scene == r.scene && q.actuator != r.actuator)
+    });
+    for r in rows {
+        let mut label = format!("{} {}", r.scene, r.case.engine.name());
+        if r.case.engine == Engine::Rapier {
+            let _ = write!(label, " N={}", r.case.segments);
+        }
+        if multi_actuator {
+            let _ = write!(label, " {}", r.actuator);
+        }
+        let idx = match model.iter().position(|(l, _)| *l == label) {
+            Some(i) => i,
+            None => {
+                // Colour per scene, solid rod and dashed Rapier, a marker per segment count.
+                let color = scene_index(&r.scene);
+                let marker = match r.case.engine {
+                    Engine::Rod => 0,
+                    Engine::Rapier => {
+                        1 + segment_counts
+                            .iter()
+                            .position(|&n| n == r.case.segments)
+                            .unwrap_or(0)
+                    }
+                };
+                let series = Series {
+                    label: label.clone(),
+                    pieces: vec![Vec::new()],
+                    color,
+                    dashed: r.case.engine == Engine::Rapier,
+                    marker,
+                };
+                model.push((label, series));
+                model.len() - 1
+            }
+        };
+        let series = &mut model[idx].1;
+        match (r.oscillation.sustained, r.oscillation.frequency_hz) {
+            (true, Some(f)) => series
+                .pieces
+                .last_mut()
+                .expect("a series starts with one piece")
+                .push((r.case.flow_lpm, f)),
+            _ => {
+                if !series.pieces.last().expect("one piece").is_empty() {
+                    series.pieces.push(Vec::new());
+                }
+            }
+        }
+    }
+    let mut measured_series: Vec<Series> = Vec::new();
+    for m in measured {
+        let label = format!("{} measured", m.scene);
+        match measured_series.iter_mut().find(|s| s.label == label) {
+            Some(s) => s.pieces[0].push((m.flow_lpm, m.frequency_hz)),
+            None => measured_series.push(Series {
+                label,
+                pieces: vec![vec![(m.flow_lpm, m.frequency_hz)]],
+                color: scene_index(&m.scene),
+                ..Default::default()
+            }),
+        }
+    }
+    FrequencyVsFlow {
+        model: model
+            .into_iter()
+            .map(|(_, mut s)| {
+                s.pieces.retain(|p| !p.is_empty());
+                s
+            })
+            .collect(),
+        measured: measured_series,
+    }
+}
+
+/// Runs the sweep and writes `sweep.csv`, `frequency_vs_flow.png` and `.svg` into `out`,
+/// all or nothing.
+pub fn run_to_dir(
+    spec: &SweepSpec,
+    jobs: usize,
+    measured: &[Measured],
+    out: &Path,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Vec<Row>> {
+    let rows = run(spec, jobs, progress)?;
+    let stage = StagedDir::new(out)?;
+    write_atomic(&stage.path().join("sweep.csv"), to_csv(&rows).as_bytes())?;
+    crate::plot::save(&figure(&rows, measured), stage.path(), "frequency_vs_flow")?;
+    stage.commit()?;
+    Ok(rows)
+}
+
+/// Flow of the first actuator of a scene (L/min), for reports.
+pub fn scene_flow_lpm(scene: &Scene) -> f64 {
+    m3s_to_lpm(scene.actuators[0].flow)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn flow_ranges() {
+        assert_eq!(FlowRange::parse("10:80:2.5").unwrap().flows().len(), 29);
+        assert_eq!(
+            FlowRange::parse("10:11:0.3").unwrap().flows(),
+            vec![10.0, 10.3, 10.6, 10.899999999999999]
+        );
+        assert_eq!(FlowRange::parse("60").unwrap().flows(), vec![60.0]);
+        for bad in [
+            "10:5:1", "a:b:c", "10:20:0", "10:20:-1", "10:20", "", "-5:10:1",
+        ] {
+            assert!(FlowRange::parse(bad).is_err(), "{bad}");
+        }
+    }
+}
