@@ -54,7 +54,7 @@ pub enum Command {
         #[arg(required = true)]
         scenes: Vec<PathBuf>,
         /// Flows in L/min: lo:hi:step (inclusive), or one flow.
-        #[arg(long, value_parser = parse_flow_range)]
+        #[arg(long, value_parser = parse_flow_range, allow_hyphen_values = true)]
         flow: FlowRange,
         /// Engine(s) to run.
         #[arg(long, value_enum, default_value = "rod")]
@@ -76,6 +76,19 @@ pub enum Command {
     Plot {
         /// A directory written by `jetflex run`.
         dir: PathBuf,
+    },
+    /// Find the actuator length whose rod-model frequency at a flow is a target; print the design
+    /// and optionally write it as a runnable scene.
+    Design {
+        /// Target operating frequency (Hz).
+        #[arg(long, allow_negative_numbers = true)]
+        target_hz: f64,
+        /// Air flow (L/min).
+        #[arg(long, allow_negative_numbers = true)]
+        flow: f64,
+        /// Write the design as a scene file.
+        #[arg(long)]
+        out: Option<PathBuf>,
     },
     /// Validate a scene file and print what it describes.
     Check {
@@ -208,6 +221,55 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                 started.elapsed().as_secs_f64(),
                 out.display()
             );
+            Ok(())
+        }
+        Command::Design {
+            target_hz,
+            flow,
+            out,
+        } => {
+            let d = crate::design::design(target_hz, flow)?;
+            let p = &d.params;
+            println!("design for {target_hz} Hz at {flow} L/min (rod model, from 1 rad):");
+            println!("  length l      {:>12.2} mm", d.length_mm);
+            println!("  inertia I     {:>12.4e} kg·m²", p.inertia);
+            println!("  stiffness k   {:>12.4e} N·m/rad", p.stiffness);
+            println!("  damping c     {:>12.4e} N·m·s/rad", p.damping);
+            println!("  channel A     {:>12.4e} m²", p.channel_area);
+            println!(
+                "  Ψ at {flow} L/min {:>8.2} °",
+                p.hysteresis
+                    .psi(crate::actuator::lpm_to_m3s(flow))
+                    .to_degrees()
+            );
+            println!(
+                "  frequency     {:>12.4} Hz (target {target_hz})",
+                d.frequency_hz
+            );
+            println!("  laws outside 80–140 mm (p = a·l^b, l in mm; RMS of log residual):");
+            for (name, law) in crate::design::PARAMETERS.iter().zip(&d.laws.laws) {
+                match law {
+                    Some(l) => println!(
+                        "    {name}: b = {:+.3}, a = {:.4e}, residual {:.3}",
+                        l.b, l.a, l.rms_log_residual
+                    ),
+                    None => println!("    {name}: linear (a value is 0)"),
+                }
+            }
+            if d.extrapolated {
+                eprintln!(
+                    "warning: {:.1} mm is outside the measured 80–140 mm: the parameters are extrapolated with the power laws above",
+                    d.length_mm
+                );
+            }
+            if let Some(out) = out {
+                crate::output::write_atomic(&out, d.to_scene_toml().as_bytes())?;
+                println!(
+                    "wrote {} (run it with `jetflex run {}`)",
+                    out.display(),
+                    out.display()
+                );
+            }
             Ok(())
         }
         Command::Plot { dir } => {

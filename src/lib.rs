@@ -18,6 +18,7 @@
 pub mod actuator;
 pub mod analysis;
 pub mod cli;
+pub mod design;
 pub mod error;
 pub mod jet;
 pub mod output;

@@ -5,7 +5,23 @@ use clap::Parser as _;
 
 fn main() -> std::process::ExitCode {
     quiet_vulkan_loader();
-    let cli = jetflex::cli::Cli::parse();
+    let cli = match jetflex::cli::Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) if !e.use_stderr() => e.exit(), // --help, --version
+        Err(e) => {
+            // One line: clap's message without its usage hint.
+            let text = e.render().to_string();
+            let line = text
+                .lines()
+                .find(|l| !l.trim().is_empty())
+                .unwrap_or("invalid arguments");
+            eprintln!(
+                "error: {} (see jetflex --help)",
+                line.trim_start_matches("error: ")
+            );
+            return std::process::ExitCode::from(2);
+        }
+    };
     match jetflex::cli::run(cli) {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {

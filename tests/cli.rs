@@ -252,3 +252,242 @@ fn no_graphics_adapter_is_a_clear_error_naming_the_setup_script() {
         "no output directory"
     );
 }
+
+#[test]
+fn sweep_writes_csv_and_figures() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scenes: Vec<String> = ["model_c", "model_d"]
+        .iter()
+        .map(|m| {
+            root()
+                .join(format!("scenes/{m}.toml"))
+                .to_string_lossy()
+                .into_owned()
+        })
+        .collect();
+    std::fs::write(
+        tmp.path().join("m.csv"),
+        "scene,flow_lpm,frequency_hz\nmodel_c,30,3.0\nmodel_d,60,2.3\n",
+    )
+    .unwrap();
+    let mut args = vec!["sweep"];
+    args.extend(scenes.iter().map(String::as_str));
+    args.extend([
+        "--flow",
+        "20:60:20",
+        "--engine",
+        "both",
+        "--segments",
+        "2",
+        "--measured",
+        "m.csv",
+        "--out",
+        "sw",
+    ]);
+    let o = jetflex(tmp.path(), &args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let csv = std::fs::read_to_string(tmp.path().join("sw/sweep.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "scene,actuator,engine,segments,flow_lpm,frequency_hz,amplitude_deg,sustained"
+    );
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(
+        rows.len(),
+        2 * 2 * 3,
+        "2 scenes × (rod + rapier N=2) × 3 flows"
+    );
+    for r in &rows {
+        assert!(r[0] == "model_c" || r[0] == "model_d");
+        assert!(r[2] == "rod" || r[2] == "rapier");
+        assert!(r[4].parse::<f64>().is_ok() && r[6].parse::<f64>().is_ok());
+        assert!(r[7] == "true" || r[7] == "false");
+        if r[7] == "true" {
+            assert!(r[5].parse::<f64>().unwrap() > 0.5);
+        }
+    }
+    assert!(
+        rows.iter()
+            .any(|r| r[0] == "model_c" && r[2] == "rod" && r[4] == "40" && r[7] == "false"),
+        "stall band at 40 L/min"
+    );
+    let png = image::open(tmp.path().join("sw/frequency_vs_flow.png")).unwrap();
+    assert!(png.width() >= 800);
+    let svg = std::fs::read_to_string(tmp.path().join("sw/frequency_vs_flow.svg")).unwrap();
+    assert!(svg.contains("<svg") && svg.contains("Flow (L/min)"));
+}
+
+#[test]
+fn plot_writes_the_paper_figures_for_a_run() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = root().join("scenes/model_d.toml");
+    let o = jetflex(
+        tmp.path(),
+        &[
+            "run",
+            scene.to_str().unwrap(),
+            "--engine",
+            "rod",
+            "--no-render",
+            "--duration",
+            "4",
+            "--out",
+            "r",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = jetflex(tmp.path(), &["plot", "r"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for stem in ["waveform", "hysteresis", "zero_crossings"] {
+        let img = image::open(tmp.path().join(format!("r/{stem}.png")))
+            .unwrap()
+            .to_rgb8();
+        // Not blank: plenty of non-white pixels (axes, text, curves).
+        let inked = img
+            .pixels()
+            .filter(|p| p.0.iter().any(|&c| c < 200))
+            .count();
+        assert!(inked > 5_000, "{stem}: {inked} inked pixels");
+        assert!(
+            std::fs::read_to_string(tmp.path().join(format!("r/{stem}.svg")))
+                .unwrap()
+                .contains("<svg")
+        );
+    }
+}
+
+#[test]
+fn design_prints_and_writes_a_runnable_scene() {
+    let tmp = tempfile::tempdir().unwrap();
+    let o = jetflex(
+        tmp.path(),
+        &[
+            "design",
+            "--target-hz",
+            "3.0",
+            "--flow",
+            "60",
+            "--out",
+            "d.toml",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        out.contains("length l") && out.contains("stiffness k"),
+        "{out}"
+    );
+    let o = jetflex(
+        tmp.path(),
+        &[
+            "run",
+            "d.toml",
+            "--engine",
+            "rod",
+            "--no-render",
+            "--out",
+            "dr",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let s: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(tmp.path().join("dr/summary.json")).unwrap())
+            .unwrap();
+    let f = s["actuators"][0]["frequency_hz"].as_f64().unwrap();
+    assert!((f - 3.0).abs() < 0.03, "designed scene runs at {f} Hz");
+}
+
+/// Runs `args` in an empty temp dir; asserts exit 2, one `error:` line containing `needles`,
+/// and that nothing was written.
+fn assert_arg_error(args: &[&str], files: &[(&str, &str)], needles: &[&str]) {
+    let tmp = tempfile::tempdir().unwrap();
+    for (name, body) in files {
+        std::fs::write(tmp.path().join(name), body).unwrap();
+    }
+    let o = jetflex(tmp.path(), args);
+    assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+    let err = stderr(&o);
+    let lines: Vec<&str> = err.lines().filter(|l| !l.trim().is_empty()).collect();
+    assert_eq!(lines.len(), 1, "one line: {err}");
+    for n in needles {
+        assert!(lines[0].contains(n), "`{n}` missing in {}", lines[0]);
+    }
+    assert_eq!(
+        std::fs::read_dir(tmp.path()).unwrap().count(),
+        files.len(),
+        "{args:?} wrote something"
+    );
+}
+
+#[test]
+fn sweep_bad_input_is_one_line_and_writes_nothing() {
+    let d = root().join("scenes/model_d.toml");
+    let d = d.to_str().unwrap();
+    for bad in ["10:5:1", "a:b:c", "10:20:0", "10:20:-2"] {
+        assert_arg_error(
+            &["sweep", d, "--flow", bad, "--out", "o"],
+            &[],
+            &["--flow", bad],
+        );
+    }
+    assert_arg_error(
+        &[
+            "sweep", d, "--flow", "10:20:5", "--engine", "mujoco", "--out", "o",
+        ],
+        &[],
+        &["--engine", "mujoco"],
+    );
+    assert_arg_error(
+        &[
+            "sweep",
+            d,
+            "--flow",
+            "10:20:5",
+            "--measured",
+            "m.csv",
+            "--out",
+            "o",
+        ],
+        &[("m.csv", "scene,flow_lpm\nmodel_d,30\n")],
+        &["m.csv:1:1", "frequency_hz"],
+    );
+    assert_arg_error(
+        &[
+            "sweep",
+            d,
+            "--flow",
+            "10:20:5",
+            "--measured",
+            "m.csv",
+            "--out",
+            "o",
+        ],
+        &[(
+            "m.csv",
+            "scene,flow_lpm,frequency_hz\nmodel_d,30,2.1\nmodel_d,x,2.2\n",
+        )],
+        &["m.csv:3:1", "flow_lpm", "`x`"],
+    );
+}
+
+#[test]
+fn design_bad_input_is_one_line() {
+    for t in ["0", "-2"] {
+        assert_arg_error(
+            &["design", "--target-hz", t, "--flow", "60"],
+            &[],
+            &["--target-hz"],
+        );
+    }
+    assert_arg_error(
+        &["design", "--target-hz", "40", "--flow", "60"],
+        &[],
+        &["--target-hz", "outside"],
+    );
+    assert_arg_error(
+        &["design", "--target-hz", "3", "--flow", "45"],
+        &[],
+        &["--flow", "stop band"],
+    );
+}

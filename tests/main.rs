@@ -9,3 +9,4 @@ mod render;
 mod rod_engine;
 mod rod_reference;
 mod scenes;
+mod sweep;

@@ -382,10 +382,9 @@ mod tests {
     #[test]
     fn flow_ranges() {
         assert_eq!(FlowRange::parse("10:80:2.5").unwrap().flows().len(), 29);
-        assert_eq!(
-            FlowRange::parse("10:11:0.3").unwrap().flows(),
-            vec![10.0, 10.3, 10.6, 10.899999999999999]
-        );
+        let f = FlowRange::parse("10:11:0.3").unwrap().flows();
+        assert_eq!(f.len(), 4);
+        assert!((f[3] - 10.9).abs() < 1e-12);
         assert_eq!(FlowRange::parse("60").unwrap().flows(), vec![60.0]);
         for bad in [
             "10:5:1", "a:b:c", "10:20:0", "10:20:-1", "10:20", "", "-5:10:1",

@@ -1,0 +1,96 @@
+//! Contract: the rod sweep reproduces the paper's qualitative claims — frequency almost
+//! independent of flow (max/min < 1.25 over 30–80 L/min outside the stall band), higher for
+//! shorter actuators (mean strictly increasing from D to A), no sustained operation inside the
+//! 40–50 L/min stall band and sustained just outside it; and inverse design round-trips.
+
+use crate::common::{load, scene};
+use jetflex::scene::Engine;
+use jetflex::sweep::{FlowRange, SweepSpec, run};
+
+const SCENES: [&str; 4] = [
+    "model_a.toml",
+    "model_b.toml",
+    "model_c.toml",
+    "model_d.toml",
+];
+
+fn rod_sweep(files: &[&str], flows: &str) -> Vec<jetflex::sweep::Row> {
+    let spec = SweepSpec {
+        scenes: files
+            .iter()
+            .map(|f| load(&scene(f), None, None, None))
+            .collect(),
+        engines: vec![Engine::Rod],
+        segments: vec![1],
+        flows: FlowRange::parse(flows).unwrap().flows(),
+    };
+    run(&spec, 2, &|_, _| {}).unwrap()
+}
+
+#[test]
+fn frequency_is_almost_independent_of_flow_and_grows_as_the_actuator_shortens() {
+    let rows = rod_sweep(&SCENES, "30:80:2.5");
+    let mut means = Vec::new();
+    for s in ["model_a", "model_b", "model_c", "model_d"] {
+        let f: Vec<f64> = rows
+            .iter()
+            .filter(|r| r.scene == s && !(40.0..=50.0).contains(&r.case.flow_lpm))
+            .map(|r| {
+                assert!(r.oscillation.sustained, "{s} at {} L/min", r.case.flow_lpm);
+                r.oscillation.frequency_hz.unwrap()
+            })
+            .collect();
+        let (lo, hi) = f
+            .iter()
+            .fold((f64::INFINITY, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
+        eprintln!(
+            "{s}: {lo:.3}–{hi:.3} Hz over 30–80 L/min, max/min {:.3}",
+            hi / lo
+        );
+        assert!(hi / lo < 1.25, "{s}: max/min = {}", hi / lo);
+        means.push(f.iter().sum::<f64>() / f.len() as f64);
+    }
+    eprintln!("mean frequency A..D: {means:.3?}");
+    assert!(
+        means.windows(2).all(|w| w[0] > w[1]),
+        "A > B > C > D: {means:?}"
+    );
+}
+
+#[test]
+fn stall_band_stops_model_c_inside_and_not_outside() {
+    let rows = rod_sweep(&["model_c.toml"], "35:55:10");
+    let at = |q: f64| {
+        rows.iter()
+            .find(|r| r.case.flow_lpm == q)
+            .unwrap()
+            .oscillation
+            .sustained
+    };
+    assert!(at(35.0), "35 L/min sustains");
+    assert!(!at(45.0), "45 L/min is inside the 40–50 L/min band");
+    assert!(at(55.0), "55 L/min sustains");
+}
+
+#[test]
+fn design_round_trips_model_b() {
+    // Model B's own rod frequency at 60 L/min (from the rod engine on its bundled scene) must
+    // design back to 100 mm.
+    let mut s = load(&scene("model_b.toml"), None, Some(60.0), None);
+    s.sim.engine = Engine::Rod;
+    let f = jetflex::run::simulate(&s, false, &mut |_, _| {})
+        .unwrap()
+        .oscillations[0]
+        .frequency_hz
+        .unwrap();
+    let d = jetflex::design::design(f, 60.0).unwrap();
+    eprintln!(
+        "target {f:.4} Hz → {:.2} mm ({:.4} Hz)",
+        d.length_mm, d.frequency_hz
+    );
+    assert!((d.length_mm - 100.0).abs() < 3.0, "{} mm", d.length_mm);
+    assert!(!d.extrapolated);
+    // Outside what 60–180 mm reach: an error that says so.
+    let e = jetflex::design::design(50.0, 60.0).unwrap_err().to_string();
+    assert!(e.contains("--target-hz") && e.contains("outside"), "{e}");
+}
