@@ -776,6 +776,17 @@ mod tests {
     }
 
     #[test]
+    fn unknown_engine_and_bad_stall_band_name_their_fields() {
+        let e = parse("[sim]\nengine = \"mujoco\"\n[[actuator]]\npreset=\"A\"\nflow_lpm=30\n").unwrap_err();
+        assert!(e.to_string().starts_with("t.toml:2:1: field `sim.engine`"), "{e}");
+        let e = parse("[[actuator]]\npreset=\"A\"\nflow_lpm=30\nstall_band_lpm = [50, 40]\n").unwrap_err();
+        assert!(e.to_string().starts_with("t.toml:4:1: field `actuator[0].stall_band_lpm`"), "{e}");
+        let s = parse("[sim]\nengine = \"rod\"\n[[actuator]]\npreset=\"A\"\nflow_lpm=30\nstall_band_lpm = [40, 50]\n").unwrap();
+        assert_eq!(s.sim.engine, Engine::Rod);
+        assert!(s.actuators[0].stall_band.is_some());
+    }
+
+    #[test]
     fn bend_normal_parallel_to_axis_is_rejected() {
         let e = parse("[[actuator]]\npreset=\"A\"\nflow_lpm=30\naxis=[0,1,0]\n").unwrap_err();
         assert!(e.to_string().contains("bend_normal"), "{e}");
