@@ -19,7 +19,7 @@ fn render(c: &mut Criterion) {
     let mut r = Renderer::new(RenderSettings {
         width: 640,
         height: 480,
-        background: [1.0; 3],
+        ..Default::default()
     })
     .expect("a graphics adapter (scripts/setup)");
     eprintln!("adapter: {}", r.adapter_info());

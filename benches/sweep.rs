@@ -10,7 +10,13 @@ use jetflex::sweep::{Case, FlowRange, SweepSpec, run, run_case};
 fn scenes() -> Vec<Scene> {
     ["a", "b", "c", "d"]
         .iter()
-        .map(|m| Scene::load(Path::new(&format!("scenes/model_{m}.toml")), &Overrides::default()).expect("bundled scene"))
+        .map(|m| {
+            Scene::load(
+                Path::new(&format!("scenes/model_{m}.toml")),
+                &Overrides::default(),
+            )
+            .expect("bundled scene")
+        })
         .collect()
 }
 
@@ -22,12 +28,23 @@ fn sweep(c: &mut Criterion) {
         flows: FlowRange::parse("10:80:2.5").expect("valid").flows(),
     };
     let mut g = c.benchmark_group("sweep");
-    g.bench_function("rod_4_models_29_flows_2_threads", |b| b.iter(|| run(&spec, 2, &|_, _| {}).expect("runs")));
-    g.bench_function("rod_4_models_29_flows_1_thread", |b| b.iter(|| run(&spec, 1, &|_, _| {}).expect("runs")));
+    g.bench_function("rod_4_models_29_flows_2_threads", |b| {
+        b.iter(|| run(&spec, 2, &|_, _| {}).expect("runs"))
+    });
+    g.bench_function("rod_4_models_29_flows_1_thread", |b| {
+        b.iter(|| run(&spec, 1, &|_, _| {}).expect("runs"))
+    });
     g.sample_size(10);
     let d = &spec.scenes[3];
-    let case = Case { scene: 3, engine: Engine::Rapier, segments: 8, flow_lpm: 60.0 };
-    g.bench_function("rapier_one_case_model_d_n8_10s", |b| b.iter(|| run_case(d, &case).expect("runs")));
+    let case = Case {
+        scene: 3,
+        engine: Engine::Rapier,
+        segments: 8,
+        flow_lpm: 60.0,
+    };
+    g.bench_function("rapier_one_case_model_d_n8_10s", |b| {
+        b.iter(|| run_case(d, &case).expect("runs"))
+    });
     g.finish();
 }
 

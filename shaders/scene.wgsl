@@ -1,43 +1,46 @@
-// jetflex scene shader: instanced boxes, cones and the ground plane, lit per pixel.
+// jetflex scene shader: world-space meshes built on the CPU each frame (bases, smooth actuator
+// bodies, ground plane, jet plumes), lit per pixel, with a PCF-filtered directional shadow map.
 //
 // Everything here works in linear colour; the render target is Rgba8UnormSrgb, so the
-// hardware encodes to sRGB on store. World units are metres, Y up.
+// hardware encodes to sRGB on store. Colours written are premultiplied by alpha, so a
+// transparent background composites correctly (the CPU un-premultiplies after readback).
+// World units are metres, Y up.
 //
-// Instance kinds (instance `center_kind.w`):
-//   0: lit solid (bases, segments)
-//   1: ground plane (grid computed from the world position, fades into the background)
-//   2: jet cone (translucent, double sided)
-//   3: shadow of a box on the ground: the box flattened onto the ground plane along the light,
-//      shaded as darkened ground (opaque, so overlapping shadows never darken twice)
+// Vertex kinds (`extra.x`):
+//   0: lit solid, flat (bases)
+//   1: ground plane (grid from the world position, fades into the background)
+//   2: jet plume (translucent, double sided, drawn after the opaque geometry)
+//   3: actuator body (lit solid with faint grooves at the segment joints)
 
 struct Globals {
     view_proj: mat4x4<f32>,
-    // xyz: eye position (m)
+    light_view_proj: mat4x4<f32>,
+    // xyz: eye position (m); w: 1 for an orthographic camera, 0 for perspective
     camera_pos: vec4<f32>,
+    // xyz: unit view direction (eye to target); w: distance eye to target (m)
+    camera_fwd: vec4<f32>,
     // xyz: unit vector pointing towards the light; w: ambient strength
     light_dir: vec4<f32>,
-    // rgb: background, linear
+    // rgb: background, linear; a: 1 opaque background, 0 transparent
     background: vec4<f32>,
     // x: minor grid spacing (m), y: major grid spacing (m), z: fade start (m), w: fade end (m)
     ground: vec4<f32>,
-    // x: ground height y (m); y: direct light left in shadow (0..1);
-    // z: fraction of the way to the eye that shadows are pulled, so they win the depth test
+    // rgb: grid line colour, linear; w: strength of the joint grooves on bodies
+    grid_color: vec4<f32>,
+    // x: 1 shadows on, 0 off; y: direct light left in full shadow; z: PCF radius (shadow-map
+    // uv); w: normal offset of the lookup (m)
     shadow: vec4<f32>,
 };
 
 @group(0) @binding(0) var<uniform> g: Globals;
+@group(0) @binding(1) var shadow_map: texture_depth_2d;
+@group(0) @binding(2) var shadow_sampler: sampler_comparison;
 
 struct VsIn {
     @location(0) position: vec3<f32>,
     @location(1) normal: vec3<f32>,
-    // xyz: world centre (m); w: kind
-    @location(2) center_kind: vec4<f32>,
-    // unit quaternion (x, y, z, w)
-    @location(3) rotation: vec4<f32>,
-    // xyz: per-axis scale of the unit mesh (m), never zero
-    @location(4) scale: vec4<f32>,
-    // rgb: linear colour; a: opacity
-    @location(5) color: vec4<f32>,
+    @location(2) color: vec4<f32>,
+    @location(3) extra: vec4<f32>,
 };
 
 struct VsOut {
@@ -45,38 +48,24 @@ struct VsOut {
     @location(0) world: vec3<f32>,
     @location(1) normal: vec3<f32>,
     @location(2) color: vec4<f32>,
-    // y of the unit mesh: 0 at the cone's apex, 1 at its open end
-    @location(3) local_y: f32,
-    @location(4) @interpolate(flat) kind: f32,
+    // y: segment coordinate (bodies) or 0..1 along a plume; z: segment count
+    @location(3) extra: vec4<f32>,
 };
-
-fn quat_rotate(q: vec4<f32>, v: vec3<f32>) -> vec3<f32> {
-    let t = 2.0 * cross(q.xyz, v);
-    return v + q.w * t + cross(q.xyz, t);
-}
 
 @vertex
 fn vs_main(in: VsIn) -> VsOut {
     var out: VsOut;
-    var world = in.center_kind.xyz + quat_rotate(in.rotation, in.position * in.scale.xyz);
-    let kind = i32(round(in.center_kind.w));
-    if (kind == 3) {
-        // Planar shadow: slide the point along the light onto the ground, then pull it a
-        // little towards the eye along the view ray (same pixel, slightly nearer).
-        let l = g.light_dir.xyz;
-        let height = max(world.y - g.shadow.x, 0.0);
-        world = world - l * (height / max(l.y, 1e-3));
-        world.y = g.shadow.x;
-        world = world + (g.camera_pos.xyz - world) * g.shadow.z;
-    }
-    out.clip = g.view_proj * vec4<f32>(world, 1.0);
-    out.world = world;
-    // Normals transform with the inverse transpose of rotation * scale: rotation * scale^-1.
-    out.normal = quat_rotate(in.rotation, in.normal / in.scale.xyz);
+    out.clip = g.view_proj * vec4<f32>(in.position, 1.0);
+    out.world = in.position;
+    out.normal = in.normal;
     out.color = in.color;
-    out.local_y = in.position.y;
-    out.kind = in.center_kind.w;
+    out.extra = in.extra;
     return out;
+}
+
+@vertex
+fn vs_shadow(in: VsIn) -> @builtin(position) vec4<f32> {
+    return g.light_view_proj * vec4<f32>(in.position, 1.0);
 }
 
 // Anti-aliased grid lines every `spacing` metres in world XZ: 1 on a line, 0 between lines.
@@ -93,18 +82,69 @@ fn grid_lines(p: vec2<f32>, spacing: f32, width_px: f32) -> f32 {
     return max(l.x, l.y);
 }
 
-fn shade(base: vec3<f32>, n: vec3<f32>, v: vec3<f32>, spec_strength: f32, direct: f32) -> vec3<f32> {
+// Poisson-disc taps (unit disc) for the shadow filter; the first four are spread wide, as a
+// probe: where all four agree the point is fully lit or fully shadowed and the rest are skipped.
+const TAPS: array<vec2<f32>, 12> = array<vec2<f32>, 12>(
+    vec2<f32>(-0.840, -0.074), vec2<f32>(0.962, -0.195), vec2<f32>(0.519, 0.767),
+    vec2<f32>(0.185, -0.893), vec2<f32>(-0.326, -0.406), vec2<f32>(-0.696, 0.457),
+    vec2<f32>(-0.203, 0.621), vec2<f32>(0.473, -0.480), vec2<f32>(0.507, 0.064),
+    vec2<f32>(0.896, 0.412), vec2<f32>(-0.322, -0.933), vec2<f32>(-0.792, -0.598)
+);
+
+// Share of the direct light reaching `world` (1 lit, 0 fully shadowed), PCF over up to 12
+// taps, each a bilinear 2x2 comparison. No derivatives: safe in any control flow.
+fn sun_visibility(world: vec3<f32>, n: vec3<f32>) -> f32 {
+    if (g.shadow.x < 0.5) {
+        return 1.0;
+    }
+    let l = g.light_dir.xyz;
+    // Push the lookup off the surface, more at grazing light, to avoid acne.
+    let ndl = clamp(dot(n, l), 0.0, 1.0);
+    let offset = n * g.shadow.w * (1.0 + 1.5 * (1.0 - ndl));
+    let p = g.light_view_proj * vec4<f32>(world + offset, 1.0);
+    let ndc = p.xyz / p.w;
+    let uv = vec2<f32>(ndc.x * 0.5 + 0.5, 0.5 - ndc.y * 0.5);
+    if (any(uv < vec2<f32>(0.0)) || any(uv > vec2<f32>(1.0))) {
+        return 1.0;
+    }
+    let depth = clamp(ndc.z, 0.0, 1.0);
+    var taps = TAPS;
+    var sum = 0.0;
+    for (var i = 0; i < 4; i = i + 1) {
+        sum = sum + textureSampleCompareLevel(shadow_map, shadow_sampler, uv + taps[i] * g.shadow.z, depth);
+    }
+    if (sum <= 0.0 || sum >= 4.0) {
+        return sum * 0.25;
+    }
+    for (var i = 4; i < 12; i = i + 1) {
+        sum = sum + textureSampleCompareLevel(shadow_map, shadow_sampler, uv + taps[i] * g.shadow.z, depth);
+    }
+    return sum / 12.0;
+}
+
+fn shade(base: vec3<f32>, n: vec3<f32>, v: vec3<f32>, spec_strength: f32, sun: f32) -> vec3<f32> {
     let l = g.light_dir.xyz;
     let ndl = dot(n, l);
+    let direct = mix(g.shadow.y, 1.0, sun);
     let diffuse = max(ndl, 0.0) * direct;
     // Hemisphere ambient: a little brighter from the sky than from the ground.
-    let hemi = mix(0.55, 1.0, n.y * 0.5 + 0.5);
+    let hemi = mix(0.6, 1.0, n.y * 0.5 + 0.5);
     // Fill light from the opposite side so faces in shadow keep their form.
-    let fill = max(dot(n, normalize(vec3<f32>(-l.x, 0.3, -l.z))), 0.0) * 0.18;
+    let fill = max(dot(n, normalize(vec3<f32>(-l.x, 0.35, -l.z))), 0.0) * 0.22;
     let h = normalize(l + v);
-    let spec = pow(max(dot(n, h), 0.0), 48.0) * spec_strength * step(0.0, ndl) * direct;
+    let spec = pow(max(dot(n, h), 0.0), 40.0) * spec_strength * step(0.0, ndl) * direct;
+    // Soft rim so silhouettes read against either background.
+    let rim = pow(1.0 - clamp(dot(n, v), 0.0, 1.0), 3.0) * 0.12;
     let ambient = g.light_dir.w * hemi;
-    return base * (ambient + 0.85 * diffuse + fill) + vec3<f32>(spec);
+    return base * (ambient + 0.9 * diffuse + fill + rim) + vec3<f32>(spec);
+}
+
+fn view_vector(world: vec3<f32>) -> vec3<f32> {
+    if (g.camera_pos.w > 0.5) {
+        return -g.camera_fwd.xyz;
+    }
+    let to_eye = g.camera_pos.xyz - world;
+    return to_eye / max(length(to_eye), 1e-9);
 }
 
 @fragment
@@ -112,33 +152,55 @@ fn fs_main(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f
     // Derivative-based work first, in uniform control flow.
     let minor = grid_lines(in.world.xz, g.ground.x, 1.0);
     let major = grid_lines(in.world.xz, g.ground.y, 1.6);
+    let u = in.extra.y;
+    let du = max(fwidth(u), 1e-6);
 
     let n0 = normalize(in.normal);
     let n = select(-n0, n0, front);
-    let to_eye = g.camera_pos.xyz - in.world;
-    let dist = length(to_eye);
-    let v = to_eye / max(dist, 1e-9);
-    let kind = i32(round(in.kind));
+    let v = view_vector(in.world);
+    let kind = i32(round(in.extra.x));
 
-    if (kind == 1 || kind == 3) {
-        // Ground: light grey with a subtle grid, fading into the background with distance.
+    if (kind == 1) {
+        // Ground: flat colour with a subtle grid, fading into the background with distance.
         var base = in.color.rgb;
-        base = mix(base, base * 0.72, minor * 0.55);
-        base = mix(base, base * 0.55, major * 0.75);
-        let direct = select(1.0, g.shadow.y, kind == 3);
+        base = mix(base, g.grid_color.rgb, minor * 0.3);
+        base = mix(base, g.grid_color.rgb, major * 0.55);
         let up = vec3<f32>(0.0, 1.0, 0.0);
-        let lit = shade(base, up, v, 0.0, direct);
-        let fog = smoothstep(g.ground.z, g.ground.w, dist);
+        let sun = sun_visibility(in.world, up);
+        let lit = shade(base, up, v, 0.0, sun);
+        var fog_dist = length(g.camera_pos.xyz - in.world);
+        if (g.camera_pos.w > 0.5) {
+            // Orthographic: distance from the point looked at, plus the viewing distance.
+            fog_dist = length(in.world - (g.camera_pos.xyz + g.camera_fwd.xyz * g.camera_fwd.w)) + g.camera_fwd.w;
+        }
+        let fog = smoothstep(g.ground.z, g.ground.w, fog_dist);
+        if (g.background.a < 0.5) {
+            // Transparent background: fade out instead of into a colour (premultiplied).
+            let a = 1.0 - fog;
+            return vec4<f32>(lit * a, a);
+        }
         return vec4<f32>(mix(lit, g.background.rgb, fog), 1.0);
     }
     if (kind == 2) {
-        // Jet: bright blue, partly self-lit, denser at the nozzle and at grazing angles.
-        let lit = shade(in.color.rgb, n, v, 0.35, 1.0);
-        let rgb = mix(lit, in.color.rgb, 0.45);
-        let rim = 1.0 - abs(dot(n, v));
-        let along = clamp(in.local_y, 0.0, 1.0);
-        let a = clamp(in.color.a * (0.55 + 0.45 * rim) * (1.0 - 0.55 * along), 0.0, 1.0);
-        return vec4<f32>(rgb, a);
+        // Jet plume: bright blue, mostly self-lit, dense at the nozzle, fading towards the
+        // open end and at the silhouette (a soft volume rather than a hard cone).
+        let lit = shade(in.color.rgb, n, v, 0.25, 1.0);
+        let rgb = mix(lit, in.color.rgb * 1.15, 0.55);
+        let along = clamp(u, 0.0, 1.0);
+        let facing = abs(dot(n0, v));
+        let edge = smoothstep(0.0, 0.55, facing);
+        let fade = pow(1.0 - along, 1.4);
+        let a = clamp(in.color.a * fade * (0.25 + 0.75 * edge), 0.0, 1.0);
+        return vec4<f32>(rgb * a, a);
     }
-    return vec4<f32>(shade(in.color.rgb, n, v, 0.22, 1.0), 1.0);
+    var base = in.color.rgb;
+    if (kind == 3) {
+        // Faint groove at each joint between segments (not at the base or the tip).
+        let joint = round(u);
+        let d = abs(u - joint) / du;
+        let groove = (1.0 - clamp(d - 0.4, 0.0, 1.0)) * step(0.5, joint) * step(joint, in.extra.z - 0.5);
+        base = base * (1.0 - g.grid_color.w * groove);
+    }
+    let sun = sun_visibility(in.world, n);
+    return vec4<f32>(shade(base, n, v, 0.22, sun), 1.0);
 }

@@ -46,6 +46,26 @@ pub enum Command {
         /// Skip frames and GIF (no graphics adapter needed).
         #[arg(long)]
         no_render: bool,
+        /// Largest GIF allowed, in KiB: the frame rate, then the size, are lowered to fit.
+        #[arg(long)]
+        max_kib: Option<usize>,
+    },
+    /// Render a still: `--strobe K` composites K poses across one oscillation period.
+    Render {
+        /// The scene file (TOML).
+        scene: PathBuf,
+        /// Number of poses across one period (2–64).
+        #[arg(long)]
+        strobe: usize,
+        /// Output PNG.
+        #[arg(long)]
+        out: PathBuf,
+        /// Engine (overrides the scene's `sim.engine`).
+        #[arg(long, value_enum)]
+        engine: Option<EngineArg>,
+        /// Air flow per actuator in L/min (overrides the scene).
+        #[arg(long)]
+        flow: Option<f64>,
     },
     /// Run many (scene, engine, segments, flow) cases without rendering; write sweep.csv and
     /// frequency_vs_flow.png/.svg.
@@ -272,6 +292,27 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             }
             Ok(())
         }
+        Command::Render {
+            scene,
+            strobe,
+            out,
+            engine,
+            flow,
+        } => {
+            let ov = Overrides {
+                flow_lpm: flow,
+                engine: engine.map(Engine::from),
+                ..Default::default()
+            };
+            let s = Scene::load(&scene, &ov)?;
+            let period = crate::strobe::render_strobe(&s, strobe, &out)?;
+            println!(
+                "{} → {} ({strobe} poses over one period, T = {period:.4} s)",
+                scene.display(),
+                out.display()
+            );
+            Ok(())
+        }
         Command::Plot { dir } => {
             let files = crate::plot::plot_run_dir(&dir)?;
             println!("{} → {} figures", dir.display(), files.len());
@@ -310,7 +351,15 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             duration,
             engine,
             no_render,
+            max_kib,
         } => {
+            if max_kib == Some(0) {
+                return Err(crate::Error::BadArgument {
+                    arg: "--max-kib",
+                    message: "must be at least 1".into(),
+                }
+                .into());
+            }
             let ov = Overrides {
                 segments,
                 flow_lpm: flow,
@@ -325,6 +374,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                 &RunOptions {
                     out: out.clone(),
                     render: !no_render,
+                    gif_max_kib: max_kib,
                 },
                 &mut |p| match p {
                     Progress::Simulating { done, total } => {

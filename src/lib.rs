@@ -28,6 +28,7 @@ pub mod render;
 pub mod rod;
 pub mod run;
 pub mod scene;
+pub mod strobe;
 pub mod sweep;
 pub mod view;
 

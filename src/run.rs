@@ -12,7 +12,7 @@ use crate::actuator::m3s_to_lpm;
 use crate::analysis::{Oscillation, Signal, analyse, analyse_events};
 use crate::error::{Error, Result};
 use crate::jet::Jet;
-use crate::output::{StagedDir, write_atomic, write_gif, write_png};
+use crate::output::{StagedDir, write_atomic, write_gif, write_gif_within, write_png};
 use crate::physics::Sim;
 use crate::render::{ActuatorView, Cuboid};
 use crate::render::{Frame, RenderSettings, Renderer};
@@ -91,6 +91,17 @@ pub struct RunResult {
     pub oscillations: Vec<Oscillation>,
 }
 
+/// Which frames a simulation captures.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Capture {
+    /// None.
+    None,
+    /// At the scene's fps, from t = 0.
+    Fps,
+    /// At these times (s, increasing): the nearest step for Rapier, exact for the rod.
+    At(Vec<f64>),
+}
+
 /// Simulates `scene` for its duration with the scene's engine. `capture` takes frames at the
 /// scene's fps; `progress(done, total)` is called every few hundred steps.
 pub fn simulate(
@@ -98,9 +109,33 @@ pub fn simulate(
     capture: bool,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<RunResult> {
+    simulate_with(
+        scene,
+        if capture {
+            &Capture::Fps
+        } else {
+            &Capture::None
+        },
+        progress,
+    )
+}
+
+/// [`simulate`] with a choice of captured frames.
+pub fn simulate_with(
+    scene: &Scene,
+    capture: &Capture,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<RunResult> {
+    let times: Vec<f64> = match capture {
+        Capture::None => Vec::new(),
+        Capture::Fps => frame_steps(scene)
+            .map(|k| k as f64 * scene.sim.dt)
+            .collect(),
+        Capture::At(t) => t.clone(),
+    };
     match scene.sim.engine {
-        Engine::Rapier => simulate_rapier(scene, capture, progress),
-        Engine::Rod => Ok(simulate_rod(scene, capture)),
+        Engine::Rapier => simulate_rapier(scene, &times, progress),
+        Engine::Rod => Ok(simulate_rod(scene, &times)),
     }
 }
 
@@ -126,17 +161,20 @@ fn empty_trace(scene: &Scene) -> Trace {
 
 fn simulate_rapier(
     scene: &Scene,
-    capture: bool,
+    times: &[f64],
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<RunResult> {
     let mut sim = Sim::new(scene);
     let steps = scene.sim.steps();
     let mut trace = empty_trace(scene);
     let mut frames = Vec::new();
-    let mut frame_at = frame_steps(scene).peekable();
+    let mut frame_at = times
+        .iter()
+        .map(|t| (t / scene.sim.dt).round() as usize)
+        .peekable();
     trace.record(&sim);
     for k in 0..=steps {
-        if capture && frame_at.next_if_eq(&k).is_some() {
+        while frame_at.next_if_eq(&k).is_some() {
             frames.push(sim.frame());
         }
         if k == steps {
@@ -164,7 +202,7 @@ fn simulate_rapier(
 
 /// The rod engine: each actuator's closed-form solution, sampled every `dt` for the trace and
 /// at the fps for frames; the analysis uses the exact crossing times.
-fn simulate_rod(scene: &Scene, capture: bool) -> RunResult {
+fn simulate_rod(scene: &Scene, times: &[f64]) -> RunResult {
     let sols: Vec<RodSolution> = scene
         .actuators
         .iter()
@@ -182,13 +220,7 @@ fn simulate_rod(scene: &Scene, capture: bool) -> RunResult {
             trace.tip[i].push(rod_tip(a, theta));
         }
     }
-    let frames = if capture {
-        frame_steps(scene)
-            .map(|k| rod_frame(scene, &sols, k as f64 * dt))
-            .collect()
-    } else {
-        Vec::new()
-    };
+    let frames = times.iter().map(|&t| rod_frame(scene, &sols, t)).collect();
     let transient = TRANSIENT_FRACTION * scene.sim.duration;
     let oscillations = sols
         .iter()
@@ -314,6 +346,8 @@ pub struct RunOptions {
     pub out: PathBuf,
     /// Render frames and GIF as the scene asks (false: `--no-render`).
     pub render: bool,
+    /// Largest GIF allowed (KiB): frame rate, then size, are lowered to fit.
+    pub gif_max_kib: Option<usize>,
 }
 
 /// Progress reports of [`run_to_dir`].
@@ -350,7 +384,7 @@ pub fn run_to_dir(
         Some(Renderer::new(RenderSettings {
             width: scene.render.width,
             height: scene.render.height,
-            background: [1.0, 1.0, 1.0],
+            ..Default::default()
         })?)
     } else {
         None
@@ -390,11 +424,13 @@ pub fn run_to_dir(
         }
         if want_gif {
             progress(Progress::Encoding);
-            write_gif(
-                &dir.join(format!("{}.gif", scene.name)),
-                &images,
-                scene.render.fps,
-            )?;
+            let gif = dir.join(format!("{}.gif", scene.name));
+            match opts.gif_max_kib {
+                Some(kib) => {
+                    write_gif_within(&gif, &images, scene.render.fps, kib * 1024)?;
+                }
+                None => write_gif(&gif, &images, scene.render.fps)?,
+            }
         }
     }
     stage.commit()?;

@@ -5,6 +5,7 @@ mod calibration;
 mod chain;
 mod cli;
 mod common;
+mod golden;
 mod render;
 mod rod_engine;
 mod rod_reference;

@@ -12,7 +12,7 @@ fn bundled_scene_renders_visible_actuator() {
     let mut r = Renderer::new(RenderSettings {
         width: 160,
         height: 120,
-        background: [1.0, 1.0, 1.0],
+        ..Default::default()
     })
     .expect("an adapter (run scripts/setup for lavapipe)");
     let frame = &run.frames[0];

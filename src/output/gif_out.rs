@@ -49,6 +49,70 @@ fn palette(frames: &[image::RgbaImage]) -> NeuQuant {
 
 /// Writes `frames` (all the same size) as an animated GIF at `fps`, looping forever, atomically.
 pub fn write_gif(path: &Path, frames: &[image::RgbaImage], fps: f64) -> Result<()> {
+    write_atomic(path, &encode_gif(path, frames, fps)?)
+}
+
+/// What [`write_gif_within`] settled on.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GifFit {
+    /// Frame rate written (frames per second).
+    pub fps: f64,
+    /// Size written (px).
+    pub width: u32,
+    /// Size written (px).
+    pub height: u32,
+    /// File size (bytes).
+    pub bytes: usize,
+}
+
+/// Writes a GIF no larger than `max_bytes`: while it is too large, it first halves the frame rate
+/// (keeping every other frame, down to 5 fps), then scales the frames by 3/4 (down to 64 px on the
+/// shorter side). Fails, writing nothing, if even the smallest attempt does not fit.
+pub fn write_gif_within(
+    path: &Path,
+    frames: &[image::RgbaImage],
+    fps: f64,
+    max_bytes: usize,
+) -> Result<GifFit> {
+    let mut frames: Vec<image::RgbaImage> = frames.to_vec();
+    let mut fps = fps;
+    loop {
+        let bytes = encode_gif(path, &frames, fps)?;
+        let (width, height) = frames.first().map_or((0, 0), |f| f.dimensions());
+        if bytes.len() <= max_bytes {
+            write_atomic(path, &bytes)?;
+            return Ok(GifFit {
+                fps,
+                width,
+                height,
+                bytes: bytes.len(),
+            });
+        }
+        if fps / 2.0 >= 5.0 && frames.len() >= 4 {
+            frames = frames.into_iter().step_by(2).collect();
+            fps /= 2.0;
+        } else if width.min(height) * 3 / 4 >= 64 {
+            let (w, h) = (width * 3 / 4, height * 3 / 4);
+            frames = frames
+                .par_iter()
+                .map(|f| image::imageops::resize(f, w, h, image::imageops::FilterType::Triangle))
+                .collect();
+        } else {
+            return Err(Error::Encode {
+                path: path.to_path_buf(),
+                what: "gif",
+                message: format!(
+                    "cannot fit {} KiB: the smallest attempt ({width}×{height} at {fps} fps) is {} KiB; raise --max-kib or shorten the run",
+                    max_bytes / 1024,
+                    bytes.len().div_ceil(1024)
+                ),
+            });
+        }
+    }
+}
+
+/// Encodes `frames` as GIF bytes (see the module docs); `path` only names errors.
+fn encode_gif(path: &Path, frames: &[image::RgbaImage], fps: f64) -> Result<Vec<u8>> {
     let encode_err = |message: String| Error::Encode {
         path: path.to_path_buf(),
         what: "gif",
@@ -128,7 +192,7 @@ pub fn write_gif(path: &Path, frames: &[image::RgbaImage], fps: f64) -> Result<(
                 .map_err(|e| encode_err(e.to_string()))?;
         }
     }
-    write_atomic(path, &bytes)
+    Ok(bytes)
 }
 
 #[cfg(test)]
@@ -141,6 +205,30 @@ mod tests {
         let d = gif_delays_cs(30, 30.0);
         assert_eq!(d.iter().map(|&x| x as u32).sum::<u32>(), 100);
         assert!(d.iter().all(|&x| x == 3 || x == 4));
+    }
+
+    #[test]
+    fn budget_lowers_fps_then_size_and_fails_cleanly() {
+        // Noisy frames compress badly, so a small budget forces both reductions.
+        let frames: Vec<image::RgbaImage> = (0..16u32)
+            .map(|k| {
+                image::RgbaImage::from_fn(160, 120, |x, y| {
+                    let v = ((x * 7919 + y * 104_729 + k * 15_485_863) % 251) as u8;
+                    image::Rgba([v, v.wrapping_mul(3), v.wrapping_mul(7), 255])
+                })
+            })
+            .collect();
+        let tmp = tempfile::tempdir().unwrap();
+        let p = tmp.path().join("b.gif");
+        let full = encode_gif(&p, &frames, 20.0).unwrap().len();
+        let fit = write_gif_within(&p, &frames, 20.0, full / 3).unwrap();
+        assert!(
+            fit.bytes <= full / 3 && fit.bytes == std::fs::metadata(&p).unwrap().len() as usize
+        );
+        assert!(fit.fps < 20.0, "{fit:?}");
+        let e = write_gif_within(&tmp.path().join("c.gif"), &frames, 20.0, 100).unwrap_err();
+        assert!(e.to_string().contains("cannot fit"), "{e}");
+        assert!(!tmp.path().join("c.gif").exists(), "nothing written");
     }
 
     #[test]

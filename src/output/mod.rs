@@ -5,7 +5,7 @@
 mod gif_out;
 mod stage;
 
-pub use gif_out::{gif_delays_cs, write_gif};
+pub use gif_out::{GifFit, gif_delays_cs, write_gif, write_gif_within};
 pub use stage::{StagedDir, write_atomic};
 
 use std::path::Path;

@@ -49,9 +49,25 @@ pub struct Frame {
     pub actuators: Vec<ActuatorView>,
     /// Height of the ground (reference) plane, y (m); `None` draws no plane.
     pub ground_y: Option<f32>,
+    /// Lines of text drawn in the image's top-left corner, top to bottom (e.g. `"t = 1.250 s"`);
+    /// empty draws none.
+    pub overlay: Vec<String>,
 }
 
-/// A perspective camera.
+/// How a [`Camera`] projects the scene onto the image.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub enum Projection {
+    /// Perspective with the camera's vertical field of view `fov_deg`.
+    #[default]
+    Perspective,
+    /// Parallel projection (no foreshortening; `fov_deg` is ignored), as in technical figures.
+    Orthographic {
+        /// Height of the visible region (m), > 0; the width follows from the image's aspect.
+        height: f32,
+    },
+}
+
+/// A camera: where it stands, what it looks at, and how it projects.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Camera {
     /// Eye position (m).
@@ -60,6 +76,9 @@ pub struct Camera {
     pub target: Vec3,
     /// Up direction (need not be unit; must not be parallel to `target - position`).
     pub up: Vec3,
-    /// Vertical field of view (degrees).
+    /// Vertical field of view (degrees), strictly between 0 and 180; used by
+    /// [`Projection::Perspective`] only.
     pub fov_deg: f32,
+    /// Perspective or orthographic.
+    pub projection: Projection,
 }

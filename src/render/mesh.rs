@@ -1,138 +1,352 @@
-//! Unit meshes drawn with instancing: a cube, a cone and a ground quad.
+//! World-space meshes built on the CPU every frame: boxes, the ground quad, the jet plumes and
+//! each actuator's smooth body (a rounded rectangle swept along its segment chain).
 //!
-//! Every mesh is scaled, rotated and moved per instance in the vertex shader, so these hold
-//! only unit shapes. Triangles wind counter-clockwise seen from outside.
+//! Triangles wind counter-clockwise seen from outside; normals point outwards.
 
 use bytemuck::{Pod, Zeroable};
+use glam::{Quat, Vec2, Vec3};
 
-/// One mesh vertex: position and (unit-mesh) normal.
+use super::frame::Cuboid;
+
+/// Lit solid (bases), flat shaded.
+pub(crate) const KIND_SOLID: f32 = 0.0;
+/// Ground plane (grid, fog).
+pub(crate) const KIND_GROUND: f32 = 1.0;
+/// Jet plume (translucent).
+pub(crate) const KIND_JET: f32 = 2.0;
+/// Actuator body (lit solid with faint grooves at the segment joints).
+pub(crate) const KIND_BODY: f32 = 3.0;
+
+/// One mesh vertex, world space.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
 pub(crate) struct Vertex {
+    /// World position (m).
     pub position: [f32; 3],
+    /// Unit outward normal.
     pub normal: [f32; 3],
+    /// Linear colour and opacity.
+    pub color: [f32; 4],
+    /// x: kind; y: segment coordinate along a body (0 at the base, one per segment) or, for a
+    /// jet, 0 at the nozzle and 1 at the open end; z: the body's segment count (0 elsewhere);
+    /// w: unused.
+    pub extra: [f32; 4],
 }
 
-/// Vertices and triangle indices of one mesh.
+/// Vertices and triangle indices.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct MeshData {
     pub vertices: Vec<Vertex>,
     pub indices: Vec<u32>,
 }
 
-/// Where one mesh lives inside the shared index buffer (its indices already point at its
-/// vertices in the shared vertex buffer, so it draws with base vertex 0).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(crate) struct MeshRange {
-    pub first_index: u32,
-    pub index_count: u32,
+impl MeshData {
+    pub fn clear(&mut self) {
+        self.vertices.clear();
+        self.indices.clear();
+    }
+
+    fn next(&self) -> u32 {
+        self.vertices.len() as u32
+    }
+
+    fn push(&mut self, position: Vec3, normal: Vec3, color: [f32; 4], extra: [f32; 4]) {
+        self.vertices.push(Vertex {
+            position: position.to_array(),
+            normal: normal.to_array(),
+            color,
+            extra,
+        });
+    }
 }
 
-/// Slices around the jet cone: enough for smooth silhouettes at the sizes drawn.
+/// Slices around a jet plume.
 pub(crate) const CONE_SLICES: u32 = 48;
+/// Points on each rounded corner of the body's cross-section.
+pub(crate) const CORNER_POINTS: u32 = 6;
+/// Corner radius of the body's cross-section, as a share of its smaller half size.
+const CORNER_SHARE: f32 = 0.35;
+/// Rings per segment along the body.
+pub(crate) const SUBDIVISIONS: u32 = 8;
+/// Radius of the plume at the nozzle, as a share of its radius at the open end.
+const PLUME_NOZZLE: f32 = 0.18;
 
-fn push_quad(mesh: &mut MeshData, center: [f32; 3], u: [f32; 3], v: [f32; 3], n: [f32; 3]) {
-    let base = mesh.vertices.len() as u32;
-    for (su, sv) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
-        let position = [
-            center[0] + su * u[0] + sv * v[0],
-            center[1] + su * u[1] + sv * v[1],
-            center[2] + su * u[2] + sv * v[2],
-        ];
-        mesh.vertices.push(Vertex {
-            position,
-            normal: n,
-        });
+/// Appends an oriented box with flat faces.
+pub(crate) fn push_box(mesh: &mut MeshData, c: &Cuboid, color: [f32; 4]) {
+    // (normal, u, v) with u × v = normal, so (-u-v, +u-v, +u+v, -u+v) winds CCW from outside.
+    let faces: [(Vec3, Vec3, Vec3); 6] = [
+        (Vec3::X, Vec3::Y, Vec3::Z),
+        (Vec3::NEG_X, Vec3::Z, Vec3::Y),
+        (Vec3::Y, Vec3::Z, Vec3::X),
+        (Vec3::NEG_Y, Vec3::X, Vec3::Z),
+        (Vec3::Z, Vec3::X, Vec3::Y),
+        (Vec3::NEG_Z, Vec3::Y, Vec3::X),
+    ];
+    let h = c.half_extents.abs();
+    let extra = [KIND_SOLID, 0.0, 0.0, 0.0];
+    for (n, u, v) in faces {
+        let base = mesh.next();
+        for (su, sv) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
+            let local = (n + su * u + sv * v) * h;
+            mesh.push(c.center + c.rotation * local, c.rotation * n, color, extra);
+        }
+        mesh.indices
+            .extend_from_slice(&[base, base + 1, base + 2, base, base + 2, base + 3]);
+    }
+}
+
+/// Appends the square of half side `half` centred at `center` in the horizontal plane,
+/// facing +Y.
+pub(crate) fn push_ground(mesh: &mut MeshData, center: Vec3, half: f32, color: [f32; 4]) {
+    let base = mesh.next();
+    let extra = [KIND_GROUND, 0.0, 0.0, 0.0];
+    // Corners CCW seen from above (+Y): (z, x) order keeps z × x = +y.
+    for (sz, sx) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
+        let p = center + Vec3::new(sx * half, 0.0, sz * half);
+        mesh.push(p, Vec3::Y, color, extra);
     }
     mesh.indices
         .extend_from_slice(&[base, base + 1, base + 2, base, base + 2, base + 3]);
 }
 
-/// The cube [-1, 1]³ with flat face normals (24 vertices, 12 triangles), so a box instance
-/// scales it by its half extents.
-pub(crate) fn unit_cube() -> MeshData {
-    let mut mesh = MeshData::default();
-    // (normal, u, v) with u × v = normal, so (-u-v, +u-v, +u+v, -u+v) winds CCW from outside.
-    let faces: [([f32; 3], [f32; 3], [f32; 3]); 6] = [
-        ([1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]),
-        ([-1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, 1.0, 0.0]),
-        ([0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]),
-        ([0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]),
-        ([0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]),
-        ([0.0, 0.0, -1.0], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0]),
-    ];
-    for (n, u, v) in faces {
-        push_quad(&mut mesh, n, u, v, n);
-    }
-    mesh
-}
-
-/// The square [-1, 1]² in the XZ plane at y = 0, facing +Y.
-pub(crate) fn unit_quad() -> MeshData {
-    let mut mesh = MeshData::default();
-    push_quad(
-        &mut mesh,
-        [0.0, 0.0, 0.0],
-        [0.0, 0.0, 1.0],
-        [1.0, 0.0, 0.0],
-        [0.0, 1.0, 0.0],
-    );
-    mesh
-}
-
-/// An open cone: apex at the origin, axis +Y, open end the unit circle at y = 1.
-///
-/// Smooth normals: each generatrix carries the surface normal (cos θ, -1, sin θ)/√2; each
-/// slice has its own apex vertex with the normal at the slice's middle angle.
-pub(crate) fn unit_cone(slices: u32) -> MeshData {
-    let slices = slices.max(3);
-    let mut mesh = MeshData::default();
-    let inv_sqrt2 = std::f32::consts::FRAC_1_SQRT_2;
-    let tau = std::f32::consts::TAU;
-    // Rim vertices 0..=slices (the last repeats the first so the seam is shared).
-    for i in 0..=slices {
-        let theta = tau * (i % slices) as f32 / slices as f32;
-        let (s, c) = theta.sin_cos();
-        mesh.vertices.push(Vertex {
-            position: [c, 1.0, s],
-            normal: [c * inv_sqrt2, -inv_sqrt2, s * inv_sqrt2],
-        });
-    }
-    let apex_base = mesh.vertices.len() as u32;
-    for i in 0..slices {
-        let theta = tau * (i as f32 + 0.5) / slices as f32;
-        let (s, c) = theta.sin_cos();
-        mesh.vertices.push(Vertex {
-            position: [0.0, 0.0, 0.0],
-            normal: [c * inv_sqrt2, -inv_sqrt2, s * inv_sqrt2],
-        });
-    }
-    for i in 0..slices {
-        // (apex, rim i, rim i+1) winds CCW seen from outside the cone.
-        mesh.indices.extend_from_slice(&[apex_base + i, i, i + 1]);
-    }
-    mesh
-}
-
-/// Appends `mesh` to the shared buffers, offsetting its indices past the vertices already
-/// there, and says where it went.
-pub(crate) fn append(all: &mut MeshData, mesh: &MeshData) -> MeshRange {
-    let range = MeshRange {
-        first_index: all.indices.len() as u32,
-        index_count: mesh.indices.len() as u32,
+/// Appends a jet plume: a truncated cone from `origin` along unit `dir`, `length` long, its
+/// radius growing from a narrow nozzle to `radius` at the open end. Open at both ends.
+pub(crate) fn push_plume(
+    mesh: &mut MeshData,
+    origin: Vec3,
+    dir: Vec3,
+    length: f32,
+    radius: f32,
+    color: [f32; 4],
+) {
+    let (e1, e2) = dir.any_orthonormal_pair();
+    // (e1, e2, dir) right-handed: e1 × e2 = dir.
+    let (e1, e2) = if e1.cross(e2).dot(dir) < 0.0 {
+        (e2, e1)
+    } else {
+        (e1, e2)
     };
-    let base = all.vertices.len() as u32;
-    all.vertices.extend_from_slice(&mesh.vertices);
-    all.indices.extend(mesh.indices.iter().map(|i| i + base));
-    range
+    let r0 = radius * PLUME_NOZZLE;
+    let base = mesh.next();
+    for ring in 0..2 {
+        let along = ring as f32;
+        let r = r0 + (radius - r0) * along;
+        let center = origin + dir * (length * along);
+        for i in 0..=CONE_SLICES {
+            let theta = std::f32::consts::TAU * (i % CONE_SLICES) as f32 / CONE_SLICES as f32;
+            let (s, c) = theta.sin_cos();
+            let radial = e1 * c + e2 * s;
+            let normal = (radial * length - dir * (radius - r0))
+                .try_normalize()
+                .unwrap_or(radial);
+            mesh.push(
+                center + radial * r,
+                normal,
+                color,
+                [KIND_JET, along, 0.0, 0.0],
+            );
+        }
+    }
+    let row = CONE_SLICES + 1;
+    for i in 0..CONE_SLICES {
+        let (a, b) = (base + i, base + i + 1);
+        let (c, d) = (a + row, b + row);
+        mesh.indices.extend_from_slice(&[a, b, d, a, d, c]);
+    }
+}
+
+/// Points of the rounded-rectangle cross-section of half sizes `half` (along the ring's y
+/// and z), counter-clockwise seen from +x: `(position, outward normal)` in the (y, z) plane.
+fn cross_section(half: Vec2, out: &mut Vec<(Vec2, Vec2)>) {
+    out.clear();
+    let half = half.abs();
+    let r = CORNER_SHARE * half.x.min(half.y);
+    let inner = half - Vec2::splat(r);
+    let signs = [(1.0, 1.0), (-1.0, 1.0), (-1.0, -1.0), (1.0, -1.0)];
+    for (q, (sy, sz)) in signs.into_iter().enumerate() {
+        let centre = Vec2::new(sy * inner.x, sz * inner.y);
+        for j in 0..CORNER_POINTS {
+            let theta =
+                std::f32::consts::FRAC_PI_2 * (q as f32 + j as f32 / (CORNER_POINTS - 1) as f32);
+            let n = Vec2::new(theta.cos(), theta.sin());
+            out.push((centre + n * r, n));
+        }
+    }
+}
+
+/// Sign of `q` flipped if needed so it lies in the same hemisphere as `reference` (the short
+/// way round for slerp).
+fn same_hemisphere(q: Quat, reference: Quat) -> Quat {
+    if q.dot(reference) < 0.0 { -q } else { q }
+}
+
+/// How to colour a body.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct BodyLook {
+    /// Linear base colour.
+    pub color: [f32; 3],
+    /// Tint the tip region on this side of the cross-section (+1: +y, −1: −y), or none.
+    pub tint_side: Option<f32>,
+    /// Linear colour of the tint.
+    pub tint_color: [f32; 3],
+}
+
+/// Strength of the channel tint at its fullest.
+const TINT_STRENGTH: f32 = 0.55;
+
+fn smoothstep(e0: f32, e1: f32, x: f32) -> f32 {
+    let t = ((x - e0) / (e1 - e0)).clamp(0.0, 1.0);
+    t * t * (3.0 - 2.0 * t)
+}
+
+/// Scratch space reused between bodies.
+#[derive(Debug, Default)]
+pub(crate) struct BodyScratch {
+    section: Vec<(Vec2, Vec2)>,
+    joints: Vec<(Vec3, Vec3, Quat, Vec2)>,
+}
+
+/// Appends one actuator's body: the rounded-rectangle section (segment half extents y × z)
+/// swept along a smooth curve through the chain's base, joints and tip (cubic Hermite with
+/// tangents from the segments' x axes, orientations slerped between neighbours), with flat
+/// end caps. `segments` must be finite with unit rotations; an empty chain draws nothing.
+pub(crate) fn push_body(
+    mesh: &mut MeshData,
+    scratch: &mut BodyScratch,
+    segments: &[Cuboid],
+    look: &BodyLook,
+) {
+    let n = segments.len();
+    if n == 0 {
+        return;
+    }
+    // Joints: (point, unit tangent, orientation, half section).
+    let joints = &mut scratch.joints;
+    joints.clear();
+    let axis = |s: &Cuboid| s.rotation * Vec3::X;
+    let start = |s: &Cuboid| s.center - axis(s) * s.half_extents.x;
+    let end = |s: &Cuboid| s.center + axis(s) * s.half_extents.x;
+    let section = |s: &Cuboid| Vec2::new(s.half_extents.y, s.half_extents.z).abs();
+    let first = &segments[0];
+    joints.push((start(first), axis(first), first.rotation, section(first)));
+    for w in segments.windows(2) {
+        let (a, b) = (&w[0], &w[1]);
+        let p = 0.5 * (end(a) + start(b));
+        let qb = same_hemisphere(b.rotation, a.rotation);
+        let q = a.rotation.slerp(qb, 0.5).normalize();
+        let t = (axis(a) + axis(b)).try_normalize().unwrap_or(q * Vec3::X);
+        joints.push((p, t, q, 0.5 * (section(a) + section(b))));
+    }
+    let last = &segments[n - 1];
+    joints.push((end(last), axis(last), last.rotation, section(last)));
+
+    let ring_len = 4 * CORNER_POINTS;
+    let tint = look.tint_side.map(|side| (side, look.tint_color));
+    let n_f = n as f32;
+    let color_at = |u: f32, y_share: f32| -> [f32; 4] {
+        let mut c = look.color;
+        if let Some((side, tc)) = tint {
+            let w = TINT_STRENGTH
+                * smoothstep(0.62 * n_f, 0.97 * n_f, u)
+                * smoothstep(-0.15, 0.75, side * y_share);
+            for k in 0..3 {
+                c[k] += (tc[k] - c[k]) * w;
+            }
+        }
+        [c[0], c[1], c[2], 1.0]
+    };
+
+    let body_base = mesh.next();
+    let mut rings = 0u32;
+    // Frame of the first and last rings, for the caps.
+    let mut first_ring = (Vec3::ZERO, Vec3::X, Quat::IDENTITY, Vec2::ZERO);
+    let mut last_ring = first_ring;
+    for i in 0..n {
+        let (p0, t0, q0, h0) = joints[i];
+        let (p1, t1, q1, h1) = joints[i + 1];
+        let q1 = same_hemisphere(q1, q0);
+        let chord = (p1 - p0).length();
+        let k0 = if i == 0 { 0 } else { 1 };
+        for k in k0..=SUBDIVISIONS {
+            let t = k as f32 / SUBDIVISIONS as f32;
+            let (t2, t3) = (t * t, t * t * t);
+            let pos = p0 * (2.0 * t3 - 3.0 * t2 + 1.0)
+                + t0 * (chord * (t3 - 2.0 * t2 + t))
+                + p1 * (-2.0 * t3 + 3.0 * t2)
+                + t1 * (chord * (t3 - t2));
+            let deriv = p0 * (6.0 * t2 - 6.0 * t)
+                + t0 * (chord * (3.0 * t2 - 4.0 * t + 1.0))
+                + p1 * (-6.0 * t2 + 6.0 * t)
+                + t1 * (chord * (3.0 * t2 - 2.0 * t));
+            let q = q0.slerp(q1, t).normalize();
+            let qx = q * Vec3::X;
+            let tangent = deriv.try_normalize().unwrap_or(qx);
+            // Turn the slerped frame the least way so its x follows the curve.
+            let frame = (Quat::from_rotation_arc(qx, tangent) * q).normalize();
+            let half = h0.lerp(h1, t);
+            let (ey, ez) = (frame * Vec3::Y, frame * Vec3::Z);
+            let u = i as f32 + t;
+            cross_section(half, &mut scratch.section);
+            for &(p, nrm) in &scratch.section {
+                let y_share = if half.x > 0.0 { p.x / half.x } else { 0.0 };
+                mesh.push(
+                    pos + ey * p.x + ez * p.y,
+                    (ey * nrm.x + ez * nrm.y).normalize_or(ey),
+                    color_at(u, y_share),
+                    [KIND_BODY, u, n_f, 0.0],
+                );
+            }
+            if rings == 0 {
+                first_ring = (pos, tangent, frame, half);
+            }
+            last_ring = (pos, tangent, frame, half);
+            rings += 1;
+        }
+    }
+    for r in 0..rings - 1 {
+        let a0 = body_base + r * ring_len;
+        let b0 = a0 + ring_len;
+        for j in 0..ring_len {
+            let j1 = (j + 1) % ring_len;
+            let (a, b, c, d) = (a0 + j, a0 + j1, b0 + j1, b0 + j);
+            mesh.indices.extend_from_slice(&[a, b, c, a, c, d]);
+        }
+    }
+    // Caps: a fan around the ring's centre, facing back along the curve at the base and
+    // forward at the tip.
+    for (ring, outward, u) in [(first_ring, -1.0f32, 0.0), (last_ring, 1.0, n_f)] {
+        let (pos, tangent, frame, half) = ring;
+        let normal = tangent * outward;
+        let (ey, ez) = (frame * Vec3::Y, frame * Vec3::Z);
+        let centre = mesh.next();
+        mesh.push(pos, normal, color_at(u, 0.0), [KIND_BODY, u, n_f, 0.0]);
+        cross_section(half, &mut scratch.section);
+        for &(p, _) in &scratch.section {
+            let y_share = if half.x > 0.0 { p.x / half.x } else { 0.0 };
+            mesh.push(
+                pos + ey * p.x + ez * p.y,
+                normal,
+                color_at(u, y_share),
+                [KIND_BODY, u, n_f, 0.0],
+            );
+        }
+        for j in 0..ring_len {
+            let (a, b) = (centre + 1 + j, centre + 1 + (j + 1) % ring_len);
+            if outward > 0.0 {
+                mesh.indices.extend_from_slice(&[centre, a, b]);
+            } else {
+                mesh.indices.extend_from_slice(&[centre, b, a]);
+            }
+        }
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use glam::Vec3;
 
-    /// Every triangle's geometric normal agrees with its vertices' normals (outward, CCW).
+    /// Every non-degenerate triangle's geometric normal agrees with its vertices' normals
+    /// (outward, CCW).
     fn check_winding(mesh: &MeshData) {
         for tri in mesh.indices.chunks(3) {
             let p: Vec<Vec3> = tri
@@ -140,6 +354,9 @@ mod tests {
                 .map(|&i| Vec3::from(mesh.vertices[i as usize].position))
                 .collect();
             let geometric = (p[1] - p[0]).cross(p[2] - p[0]);
+            if geometric.length() < 1e-12 {
+                continue;
+            }
             for &i in tri {
                 let n = Vec3::from(mesh.vertices[i as usize].normal);
                 assert!(
@@ -150,17 +367,120 @@ mod tests {
         }
     }
 
+    fn bent_chain(n: usize, total_deg: f32) -> Vec<Cuboid> {
+        let step = total_deg.to_radians() / n as f32;
+        let mut p = Vec3::new(0.0, 0.02, 0.0);
+        (0..n)
+            .map(|i| {
+                let rotation = Quat::from_rotation_y(step * (i as f32 + 0.5));
+                let dir = rotation * Vec3::X;
+                let c = Cuboid {
+                    center: p + dir * 0.006,
+                    rotation,
+                    half_extents: Vec3::new(0.006, 0.002, 0.005),
+                };
+                p += dir * 0.012;
+                c
+            })
+            .collect()
+    }
+
+    fn look() -> BodyLook {
+        BodyLook {
+            color: [0.8, 0.4, 0.2],
+            tint_side: Some(1.0),
+            tint_color: [0.1, 0.3, 1.0],
+        }
+    }
+
     #[test]
     fn meshes_wind_outward() {
-        check_winding(&unit_cube());
-        check_winding(&unit_quad());
-        check_winding(&unit_cone(CONE_SLICES));
-        assert_eq!(unit_cube().indices.len(), 36);
-        assert_eq!(unit_cone(8).indices.len(), 24);
-        let mut all = MeshData::default();
-        append(&mut all, &unit_cube());
-        let quad = append(&mut all, &unit_quad());
-        let first = all.indices[quad.first_index as usize];
-        assert_eq!(all.vertices[first as usize], unit_quad().vertices[0]);
+        let mut m = MeshData::default();
+        push_box(
+            &mut m,
+            &Cuboid {
+                center: Vec3::new(1.0, 2.0, 3.0),
+                rotation: Quat::from_rotation_z(0.3),
+                half_extents: Vec3::new(0.1, 0.2, 0.3),
+            },
+            [1.0; 4],
+        );
+        assert_eq!(m.indices.len(), 36);
+        push_ground(&mut m, Vec3::ZERO, 1.0, [1.0; 4]);
+        push_plume(
+            &mut m,
+            Vec3::ZERO,
+            Vec3::new(0.0, 0.6, 0.8),
+            0.03,
+            0.01,
+            [1.0; 4],
+        );
+        check_winding(&m);
+        for deg in [0.0, 60.0, 90.0, 180.0] {
+            let mut body = MeshData::default();
+            let mut s = BodyScratch::default();
+            push_body(&mut body, &mut s, &bent_chain(8, deg), &look());
+            check_winding(&body);
+            let rings = 8 * SUBDIVISIONS + 1;
+            assert_eq!(
+                body.vertices.len() as u32,
+                rings * 4 * CORNER_POINTS + 2 * (1 + 4 * CORNER_POINTS)
+            );
+        }
+    }
+
+    #[test]
+    fn body_passes_through_the_joints() {
+        let chain = bent_chain(8, 90.0);
+        let mut body = MeshData::default();
+        push_body(&mut body, &mut BodyScratch::default(), &chain, &look());
+        let ring_len = (4 * CORNER_POINTS) as usize;
+        // Ring centres at each joint (every SUBDIVISIONS rings) sit on the chain's joints.
+        for (i, seg) in chain.iter().enumerate() {
+            let ring = i * SUBDIVISIONS as usize;
+            let centre: Vec3 = body.vertices[ring * ring_len..(ring + 1) * ring_len]
+                .iter()
+                .map(|v| Vec3::from(v.position))
+                .sum::<Vec3>()
+                / ring_len as f32;
+            let start = seg.center - seg.rotation * Vec3::X * seg.half_extents.x;
+            assert!(
+                (centre - start).length() < 1e-5,
+                "joint {i}: {centre} vs {start}"
+            );
+        }
+        // Neighbouring rings are close: no gaps anywhere along the body.
+        let rings = body.vertices.len() / ring_len - 2;
+        for r in 0..rings - 1 {
+            for j in 0..ring_len {
+                let a = Vec3::from(body.vertices[r * ring_len + j].position);
+                let b = Vec3::from(body.vertices[(r + 1) * ring_len + j].position);
+                assert!((a - b).length() < 0.004, "ring {r} point {j}");
+            }
+        }
+    }
+
+    #[test]
+    fn degenerate_chains_do_not_panic() {
+        let mut body = MeshData::default();
+        let mut s = BodyScratch::default();
+        push_body(&mut body, &mut s, &[], &look());
+        assert!(body.vertices.is_empty());
+        let zero = Cuboid {
+            center: Vec3::ZERO,
+            rotation: Quat::IDENTITY,
+            half_extents: Vec3::ZERO,
+        };
+        push_body(&mut body, &mut s, &[zero; 3], &look());
+        let flipped = Cuboid {
+            rotation: Quat::from_rotation_z(std::f32::consts::PI),
+            ..zero
+        };
+        push_body(&mut body, &mut s, &[zero, flipped], &look());
+        assert!(
+            body.vertices
+                .iter()
+                .all(|v| Vec3::from(v.position).is_finite() && Vec3::from(v.normal).is_finite())
+        );
     }
 }

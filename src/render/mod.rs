@@ -1,10 +1,12 @@
 //! Off-screen rendering of [`Frame`]s into images.
 //!
 //! This module owns everything graphical: the wgpu instance, adapter, device and queue, the
-//! render pipelines and `shaders/scene.wgsl`, the unit meshes (cube, cone, ground quad) drawn
-//! with instancing, the [`Camera`] maths, and reading the finished image back from the GPU.
-//! It renders headlessly (no window, no surface) on any Vulkan or GL adapter, including
-//! Mesa's lavapipe software driver on machines with no GPU.
+//! render pipelines and `shaders/scene.wgsl`, the meshes built on the CPU every frame (each
+//! actuator as one smooth swept body, boxes for the bases, translucent jet plumes, the ground),
+//! the shadow map, the [`Camera`] maths and presets, reading the finished image back from the
+//! GPU and drawing the overlay text on it. It renders headlessly (no window, no surface) on
+//! any Vulkan or GL adapter, including Mesa's lavapipe software driver on machines with no
+//! GPU.
 //!
 //! It must not touch physics: it reads only the plain data of [`Frame`], [`ActuatorView`], [`JetView`] and [`Cuboid`] (no Rapier types), so
 //! tests can build a [`Frame`] by hand and render it.
@@ -12,7 +14,9 @@
 mod camera;
 mod frame;
 mod mesh;
+mod overlay;
 mod renderer;
 
-pub use frame::{ActuatorView, Camera, Cuboid, Frame, JetView};
-pub use renderer::{MAX_SIDE, RenderError, RenderSettings, Renderer};
+pub use camera::CameraPreset;
+pub use frame::{ActuatorView, Camera, Cuboid, Frame, JetView, Projection};
+pub use renderer::{MAX_SIDE, RenderError, RenderSettings, Renderer, Theme};

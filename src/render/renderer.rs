@@ -1,40 +1,98 @@
-//! The off-screen renderer: wgpu device, pipelines, targets and readback.
+//! The off-screen renderer: wgpu device, pipelines, shadow map, targets and readback.
 
 use std::sync::{Arc, Mutex, mpsc};
 
 use bytemuck::{Pod, Zeroable};
-use glam::{Quat, Vec3};
-use wgpu::util::DeviceExt;
+use glam::{Mat4, Quat, Vec3};
 
-use super::frame::{Camera, Cuboid, Frame};
-use super::mesh::{self, MeshRange, Vertex};
+use super::frame::{Camera, Cuboid, Frame, Projection};
+use super::mesh::{self, BodyLook, BodyScratch, MeshData, Vertex};
+use super::overlay::{self, OverlayLook};
 
 /// Largest image side accepted, whatever the device allows.
 pub const MAX_SIDE: u32 = 8192;
 
 /// Colour format of the render targets: the shader works in linear, the target encodes sRGB.
 const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
-/// Depth format.
+/// Depth format (scene and shadow map).
 const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
-/// Multisampling wanted; falls back to 1 where the adapter cannot do it.
-const WANTED_SAMPLES: u32 = 4;
-/// Instances the instance buffer holds before it first grows.
-const INITIAL_INSTANCES: u64 = 256;
+/// Side of the shadow map (texels), or less where the device allows less.
+const SHADOW_SIZE: u32 = 2048;
+/// Vertices and indices the dynamic buffers hold before they first grow.
+const INITIAL_VERTICES: u64 = 16 * 1024;
+const INITIAL_INDICES: u64 = 64 * 1024;
 
 // Scene look (colours are sRGB 0..1, converted to linear before use).
-const GROUND_SRGB: [f32; 3] = [0.86, 0.86, 0.84];
 const BASE_SRGB: [f32; 3] = [0.50, 0.52, 0.55];
-const SEGMENT_SRGB: [[f32; 3]; 2] = [[0.96, 0.62, 0.36], [0.33, 0.72, 0.70]];
-/// sRGB factor applied to every other segment so neighbours read apart.
-const ALTERNATE_SHADE: f32 = 0.88;
-const JET_SRGB: [f32; 3] = [0.22, 0.58, 1.0];
-const JET_OPACITY: f32 = 0.78;
+const BODY_SRGB: [[f32; 3]; 2] = [[0.96, 0.58, 0.30], [0.30, 0.70, 0.68]];
+const JET_SRGB: [f32; 3] = [0.26, 0.58, 1.0];
+const JET_OPACITY: f32 = 0.72;
+const TINT_SRGB: [f32; 3] = [0.30, 0.52, 0.98];
 /// Unit vector towards the light is this, normalised: above, to the right and in front.
 const LIGHT_TOWARDS: [f32; 3] = [0.45, 1.0, 0.6];
-const AMBIENT: f32 = 0.30;
 /// Grid spacings on the ground (m).
 const GRID_MINOR: f32 = 0.01;
 const GRID_MAJOR: f32 = 0.05;
+/// Share of the direct light that still reaches a point in full shadow.
+const SHADOW_DIRECT: f32 = 0.25;
+/// Radius of the shadow filter, as a share of the shadow casters' extent.
+const SHADOW_SOFTNESS: f32 = 0.008;
+/// Darkening at the grooves between segments (0 none, 1 black).
+const GROOVE: f32 = 0.12;
+
+/// Ground fog starts and ends at these multiples of the camera's viewing distance; the ground
+/// quad reaches a little beyond the end, so its edge is never seen.
+const GROUND_FADE_START: f32 = 2.5;
+const GROUND_FADE_END: f32 = 12.0;
+const GROUND_HALF_SIZE: f32 = 14.0;
+
+/// Colour scheme of the image.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Theme {
+    /// White background (#FFFFFF) and a light-grey ground, for papers.
+    #[default]
+    Light,
+    /// Dark background (#16181C), a dark ground with lighter grid lines, for slides.
+    Dark,
+}
+
+/// What a theme looks like (sRGB 0..1 unless said otherwise).
+struct ThemeLook {
+    background: [f32; 3],
+    ground: [f32; 3],
+    grid: [f32; 3],
+    ambient: f32,
+    overlay: OverlayLook,
+}
+
+impl Theme {
+    fn look(self) -> ThemeLook {
+        match self {
+            Theme::Light => ThemeLook {
+                background: [1.0, 1.0, 1.0],
+                ground: [0.90, 0.90, 0.89],
+                grid: [0.72, 0.72, 0.72],
+                ambient: 0.32,
+                overlay: OverlayLook {
+                    text: [0x1c, 0x1e, 0x22],
+                    panel: [0xff, 0xff, 0xff],
+                    panel_alpha: 0.78,
+                },
+            },
+            Theme::Dark => ThemeLook {
+                background: [22.0 / 255.0, 24.0 / 255.0, 28.0 / 255.0],
+                ground: [0.15, 0.16, 0.18],
+                grid: [0.34, 0.36, 0.40],
+                ambient: 0.36,
+                overlay: OverlayLook {
+                    text: [0xec, 0xee, 0xf2],
+                    panel: [0x16, 0x18, 0x1c],
+                    panel_alpha: 0.72,
+                },
+            },
+        }
+    }
+}
 
 /// Error from the renderer. Every message is one line.
 #[derive(Debug, thiserror::Error)]
@@ -101,25 +159,39 @@ pub enum RenderError {
     },
 }
 
-/// How the renderer draws: image size and background.
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// How the renderer draws: image size, theme, background, shadows, anti-aliasing.
+#[derive(Clone, Debug, PartialEq)]
 pub struct RenderSettings {
     /// Image width (pixels), 1..=8192.
     pub width: u32,
     /// Image height (pixels), 1..=8192.
     pub height: u32,
-    /// Background colour, **sRGB** components in 0..1 (as a colour picker shows them); the
-    /// rendered image's background pixels are these values times 255.
-    pub background: [f32; 3],
+    /// Colour scheme; it decides the background colour.
+    pub theme: Theme,
+    /// Clear to a transparent background (alpha 0); drawn pixels keep alpha 255, the jet its
+    /// own opacity. The ground is still drawn when the frame has one (set
+    /// [`Frame::ground_y`] to `None` to leave it out).
+    pub transparent: bool,
+    /// Soft directional shadows (a shadow map) on the ground, the bases and the actuators;
+    /// `false` skips the shadow pass entirely.
+    pub shadows: bool,
+    /// Multisampling: 1 (none) or 4; 4 falls back to 1 where the adapter cannot do it.
+    pub msaa: u32,
+    /// Tint each actuator's tip region blue on the side its jet blows to.
+    pub channel_tint: bool,
 }
 
 impl Default for RenderSettings {
-    /// 640x480 on a pale blue-grey.
+    /// 640x480, light theme, opaque background, shadows on, 4x MSAA, no channel tint.
     fn default() -> Self {
         RenderSettings {
             width: 640,
             height: 480,
-            background: [0.93, 0.95, 0.97],
+            theme: Theme::Light,
+            transparent: false,
+            shadows: true,
+            msaa: 4,
+            channel_tint: false,
         }
     }
 }
@@ -129,58 +201,14 @@ impl Default for RenderSettings {
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 struct Globals {
     view_proj: [[f32; 4]; 4],
+    light_view_proj: [[f32; 4]; 4],
     camera_pos: [f32; 4],
+    camera_fwd: [f32; 4],
     light_dir: [f32; 4],
     background: [f32; 4],
     ground: [f32; 4],
+    grid_color: [f32; 4],
     shadow: [f32; 4],
-}
-
-/// One drawn object: a unit mesh moved, turned and scaled, with a colour.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
-struct Instance {
-    /// xyz: centre (m); w: kind (0 solid, 1 ground, 2 jet).
-    center_kind: [f32; 4],
-    /// Unit quaternion (x, y, z, w).
-    rotation: [f32; 4],
-    /// xyz: scale of the unit mesh (m), never zero; w unused.
-    scale: [f32; 4],
-    /// rgb: linear colour; a: opacity.
-    color: [f32; 4],
-}
-
-const KIND_SOLID: f32 = 0.0;
-const KIND_GROUND: f32 = 1.0;
-const KIND_JET: f32 = 2.0;
-const KIND_SHADOW: f32 = 3.0;
-
-/// Share of the direct light that still reaches the ground in a shadow.
-const SHADOW_DIRECT: f32 = 0.3;
-/// Shadows are pulled this fraction of the way towards the eye so they beat the ground in the
-/// depth test without moving on screen.
-const SHADOW_PULL: f32 = 5e-4;
-
-/// Smallest scale along any axis, so normals (divided by the scale) stay finite.
-const MIN_SCALE: f32 = 1e-7;
-
-impl Instance {
-    fn new(
-        center: Vec3,
-        rotation: Quat,
-        scale: Vec3,
-        kind: f32,
-        color: [f32; 3],
-        alpha: f32,
-    ) -> Self {
-        let scale = scale.abs().max(Vec3::splat(MIN_SCALE));
-        Instance {
-            center_kind: [center.x, center.y, center.z, kind],
-            rotation: rotation.to_array(),
-            scale: [scale.x, scale.y, scale.z, 0.0],
-            color: [color[0], color[1], color[2], alpha],
-        }
-    }
 }
 
 /// sRGB transfer function, decode (0..1 in, linear out).
@@ -194,10 +222,6 @@ fn srgb_to_linear(c: f32) -> f32 {
 
 fn linear3(c: [f32; 3]) -> [f32; 3] {
     c.map(srgb_to_linear)
-}
-
-fn scaled(c: [f32; 3], f: f32) -> [f32; 3] {
-    c.map(|x| x * f)
 }
 
 /// Names of the backends in `b`, e.g. "vulkan, gl".
@@ -277,36 +301,80 @@ struct Targets {
     padded_bytes_per_row: u32,
 }
 
+/// A vertex or index buffer rebuilt larger when a frame needs more room.
+struct DynamicBuffer {
+    buffer: wgpu::Buffer,
+    /// Capacity in bytes.
+    capacity: u64,
+    usage: wgpu::BufferUsages,
+    label: &'static str,
+}
+
+impl DynamicBuffer {
+    fn new(
+        device: &wgpu::Device,
+        label: &'static str,
+        usage: wgpu::BufferUsages,
+        bytes: u64,
+    ) -> Self {
+        let capacity = bytes.max(16).next_multiple_of(wgpu::COPY_BUFFER_ALIGNMENT);
+        DynamicBuffer {
+            buffer: device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: capacity,
+                usage: usage | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            }),
+            capacity,
+            usage,
+            label,
+        }
+    }
+
+    /// Makes room for `bytes` (at most `max`) and uploads `data`.
+    fn write(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, data: &[u8], max: u64) {
+        let bytes = data.len() as u64;
+        if bytes > self.capacity {
+            let grown = bytes.next_power_of_two().min(max).max(bytes);
+            *self = DynamicBuffer::new(device, self.label, self.usage, grown);
+        }
+        if !data.is_empty() {
+            queue.write_buffer(&self.buffer, 0, data);
+        }
+    }
+}
+
 /// An off-screen renderer for [`Frame`]s.
 ///
-/// Owns the wgpu instance, adapter, device and queue, the pipelines, the unit meshes, a 4x
-/// multisampled colour target with a matching depth target, the single-sample resolve target
-/// and the readback buffer. It knows nothing about physics: give it plain [`Frame`] data.
+/// Owns the wgpu instance, adapter, device and queue, the pipelines (shadow, opaque, jet),
+/// the shadow map, a multisampled colour target with a matching depth target, the
+/// single-sample resolve target, the readback buffer and the dynamic vertex and index
+/// buffers that hold each frame's meshes (built on the CPU). It knows nothing about physics:
+/// give it plain [`Frame`] data.
 ///
-/// Rendering is deterministic: the same frame and camera give the same bytes on the same
-/// machine and driver.
+/// Rendering is deterministic: the same frame, camera and settings give the same bytes on
+/// the same machine and driver.
 pub struct Renderer {
     // Field order is drop order: resources first, the device after, the instance last.
     targets: Targets,
-    solid_pipeline: wgpu::RenderPipeline,
+    shadow_view: wgpu::TextureView,
+    shadow_size: u32,
+    main_pipeline: wgpu::RenderPipeline,
     jet_pipeline: wgpu::RenderPipeline,
+    shadow_pipeline: wgpu::RenderPipeline,
     globals: wgpu::Buffer,
     bind_group: wgpu::BindGroup,
-    vertices: wgpu::Buffer,
-    indices: wgpu::Buffer,
-    cube: MeshRange,
-    cone: MeshRange,
-    quad: MeshRange,
-    instance_buffer: wgpu::Buffer,
-    instance_capacity: u64,
-    scratch: Vec<Instance>,
+    shadow_bind_group: wgpu::BindGroup,
+    vertices: DynamicBuffer,
+    indices: DynamicBuffer,
+    mesh: MeshData,
+    body_scratch: BodyScratch,
+    font: ab_glyph::FontRef<'static>,
     queue: wgpu::Queue,
     device: wgpu::Device,
     errors: ErrorSink,
     info: String,
-    width: u32,
-    height: u32,
-    background: [f32; 3],
+    settings: RenderSettings,
     sample_count: u32,
     _adapter: wgpu::Adapter,
     _instance: wgpu::Instance,
@@ -316,8 +384,7 @@ impl std::fmt::Debug for Renderer {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Renderer")
             .field("adapter", &self.info)
-            .field("width", &self.width)
-            .field("height", &self.height)
+            .field("settings", &self.settings)
             .field("sample_count", &self.sample_count)
             .finish_non_exhaustive()
     }
@@ -331,6 +398,16 @@ fn check_size(width: u32, height: u32, max: u32) -> Result<(), RenderError> {
     }
 }
 
+/// What one frame's mesh holds, as index ranges in draw order.
+struct MeshRanges {
+    /// Shadow casters (bases, bodies): indices `0..casters`.
+    casters: u32,
+    /// Opaque geometry (casters, then the ground): `0..opaque`.
+    opaque: u32,
+    /// Everything (opaque, then jets): `0..total`.
+    total: u32,
+}
+
 impl Renderer {
     /// Opens a graphics adapter (Vulkan or GL; `WGPU_BACKEND` overrides, e.g.
     /// `WGPU_BACKEND=gl`) and builds everything needed to render `settings.width` x
@@ -339,24 +416,24 @@ impl Renderer {
     /// # Errors
     ///
     /// [`RenderError::BadSize`] for a zero side or one above 8192 (checked before the GPU is
-    /// touched) or above the device's texture limit; [`RenderError::BadSettings`] for a
-    /// background that is not finite; [`RenderError::NoAdapter`] when no adapter exists;
-    /// [`RenderError::RequestDevice`] or [`RenderError::Gpu`] when the device fails.
+    /// touched) or above the device's texture limit; [`RenderError::BadSettings`] for an
+    /// `msaa` other than 1 or 4 (also checked first); [`RenderError::NoAdapter`] when no
+    /// adapter exists; [`RenderError::RequestDevice`] or [`RenderError::Gpu`] when the
+    /// device fails.
     pub fn new(settings: RenderSettings) -> Result<Renderer, RenderError> {
-        let RenderSettings {
-            width,
-            height,
-            background,
-        } = settings;
+        let (width, height) = (settings.width, settings.height);
         check_size(width, height, MAX_SIDE)?;
-        if background.iter().any(|c| !c.is_finite()) {
+        if !matches!(settings.msaa, 1 | 4) {
             return Err(RenderError::BadSettings {
                 reason: format!(
-                    "background {background:?} must be three finite sRGB components in 0..1"
+                    "msaa is {}: use 1 (no anti-aliasing) or 4 (4x multisampling)",
+                    settings.msaa
                 ),
             });
         }
-        let background = background.map(|c| c.clamp(0.0, 1.0));
+        let font = overlay::font().map_err(|e| RenderError::BadSettings {
+            reason: format!("the embedded DejaVu Sans font could not be read: {e}"),
+        })?;
 
         // Vulkan first, GL only where Vulkan has no adapter (initialising EGL is slow and noisy
         // on headless machines). `WGPU_BACKEND` (e.g. "gl") replaces both.
@@ -382,7 +459,8 @@ impl Renderer {
         );
 
         let limits = adapter.limits();
-        let max = MAX_SIDE.min(limits.max_texture_dimension_2d);
+        let max_texture = limits.max_texture_dimension_2d;
+        let max = MAX_SIDE.min(max_texture);
         check_size(width, height, max)?;
 
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
@@ -409,10 +487,16 @@ impl Renderer {
             adapter
                 .get_texture_format_features(format)
                 .flags
-                .sample_count_supported(WANTED_SAMPLES)
+                .sample_count_supported(settings.msaa)
         };
-        let sample_count = if samples_ok(COLOR_FORMAT) && samples_ok(DEPTH_FORMAT) {
-            WANTED_SAMPLES
+        let sample_count =
+            if settings.msaa > 1 && samples_ok(COLOR_FORMAT) && samples_ok(DEPTH_FORMAT) {
+                settings.msaa
+            } else {
+                1
+            };
+        let shadow_size = if settings.shadows {
+            SHADOW_SIZE.min(max_texture)
         } else {
             1
         };
@@ -428,53 +512,118 @@ impl Renderer {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let bind_group_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("globals"),
-            entries: &[wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
-                ty: wgpu::BindingType::Buffer {
-                    ty: wgpu::BufferBindingType::Uniform,
-                    has_dynamic_offset: false,
-                    min_binding_size: wgpu::BufferSize::new(std::mem::size_of::<Globals>() as u64),
+        let globals_entry = wgpu::BindGroupLayoutEntry {
+            binding: 0,
+            visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Uniform,
+                has_dynamic_offset: false,
+                min_binding_size: wgpu::BufferSize::new(std::mem::size_of::<Globals>() as u64),
+            },
+            count: None,
+        };
+        let main_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("scene"),
+            entries: &[
+                globals_entry,
+                wgpu::BindGroupLayoutEntry {
+                    binding: 1,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Depth,
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                        multisampled: false,
+                    },
+                    count: None,
                 },
-                count: None,
-            }],
+                wgpu::BindGroupLayoutEntry {
+                    binding: 2,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison),
+                    count: None,
+                },
+            ],
+        });
+        // The shadow pass writes the shadow map, so it must not have it bound.
+        let shadow_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("shadow"),
+            entries: &[globals_entry],
+        });
+        let shadow_texture = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("shadow map"),
+            size: wgpu::Extent3d {
+                width: shadow_size,
+                height: shadow_size,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: DEPTH_FORMAT,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+            view_formats: &[],
+        });
+        let shadow_view = shadow_texture.create_view(&Default::default());
+        let shadow_sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("shadow comparison"),
+            address_mode_u: wgpu::AddressMode::ClampToEdge,
+            address_mode_v: wgpu::AddressMode::ClampToEdge,
+            address_mode_w: wgpu::AddressMode::ClampToEdge,
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            compare: Some(wgpu::CompareFunction::LessEqual),
+            ..Default::default()
         });
         let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("globals"),
-            layout: &bind_group_layout,
+            label: Some("scene"),
+            layout: &main_layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: globals.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wgpu::BindingResource::TextureView(&shadow_view),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: wgpu::BindingResource::Sampler(&shadow_sampler),
+                },
+            ],
+        });
+        let shadow_bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("shadow"),
+            layout: &shadow_layout,
             entries: &[wgpu::BindGroupEntry {
                 binding: 0,
                 resource: globals.as_entire_binding(),
             }],
         });
-        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        let main_pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("scene"),
-            bind_group_layouts: &[Some(&bind_group_layout)],
+            bind_group_layouts: &[Some(&main_layout)],
             immediate_size: 0,
         });
+        let shadow_pipeline_layout =
+            device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some("shadow"),
+                bind_group_layouts: &[Some(&shadow_layout)],
+                immediate_size: 0,
+            });
 
-        let vertex_attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3];
-        let instance_attributes = wgpu::vertex_attr_array![
-            2 => Float32x4, 3 => Float32x4, 4 => Float32x4, 5 => Float32x4
+        let vertex_attributes = wgpu::vertex_attr_array![
+            0 => Float32x3, 1 => Float32x3, 2 => Float32x4, 3 => Float32x4
         ];
-        let buffers = [
-            Some(wgpu::VertexBufferLayout {
-                array_stride: std::mem::size_of::<Vertex>() as u64,
-                step_mode: wgpu::VertexStepMode::Vertex,
-                attributes: &vertex_attributes,
-            }),
-            Some(wgpu::VertexBufferLayout {
-                array_stride: std::mem::size_of::<Instance>() as u64,
-                step_mode: wgpu::VertexStepMode::Instance,
-                attributes: &instance_attributes,
-            }),
-        ];
+        let buffers = [Some(wgpu::VertexBufferLayout {
+            array_stride: std::mem::size_of::<Vertex>() as u64,
+            step_mode: wgpu::VertexStepMode::Vertex,
+            attributes: &vertex_attributes,
+        })];
         let make_pipeline = |label: &str, jet: bool| {
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some(label),
-                layout: Some(&layout),
+                layout: Some(&main_pipeline_layout),
                 vertex: wgpu::VertexState {
                     module: &shader,
                     entry_point: Some("vs_main"),
@@ -484,7 +633,7 @@ impl Renderer {
                 primitive: wgpu::PrimitiveState {
                     topology: wgpu::PrimitiveTopology::TriangleList,
                     front_face: wgpu::FrontFace::Ccw,
-                    // The jet is an open cone, seen from inside and out.
+                    // The plume is an open cone, seen from inside and out.
                     cull_mode: if jet { None } else { Some(wgpu::Face::Back) },
                     ..Default::default()
                 },
@@ -507,7 +656,7 @@ impl Renderer {
                     targets: &[Some(wgpu::ColorTargetState {
                         format: COLOR_FORMAT,
                         blend: Some(if jet {
-                            wgpu::BlendState::ALPHA_BLENDING
+                            wgpu::BlendState::PREMULTIPLIED_ALPHA_BLENDING
                         } else {
                             wgpu::BlendState::REPLACE
                         }),
@@ -518,48 +667,76 @@ impl Renderer {
                 cache: None,
             })
         };
-        let solid_pipeline = make_pipeline("solid", false);
+        let main_pipeline = make_pipeline("opaque", false);
         let jet_pipeline = make_pipeline("jet", true);
+        let shadow_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("shadow"),
+            layout: Some(&shadow_pipeline_layout),
+            vertex: wgpu::VertexState {
+                module: &shader,
+                entry_point: Some("vs_shadow"),
+                compilation_options: Default::default(),
+                buffers: &buffers,
+            },
+            primitive: wgpu::PrimitiveState {
+                topology: wgpu::PrimitiveTopology::TriangleList,
+                front_face: wgpu::FrontFace::Ccw,
+                cull_mode: None,
+                ..Default::default()
+            },
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: DEPTH_FORMAT,
+                depth_write_enabled: Some(true),
+                depth_compare: Some(wgpu::CompareFunction::LessEqual),
+                stencil: Default::default(),
+                bias: wgpu::DepthBiasState {
+                    constant: 2,
+                    slope_scale: 1.5,
+                    clamp: 0.0,
+                },
+            }),
+            multisample: Default::default(),
+            fragment: None,
+            multiview_mask: None,
+            cache: None,
+        });
 
-        let mut all = mesh::MeshData::default();
-        let cube = mesh::append(&mut all, &mesh::unit_cube());
-        let cone = mesh::append(&mut all, &mesh::unit_cone(mesh::CONE_SLICES));
-        let quad = mesh::append(&mut all, &mesh::unit_quad());
-        let vertices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("unit meshes: vertices"),
-            contents: bytemuck::cast_slice(&all.vertices),
-            usage: wgpu::BufferUsages::VERTEX,
-        });
-        let indices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("unit meshes: indices"),
-            contents: bytemuck::cast_slice(&all.indices),
-            usage: wgpu::BufferUsages::INDEX,
-        });
-        let instance_buffer = create_instance_buffer(&device, INITIAL_INSTANCES);
+        let vertex_size = std::mem::size_of::<Vertex>() as u64;
+        let vertices = DynamicBuffer::new(
+            &device,
+            "vertices",
+            wgpu::BufferUsages::VERTEX,
+            INITIAL_VERTICES * vertex_size,
+        );
+        let indices = DynamicBuffer::new(
+            &device,
+            "indices",
+            wgpu::BufferUsages::INDEX,
+            INITIAL_INDICES * 4,
+        );
         let targets = create_targets(&device, width, height, sample_count);
         scopes.pop("creating the renderer's pipelines and targets", &errors)?;
 
         Ok(Renderer {
             targets,
-            solid_pipeline,
+            shadow_view,
+            shadow_size,
+            main_pipeline,
             jet_pipeline,
+            shadow_pipeline,
             globals,
             bind_group,
+            shadow_bind_group,
             vertices,
             indices,
-            cube,
-            cone,
-            quad,
-            instance_buffer,
-            instance_capacity: INITIAL_INSTANCES,
-            scratch: Vec::new(),
+            mesh: MeshData::default(),
+            body_scratch: BodyScratch::default(),
+            font,
             queue,
             device,
             errors,
             info,
-            width,
-            height,
-            background,
+            settings,
             sample_count,
             _adapter: adapter,
             _instance: instance,
@@ -573,15 +750,26 @@ impl Renderer {
 
     /// Image width (pixels).
     pub fn width(&self) -> u32 {
-        self.width
+        self.settings.width
     }
 
     /// Image height (pixels).
     pub fn height(&self) -> u32 {
-        self.height
+        self.settings.height
     }
 
-    /// Draws `frame` seen from `camera` and reads the image back (alpha 255 everywhere).
+    /// The settings this renderer was made with (`msaa` as asked; it may render with 1 where
+    /// the adapter cannot multisample).
+    pub fn settings(&self) -> &RenderSettings {
+        &self.settings
+    }
+
+    /// Draws `frame` seen from `camera` and reads the image back, then draws
+    /// [`Frame::overlay`] on it.
+    ///
+    /// With an opaque background every pixel has alpha 255; with
+    /// [`RenderSettings::transparent`] the background has alpha 0, solids 255 and the jet its
+    /// own opacity (colours straight, not premultiplied, as PNG expects).
     ///
     /// # Errors
     ///
@@ -593,22 +781,31 @@ impl Renderer {
         frame: &Frame,
         camera: &Camera,
     ) -> Result<image::RgbaImage, RenderError> {
-        let aspect = self.width as f32 / self.height as f32;
+        let (width, height) = (self.settings.width, self.settings.height);
+        let aspect = width as f32 / height as f32;
         let distance = camera.checked_distance()?;
-        let ground = fill_instances(&mut self.scratch, frame, camera, distance)?;
+        let look = self.settings.theme.look();
+        // Size of the view, for the ground and its fog.
+        let (ortho, view_scale) = match camera.projection {
+            Projection::Perspective => (false, distance),
+            Projection::Orthographic { height } => (true, distance.max(height)),
+        };
+        let ranges = build_mesh(
+            &mut self.mesh,
+            &mut self.body_scratch,
+            frame,
+            camera,
+            view_scale,
+            &look,
+            self.settings.channel_tint,
+        )?;
 
         // Clip planes: near at 1/100 of the viewing distance, far beyond everything drawn.
         let near = distance * 0.01;
+        let forward = (camera.target - camera.position) / distance;
         let mut far = distance * 100.0;
-        for inst in &self.scratch {
-            let c = Vec3::new(
-                inst.center_kind[0],
-                inst.center_kind[1],
-                inst.center_kind[2],
-            );
-            let s = Vec3::new(inst.scale[0], inst.scale[1], inst.scale[2]);
-            // A unit mesh fits in a sphere of radius sqrt(2) (cone) or sqrt(3) (cube).
-            let reach = (c - camera.position).length() + s.length() * 1.8;
+        for v in &self.mesh.vertices {
+            let reach = (Vec3::from(v.position) - camera.position).length();
             if reach.is_finite() {
                 far = far.max(reach * 1.01);
             }
@@ -620,73 +817,110 @@ impl Renderer {
         }
         let view_proj = camera.view_proj_with_depth(aspect, near, far)?;
         let light = Vec3::from(LIGHT_TOWARDS).normalize();
-        let bg_linear = linear3(self.background);
+        let shadow_fit = if self.settings.shadows && ranges.casters > 0 {
+            fit_shadow(
+                &self.mesh.vertices[..first_non_caster(&self.mesh, ranges.casters)],
+                light,
+                frame.ground_y,
+                self.shadow_size,
+            )
+        } else {
+            None
+        };
+        let bg = linear3(look.background);
+        let grid = linear3(look.grid);
+        let transparent = self.settings.transparent;
+        let (light_view_proj, shadow) = match &shadow_fit {
+            Some(fit) => (
+                fit.view_proj,
+                [1.0, SHADOW_DIRECT, fit.filter_radius_uv, fit.normal_offset],
+            ),
+            None => (Mat4::IDENTITY, [0.0, SHADOW_DIRECT, 0.0, 0.0]),
+        };
         let globals = Globals {
             view_proj: view_proj.to_cols_array_2d(),
-            camera_pos: camera.position.extend(1.0).to_array(),
-            light_dir: light.extend(AMBIENT).to_array(),
-            background: [bg_linear[0], bg_linear[1], bg_linear[2], 1.0],
+            light_view_proj: light_view_proj.to_cols_array_2d(),
+            camera_pos: camera
+                .position
+                .extend(if ortho { 1.0 } else { 0.0 })
+                .to_array(),
+            camera_fwd: forward.extend(distance).to_array(),
+            light_dir: light.extend(look.ambient).to_array(),
+            background: [bg[0], bg[1], bg[2], if transparent { 0.0 } else { 1.0 }],
             ground: [
                 GRID_MINOR,
                 GRID_MAJOR,
-                distance * GROUND_FADE_START,
-                distance * GROUND_FADE_END,
+                view_scale * GROUND_FADE_START,
+                view_scale * GROUND_FADE_END,
             ],
-            shadow: [
-                frame.ground_y.unwrap_or(0.0),
-                SHADOW_DIRECT,
-                SHADOW_PULL,
-                0.0,
-            ],
+            grid_color: [grid[0], grid[1], grid[2], GROOVE],
+            shadow,
         };
 
-        let count = self.scratch.len() as u64;
-        let instance_size = std::mem::size_of::<Instance>() as u64;
-        let max_instances =
-            (self.device.limits().max_buffer_size / instance_size).min(u64::from(u32::MAX));
-        if count > max_instances {
+        let limits = self.device.limits();
+        let vertex_bytes: &[u8] = bytemuck::cast_slice(&self.mesh.vertices);
+        let index_bytes: &[u8] = bytemuck::cast_slice(&self.mesh.indices);
+        let max_bytes = limits.max_buffer_size;
+        if vertex_bytes.len() as u64 > max_bytes || index_bytes.len() as u64 > max_bytes {
             return Err(RenderError::BadFrame {
                 reason: format!(
-                    "{count} boxes and jets are more than this device can draw at once ({max_instances})"
+                    "the frame's meshes ({} vertices, {} indices) are more than this device can draw at once",
+                    self.mesh.vertices.len(),
+                    self.mesh.indices.len()
                 ),
             });
         }
 
         let scopes = Scopes::push(&self.device);
-        if count > self.instance_capacity {
-            let capacity = count.next_power_of_two().min(max_instances).max(count);
-            self.instance_buffer = create_instance_buffer(&self.device, capacity);
-            self.instance_capacity = capacity;
-        }
+        self.vertices
+            .write(&self.device, &self.queue, vertex_bytes, max_bytes);
+        self.indices
+            .write(&self.device, &self.queue, index_bytes, max_bytes);
         self.queue
             .write_buffer(&self.globals, 0, bytemuck::bytes_of(&globals));
-        if count > 0 {
-            self.queue.write_buffer(
-                &self.instance_buffer,
-                0,
-                bytemuck::cast_slice(&self.scratch),
-            );
-        }
-
-        let n_ground = u32::from(ground);
-        let n_jets = self
-            .scratch
-            .iter()
-            .filter(|i| i.center_kind[3] == KIND_JET)
-            .count() as u32;
-        let n_total = self.scratch.len() as u32;
-        let n_boxes = n_total - n_ground - n_jets;
 
         let mut encoder = self
             .device
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                 label: Some("frame"),
             });
+        if shadow_fit.is_some() {
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("shadow"),
+                color_attachments: &[],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &self.shadow_view,
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(1.0),
+                        store: wgpu::StoreOp::Store,
+                    }),
+                    stencil_ops: None,
+                }),
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            pass.set_pipeline(&self.shadow_pipeline);
+            pass.set_bind_group(0, &self.shadow_bind_group, &[]);
+            pass.set_vertex_buffer(0, self.vertices.buffer.slice(..));
+            pass.set_index_buffer(self.indices.buffer.slice(..), wgpu::IndexFormat::Uint32);
+            pass.draw_indexed(0..ranges.casters, 0, 0..1);
+        }
         {
             let t = &self.targets;
             let (view, resolve_target) = match &t.msaa_view {
                 Some(msaa) => (msaa, Some(&t.resolve_view)),
                 None => (&t.resolve_view, None),
+            };
+            let clear = if transparent {
+                wgpu::Color::TRANSPARENT
+            } else {
+                wgpu::Color {
+                    r: f64::from(bg[0]),
+                    g: f64::from(bg[1]),
+                    b: f64::from(bg[2]),
+                    a: 1.0,
+                }
             };
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("scene"),
@@ -695,12 +929,7 @@ impl Renderer {
                     depth_slice: None,
                     resolve_target,
                     ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(wgpu::Color {
-                            r: f64::from(bg_linear[0]),
-                            g: f64::from(bg_linear[1]),
-                            b: f64::from(bg_linear[2]),
-                            a: 1.0,
-                        }),
+                        load: wgpu::LoadOp::Clear(clear),
                         store: wgpu::StoreOp::Store,
                     },
                 })],
@@ -716,33 +945,17 @@ impl Renderer {
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
-            if n_total > 0 {
+            if ranges.total > 0 {
                 pass.set_bind_group(0, &self.bind_group, &[]);
-                pass.set_vertex_buffer(0, self.vertices.slice(..));
-                pass.set_index_buffer(self.indices.slice(..), wgpu::IndexFormat::Uint32);
-                pass.set_pipeline(&self.solid_pipeline);
-                // Each draw binds its own slice of the instance buffer and starts at instance 0,
-                // and indices already include their vertex offset: no base-vertex or
-                // first-instance support needed (some GL drivers lack them).
-                let instances = &self.instance_buffer;
-                let draw =
-                    |pass: &mut wgpu::RenderPass<'_>, mesh: MeshRange, first: u32, n: u32| {
-                        if n > 0 {
-                            let start = u64::from(first) * instance_size;
-                            let end = start + u64::from(n) * instance_size;
-                            pass.set_vertex_buffer(1, instances.slice(start..end));
-                            pass.draw_indexed(
-                                mesh.first_index..mesh.first_index + mesh.index_count,
-                                0,
-                                0..n,
-                            );
-                        }
-                    };
-                draw(&mut pass, self.quad, 0, n_ground);
-                draw(&mut pass, self.cube, n_ground, n_boxes);
-                if n_jets > 0 {
+                pass.set_vertex_buffer(0, self.vertices.buffer.slice(..));
+                pass.set_index_buffer(self.indices.buffer.slice(..), wgpu::IndexFormat::Uint32);
+                if ranges.opaque > 0 {
+                    pass.set_pipeline(&self.main_pipeline);
+                    pass.draw_indexed(0..ranges.opaque, 0, 0..1);
+                }
+                if ranges.total > ranges.opaque {
                     pass.set_pipeline(&self.jet_pipeline);
-                    draw(&mut pass, self.cone, n_ground + n_boxes, n_jets);
+                    pass.draw_indexed(ranges.opaque..ranges.total, 0, 0..1);
                 }
             }
         }
@@ -758,27 +971,34 @@ impl Renderer {
                 layout: wgpu::TexelCopyBufferLayout {
                     offset: 0,
                     bytes_per_row: Some(self.targets.padded_bytes_per_row),
-                    rows_per_image: Some(self.height),
+                    rows_per_image: Some(height),
                 },
             },
             wgpu::Extent3d {
-                width: self.width,
-                height: self.height,
+                width,
+                height,
                 depth_or_array_layers: 1,
             },
         );
         self.queue.submit(Some(encoder.finish()));
         if let Err(e) = scopes.pop("rendering a frame", &self.errors) {
-            // The instance buffer may be the part that failed (a regrowth out of memory):
-            // make the next frame allocate a fresh one.
-            self.instance_capacity = 0;
+            // A buffer regrowth may be what failed (out of memory): make the next frame
+            // allocate fresh ones.
+            self.vertices.capacity = 0;
+            self.indices.capacity = 0;
             return Err(e);
         }
-        self.read_back()
+        let mut img = self.read_back()?;
+        if !frame.overlay.is_empty() {
+            overlay::draw(&mut img, &self.font, &frame.overlay, look.overlay);
+        }
+        Ok(img)
     }
 
-    /// Maps the readback buffer, strips the row padding and returns the image.
+    /// Maps the readback buffer, strips the row padding, fixes the alpha and returns the
+    /// image.
     fn read_back(&self) -> Result<image::RgbaImage, RenderError> {
+        let (width, height) = (self.settings.width, self.settings.height);
         let buffer = &self.targets.readback;
         let (tx, rx) = mpsc::channel();
         buffer.map_async(wgpu::MapMode::Read, .., move |result| {
@@ -803,12 +1023,12 @@ impl Renderer {
                 });
             }
         }
-        let row = self.width as usize * 4;
+        let row = width as usize * 4;
         let padded = self.targets.padded_bytes_per_row as usize;
-        let mut pixels = Vec::with_capacity(row * self.height as usize);
+        let mut pixels = Vec::with_capacity(row * height as usize);
         let copied = match buffer.get_mapped_range(..) {
             Ok(view) => {
-                for y in 0..self.height as usize {
+                for y in 0..height as usize {
                     let start = y * padded;
                     pixels.extend_from_slice(&view[start..start + row]);
                 }
@@ -820,15 +1040,129 @@ impl Renderer {
         };
         buffer.unmap();
         copied?;
-        for px in pixels.chunks_exact_mut(4) {
-            px[3] = 255;
-        }
-        image::RgbaImage::from_raw(self.width, self.height, pixels).ok_or_else(|| {
-            RenderError::Readback {
-                message: "the read-back pixel data has the wrong length".to_string(),
+        if self.settings.transparent {
+            unpremultiply(&mut pixels);
+        } else {
+            for px in pixels.chunks_exact_mut(4) {
+                px[3] = 255;
             }
+        }
+        image::RgbaImage::from_raw(width, height, pixels).ok_or_else(|| RenderError::Readback {
+            message: "the read-back pixel data has the wrong length".to_string(),
         })
     }
+}
+
+/// sRGB transfer function, encode (linear 0..1 in, 0..1 out).
+fn linear_to_srgb(c: f32) -> f32 {
+    if c <= 0.003_130_8 {
+        c * 12.92
+    } else {
+        1.055 * c.powf(1.0 / 2.4) - 0.055
+    }
+}
+
+/// Turns sRGB-encoded premultiplied pixels (what blending in linear over a transparent clear
+/// leaves) into straight alpha: decode, divide by alpha, encode.
+fn unpremultiply(pixels: &mut [u8]) {
+    let decode: Vec<f32> = (0..=255u8)
+        .map(|b| srgb_to_linear(f32::from(b) / 255.0))
+        .collect();
+    for px in pixels.chunks_exact_mut(4) {
+        let a = px[3];
+        if a == 0 {
+            px[0] = 0;
+            px[1] = 0;
+            px[2] = 0;
+        } else if a < 255 {
+            let af = f32::from(a) / 255.0;
+            for c in &mut px[..3] {
+                let lin = (decode[usize::from(*c)] / af).min(1.0);
+                *c = (linear_to_srgb(lin) * 255.0).round().clamp(0.0, 255.0) as u8;
+            }
+        }
+    }
+}
+
+/// The light's view-projection fitted around the shadow casters (and the ground below them),
+/// and the filter settings that go with it.
+struct ShadowFit {
+    view_proj: Mat4,
+    filter_radius_uv: f32,
+    normal_offset: f32,
+}
+
+/// Number of leading vertices that belong to the shadow casters (the first `caster_indices`
+/// indices only reference them, since casters are appended first).
+fn first_non_caster(mesh: &MeshData, caster_indices: u32) -> usize {
+    mesh.indices[..caster_indices as usize]
+        .iter()
+        .map(|&i| i as usize + 1)
+        .max()
+        .unwrap_or(0)
+        .min(mesh.vertices.len())
+}
+
+fn fit_shadow(
+    casters: &[Vertex],
+    light: Vec3,
+    ground_y: Option<f32>,
+    size: u32,
+) -> Option<ShadowFit> {
+    let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+    for v in casters {
+        let p = Vec3::from(v.position);
+        lo = lo.min(p);
+        hi = hi.max(p);
+    }
+    if !(lo.is_finite() && hi.is_finite()) {
+        return None;
+    }
+    let centre = 0.5 * (lo + hi);
+    let radius = (0.5 * (hi - lo).length()).max(1e-4);
+    let up = if light.y.abs() > 0.99 {
+        Vec3::Z
+    } else {
+        Vec3::Y
+    };
+    let eye = centre + light * (radius * 4.0);
+    let view = glam::camera::rh::view::look_at_mat4(eye, centre, up);
+    let (mut vlo, mut vhi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+    for v in casters {
+        let p = Vec3::from(v.position);
+        let q = view.transform_point3(p);
+        vlo = vlo.min(q);
+        vhi = vhi.max(q);
+        // The ground below, along the light: same light-space x and y, further away.
+        if let Some(gy) = ground_y.filter(|&gy| p.y > gy && light.y > 1e-3) {
+            let g = view.transform_point3(p - light * ((p.y - gy) / light.y));
+            vlo.z = vlo.z.min(g.z);
+        }
+    }
+    let extent = (vhi.x - vlo.x).max(vhi.y - vlo.y).max(1e-4);
+    let filter_world = SHADOW_SOFTNESS * extent.max(radius);
+    let half = 0.5 * extent + 2.0 * filter_world + 4.0 * extent / size as f32;
+    let texel = 2.0 * half / size as f32;
+    let filter_world = filter_world.max(1.5 * texel);
+    let (cx, cy) = (0.5 * (vlo.x + vhi.x), 0.5 * (vlo.y + vhi.y));
+    let depth_pad = 0.05 * extent + 1e-4;
+    // View space looks down −z: near and far are distances in front of the eye.
+    let near = -vhi.z - depth_pad;
+    let far = -vlo.z + depth_pad;
+    let proj = glam::camera::rh::proj::directx::orthographic(
+        cx - half,
+        cx + half,
+        cy - half,
+        cy + half,
+        near,
+        far,
+    );
+    let view_proj = proj * view;
+    view_proj.is_finite().then_some(ShadowFit {
+        view_proj,
+        filter_radius_uv: filter_world / (2.0 * half),
+        normal_offset: 1.5 * texel,
+    })
 }
 
 /// An instance on `backends` and the adapter it offers, if any.
@@ -859,21 +1193,6 @@ fn backend_label(b: wgpu::Backend) -> &'static str {
         wgpu::Backend::BrowserWebGpu => "WebGPU",
         wgpu::Backend::Noop => "noop",
     }
-}
-
-/// Ground fog starts and ends at these multiples of the camera's viewing distance; the ground
-/// quad reaches a little beyond the end, so its edge is never seen.
-const GROUND_FADE_START: f32 = 2.5;
-const GROUND_FADE_END: f32 = 12.0;
-const GROUND_HALF_SIZE: f32 = 14.0;
-
-fn create_instance_buffer(device: &wgpu::Device, capacity: u64) -> wgpu::Buffer {
-    device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("instances"),
-        size: capacity.max(1) * std::mem::size_of::<Instance>() as u64,
-        usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
-        mapped_at_creation: false,
-    })
 }
 
 fn create_targets(device: &wgpu::Device, width: u32, height: u32, sample_count: u32) -> Targets {
@@ -956,202 +1275,250 @@ fn unit_rotation(q: Quat) -> Quat {
     if len > 1e-12 { q / len } else { Quat::IDENTITY }
 }
 
-/// Builds the instance list: ground first, then boxes (bases, segments), their shadows on the
-/// ground (same cube mesh), then jets.
-/// Returns whether a ground instance was added.
-fn fill_instances(
-    out: &mut Vec<Instance>,
+/// A jet checked and ready to draw: origin, unit direction, length, radius.
+type CheckedJet = Option<(Vec3, Vec3, f32, f32)>;
+
+/// Checks actuator `a`'s jet; `None` when there is nothing to see.
+fn check_jet(a: usize, jet: Option<&super::frame::JetView>) -> Result<CheckedJet, RenderError> {
+    let Some(jet) = jet else { return Ok(None) };
+    let finite = jet.origin.is_finite()
+        && jet.direction.is_finite()
+        && jet.length.is_finite()
+        && jet.radius.is_finite();
+    if !finite {
+        return Err(RenderError::BadFrame {
+            reason: format!(
+                "the jet of actuator {a} has a non-finite origin, direction, length or radius: the simulation probably diverged"
+            ),
+        });
+    }
+    let dir_len = jet.direction.length();
+    if dir_len.is_nan() || dir_len <= 1e-12 {
+        return Err(RenderError::BadFrame {
+            reason: format!(
+                "the jet of actuator {a} has a zero direction: give a unit vector, or None for no jet"
+            ),
+        });
+    }
+    if jet.length <= 0.0 || jet.radius <= 0.0 {
+        return Ok(None);
+    }
+    Ok(Some((
+        jet.origin,
+        jet.direction / dir_len,
+        jet.length,
+        jet.radius,
+    )))
+}
+
+/// Builds the frame's meshes in draw order: shadow casters (bases, actuator bodies), the
+/// ground, then the jet plumes.
+fn build_mesh(
+    mesh: &mut MeshData,
+    scratch: &mut BodyScratch,
     frame: &Frame,
     camera: &Camera,
-    distance: f32,
-) -> Result<bool, RenderError> {
-    out.clear();
-    let ground = match frame.ground_y {
-        Some(y) if !y.is_finite() => {
-            return Err(RenderError::BadFrame {
-                reason: format!("ground_y is {y}: give a finite height or None"),
-            });
-        }
-        Some(y) => {
-            let half = distance * GROUND_HALF_SIZE;
-            // Centred under the eye so the fogged edge is equally far in every direction.
-            let center = Vec3::new(camera.position.x, y, camera.position.z);
-            out.push(Instance::new(
-                center,
-                Quat::IDENTITY,
-                Vec3::new(half, 1.0, half),
-                KIND_GROUND,
-                linear3(GROUND_SRGB),
-                1.0,
-            ));
-            true
-        }
-        None => false,
-    };
-    let base_color = linear3(BASE_SRGB);
+    view_scale: f32,
+    look: &ThemeLook,
+    channel_tint: bool,
+) -> Result<MeshRanges, RenderError> {
+    mesh.clear();
+    if let Some(y) = frame.ground_y.filter(|y| !y.is_finite()) {
+        return Err(RenderError::BadFrame {
+            reason: format!("ground_y is {y}: give a finite height or None"),
+        });
+    }
     for (i, b) in frame.bases.iter().enumerate() {
         finite_cuboid(b, &|| format!("base {i}"))?;
-        out.push(Instance::new(
-            b.center,
-            unit_rotation(b.rotation),
-            b.half_extents,
-            KIND_SOLID,
-            base_color,
-            1.0,
-        ));
     }
+    let mut jets = Vec::with_capacity(frame.actuators.len());
     for (a, act) in frame.actuators.iter().enumerate() {
-        let palette = SEGMENT_SRGB[a % SEGMENT_SRGB.len()];
         for (s, seg) in act.segments.iter().enumerate() {
             finite_cuboid(seg, &|| format!("segment {s} of actuator {a}"))?;
-            let shade = if s % 2 == 0 { 1.0 } else { ALTERNATE_SHADE };
-            out.push(Instance::new(
-                seg.center,
-                unit_rotation(seg.rotation),
-                seg.half_extents,
-                KIND_SOLID,
-                linear3(scaled(palette, shade)),
-                1.0,
-            ));
         }
+        jets.push(check_jet(a, act.jet.as_ref())?);
     }
-    if ground {
-        // Every box casts a shadow on the ground: the same box, flattened by the shader.
-        let ground_color = linear3(GROUND_SRGB);
-        let first_box = 1;
-        let last_box = out.len();
-        for i in first_box..last_box {
-            let mut shadow = out[i];
-            shadow.center_kind[3] = KIND_SHADOW;
-            shadow.color = [ground_color[0], ground_color[1], ground_color[2], 1.0];
-            out.push(shadow);
-        }
+
+    let base = linear3(BASE_SRGB);
+    for b in &frame.bases {
+        let c = Cuboid {
+            rotation: unit_rotation(b.rotation),
+            ..*b
+        };
+        mesh::push_box(mesh, &c, [base[0], base[1], base[2], 1.0]);
     }
-    let jet_color = linear3(JET_SRGB);
-    for (a, act) in frame.actuators.iter().enumerate() {
-        let Some(jet) = &act.jet else { continue };
-        let finite = jet.origin.is_finite()
-            && jet.direction.is_finite()
-            && jet.length.is_finite()
-            && jet.radius.is_finite();
-        if !finite {
-            return Err(RenderError::BadFrame {
-                reason: format!(
-                    "the jet of actuator {a} has a non-finite origin, direction, length or radius: the simulation probably diverged"
-                ),
-            });
-        }
-        if jet.length <= 0.0 || jet.radius <= 0.0 {
-            // Nothing to see.
-            continue;
-        }
-        let dir_len = jet.direction.length();
-        if dir_len.is_nan() || dir_len <= 1e-12 {
-            return Err(RenderError::BadFrame {
-                reason: format!(
-                    "the jet of actuator {a} has a zero direction: give a unit vector, or None for no jet"
-                ),
-            });
-        }
-        let rotation = Quat::from_rotation_arc(Vec3::Y, jet.direction / dir_len);
-        out.push(Instance::new(
-            jet.origin,
-            unit_rotation(rotation),
-            Vec3::new(jet.radius, jet.length, jet.radius),
-            KIND_JET,
-            jet_color,
-            JET_OPACITY,
-        ));
+    let tint_color = linear3(TINT_SRGB);
+    let mut segments = Vec::new();
+    for (a, (act, jet)) in frame.actuators.iter().zip(&jets).enumerate() {
+        segments.clear();
+        segments.extend(act.segments.iter().map(|s| Cuboid {
+            rotation: unit_rotation(s.rotation),
+            ..*s
+        }));
+        let tint_side = match (channel_tint, jet, segments.last()) {
+            (true, Some((_, dir, _, _)), Some(tip)) => {
+                let side = dir.dot(tip.rotation * Vec3::Y);
+                (side.abs() > 1e-3).then_some(side.signum())
+            }
+            _ => None,
+        };
+        let body = BodyLook {
+            color: linear3(BODY_SRGB[a % BODY_SRGB.len()]),
+            tint_side,
+            tint_color,
+        };
+        mesh::push_body(mesh, scratch, &segments, &body);
     }
-    Ok(ground)
+    let casters = mesh.indices.len() as u32;
+    if let Some(y) = frame.ground_y {
+        // Centred under the eye so the fogged edge is equally far in every direction.
+        let center = Vec3::new(camera.position.x, y, camera.position.z);
+        let g = linear3(look.ground);
+        mesh::push_ground(
+            mesh,
+            center,
+            view_scale * GROUND_HALF_SIZE,
+            [g[0], g[1], g[2], 1.0],
+        );
+    }
+    let opaque = mesh.indices.len() as u32;
+    let jet = linear3(JET_SRGB);
+    for &(origin, dir, length, radius) in jets.iter().flatten() {
+        mesh::push_plume(
+            mesh,
+            origin,
+            dir,
+            length,
+            radius,
+            [jet[0], jet[1], jet[2], JET_OPACITY],
+        );
+    }
+    Ok(MeshRanges {
+        casters,
+        opaque,
+        total: mesh.indices.len() as u32,
+    })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::render::{ActuatorView, JetView};
+    use crate::render::{ActuatorView, CameraPreset, JetView};
 
     const W: u32 = 160;
     const H: u32 = 120;
-    const BG: [f32; 3] = [0.93, 0.95, 0.97];
-    const SEG_LEN: f32 = 0.035;
-    const SEG_HEIGHT: f32 = 0.02;
+    /// Actuator: 8 segments of 12.5 mm, 5 mm thick (bending direction), 10 mm wide, 20 mm
+    /// above the ground, along +X, bending in the horizontal plane.
+    const SEGMENTS: usize = 8;
+    const SEG_LEN: f32 = 0.0125;
+    const HALF_THICK: f32 = 0.0025;
+    const HALF_WIDTH: f32 = 0.005;
+    const HEIGHT: f32 = 0.02;
 
-    fn renderer(width: u32, height: u32) -> Renderer {
-        match Renderer::new(RenderSettings {
+    fn settings(width: u32, height: u32) -> RenderSettings {
+        RenderSettings {
             width,
             height,
-            background: BG,
-        }) {
+            ..Default::default()
+        }
+    }
+
+    fn renderer_with(s: RenderSettings) -> Renderer {
+        match Renderer::new(s) {
             Ok(r) => r,
             // No skipping: this machine is expected to have lavapipe.
             Err(e) => panic!("Renderer::new failed: {e}"),
         }
     }
 
-    fn camera() -> Camera {
-        Camera {
-            position: Vec3::new(0.07, 0.16, 0.16),
-            target: Vec3::new(0.07, 0.02, 0.0),
-            up: Vec3::Y,
-            fov_deg: 45.0,
-        }
+    fn renderer(width: u32, height: u32) -> Renderer {
+        renderer_with(settings(width, height))
     }
 
-    /// Four segments in a gentle arc in the XZ plane, their tip and tip heading.
-    fn segments() -> (Vec<Cuboid>, Vec3) {
-        let bend = 10f32.to_radians();
-        let mut p = Vec3::new(0.0, SEG_HEIGHT, 0.0);
+    /// Straight pose: local x = axis (+X), y = lateral (−Z), z = bending normal (+Y).
+    fn straight() -> Quat {
+        Quat::from_rotation_x(-std::f32::consts::FRAC_PI_2)
+    }
+
+    /// `n` segments starting at `base`, bent by `bend_deg` in total, and the tip.
+    fn chain(base: Vec3, n: usize, bend_deg: f32) -> (Vec<Cuboid>, Vec3) {
+        let step = bend_deg.to_radians() / n as f32;
+        let len = SEG_LEN * SEGMENTS as f32 / n as f32;
+        let mut p = base;
         let mut segs = Vec::new();
-        for i in 0..4 {
-            let rotation = Quat::from_rotation_y(bend * i as f32);
+        for i in 0..n {
+            let rotation = Quat::from_rotation_y(step * (i as f32 + 0.5)) * straight();
             let dir = rotation * Vec3::X;
             segs.push(Cuboid {
-                center: p + dir * (SEG_LEN / 2.0),
+                center: p + dir * (len / 2.0),
                 rotation,
-                // Long along x; 12 mm wide (y); 6 mm thick along the bending direction (z).
-                half_extents: Vec3::new(SEG_LEN / 2.0, 0.006, 0.003),
+                half_extents: Vec3::new(len / 2.0, HALF_THICK, HALF_WIDTH),
             });
-            p += dir * SEG_LEN;
+            p += dir * len;
         }
         (segs, p)
     }
 
-    fn frame(jet_direction: Option<Vec3>) -> Frame {
-        let (segs, tip) = segments();
-        Frame {
-            time: 0.0,
-            bases: vec![Cuboid {
-                center: Vec3::new(-0.008, 0.015, 0.0),
-                rotation: Quat::IDENTITY,
-                half_extents: Vec3::new(0.008, 0.015, 0.012),
-            }],
-            actuators: vec![ActuatorView {
-                segments: segs,
-                jet: jet_direction.map(|direction| JetView {
-                    origin: tip,
-                    direction,
-                    length: 0.03,
-                    radius: 0.006,
-                }),
-            }],
-            ground_y: Some(0.0),
+    /// The jet blowing to side `s` (±1 along the tip's lateral axis).
+    fn jet(segs: &[Cuboid], tip: Vec3, s: f32) -> JetView {
+        let last = segs.last().expect("segments");
+        let dir = last.rotation * Vec3::X;
+        let lateral = last.rotation * Vec3::Y;
+        JetView {
+            origin: tip + lateral * (s * 0.6 * HALF_THICK),
+            direction: (0.5 * dir + s * lateral).normalize(),
+            length: 0.03,
+            radius: 0.01,
         }
     }
 
-    /// Pixel coordinates of world point `p` in a `W`x`H` image.
-    fn project(p: Vec3) -> (u32, u32) {
-        let m = camera()
-            .view_proj(W as f32 / H as f32)
-            .expect("valid camera");
+    fn frame_with(bend_deg: f32, jet_side: Option<f32>) -> Frame {
+        let (segs, tip) = chain(Vec3::new(0.0, HEIGHT, 0.0), SEGMENTS, bend_deg);
+        let jet = jet_side.map(|s| jet(&segs, tip, s));
+        Frame {
+            time: 0.0,
+            bases: vec![Cuboid {
+                center: Vec3::new(-0.006, HEIGHT, 0.0),
+                rotation: straight(),
+                half_extents: Vec3::new(0.006, 0.004, 0.008),
+            }],
+            actuators: vec![ActuatorView {
+                segments: segs,
+                jet,
+            }],
+            ground_y: Some(0.0),
+            overlay: Vec::new(),
+        }
+    }
+
+    fn frame(jet_side: Option<f32>) -> Frame {
+        frame_with(30.0, jet_side)
+    }
+
+    fn camera() -> Camera {
+        Camera::preset(
+            CameraPreset::ThreeQuarter,
+            Vec3::new(0.045, HEIGHT, -0.01),
+            0.07,
+            Vec3::Y,
+        )
+    }
+
+    /// Pixel coordinates of world point `p` in a `w`x`h` image seen by `cam`.
+    fn project_with(cam: &Camera, w: u32, h: u32, p: Vec3) -> (u32, u32) {
+        let m = cam.view_proj(w as f32 / h as f32).expect("valid camera");
         let ndc = m.project_point3(p);
-        let x = ((ndc.x * 0.5 + 0.5) * W as f32).floor();
-        let y = ((0.5 - ndc.y * 0.5) * H as f32).floor();
+        let x = ((ndc.x * 0.5 + 0.5) * w as f32).floor();
+        let y = ((0.5 - ndc.y * 0.5) * h as f32).floor();
         assert!(
-            (0.0..W as f32).contains(&x) && (0.0..H as f32).contains(&y),
+            (0.0..w as f32).contains(&x) && (0.0..h as f32).contains(&y),
             "{p} is off screen"
         );
         (x as u32, y as u32)
+    }
+
+    fn project(p: Vec3) -> (u32, u32) {
+        project_with(&camera(), W, H, p)
     }
 
     fn diff(a: &image::Rgba<u8>, b: &image::Rgba<u8>) -> i32 {
@@ -1160,26 +1527,28 @@ mod tests {
             .sum()
     }
 
-    fn bg_pixel() -> image::Rgba<u8> {
-        let c = BG.map(|c| (c * 255.0).round() as u8);
-        image::Rgba([c[0], c[1], c[2], 255])
+    const WHITE: image::Rgba<u8> = image::Rgba([255, 255, 255, 255]);
+
+    /// The top of segment `s` (its upper face, seen from above).
+    fn segment_top(f: &Frame, s: usize) -> Vec3 {
+        let seg = &f.actuators[0].segments[s];
+        seg.center + seg.rotation * Vec3::new(0.0, 0.0, HALF_WIDTH * 0.9)
     }
 
     #[test]
     fn renders_actuator_scene() {
         let mut r = renderer(W, H);
-        let img = r.render(&frame(Some(Vec3::Z)), &camera()).expect("render");
+        let f = frame(Some(1.0));
+        let img = r.render(&f, &camera()).expect("render");
         let _ = img.save(std::env::temp_dir().join("render_test.png"));
         assert_eq!(img.dimensions(), (W, H));
 
-        let bg = bg_pixel();
-        let differing = img.pixels().filter(|p| diff(p, &bg) > 6).count();
+        let differing = img.pixels().filter(|p| diff(p, &WHITE) > 6).count();
         assert!(
             differing > (W * H / 4) as usize,
             "only {differing} of {} pixels differ from the background",
             W * H
         );
-
         let ground_only = r
             .render(
                 &Frame {
@@ -1189,39 +1558,303 @@ mod tests {
                 &camera(),
             )
             .expect("render ground");
-        let (segs, _) = segments();
-        for seg in &segs[1..3] {
-            let (cx, cy) = project(seg.center + Vec3::Y * 0.006);
-            for (x, y) in [
-                (cx, cy),
-                (cx + 1, cy),
-                (cx, cy + 1),
-                (cx.saturating_sub(1), cy),
-            ] {
+        for s in [1, 3, 5] {
+            let (cx, cy) = project(segment_top(&f, s));
+            for (x, y) in [(cx, cy), (cx + 1, cy), (cx, cy + 1), (cx - 1, cy)] {
                 let p = img.get_pixel(x, y);
                 let g = ground_only.get_pixel(x, y);
                 assert!(
-                    diff(p, &bg) > 40,
-                    "segment pixel ({x},{y}) {p:?} looks like the background"
+                    diff(p, &WHITE) > 40,
+                    "body pixel ({x},{y}) {p:?} looks like the background"
                 );
                 assert!(
                     diff(p, g) > 40,
-                    "segment pixel ({x},{y}) {p:?} looks like the ground {g:?}"
+                    "body pixel ({x},{y}) {p:?} looks like the ground {g:?}"
                 );
                 // Soft orange: red clearly above blue.
-                assert!(p[0] > p[2], "segment pixel ({x},{y}) {p:?} is not orange");
+                assert!(p[0] > p[2] + 30, "body pixel ({x},{y}) {p:?} is not orange");
             }
         }
     }
 
     #[test]
+    fn smooth_body_has_no_gap() {
+        // 90° in total, seen straight down onto the bending plane (orthographic, no ground):
+        // every image row that crosses the body meets one unbroken run of body pixels.
+        let (w, h) = (256, 192);
+        let mut r = renderer(w, h);
+        let mut f = frame_with(90.0, None);
+        f.bases.clear();
+        f.ground_y = None;
+        let cam = Camera {
+            position: Vec3::new(0.04, 0.3, -0.04),
+            target: Vec3::new(0.04, HEIGHT, -0.04),
+            up: Vec3::X,
+            fov_deg: 45.0,
+            projection: Projection::Orthographic { height: 0.12 },
+        };
+        let img = r.render(&f, &cam).expect("render");
+        let _ = img.save(std::env::temp_dir().join("render_test_gap.png"));
+        let mut rows = 0;
+        for y in 0..h {
+            let body: Vec<u32> = (0..w)
+                .filter(|&x| diff(img.get_pixel(x, y), &WHITE) > 90)
+                .collect();
+            let (Some(&first), Some(&last)) = (body.first(), body.last()) else {
+                continue;
+            };
+            rows += 1;
+            for x in first..=last {
+                let p = img.get_pixel(x, y);
+                assert!(
+                    diff(p, &WHITE) > 12,
+                    "row {y}: background pixel at x = {x} between the body's edges {first} and {last}"
+                );
+            }
+        }
+        assert!(rows > 40, "the body covers only {rows} rows");
+        // The outer edge of each joint (where boxes would open a wedge) is body.
+        let segs = &f.actuators[0].segments;
+        for pair in segs.windows(2) {
+            let joint = pair[1].center - pair[1].rotation * Vec3::X * pair[1].half_extents.x;
+            let lateral = pair[1].rotation * Vec3::Y;
+            for side in [-0.8f32, 0.8] {
+                let (x, y) = project_with(&cam, w, h, joint + lateral * (side * HALF_THICK));
+                let p = img.get_pixel(x, y);
+                assert!(diff(p, &WHITE) > 60, "joint edge ({x},{y}) is {p:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn one_segment_rod_is_a_straight_beam() {
+        let mut r = renderer(W, H);
+        let (segs, _) = chain(Vec3::new(0.0, HEIGHT, 0.0), 1, 0.0);
+        let f = Frame {
+            actuators: vec![ActuatorView {
+                segments: segs.clone(),
+                jet: None,
+            }],
+            ground_y: Some(0.0),
+            ..Frame::default()
+        };
+        let img = r.render(&f, &camera()).expect("render rod");
+        for along in [0.1f32, 0.5, 0.9] {
+            let p = segs[0].center
+                + segs[0].rotation
+                    * Vec3::new(
+                        (along - 0.5) * 2.0 * segs[0].half_extents.x,
+                        0.0,
+                        HALF_WIDTH * 0.9,
+                    );
+            let (x, y) = project(p);
+            let px = img.get_pixel(x, y);
+            assert!(px[0] > px[2] + 30, "rod pixel at {along} is {px:?}");
+        }
+    }
+
+    #[test]
+    fn jet_on_each_side_differs() {
+        let mut r = renderer(W, H);
+        let plus = r.render(&frame(Some(1.0)), &camera()).expect("render +");
+        let minus = r.render(&frame(Some(-1.0)), &camera()).expect("render -");
+        let none = r.render(&frame(None), &camera()).expect("render no jet");
+        assert!(plus.as_raw() != minus.as_raw());
+        let f = frame(None);
+        let segs = &f.actuators[0].segments;
+        let tip = segs[SEGMENTS - 1].center
+            + segs[SEGMENTS - 1].rotation * Vec3::X * segs[SEGMENTS - 1].half_extents.x;
+        // A third of the way along each plume, where it is dense and wide.
+        let j_plus = jet(segs, tip, 1.0);
+        let j_minus = jet(segs, tip, -1.0);
+        let (px, py) = project(j_plus.origin + j_plus.direction * 0.012);
+        let (mx, my) = project(j_minus.origin + j_minus.direction * 0.012);
+        let bluer = |a: &image::Rgba<u8>, b: &image::Rgba<u8>| {
+            i32::from(a[2]) - i32::from(a[0]) > i32::from(b[2]) - i32::from(b[0]) + 20
+        };
+        assert!(
+            bluer(plus.get_pixel(px, py), none.get_pixel(px, py)),
+            "{:?}",
+            plus.get_pixel(px, py)
+        );
+        assert!(
+            bluer(minus.get_pixel(mx, my), none.get_pixel(mx, my)),
+            "{:?}",
+            minus.get_pixel(mx, my)
+        );
+        assert!(!bluer(minus.get_pixel(px, py), none.get_pixel(px, py)));
+        assert!(!bluer(plus.get_pixel(mx, my), none.get_pixel(mx, my)));
+    }
+
+    #[test]
+    fn channel_tint_colours_the_active_side() {
+        let mut plain = renderer(W, H);
+        let mut tinted = renderer_with(RenderSettings {
+            channel_tint: true,
+            ..settings(W, H)
+        });
+        let f = frame(Some(1.0));
+        let a = plain.render(&f, &camera()).expect("plain");
+        let b = tinted.render(&f, &camera()).expect("tinted");
+        assert!(a.as_raw() != b.as_raw());
+        // No jet, no tint.
+        let g = frame(None);
+        assert!(
+            plain.render(&g, &camera()).unwrap().as_raw()
+                == tinted.render(&g, &camera()).unwrap().as_raw()
+        );
+        // The base end is untouched.
+        let (x, y) = project(segment_top(&f, 0));
+        assert_eq!(a.get_pixel(x, y), b.get_pixel(x, y));
+    }
+
+    #[test]
+    fn themes_set_the_background() {
+        let mut f = frame(None);
+        f.ground_y = None;
+        let mut light = renderer(W, H);
+        let mut dark = renderer_with(RenderSettings {
+            theme: Theme::Dark,
+            ..settings(W, H)
+        });
+        let l = light.render(&f, &camera()).expect("light");
+        let d = dark.render(&f, &camera()).expect("dark");
+        assert_eq!(*l.get_pixel(0, 0), WHITE);
+        let c = d.get_pixel(0, 0);
+        assert!(
+            diff(c, &image::Rgba([0x16, 0x18, 0x1c, 255])) <= 3 && c[3] == 255,
+            "dark background {c:?}"
+        );
+        // Same body either way.
+        let (x, y) = project(segment_top(&f, 3));
+        assert!(l.get_pixel(x, y)[0] > 120 && d.get_pixel(x, y)[0] > 120);
+    }
+
+    #[test]
+    fn transparent_background_keeps_alpha() {
+        let mut r = renderer_with(RenderSettings {
+            transparent: true,
+            ..settings(W, H)
+        });
+        let mut f = frame(Some(1.0));
+        f.ground_y = None;
+        let img = r.render(&f, &camera()).expect("render");
+        let _ = img.save(std::env::temp_dir().join("render_test_transparent.png"));
+        assert_eq!(img.get_pixel(0, 0)[3], 0);
+        assert_eq!(img.get_pixel(W - 1, H - 1)[3], 0);
+        let (x, y) = project(segment_top(&f, 3));
+        let body = img.get_pixel(x, y);
+        assert_eq!(body[3], 255, "{body:?}");
+        assert!(body[0] > body[2] + 30, "{body:?}");
+        // The plume is see-through: some pixels partly transparent.
+        assert!(img.pixels().any(|p| p[3] > 20 && p[3] < 230));
+        // With the ground, the ground is drawn (opaque near the actuator).
+        f.ground_y = Some(0.0);
+        let img = r.render(&f, &camera()).expect("render with ground");
+        let (gx, gy) = project(Vec3::new(0.03, 0.0, 0.03));
+        assert_eq!(img.get_pixel(gx, gy)[3], 255);
+    }
+
+    #[test]
+    fn orthographic_camera_renders() {
+        let mut r = renderer(W, H);
+        let f = frame(Some(1.0));
+        let cam = Camera {
+            projection: Projection::Orthographic { height: 0.1 },
+            ..camera()
+        };
+        let img = r.render(&f, &cam).expect("ortho render");
+        let (x, y) = project_with(&cam, W, H, segment_top(&f, 3));
+        let p = img.get_pixel(x, y);
+        assert!(p[0] > p[2] + 30, "{p:?}");
+        let persp = r.render(&f, &camera()).expect("perspective");
+        assert!(img.as_raw() != persp.as_raw());
+    }
+
+    #[test]
+    fn shadows_darken_the_ground_under_the_actuator() {
+        let mut on = renderer(W, H);
+        let mut off = renderer_with(RenderSettings {
+            shadows: false,
+            ..settings(W, H)
+        });
+        let f = frame(None);
+        let a = on.render(&f, &camera()).expect("shadows on");
+        let b = off.render(&f, &camera()).expect("shadows off");
+        let _ = a.save(std::env::temp_dir().join("render_test_shadow.png"));
+        let light = Vec3::from(LIGHT_TOWARDS).normalize();
+        let mut darker = 0;
+        for s in 2..6 {
+            let seg = &f.actuators[0].segments[s];
+            // Where the light ray through the segment's centre meets the ground.
+            let g = seg.center - light * (seg.center.y / light.y);
+            let (x, y) = project(g);
+            let (pa, pb) = (a.get_pixel(x, y), b.get_pixel(x, y));
+            if i32::from(pb[0]) - i32::from(pa[0]) > 25 {
+                darker += 1;
+            }
+        }
+        assert!(
+            darker >= 3,
+            "only {darker} of 4 shadow points are darker with shadows on"
+        );
+        // Far from the actuator the ground is the same.
+        let (x, y) = project(Vec3::new(0.09, 0.0, 0.04));
+        assert!(diff(a.get_pixel(x, y), b.get_pixel(x, y)) <= 3);
+    }
+
+    #[test]
+    fn overlay_text_draws_top_left_only() {
+        let mut r = renderer(320, 240);
+        let f = frame(Some(1.0));
+        let plain = r.render(&f, &camera()).expect("plain");
+        let with_text = Frame {
+            overlay: vec!["t = 1.250 s".into(), "Q = 60.0 L/min".into()],
+            ..f.clone()
+        };
+        let text = r.render(&with_text, &camera()).expect("text");
+        let _ = text.save(std::env::temp_dir().join("render_test_overlay.png"));
+        let mut changed = 0;
+        for (x, y, p) in text.enumerate_pixels() {
+            if p != plain.get_pixel(x, y) {
+                changed += 1;
+                assert!(x < 160 && y < 80, "overlay changed ({x},{y})");
+            }
+        }
+        assert!(changed > 500, "overlay changed only {changed} pixels");
+        let again = r.render(&with_text, &camera()).expect("text again");
+        assert!(again.as_raw() == text.as_raw());
+    }
+
+    #[test]
+    fn bad_msaa_is_rejected() {
+        for msaa in [0, 2, 3, 8] {
+            match Renderer::new(RenderSettings {
+                msaa,
+                ..settings(32, 24)
+            }) {
+                Err(RenderError::BadSettings { reason }) => {
+                    assert!(
+                        reason.contains("msaa") && !reason.contains('\n'),
+                        "{reason}"
+                    )
+                }
+                other => panic!("msaa {msaa}: {other:?}"),
+            }
+        }
+        let mut one = renderer_with(RenderSettings {
+            msaa: 1,
+            ..settings(W, H)
+        });
+        assert_eq!(one.settings().msaa, 1);
+        one.render(&frame(Some(1.0)), &camera())
+            .expect("msaa 1 renders");
+    }
+
+    #[test]
     fn bad_sizes_are_rejected_before_the_gpu() {
         for (width, height) in [(0, 10), (100_000, 10), (10, 0), (10, 8193)] {
-            match Renderer::new(RenderSettings {
-                width,
-                height,
-                background: BG,
-            }) {
+            match Renderer::new(settings(width, height)) {
                 Err(RenderError::BadSize {
                     width: w,
                     height: h,
@@ -1259,6 +1892,20 @@ mod tests {
             }
             other => panic!("{other:?}"),
         }
+        let flat = Camera {
+            projection: Projection::Orthographic { height: 0.0 },
+            ..c
+        };
+        match r.render(&frame(None), &flat) {
+            Err(e @ RenderError::BadCamera { .. }) => {
+                let msg = e.to_string();
+                assert!(
+                    msg.contains("orthographic height") && !msg.contains('\n'),
+                    "{msg}"
+                );
+            }
+            other => panic!("{other:?}"),
+        }
         // The renderer still works afterwards.
         r.render(&frame(None), &c).expect("render after error");
     }
@@ -1266,15 +1913,24 @@ mod tests {
     #[test]
     fn bad_frames_are_errors_not_panics() {
         let mut r = renderer(32, 24);
-        let mut f = frame(Some(Vec3::Z));
+        let mut f = frame(Some(1.0));
         f.actuators[0].segments[2].center.x = f32::NAN;
         assert!(matches!(
             r.render(&f, &camera()),
             Err(RenderError::BadFrame { .. })
         ));
-        let mut f = frame(Some(Vec3::ZERO));
+        let mut f = frame(Some(1.0));
+        if let Some(j) = &mut f.actuators[0].jet {
+            j.direction = Vec3::ZERO;
+        }
         assert!(matches!(
             r.render(&f, &camera()),
+            Err(RenderError::BadFrame { .. })
+        ));
+        let mut g = frame(None);
+        g.ground_y = Some(f32::INFINITY);
+        assert!(matches!(
+            r.render(&g, &camera()),
             Err(RenderError::BadFrame { .. })
         ));
         // Degenerate but finite input draws without complaint.
@@ -1286,64 +1942,48 @@ mod tests {
         });
         f.bases[0].half_extents = Vec3::ZERO;
         f.bases[0].rotation = Quat::from_xyzw(0.0, 0.0, 0.0, 0.0);
+        f.actuators[0].segments[1].half_extents = Vec3::ZERO;
+        f.actuators[0].segments[2].rotation = Quat::from_xyzw(0.0, 0.0, 0.0, 0.0);
         f.ground_y = None;
+        f.overlay = vec![String::new(), "\u{7}\n\tx\u{1F600}".into()];
         r.render(&f, &camera()).expect("degenerate frame");
         r.render(&Frame::default(), &camera()).expect("empty frame");
+        f.actuators.push(ActuatorView {
+            segments: Vec::new(),
+            jet: None,
+        });
+        r.render(&f, &camera()).expect("empty actuator");
     }
 
     #[test]
-    fn many_instances_grow_the_buffer() {
+    fn many_segments_grow_the_buffers() {
         let mut r = renderer(32, 24);
         let mut f = frame(None);
         let seg = f.actuators[0].segments[0];
         f.actuators[0].segments = vec![seg; 1000];
         r.render(&f, &camera()).expect("render many");
+        r.render(&frame(None), &camera())
+            .expect("render after growing");
     }
 
     #[test]
     fn rendering_is_deterministic() {
-        let mut r = renderer(W, H);
-        let f = frame(Some(Vec3::Z));
-        let a = r.render(&f, &camera()).expect("first render");
-        let b = r.render(&f, &camera()).expect("second render");
-        assert!(a.as_raw() == b.as_raw(), "two renders of one frame differ");
-    }
-
-    #[test]
-    fn jet_direction_flips_the_cone() {
-        let mut r = renderer(W, H);
-        let plus = r
-            .render(&frame(Some(Vec3::Z)), &camera())
-            .expect("render +z");
-        let minus = r
-            .render(&frame(Some(-Vec3::Z)), &camera())
-            .expect("render -z");
-        let none = r.render(&frame(None), &camera()).expect("render no jet");
-        assert!(plus.as_raw() != minus.as_raw());
-        let (_, tip) = segments();
-        // Two-thirds along each cone, where it is wide enough to cover pixels.
-        let (px, py) = project(tip + Vec3::Z * 0.02);
-        let (mx, my) = project(tip - Vec3::Z * 0.02);
-        let blue = |p: &image::Rgba<u8>| p[2] > p[0] + 30;
-        // +z jet: drawn at the +z point, absent at the -z point; and the reverse.
-        assert!(blue(plus.get_pixel(px, py)), "{:?}", plus.get_pixel(px, py));
-        assert!(
-            !blue(minus.get_pixel(px, py)),
-            "{:?}",
-            minus.get_pixel(px, py)
-        );
-        assert!(
-            blue(minus.get_pixel(mx, my)),
-            "{:?}",
-            minus.get_pixel(mx, my)
-        );
-        assert!(
-            !blue(plus.get_pixel(mx, my)),
-            "{:?}",
-            plus.get_pixel(mx, my)
-        );
-        assert_eq!(plus.get_pixel(mx, my), none.get_pixel(mx, my));
-        assert_eq!(minus.get_pixel(px, py), none.get_pixel(px, py));
+        for s in [
+            settings(W, H),
+            RenderSettings {
+                transparent: true,
+                theme: Theme::Dark,
+                channel_tint: true,
+                ..settings(W, H)
+            },
+        ] {
+            let mut r = renderer_with(s);
+            let mut f = frame(Some(1.0));
+            f.overlay = vec!["t = 0.500 s".into()];
+            let a = r.render(&f, &camera()).expect("first render");
+            let b = r.render(&f, &camera()).expect("second render");
+            assert!(a.as_raw() == b.as_raw(), "two renders of one frame differ");
+        }
     }
 
     #[test]
@@ -1352,20 +1992,129 @@ mod tests {
         check::<Renderer>();
     }
 
-    /// Times 640x480 renders; run with `--ignored --nocapture` to see the figure.
+    /// `n` actuators of 8 segments in a row along Z, 30 mm apart, each bent differently.
+    fn row_of_actuators(n: usize) -> Frame {
+        let mut f = Frame {
+            ground_y: Some(0.0),
+            ..Frame::default()
+        };
+        for i in 0..n {
+            let z = -0.03 * i as f32;
+            let bend = -60.0 + 120.0 * i as f32 / (n.max(2) - 1) as f32;
+            let (segs, tip) = chain(Vec3::new(0.0, HEIGHT, z), SEGMENTS, bend);
+            let s = if i % 2 == 0 { 1.0 } else { -1.0 };
+            let j = jet(&segs, tip, s);
+            f.bases.push(Cuboid {
+                center: Vec3::new(-0.006, HEIGHT, z),
+                rotation: straight(),
+                half_extents: Vec3::new(0.006, 0.004, 0.008),
+            });
+            f.actuators.push(ActuatorView {
+                segments: segs,
+                jet: Some(j),
+            });
+        }
+        f
+    }
+
+    fn time(r: &mut Renderer, f: &Frame, cam: &Camera, label: &str) {
+        r.render(f, cam).expect("warm-up render");
+        let n = 20;
+        let start = std::time::Instant::now();
+        for _ in 0..n {
+            r.render(f, cam).expect("render");
+        }
+        let ms = start.elapsed().as_secs_f64() * 1000.0 / f64::from(n);
+        eprintln!(
+            "{}: 640x480, {label}: {ms:.1} ms per frame",
+            r.adapter_info()
+        );
+    }
+
+    /// Times 640x480 renders (4x MSAA, shadows); run with `--ignored --nocapture`.
     #[test]
     #[ignore]
     fn time_640x480() {
         let mut r = renderer(640, 480);
-        let f = frame(Some(Vec3::Z));
-        let img = r.render(&f, &camera()).expect("warm-up render");
-        let _ = img.save(std::env::temp_dir().join("render_test_640.png"));
-        let n = 20;
-        let start = std::time::Instant::now();
-        for _ in 0..n {
-            r.render(&f, &camera()).expect("render");
+        let mut one = frame(Some(1.0));
+        one.overlay = vec!["t = 1.250 s".into(), "Q = 60.0 L/min".into()];
+        time(&mut r, &one, &camera(), "1 actuator x 8 segments");
+        let row = row_of_actuators(12);
+        let cam = Camera::preset(
+            CameraPreset::ThreeQuarter,
+            Vec3::new(0.05, HEIGHT, -0.165),
+            0.2,
+            Vec3::Y,
+        );
+        let _ = r
+            .render(&row, &cam)
+            .map(|img| img.save(std::env::temp_dir().join("render_test_row.png")));
+        time(&mut r, &row, &cam, "12 actuators x 8 segments");
+        let mut plain = renderer_with(RenderSettings {
+            shadows: false,
+            msaa: 1,
+            ..settings(640, 480)
+        });
+        time(&mut plain, &row, &cam, "12 x 8, no shadows, no MSAA");
+        let mut no_shadow = renderer_with(RenderSettings {
+            shadows: false,
+            ..settings(640, 480)
+        });
+        time(
+            &mut no_shadow,
+            &one,
+            &camera(),
+            "1 actuator, no shadows, MSAA 4",
+        );
+    }
+
+    /// Writes figure renders (light and dark) to /tmp/render_light.png and
+    /// /tmp/render_dark.png; run with `--ignored`.
+    #[test]
+    #[ignore]
+    fn save_figures() {
+        let mut f = frame_with(60.0, Some(1.0));
+        f.overlay = vec!["t = 1.250 s".into(), "Q = 60.0 L/min".into()];
+        for (theme, name) in [(Theme::Light, "light"), (Theme::Dark, "dark")] {
+            let mut r = renderer_with(RenderSettings {
+                theme,
+                channel_tint: true,
+                ..settings(480, 360)
+            });
+            let img = r.render(&f, &camera()).expect("render");
+            img.save(format!("/tmp/render_{name}.png")).expect("save");
         }
-        let ms = start.elapsed().as_secs_f64() * 1000.0 / f64::from(n);
-        eprintln!("{}: 640x480, {ms:.1} ms per frame", r.adapter_info());
+        let mut r = renderer(480, 360);
+        let row = row_of_actuators(12);
+        let cam = Camera::preset(
+            CameraPreset::ThreeQuarter,
+            Vec3::new(0.05, HEIGHT, -0.165),
+            0.2,
+            Vec3::Y,
+        );
+        r.render(&row, &cam)
+            .expect("row")
+            .save("/tmp/render_row.png")
+            .expect("save");
+        let top = Camera::preset(
+            CameraPreset::Top,
+            Vec3::new(0.045, HEIGHT, -0.01),
+            0.07,
+            Vec3::Y,
+        );
+        r.render(&f, &top)
+            .expect("top")
+            .save("/tmp/render_top.png")
+            .expect("save");
+        let side = Camera::preset(
+            CameraPreset::Side,
+            Vec3::new(0.045, HEIGHT, -0.01),
+            0.07,
+            Vec3::Y,
+        );
+        r.render(&f, &side)
+            .expect("side")
+            .save("/tmp/render_side.png")
+            .expect("save");
     }
 }

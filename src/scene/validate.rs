@@ -9,7 +9,7 @@ use super::locate::{locate_field, location_of};
 use crate::actuator::{ActuatorParams, Hysteresis, PRESET_NAMES, Preset, lpm_to_m3s};
 use crate::error::{Error, READ_SCENE, Result};
 use crate::jet::AIR_DENSITY;
-use crate::render::Camera;
+use crate::render::{Camera, Projection};
 
 /// Default time step (s). Rapier's joint springs are implicit, so stability is not the limit;
 /// the jet switch is checked once per step, and 0.5 ms keeps that timing error below 0.3% of the
@@ -701,6 +701,7 @@ fn validate_render(c: &Checker, r: &RenderFile, actuators: &[ActuatorSpec]) -> R
             target: target.as_vec3(),
             up: up.as_vec3(),
             fov_deg: fov_deg as f32,
+            projection: Projection::Perspective,
         },
     })
 }
@@ -777,10 +778,19 @@ mod tests {
 
     #[test]
     fn unknown_engine_and_bad_stall_band_name_their_fields() {
-        let e = parse("[sim]\nengine = \"mujoco\"\n[[actuator]]\npreset=\"A\"\nflow_lpm=30\n").unwrap_err();
-        assert!(e.to_string().starts_with("t.toml:2:1: field `sim.engine`"), "{e}");
-        let e = parse("[[actuator]]\npreset=\"A\"\nflow_lpm=30\nstall_band_lpm = [50, 40]\n").unwrap_err();
-        assert!(e.to_string().starts_with("t.toml:4:1: field `actuator[0].stall_band_lpm`"), "{e}");
+        let e = parse("[sim]\nengine = \"mujoco\"\n[[actuator]]\npreset=\"A\"\nflow_lpm=30\n")
+            .unwrap_err();
+        assert!(
+            e.to_string().starts_with("t.toml:2:1: field `sim.engine`"),
+            "{e}"
+        );
+        let e = parse("[[actuator]]\npreset=\"A\"\nflow_lpm=30\nstall_band_lpm = [50, 40]\n")
+            .unwrap_err();
+        assert!(
+            e.to_string()
+                .starts_with("t.toml:4:1: field `actuator[0].stall_band_lpm`"),
+            "{e}"
+        );
         let s = parse("[sim]\nengine = \"rod\"\n[[actuator]]\npreset=\"A\"\nflow_lpm=30\nstall_band_lpm = [40, 50]\n").unwrap();
         assert_eq!(s.sim.engine, Engine::Rod);
         assert!(s.actuators[0].stall_band.is_some());

@@ -1,0 +1,268 @@
+//! Contract: the renderer's output matches the reference images in `screenshots/golden/` within
+//! a perceptual tolerance (NVIDIA FLIP, the metric wgpu's own tests use). Hand-built frames (no
+//! physics) cover a straight and a strongly bent actuator, the jet on each side, shadows on and
+//! off, both themes, orthographic and perspective; one short physics run covers the whole path.
+//!
+//! A missing reference fails. On failure `<name>.actual.png` and `<name>.diff.png` (a FLIP error
+//! map) are written next to the reference (gitignored) and their paths printed.
+//! `JETFLEX_UPDATE_GOLDEN=1 cargo test --release golden` rewrites the references.
+
+use std::path::PathBuf;
+
+use glam::{Quat, Vec3};
+use jetflex::render::{
+    ActuatorView, Camera, Cuboid, Frame, JetView, Projection, RenderSettings, Renderer, Theme,
+};
+
+use crate::common::{load, root};
+
+/// Mean FLIP error allowed. Set on Mesa lavapipe (llvmpipe, LLVM 15, Debian 12), where a re-render
+/// gives 0.0; the margin absorbs rasterisation and filtering differences between adapters and
+/// driver versions (wgpu's own image tests use a mean of 0.01 for similar scenes).
+const MAX_MEAN_FLIP: f32 = 0.02;
+/// 99th percentile FLIP error allowed: a local defect (a missing jet, a gap in the body, a wrong
+/// shadow) pushes the tail far above this even when the mean stays small.
+const MAX_P99_FLIP: f32 = 0.35;
+
+const W: u32 = 200;
+const H: u32 = 150;
+
+fn golden_dir() -> PathBuf {
+    root().join("screenshots").join("golden")
+}
+
+/// An N-segment actuator along +X from `base`, bent uniformly in the horizontal plane (about +Y)
+/// by a total tip angle `bend` (rad) toward −Z, the lateral direction (bend_normal × axis =
+/// Y × X = −Z), with the physics' segment convention: local x along the segment, local y lateral
+/// (the bending direction), local z the bending normal. The jet blows to the side opposite the
+/// thrust sign `s`.
+fn actuator(
+    base: Vec3,
+    length: f32,
+    n: usize,
+    bend: f32,
+    jet_side: Option<f32>,
+) -> (Cuboid, ActuatorView) {
+    let h = length / n as f32;
+    let (t, w) = (0.012, 0.010);
+    let straight = Quat::from_rotation_x(-std::f32::consts::FRAC_PI_2); // y → −Z, z → +Y
+    let mut p = base;
+    let mut segments = Vec::new();
+    let mut rot = straight;
+    for i in 0..n {
+        rot = Quat::from_rotation_y(bend * (i as f32 + 0.5) / n as f32) * straight;
+        let dir = rot * Vec3::X;
+        segments.push(Cuboid {
+            center: p + dir * (0.5 * h),
+            rotation: rot,
+            half_extents: Vec3::new(0.5 * h, 0.5 * t, 0.5 * w),
+        });
+        p += dir * h;
+    }
+    let (dir, lateral) = (rot * Vec3::X, rot * Vec3::Y);
+    let jet = jet_side.map(|s| JetView {
+        origin: p - s * lateral * 0.003,
+        direction: (0.5 * dir - s * lateral).normalize(),
+        length: 0.035,
+        radius: 0.012,
+    });
+    let base_box = Cuboid {
+        center: base - Vec3::X * 0.011,
+        rotation: straight,
+        half_extents: Vec3::new(0.011, 0.0096, 0.008),
+    };
+    (base_box, ActuatorView { segments, jet })
+}
+
+fn frame(bend: f32, jet: Option<f32>, ground: bool) -> Frame {
+    let (base, act) = actuator(Vec3::new(0.0, 0.02, 0.0), 0.14, 8, bend, jet);
+    Frame {
+        time: 0.0,
+        bases: vec![base],
+        actuators: vec![act],
+        ground_y: ground.then_some(0.0),
+        ..Default::default()
+    }
+}
+
+fn three_quarter() -> Camera {
+    Camera {
+        position: Vec3::new(0.02, 0.23, 0.21),
+        target: Vec3::new(0.06, 0.02, -0.02),
+        up: Vec3::Y,
+        fov_deg: 40.0,
+        projection: Projection::Perspective,
+    }
+}
+
+fn top_ortho() -> Camera {
+    Camera {
+        position: Vec3::new(0.06, 0.4, -0.02),
+        target: Vec3::new(0.06, 0.02, -0.02),
+        up: Vec3::X,
+        fov_deg: 40.0,
+        projection: Projection::Orthographic { height: 0.22 },
+    }
+}
+
+fn settings() -> RenderSettings {
+    RenderSettings {
+        width: W,
+        height: H,
+        ..Default::default()
+    }
+}
+
+/// Renders and compares with `screenshots/golden/<name>.png`.
+fn check(name: &str, settings: RenderSettings, frame: &Frame, camera: &Camera) {
+    let mut r =
+        Renderer::new(settings).expect("a graphics adapter (run scripts/setup for lavapipe)");
+    let img = r.render(frame, camera).expect("renders");
+    let dir = golden_dir();
+    let reference = dir.join(format!("{name}.png"));
+    if std::env::var_os("JETFLEX_UPDATE_GOLDEN").is_some() {
+        std::fs::create_dir_all(&dir).unwrap();
+        img.save(&reference).unwrap();
+        eprintln!("{name}: reference rewritten");
+        return;
+    }
+    let Ok(expected) = image::open(&reference) else {
+        panic!(
+            "{name}: missing reference {} (create it with JETFLEX_UPDATE_GOLDEN=1 cargo test --release golden)",
+            reference.display()
+        );
+    };
+    let expected = expected.to_rgba8();
+    assert_eq!(
+        expected.dimensions(),
+        img.dimensions(),
+        "{name}: reference size differs"
+    );
+    let rgb = |i: &image::RgbaImage| {
+        image::DynamicImage::ImageRgba8(i.clone())
+            .to_rgb8()
+            .into_raw()
+    };
+    let error = nv_flip::flip(
+        nv_flip::FlipImageRgb8::with_data(W, H, &rgb(&expected)),
+        nv_flip::FlipImageRgb8::with_data(W, H, &rgb(&img)),
+        nv_flip::DEFAULT_PIXELS_PER_DEGREE,
+    );
+    let mut pool = nv_flip::FlipPool::from_image(&error);
+    let (mean, p99) = (pool.mean(), pool.get_percentile(0.99, false));
+    eprintln!(
+        "{name}: FLIP mean {mean:.5}, p99 {p99:.5} on {}",
+        r.adapter_info()
+    );
+    if mean > MAX_MEAN_FLIP || p99 > MAX_P99_FLIP {
+        let actual = dir.join(format!("{name}.actual.png"));
+        let diff = dir.join(format!("{name}.diff.png"));
+        img.save(&actual).unwrap();
+        let map = error.apply_color_lut(&nv_flip::magma_lut());
+        image::RgbImage::from_raw(W, H, map.to_vec())
+            .unwrap()
+            .save(&diff)
+            .unwrap();
+        panic!(
+            "{name}: FLIP mean {mean:.4} (max {MAX_MEAN_FLIP}), p99 {p99:.4} (max {MAX_P99_FLIP}); see {} and {}",
+            actual.display(),
+            diff.display()
+        );
+    }
+}
+
+#[test]
+fn golden_straight_actuator() {
+    check(
+        "straight",
+        settings(),
+        &frame(0.0, Some(1.0), true),
+        &three_quarter(),
+    );
+}
+
+#[test]
+fn golden_strongly_bent_actuator() {
+    check(
+        "bent",
+        settings(),
+        &frame(1.6, Some(-1.0), true),
+        &three_quarter(),
+    );
+}
+
+#[test]
+fn golden_jet_on_each_side() {
+    check(
+        "jet_positive",
+        settings(),
+        &frame(0.6, Some(1.0), true),
+        &top_ortho(),
+    );
+    check(
+        "jet_negative",
+        settings(),
+        &frame(0.6, Some(-1.0), true),
+        &top_ortho(),
+    );
+}
+
+#[test]
+fn golden_shadows_off() {
+    check(
+        "no_shadows",
+        RenderSettings {
+            shadows: false,
+            ..settings()
+        },
+        &frame(0.8, Some(1.0), true),
+        &three_quarter(),
+    );
+}
+
+#[test]
+fn golden_dark_theme() {
+    check(
+        "dark",
+        RenderSettings {
+            theme: Theme::Dark,
+            ..settings()
+        },
+        &frame(0.8, Some(1.0), true),
+        &three_quarter(),
+    );
+}
+
+#[test]
+fn golden_orthographic_and_perspective() {
+    check(
+        "ortho_top",
+        settings(),
+        &frame(1.0, Some(1.0), true),
+        &top_ortho(),
+    );
+    let side = Camera {
+        position: Vec3::new(0.07, 0.05, 0.35),
+        target: Vec3::new(0.07, 0.02, -0.03),
+        up: Vec3::Y,
+        fov_deg: 35.0,
+        projection: Projection::Perspective,
+    };
+    check(
+        "perspective_side",
+        settings(),
+        &frame(1.0, Some(1.0), true),
+        &side,
+    );
+}
+
+#[test]
+fn golden_short_physics_run() {
+    // Model D, 8 segments, 0.3 s of Rapier: short, so float noise cannot grow through the
+    // hysteresis into a visible difference.
+    let s = load(&root().join("scenes/model_d.toml"), None, None, Some(0.3));
+    let run = jetflex::run::simulate(&s, true, &mut |_, _| {}).unwrap();
+    let mut f = run.frames.last().unwrap().clone();
+    f.overlay = vec![format!("t = {:.2} s", f.time)];
+    check("model_d_0p3s", settings(), &f, &s.render.camera);
+}
