@@ -15,7 +15,7 @@ use crate::jet::Jet;
 use crate::output::{StagedDir, write_atomic, write_gif, write_gif_within, write_png};
 use crate::physics::Sim;
 use crate::render::{ActuatorView, Cuboid};
-use crate::render::{Frame, RenderSettings, Renderer};
+use crate::render::{Frame, Renderer};
 use crate::rod::{self, RodSolution};
 use crate::scene::Scene;
 use crate::scene::{ActuatorSpec, Engine};
@@ -381,11 +381,7 @@ pub fn run_to_dir(
     let want_frames = opts.render && scene.render.frames;
     let want_gif = opts.render && scene.render.gif;
     let mut renderer = if want_frames || want_gif {
-        Some(Renderer::new(RenderSettings {
-            width: scene.render.width,
-            height: scene.render.height,
-            ..Default::default()
-        })?)
+        Some(Renderer::new(scene.render.settings())?)
     } else {
         None
     };
@@ -409,8 +405,17 @@ pub fn run_to_dir(
             })?;
         }
         let mut images = Vec::with_capacity(result.frames.len());
+        let start = result.frames.first().map(actuators_centre);
         for (k, f) in result.frames.iter().enumerate() {
-            let img = r.render(f, &scene.render.camera)?;
+            let camera = match (scene.render.follow, start) {
+                (true, Some(c0)) => follow(&scene.render.camera, actuators_centre(f) - c0),
+                _ => scene.render.camera,
+            };
+            let mut f = f.clone();
+            if scene.render.overlay {
+                f.overlay = overlay_lines(scene, f.time);
+            }
+            let img = r.render(&f, &camera)?;
             if want_frames {
                 write_png(&img, &frames_dir.join(frame_name(k)))?;
             }
@@ -435,6 +440,36 @@ pub fn run_to_dir(
     }
     stage.commit()?;
     Ok(result)
+}
+
+/// Mean centre of all actuator segments in a frame (m).
+fn actuators_centre(f: &Frame) -> Vec3 {
+    let (sum, n) = f
+        .actuators
+        .iter()
+        .flat_map(|a| &a.segments)
+        .fold((Vec3::ZERO, 0), |(s, n), c| (s + c.center, n + 1));
+    if n == 0 { Vec3::ZERO } else { sum / n as f32 }
+}
+
+/// The camera moved by `shift` (eye and target together).
+fn follow(camera: &crate::render::Camera, shift: Vec3) -> crate::render::Camera {
+    crate::render::Camera {
+        position: camera.position + shift,
+        target: camera.target + shift,
+        ..*camera
+    }
+}
+
+/// The overlay text: simulated time and the flow (the first actuator's, or the total).
+fn overlay_lines(scene: &Scene, t: f32) -> Vec<String> {
+    let flows: Vec<f64> = scene.actuators.iter().map(|a| m3s_to_lpm(a.flow)).collect();
+    let q = if flows.len() == 1 {
+        format!("Q = {:.1} L/min", flows[0])
+    } else {
+        format!("Q = {:.1} L/min total", flows.iter().sum::<f64>())
+    };
+    vec![format!("t = {t:.2} s"), q]
 }
 
 /// `frame_00042.png`.

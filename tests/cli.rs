@@ -491,3 +491,111 @@ fn design_bad_input_is_one_line() {
         &["--flow", "stop band"],
     );
 }
+
+#[test]
+fn render_strobe_writes_one_png() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = root().join("scenes/model_b.toml");
+    let o = jetflex(
+        tmp.path(),
+        &[
+            "render",
+            scene.to_str().unwrap(),
+            "--strobe",
+            "6",
+            "--engine",
+            "rod",
+            "--out",
+            "s.png",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let img = image::open(tmp.path().join("s.png")).unwrap().to_rgba8();
+    assert_eq!(img.dimensions(), (360, 270));
+    // Several poses: actuator-coloured (orange) pixels spread over a wide span of columns.
+    let cols: Vec<u32> = (0..img.width())
+        .filter(|&x| {
+            (0..img.height()).any(|y| {
+                let p = img.get_pixel(x, y).0;
+                p[0] as i32 - p[2] as i32 > 80
+            })
+        })
+        .collect();
+    assert!(cols.len() > 120, "poses span {} columns", cols.len());
+    assert_eq!(std::fs::read_dir(tmp.path()).unwrap().count(), 1);
+}
+
+#[test]
+fn render_bad_input_is_one_line_and_writes_nothing() {
+    let d = root().join("scenes/model_d.toml");
+    let d = d.to_str().unwrap();
+    assert_arg_error(
+        &["render", d, "--strobe", "1", "--out", "s.png"],
+        &[],
+        &["--strobe", "between 2 and 64"],
+    );
+    // An unwritable output path: a directory that does not exist.
+    let tmp = tempfile::tempdir().unwrap();
+    let o = jetflex(
+        tmp.path(),
+        &[
+            "render",
+            d,
+            "--strobe",
+            "3",
+            "--engine",
+            "rod",
+            "--out",
+            "no/such/dir/s.png",
+        ],
+    );
+    assert!(!o.status.success());
+    let line = error_line(&o);
+    assert!(line.contains("no/such/dir/s.png"), "{line}");
+    assert_eq!(
+        std::fs::read_dir(tmp.path()).unwrap().count(),
+        0,
+        "no partial file"
+    );
+    // Zero or huge image sizes, a camera looking along its own up vector.
+    for (body, field) in [
+        ("[render]\nwidth = 0\n", "render.width"),
+        ("[render]\nheight = 100000\n", "render.height"),
+        (
+            "[render]\ncamera = { position_mm = [0.0, 300.0, 0.0], target_mm = [0.0, 0.0, 0.0], up = [0.0, 1.0, 0.0] }\n",
+            "render.camera.up",
+        ),
+        ("[render]\nmsaa = 2\n", "render.msaa"),
+        ("[render]\ntheme = \"sepia\"\n", "render.theme"),
+    ] {
+        assert_bad(&format!("{GOOD}{body}"), &[], &["bad.toml:", field]);
+    }
+}
+
+#[test]
+fn gif_budget_is_respected() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = root().join("scenes/model_d.toml");
+    let o = jetflex(
+        tmp.path(),
+        &[
+            "run",
+            scene.to_str().unwrap(),
+            "--engine",
+            "rod",
+            "--duration",
+            "2",
+            "--max-kib",
+            "60",
+            "--out",
+            "g",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let gif = tmp.path().join("g/model_d.gif");
+    assert!(std::fs::metadata(&gif).unwrap().len() <= 60 * 1024);
+    let dec = gif::DecodeOptions::new()
+        .read_info(std::fs::File::open(&gif).unwrap())
+        .unwrap();
+    assert!(dec.width() <= 360);
+}

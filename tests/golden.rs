@@ -16,13 +16,14 @@ use jetflex::render::{
 
 use crate::common::{load, root};
 
-/// Mean FLIP error allowed. Set on Mesa lavapipe (llvmpipe, LLVM 15, Debian 12), where a re-render
-/// gives 0.0; the margin absorbs rasterisation and filtering differences between adapters and
-/// driver versions (wgpu's own image tests use a mean of 0.01 for similar scenes).
-const MAX_MEAN_FLIP: f32 = 0.02;
-/// 99th percentile FLIP error allowed: a local defect (a missing jet, a gap in the body, a wrong
-/// shadow) pushes the tail far above this even when the mean stays small.
-const MAX_P99_FLIP: f32 = 0.35;
+/// Mean FLIP error allowed. Set on Mesa lavapipe (llvmpipe, LLVM 15, Debian 12): a re-render
+/// there gives exactly 0.0; the known defects below give a mean of 0.0065 (jet missing) and 0.029
+/// (pose 0.1 rad off), so 0.004 rejects them while leaving room for the small rasterisation and
+/// filtering differences between adapters (real GPUs not yet measured: no device was available).
+const MAX_MEAN_FLIP: f32 = 0.004;
+/// 99th percentile FLIP error allowed: a local defect pushes the tail up even when the mean stays
+/// small (jet missing: 0.25; pose off: 0.59).
+const MAX_P99_FLIP: f32 = 0.15;
 
 const W: u32 = 200;
 const H: u32 = 150;
@@ -113,6 +114,25 @@ fn settings() -> RenderSettings {
     }
 }
 
+/// FLIP error of `img` against `expected`: (mean, 99th percentile) and the error map.
+fn flip(
+    expected: &image::RgbaImage,
+    img: &image::RgbaImage,
+) -> (f32, f32, nv_flip::FlipImageFloat) {
+    let rgb = |i: &image::RgbaImage| {
+        image::DynamicImage::ImageRgba8(i.clone())
+            .to_rgb8()
+            .into_raw()
+    };
+    let error = nv_flip::flip(
+        nv_flip::FlipImageRgb8::with_data(W, H, &rgb(expected)),
+        nv_flip::FlipImageRgb8::with_data(W, H, &rgb(img)),
+        nv_flip::DEFAULT_PIXELS_PER_DEGREE,
+    );
+    let mut pool = nv_flip::FlipPool::from_image(&error);
+    (pool.mean(), pool.get_percentile(0.99, false), error)
+}
+
 /// Renders and compares with `screenshots/golden/<name>.png`.
 fn check(name: &str, settings: RenderSettings, frame: &Frame, camera: &Camera) {
     let mut r =
@@ -138,18 +158,7 @@ fn check(name: &str, settings: RenderSettings, frame: &Frame, camera: &Camera) {
         img.dimensions(),
         "{name}: reference size differs"
     );
-    let rgb = |i: &image::RgbaImage| {
-        image::DynamicImage::ImageRgba8(i.clone())
-            .to_rgb8()
-            .into_raw()
-    };
-    let error = nv_flip::flip(
-        nv_flip::FlipImageRgb8::with_data(W, H, &rgb(&expected)),
-        nv_flip::FlipImageRgb8::with_data(W, H, &rgb(&img)),
-        nv_flip::DEFAULT_PIXELS_PER_DEGREE,
-    );
-    let mut pool = nv_flip::FlipPool::from_image(&error);
-    let (mean, p99) = (pool.mean(), pool.get_percentile(0.99, false));
+    let (mean, p99, error) = flip(&expected, &img);
     eprintln!(
         "{name}: FLIP mean {mean:.5}, p99 {p99:.5} on {}",
         r.adapter_info()
@@ -265,4 +274,30 @@ fn golden_short_physics_run() {
     let mut f = run.frames.last().unwrap().clone();
     f.overlay = vec![format!("t = {:.2} s", f.time)];
     check("model_d_0p3s", settings(), &f, &s.render.camera);
+}
+
+#[test]
+fn golden_tolerance_catches_a_missing_jet_and_a_changed_bend() {
+    // The thresholds must reject real defects, not only accept re-renders.
+    let Ok(reference) = image::open(golden_dir().join("jet_positive.png")) else {
+        panic!("missing reference jet_positive.png");
+    };
+    let reference = reference.to_rgba8();
+    let mut r = Renderer::new(settings()).expect("a graphics adapter");
+    let no_jet = r.render(&frame(0.6, None, true), &top_ortho()).unwrap();
+    let (mean, p99, _) = flip(&reference, &no_jet);
+    eprintln!("missing jet: FLIP mean {mean:.4}, p99 {p99:.4}");
+    assert!(
+        mean > MAX_MEAN_FLIP || p99 > MAX_P99_FLIP,
+        "a missing jet passed: mean {mean}, p99 {p99}"
+    );
+    let other_bend = r
+        .render(&frame(0.7, Some(1.0), true), &top_ortho())
+        .unwrap();
+    let (mean, p99, _) = flip(&reference, &other_bend);
+    eprintln!("0.1 rad more bend: FLIP mean {mean:.4}, p99 {p99:.4}");
+    assert!(
+        mean > MAX_MEAN_FLIP || p99 > MAX_P99_FLIP,
+        "a different pose passed: mean {mean}, p99 {p99}"
+    );
 }

@@ -99,6 +99,18 @@ pub struct RenderFile {
     pub plane_y_mm: Option<f64>,
     /// `[render.camera]`.
     pub camera: Option<CameraFile>,
+    /// "light" (white background, for papers; default) or "dark".
+    pub theme: Option<String>,
+    /// Soft directional shadows (shadow map). Default true.
+    pub shadows: Option<bool>,
+    /// Multisample anti-aliasing: 1 or 4. Default 4.
+    pub msaa: Option<i64>,
+    /// Transparent background in PNG frames (the reference plane is not drawn). Default false.
+    pub transparent: Option<bool>,
+    /// Tint the active channel's side of the tip. Default false.
+    pub channel_tint: Option<bool>,
+    /// Simulated time and flow in the top-left corner. Default false.
+    pub overlay: Option<bool>,
 }
 
 /// `[render.camera]`.
@@ -111,6 +123,15 @@ pub struct CameraFile {
     pub target_mm: Option<[f64; 3]>,
     /// Up direction. Default [0, 1, 0].
     pub up: Option<[f64; 3]>,
-    /// Vertical field of view (degrees). Default 40.
+    /// Vertical field of view (degrees), perspective only. Default 40.
     pub fov_deg: Option<f64>,
+    /// "side", "top" or "three_quarter": frame the actuators automatically (instead of
+    /// `position_mm`/`target_mm`).
+    pub preset: Option<String>,
+    /// "perspective" (default) or "orthographic".
+    pub projection: Option<String>,
+    /// Visible height for the orthographic projection (mm). Default: fits the actuators.
+    pub ortho_height_mm: Option<f64>,
+    /// Follow the actuators' centre as it moves (target and eye keep their offset). Default false.
+    pub follow: Option<bool>,
 }

@@ -9,7 +9,7 @@ use super::locate::{locate_field, location_of};
 use crate::actuator::{ActuatorParams, Hysteresis, PRESET_NAMES, Preset, lpm_to_m3s};
 use crate::error::{Error, READ_SCENE, Result};
 use crate::jet::AIR_DENSITY;
-use crate::render::{Camera, Projection};
+use crate::render::{Camera, CameraPreset, Projection, RenderSettings, Theme};
 
 /// Default time step (s). Rapier's joint springs are implicit, so stability is not the limit;
 /// the jet switch is checked once per step, and 0.5 ms keeps that timing error below 0.3% of the
@@ -141,6 +141,35 @@ pub struct RenderSpec {
     pub plane_y: Option<f64>,
     /// The camera (m).
     pub camera: Camera,
+    /// Colour theme.
+    pub theme: Theme,
+    /// Shadow map on.
+    pub shadows: bool,
+    /// MSAA samples (1 or 4).
+    pub msaa: u32,
+    /// Transparent background.
+    pub transparent: bool,
+    /// Tint the active channel.
+    pub channel_tint: bool,
+    /// Time/flow overlay.
+    pub overlay: bool,
+    /// The camera follows the actuators' centre.
+    pub follow: bool,
+}
+
+impl RenderSpec {
+    /// The renderer settings these options describe.
+    pub fn settings(&self) -> RenderSettings {
+        RenderSettings {
+            width: self.width,
+            height: self.height,
+            theme: self.theme,
+            transparent: self.transparent,
+            shadows: self.shadows,
+            msaa: self.msaa,
+            channel_tint: self.channel_tint,
+        }
+    }
 }
 
 /// A validated scene.
@@ -654,16 +683,6 @@ fn validate_render(c: &Checker, r: &RenderFile, actuators: &[ActuatorSpec]) -> R
             None => Ok(default),
         }
     };
-    let target = vec_mm(
-        "render.camera.target_mm",
-        cam.and_then(|k| k.target_mm),
-        center,
-    )?;
-    let position = vec_mm(
-        "render.camera.position_mm",
-        cam.and_then(|k| k.position_mm),
-        center + DVec3::new(0.0, 1.1, 0.75) * extent,
-    )?;
     let up = c.direction(
         "render.camera.up",
         cam.and_then(|k| k.up).unwrap_or([0.0, 1.0, 0.0]),
@@ -676,33 +695,116 @@ fn validate_render(c: &Checker, r: &RenderFile, actuators: &[ActuatorSpec]) -> R
         150.0,
         "vertical field of view in degrees",
     )?;
-    let view = target - position;
-    if view.length() < 1e-9 {
-        return Err(c.err(
-            "render.camera.position_mm",
-            "equals the target: move the camera away from what it looks at",
-        ));
-    }
-    if view.normalize().cross(up).length() < 1e-3 {
-        return Err(c.err(
-            "render.camera.up",
-            "is parallel to the viewing direction: choose an up vector across the view",
-        ));
-    }
+    let projection = match cam.and_then(|k| k.projection.as_deref()) {
+        None | Some("perspective") => Projection::Perspective,
+        Some("orthographic") => {
+            let h = match cam.and_then(|k| k.ortho_height_mm) {
+                Some(h) => {
+                    c.positive(
+                        "render.camera.ortho_height_mm",
+                        h,
+                        "the visible height in mm",
+                    )? * 1e-3
+                }
+                None => 1.2 * extent,
+            };
+            Projection::Orthographic { height: h as f32 }
+        }
+        Some(other) => {
+            return Err(c.err(
+                "render.camera.projection",
+                format!("unknown projection `{other}`: use \"perspective\" or \"orthographic\""),
+            ));
+        }
+    };
+    let preset = match cam.and_then(|k| k.preset.as_deref()) {
+        None => None,
+        Some("side") => Some(CameraPreset::Side),
+        Some("top") => Some(CameraPreset::Top),
+        Some("three_quarter") => Some(CameraPreset::ThreeQuarter),
+        Some(other) => {
+            return Err(c.err(
+                "render.camera.preset",
+                format!("unknown preset `{other}`: use \"side\", \"top\" or \"three_quarter\""),
+            ));
+        }
+    };
+    let camera = match preset {
+        Some(p) => {
+            if cam.is_some_and(|k| k.position_mm.is_some() || k.target_mm.is_some()) {
+                return Err(c.err(
+                    "render.camera.preset",
+                    "cannot be combined with position_mm/target_mm: give one or the other",
+                ));
+            }
+            let mut cam = Camera::preset(p, center.as_vec3(), (0.5 * extent) as f32, up.as_vec3());
+            cam.projection = projection;
+            cam
+        }
+        None => {
+            let target = vec_mm(
+                "render.camera.target_mm",
+                cam.and_then(|k| k.target_mm),
+                center,
+            )?;
+            let position = vec_mm(
+                "render.camera.position_mm",
+                cam.and_then(|k| k.position_mm),
+                center + DVec3::new(0.0, 1.1, 0.75) * extent,
+            )?;
+            let view = target - position;
+            if view.length() < 1e-9 {
+                return Err(c.err(
+                    "render.camera.position_mm",
+                    "equals the target: move the camera away from what it looks at",
+                ));
+            }
+            if view.normalize().cross(up).length() < 1e-3 {
+                return Err(c.err(
+                    "render.camera.up",
+                    "is parallel to the viewing direction: choose an up vector across the view",
+                ));
+            }
+            Camera {
+                position: position.as_vec3(),
+                target: target.as_vec3(),
+                up: up.as_vec3(),
+                fov_deg: fov_deg as f32,
+                projection,
+            }
+        }
+    };
+    let theme = match r.theme.as_deref() {
+        None | Some("light") => Theme::Light,
+        Some("dark") => Theme::Dark,
+        Some(other) => {
+            return Err(c.err(
+                "render.theme",
+                format!("unknown theme `{other}`: use \"light\" or \"dark\""),
+            ));
+        }
+    };
+    let msaa = match r.msaa.unwrap_or(4) {
+        1 => 1,
+        4 => 4,
+        other => return Err(c.err("render.msaa", format!("must be 1 or 4 (got {other})"))),
+    };
+    let transparent = r.transparent.unwrap_or(false);
     Ok(RenderSpec {
         width,
         height,
         fps,
         frames: r.frames.unwrap_or(true),
         gif: r.gif.unwrap_or(true),
-        plane_y,
-        camera: Camera {
-            position: position.as_vec3(),
-            target: target.as_vec3(),
-            up: up.as_vec3(),
-            fov_deg: fov_deg as f32,
-            projection: Projection::Perspective,
-        },
+        plane_y: if transparent { None } else { plane_y },
+        camera,
+        theme,
+        shadows: r.shadows.unwrap_or(true),
+        msaa,
+        transparent,
+        channel_tint: r.channel_tint.unwrap_or(false),
+        overlay: r.overlay.unwrap_or(false),
+        follow: cam.and_then(|k| k.follow).unwrap_or(false),
     })
 }
 
