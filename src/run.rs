@@ -233,15 +233,20 @@ fn simulate_rod(scene: &Scene, times: &[f64]) -> RunResult {
     }
 }
 
-/// One actuator of a scene through the rod engine, for the scene's duration.
-pub fn solve_actuator(scene: &Scene, a: &ActuatorSpec) -> RodSolution {
-    let jet = Jet::new(
+/// The jet of actuator `a` at its flow, starting from its initial bend.
+fn jet_of(scene: &Scene, a: &ActuatorSpec) -> Jet {
+    Jet::new(
         &a.params,
         scene.sim.air_density,
         a.flow,
         a.stall_band,
         a.initial_angle,
-    );
+    )
+}
+
+/// One actuator of a scene through the rod engine, for the scene's duration.
+pub fn solve_actuator(scene: &Scene, a: &ActuatorSpec) -> RodSolution {
+    let jet = jet_of(scene, a);
     rod::solve(
         &a.params,
         jet.thrust,
@@ -275,13 +280,7 @@ fn rod_frame(scene: &Scene, sols: &[RodSolution], t: f64) -> Frame {
             rotation,
             half_extents: Vec3::new(0.5 * l, 0.5 * a.thickness as f32, 0.5 * a.width as f32),
         };
-        let jet = Jet::new(
-            &a.params,
-            scene.sim.air_density,
-            a.flow,
-            a.stall_band,
-            a.initial_angle,
-        );
+        let jet = jet_of(scene, a);
         let jet = view::jet_view(
             a,
             a.flow,
@@ -307,7 +306,7 @@ pub fn summary_json(scene: &Scene, osc: &[Oscillation]) -> String {
         .iter()
         .zip(osc)
         .map(|(a, o)| {
-            let jet = Jet::new(&a.params, scene.sim.air_density, a.flow, a.stall_band, a.initial_angle);
+            let jet = jet_of(scene, a);
             serde_json::json!({
                 "name": a.name,
                 "preset": a.preset.map(|p| p.name()),
