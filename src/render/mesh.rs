@@ -63,11 +63,11 @@ impl MeshData {
 /// Slices around a jet plume.
 pub(crate) const CONE_SLICES: u32 = 48;
 /// Points on each rounded corner of the body's cross-section.
-pub(crate) const CORNER_POINTS: u32 = 6;
+pub(crate) const CORNER_POINTS: u32 = 3;
 /// Corner radius of the body's cross-section, as a share of its smaller half size.
 const CORNER_SHARE: f32 = 0.35;
 /// Rings per segment along the body.
-pub(crate) const SUBDIVISIONS: u32 = 8;
+pub(crate) const SUBDIVISIONS: u32 = 4;
 /// Radius of the plume at the nozzle, as a share of its radius at the open end.
 const PLUME_NOZZLE: f32 = 0.18;
 
