@@ -135,7 +135,20 @@ pub fn simulate_with(
     };
     match scene.sim.engine {
         Engine::Rapier => simulate_rapier(scene, &times, progress),
-        Engine::Rod => Ok(simulate_rod(scene, &times)),
+        Engine::Rod => {
+            if let Some(s) = scene.supplies.iter().find(|s| s.is_scheduled()) {
+                return Err(crate::Error::SceneField {
+                    path: scene.path.clone(),
+                    field: "sim.engine".into(),
+                    location: None,
+                    message: format!(
+                        "the rod engine needs constant flows, but supply `{}` follows a schedule: use engine = \"rapier\" or a constant flow_lpm",
+                        s.name
+                    ),
+                });
+            }
+            Ok(simulate_rod(scene, &times))
+        }
     }
 }
 

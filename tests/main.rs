@@ -7,6 +7,7 @@ mod cli;
 mod common;
 mod golden;
 mod render;
+mod rigs;
 mod rod_engine;
 mod rod_reference;
 mod scenes;

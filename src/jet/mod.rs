@@ -44,6 +44,21 @@ impl Jet {
         }
     }
 
+    /// Changes the flow (m³/s), e.g. when a supply follows a schedule: the thrust, Ψ(q) and the
+    /// stall state follow; the side the jet blows to is kept.
+    pub fn set_flow(
+        &mut self,
+        p: &ActuatorParams,
+        rho: f64,
+        q: f64,
+        stall_band: Option<(f64, f64)>,
+    ) {
+        self.stalled = stall_band.is_some_and(|(lo, hi)| (lo..=hi).contains(&q));
+        self.thrust = if self.stalled { 0.0 } else { p.thrust(rho, q) };
+        self.flow = q;
+        self.switch.set_psi(p.hysteresis.psi(q));
+    }
+
     /// Updates the switch with the current chord angle θ (rad) and returns the signed thrust
     /// s·F (N): positive pushes toward +θ. A stalled jet neither switches nor pushes.
     pub fn update(&mut self, theta: f64) -> f64 {

@@ -50,6 +50,11 @@ impl JetSwitch {
         self.psi
     }
 
+    /// Sets the threshold Ψ (rad, clamped at 0), keeping the side.
+    pub fn set_psi(&mut self, psi: f64) {
+        self.psi = psi.max(0.0);
+    }
+
     /// The current side.
     pub fn side(&self) -> JetSide {
         self.side

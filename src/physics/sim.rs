@@ -30,6 +30,8 @@ pub struct Sim {
     dt: f64,
     time: f64,
     plane_y: Option<f64>,
+    air_density: f64,
+    supplies: Vec<crate::scene::SupplySpec>,
 }
 
 impl Sim {
@@ -39,6 +41,20 @@ impl Sim {
         world.gravity = scene.sim.gravity.as_vec3();
         world.integration_parameters.dt = scene.sim.dt as f32;
         world.integration_parameters.num_solver_iterations = scene.sim.solver_iterations;
+        if let Some(g) = scene.ground {
+            // A 100 m slab whose top face is the ground plane.
+            let ground = world.insert_body(RigidBodyBuilder::fixed().translation(Vec3::new(
+                0.0,
+                g.y as f32 - 0.5,
+                0.0,
+            )));
+            world.insert_collider(
+                ColliderBuilder::cuboid(50.0, 0.5, 50.0)
+                    .friction(g.friction as f32)
+                    .restitution(g.restitution as f32),
+                Some(ground),
+            );
+        }
         let actuators = scene
             .actuators
             .iter()
@@ -59,6 +75,8 @@ impl Sim {
             dt: scene.sim.dt,
             time: 0.0,
             plane_y: scene.render.plane_y,
+            air_density: scene.sim.air_density,
+            supplies: scene.supplies.clone(),
         };
         // Make each switch consistent with the initial state.
         for i in 0..sim.actuators.len() {
@@ -82,6 +100,11 @@ impl Sim {
     /// The actuators, in scene order.
     pub fn actuators(&self) -> &[ActuatorBody] {
         &self.actuators
+    }
+
+    /// Flow through actuator `i` now (m³/s).
+    pub fn flow(&self, i: usize) -> f64 {
+        self.actuators[i].jet.flow
     }
 
     /// Height of the scene's reference plane (m), if any.
@@ -112,6 +135,19 @@ impl Sim {
     /// segment, in the bending plane, signed by the switch), steps the world, then feeds each
     /// switch the new chord angle. Fails if the state stops being finite or runs away.
     pub fn step(&mut self) -> Result<()> {
+        // Supplies that follow a schedule: this step's flow through each manifold branch.
+        for s in self.supplies.iter().filter(|s| s.is_scheduled()) {
+            let q = s.flow_at(self.time);
+            for &(i, share) in &s.members {
+                let a = &mut self.actuators[i];
+                a.jet.set_flow(
+                    &a.spec.params,
+                    self.air_density,
+                    q * share,
+                    a.spec.stall_band,
+                );
+            }
+        }
         for a in &self.actuators {
             let (tip, _, lateral) = a.tip(&self.world.bodies);
             let force = lateral * (a.jet.switch.side().sign() * a.jet.thrust) as f32; // 0 when stalled

@@ -17,6 +17,40 @@ pub struct SceneFile {
     /// `[render]`: image size, frame rate, camera.
     #[serde(default)]
     pub render: RenderFile,
+    /// `[ground]`: a plane the actuators and bodies collide with.
+    pub ground: Option<GroundFile>,
+    /// `[[supply]]`: one air input split among actuators by a manifold.
+    #[serde(default, rename = "supply")]
+    pub supplies: Vec<SupplyFile>,
+}
+
+/// `[ground]`: an infinite horizontal plane.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GroundFile {
+    /// Height of the plane (mm). Default 0.
+    pub y_mm: Option<f64>,
+    /// Coulomb friction coefficient. Default 0.8 (soft silicone on a table).
+    pub friction: Option<f64>,
+    /// Restitution (0 = no bounce). Default 0.1.
+    pub restitution: Option<f64>,
+}
+
+/// `[[supply]]`: one air input whose flow a manifold splits among actuators by weights.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SupplyFile {
+    /// Name, for messages. Default `supply<i>`.
+    pub name: Option<String>,
+    /// Constant total flow (L/min). Give this or `schedule`.
+    pub flow_lpm: Option<f64>,
+    /// Total flow against time: `[[t_s, flow_lpm], …]`, times strictly increasing,
+    /// piecewise-linear in between, held constant before the first and after the last point.
+    pub schedule: Option<Vec<[f64; 2]>>,
+    /// Names of the actuators it feeds.
+    pub actuators: Vec<String>,
+    /// Manifold weights, one per actuator (≥ 0, not all 0). Default: equal.
+    pub weights: Option<Vec<f64>>,
 }
 
 /// `[sim]`.

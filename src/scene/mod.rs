@@ -5,7 +5,9 @@
 
 mod file;
 mod locate;
+mod supply;
 mod validate;
 
-pub use file::{ActuatorFile, CameraFile, RenderFile, SceneFile, SimFile};
+pub use file::{ActuatorFile, CameraFile, GroundFile, RenderFile, SceneFile, SimFile, SupplyFile};
+pub use supply::{Feed, GroundSpec, SupplySpec};
 pub use validate::{ActuatorSpec, Engine, MAX_SEGMENTS, Overrides, RenderSpec, Scene, SimParams};

@@ -4,9 +4,11 @@ use std::path::{Path, PathBuf};
 
 use glam::DVec3;
 
+use super::file::SupplyFile;
 use super::file::{ActuatorFile, RenderFile, SceneFile};
 use super::locate::{locate_field, location_of};
-use crate::actuator::{ActuatorParams, Hysteresis, PRESET_NAMES, Preset, lpm_to_m3s};
+use super::supply::{Feed, GroundSpec, SupplySpec};
+use crate::actuator::{ActuatorParams, Hysteresis, PRESET_NAMES, Preset, lpm_to_m3s, m3s_to_lpm};
 use crate::error::{Error, READ_SCENE, Result};
 use crate::jet::AIR_DENSITY;
 use crate::render::{Camera, CameraPreset, Projection, RenderSettings, Theme};
@@ -109,6 +111,8 @@ pub struct ActuatorSpec {
     pub axis: DVec3,
     /// Unit normal of the bending plane, perpendicular to `axis`.
     pub normal: DVec3,
+    /// The supply that feeds it, if any (`flow` is then its share at t = 0).
+    pub feed: Option<Feed>,
     /// Flow band `(lo, hi)` (m³/s) in which the jet stalls, if any.
     pub stall_band: Option<(f64, f64)>,
     /// Outer size in the bending direction (m).
@@ -185,6 +189,10 @@ pub struct Scene {
     pub actuators: Vec<ActuatorSpec>,
     /// Rendering.
     pub render: RenderSpec,
+    /// Air supplies and their manifolds.
+    pub supplies: Vec<SupplySpec>,
+    /// The ground plane, if any.
+    pub ground: Option<GroundSpec>,
 }
 
 /// Collects the context for field errors.
@@ -275,7 +283,12 @@ impl Scene {
                     message: format!("must be between 0 and 1000 L/min (got {q})"),
                 });
             }
-            s.actuators.iter_mut().for_each(|a| a.flow = lpm_to_m3s(q));
+            // A per-actuator flow replaces the supplies (sweeps vary each actuator's own flow).
+            s.actuators.iter_mut().for_each(|a| {
+                a.flow = lpm_to_m3s(q);
+                a.feed = None;
+            });
+            s.supplies.clear();
         }
         if let Some(d) = ov.duration {
             check_arg(
@@ -381,9 +394,24 @@ impl Scene {
         if file.actuators.is_empty() {
             return Err(c.err("actuator", "the scene has no [[actuator]] table: add one, e.g. `[[actuator]]` with `preset = \"D\"` and `flow_lpm = 60`"));
         }
+        let names: Vec<String> = file
+            .actuators
+            .iter()
+            .enumerate()
+            .map(|(i, a)| a.name.clone().unwrap_or_else(|| format!("actuator{i}")))
+            .collect();
+        let supplies = validate_supplies(&c, &file.supplies, &names)?;
         let mut actuators = Vec::with_capacity(file.actuators.len());
         for (i, a) in file.actuators.iter().enumerate() {
-            let spec = validate_actuator(&c, i, a, &sim)?;
+            let feed = supplies.iter().enumerate().find_map(|(si, s)| {
+                s.members.iter().find(|m| m.0 == i).map(|&(_, share)| {
+                    (
+                        m3s_to_lpm(s.flow_at(0.0) * share),
+                        Feed { supply: si, share },
+                    )
+                })
+            });
+            let spec = validate_actuator(&c, i, a, &sim, feed)?;
             if actuators.iter().any(|b: &ActuatorSpec| b.name == spec.name) {
                 return Err(c.err(
                     &format!("actuator[{i}].name"),
@@ -396,15 +424,166 @@ impl Scene {
             actuators.push(spec);
         }
 
-        let render = validate_render(&c, &file.render, &actuators)?;
+        let ground = match &file.ground {
+            None => None,
+            Some(g) => Some(GroundSpec {
+                y: {
+                    let y = g.y_mm.unwrap_or(0.0);
+                    if !y.is_finite() {
+                        return Err(c.err("ground.y_mm", format!("must be finite (got {y})")));
+                    }
+                    y * 1e-3
+                },
+                friction: c.range(
+                    "ground.friction",
+                    g.friction.unwrap_or(0.8),
+                    0.0,
+                    false,
+                    10.0,
+                    "a Coulomb coefficient, e.g. 0.8",
+                )?,
+                restitution: c.range(
+                    "ground.restitution",
+                    g.restitution.unwrap_or(0.1),
+                    0.0,
+                    false,
+                    1.0,
+                    "0 = no bounce, 1 = elastic",
+                )?,
+            }),
+        };
+        let render = validate_render(&c, &file.render, &actuators, ground.as_ref())?;
         Ok(Scene {
             name,
             path: path.to_path_buf(),
             sim,
             actuators,
             render,
+            supplies,
+            ground,
         })
     }
+}
+
+fn validate_supplies(
+    c: &Checker,
+    files: &[SupplyFile],
+    names: &[String],
+) -> Result<Vec<SupplySpec>> {
+    let mut out: Vec<SupplySpec> = Vec::with_capacity(files.len());
+    for (i, sf) in files.iter().enumerate() {
+        let f = |k: &str| format!("supply[{i}].{k}");
+        let name = sf.name.clone().unwrap_or_else(|| format!("supply{i}"));
+        let schedule: Vec<(f64, f64)> =
+            match (&sf.flow_lpm, &sf.schedule) {
+                (Some(_), Some(_)) => {
+                    return Err(c.err(
+                        &f("schedule"),
+                        "and flow_lpm are both set: give a constant flow_lpm or a schedule",
+                    ));
+                }
+                (None, None) => return Err(c.err(
+                    &f("flow_lpm"),
+                    "is missing: give the total flow in L/min, or a schedule [[t_s, flow_lpm], …]",
+                )),
+                (Some(q), None) => vec![(0.0, *q)],
+                (None, Some(pts)) => pts.iter().map(|&[t, q]| (t, q)).collect(),
+            };
+        if schedule.is_empty() {
+            return Err(c.err(
+                &f("schedule"),
+                "is empty: give at least one [t_s, flow_lpm] point",
+            ));
+        }
+        for (k, &(t, q)) in schedule.iter().enumerate() {
+            if !(t.is_finite() && t >= 0.0) {
+                return Err(c.err(
+                    &f("schedule"),
+                    format!("point {k}: time {t} s must be finite and ≥ 0"),
+                ));
+            }
+            if k > 0 && t <= schedule[k - 1].0 {
+                return Err(c.err(
+                    &f("schedule"),
+                    format!(
+                        "times must be strictly increasing (point {k} at {t} s is not after {} s)",
+                        schedule[k - 1].0
+                    ),
+                ));
+            }
+            if !(q.is_finite() && (0.0..=20_000.0).contains(&q)) {
+                let field = if sf.schedule.is_some() {
+                    f("schedule")
+                } else {
+                    f("flow_lpm")
+                };
+                return Err(c.err(
+                    &field,
+                    format!("flow {q} L/min must be between 0 and 20000"),
+                ));
+            }
+        }
+        if sf.actuators.is_empty() {
+            return Err(c.err(
+                &f("actuators"),
+                "is empty: name the actuators this supply feeds",
+            ));
+        }
+        let weights = match &sf.weights {
+            None => vec![1.0; sf.actuators.len()],
+            Some(w) if w.len() != sf.actuators.len() => {
+                return Err(c.err(
+                    &f("weights"),
+                    format!(
+                        "has {} weights for {} actuators: give one per actuator",
+                        w.len(),
+                        sf.actuators.len()
+                    ),
+                ));
+            }
+            Some(w) => w.clone(),
+        };
+        if let Some(w) = weights.iter().find(|w| !(w.is_finite() && **w >= 0.0)) {
+            return Err(c.err(&f("weights"), format!("must all be ≥ 0 (got {w})")));
+        }
+        let total: f64 = weights.iter().sum();
+        if total <= 0.0 {
+            return Err(c.err(
+                &f("weights"),
+                "are all zero: at least one actuator must get air",
+            ));
+        }
+        let mut members = Vec::with_capacity(weights.len());
+        for (a, w) in sf.actuators.iter().zip(&weights) {
+            let Some(idx) = names.iter().position(|n| n == a) else {
+                return Err(c.err(
+                    &f("actuators"),
+                    format!(
+                        "names `{a}`, which is not an actuator of this scene (actuators: {})",
+                        names.join(", ")
+                    ),
+                ));
+            };
+            if members.iter().any(|m: &(usize, f64)| m.0 == idx)
+                || out.iter().any(|s| s.members.iter().any(|m| m.0 == idx))
+            {
+                return Err(c.err(
+                    &f("actuators"),
+                    format!("`{a}` is fed twice: an actuator takes air from one supply, once"),
+                ));
+            }
+            members.push((idx, w / total));
+        }
+        out.push(SupplySpec {
+            name,
+            schedule: schedule
+                .into_iter()
+                .map(|(t, q)| (t, lpm_to_m3s(q)))
+                .collect(),
+            members,
+        });
+    }
+    Ok(out)
 }
 
 fn check_arg(arg: &'static str, v: f64, lo: f64, hi: f64, why: &str) -> Result<f64> {
@@ -432,6 +611,7 @@ fn validate_actuator(
     i: usize,
     a: &ActuatorFile,
     sim: &SimParams,
+    feed: Option<(f64, Feed)>,
 ) -> Result<ActuatorSpec> {
     let f = |name: &str| format!("actuator[{i}].{name}");
     let preset = match &a.preset {
@@ -527,12 +707,16 @@ fn validate_actuator(
             ),
         ));
     }
-    let flow_lpm = a.flow_lpm.ok_or_else(|| {
-        c.err(
-            &f("flow_lpm"),
-            "is missing: give the air flow in L/min (the paper uses 20–80)",
-        )
-    })?;
+    let flow_lpm = match (feed, a.flow_lpm) {
+        (Some(_), Some(_)) => {
+            return Err(c.err(&f("flow_lpm"), "is set, but a [[supply]] feeds this actuator: remove flow_lpm (the manifold sets the flow)"));
+        }
+        (Some((q, _)), None) => q,
+        (None, Some(q)) => q,
+        (None, None) => {
+            return Err(c.err(&f("flow_lpm"), "is missing: give the air flow in L/min (the paper uses 20–80), or feed it from a [[supply]]"));
+        }
+    };
     if !(flow_lpm.is_finite() && (0.0..=1000.0).contains(&flow_lpm)) {
         return Err(c.err(
             &f("flow_lpm"),
@@ -615,6 +799,7 @@ fn validate_actuator(
             hysteresis,
         },
         flow: lpm_to_m3s(flow_lpm),
+        feed: feed.map(|f| f.1),
         stall_band,
         segments,
         initial_angle,
@@ -626,7 +811,12 @@ fn validate_actuator(
     })
 }
 
-fn validate_render(c: &Checker, r: &RenderFile, actuators: &[ActuatorSpec]) -> Result<RenderSpec> {
+fn validate_render(
+    c: &Checker,
+    r: &RenderFile,
+    actuators: &[ActuatorSpec],
+    ground: Option<&GroundSpec>,
+) -> Result<RenderSpec> {
     let size = |field: &str, v: Option<i64>, default: i64| -> Result<u32> {
         let v = v.unwrap_or(default);
         if (16..=4096).contains(&v) {
@@ -667,13 +857,16 @@ fn validate_render(c: &Checker, r: &RenderFile, actuators: &[ActuatorSpec]) -> R
     let plane_y = match r.plane_y_mm {
         Some(y) if y.is_finite() => Some(y * 1e-3),
         Some(y) => return Err(c.err("render.plane_y_mm", format!("must be finite (got {y})"))),
-        None => Some(
-            actuators
-                .iter()
-                .map(|a| a.base.y)
-                .fold(f64::INFINITY, f64::min)
-                - 0.015,
-        ),
+        None => Some(match ground {
+            Some(g) => g.y,
+            None => {
+                actuators
+                    .iter()
+                    .map(|a| a.base.y)
+                    .fold(f64::INFINITY, f64::min)
+                    - 0.015
+            }
+        }),
     };
     let cam = r.camera.as_ref();
     let vec_mm = |field: &str, v: Option<[f64; 3]>, default: DVec3| -> Result<DVec3> {
