@@ -194,6 +194,53 @@ impl Figure for FrequencyVsFlow {
     }
 }
 
+/// The charts here: f64 × f64.
+type Chart<'a, DB> = ChartContext<
+    'a,
+    DB,
+    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+>;
+
+/// One panel of a stacked figure: axes with labels, no minor grid; `x_desc` only on the bottom.
+fn panel<'a, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, Shift>,
+    x: std::ops::Range<f64>,
+    y: std::ops::Range<f64>,
+    x_desc: Option<&str>,
+    y_desc: &str,
+) -> Result<Chart<'a, DB>, String> {
+    let mut c = ChartBuilder::on(area)
+        .margin(16)
+        .x_label_area_size(if x_desc.is_some() { 60 } else { 40 })
+        .y_label_area_size(90)
+        .build_cartesian_2d(x, y)
+        .map_err(msg)?;
+    let mut mesh = c.configure_mesh();
+    mesh.y_desc(y_desc)
+        .label_style((FONT, 22))
+        .axis_desc_style((FONT, 26))
+        .light_line_style(WHITE);
+    if let Some(d) = x_desc {
+        mesh.x_desc(d);
+    }
+    mesh.draw().map_err(msg)?;
+    Ok(c)
+}
+
+/// The series legend, boxed, at `pos`.
+fn legend<'a, DB: DrawingBackend + 'a>(
+    c: &mut Chart<'a, DB>,
+    pos: SeriesLabelPosition,
+) -> Result<(), String> {
+    c.configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(RGBColor(160, 160, 160))
+        .label_font((FONT, 20))
+        .position(pos)
+        .draw()
+        .map_err(msg)
+}
+
 /// Fig. 5 style: chord angle θ (top) and the restoring torques (bottom) against time.
 #[derive(Clone, Debug, Default)]
 pub struct Waveform {
@@ -219,19 +266,7 @@ impl Figure for Waveform {
             self.t.last().copied().unwrap_or(1.0),
         );
         let th = self.theta_deg.iter().fold(1.0f64, |m, v| m.max(v.abs()));
-        let mut c1 = ChartBuilder::on(&top)
-            .margin(16)
-            .x_label_area_size(40)
-            .y_label_area_size(90)
-            .build_cartesian_2d(tr.clone(), -1.1 * th..1.1 * th)
-            .map_err(msg)?;
-        c1.configure_mesh()
-            .y_desc("θ (deg)")
-            .label_style((FONT, 22))
-            .axis_desc_style((FONT, 26))
-            .light_line_style(WHITE)
-            .draw()
-            .map_err(msg)?;
+        let mut c1 = panel(&top, tr.clone(), -1.1 * th..1.1 * th, None, "θ (deg)")?;
         c1.draw_series(LineSeries::new(
             self.t.iter().copied().zip(self.theta_deg.iter().copied()),
             PALETTE[0].stroke_width(2),
@@ -250,20 +285,13 @@ impl Figure for Waveform {
             .chain(&self.jet)
             .chain(&total)
             .fold(1e-9f64, |m, v| m.max(v.abs()));
-        let mut c2 = ChartBuilder::on(&bottom)
-            .margin(16)
-            .x_label_area_size(60)
-            .y_label_area_size(90)
-            .build_cartesian_2d(tr, -1.15 * tq..1.7 * tq)
-            .map_err(msg)?;
-        c2.configure_mesh()
-            .x_desc("Time (s)")
-            .y_desc("Torque (mN·m)")
-            .label_style((FONT, 22))
-            .axis_desc_style((FONT, 26))
-            .light_line_style(WHITE)
-            .draw()
-            .map_err(msg)?;
+        let mut c2 = panel(
+            &bottom,
+            tr,
+            -1.15 * tq..1.7 * tq,
+            Some("Time (s)"),
+            "Torque (mN·m)",
+        )?;
         for (name, ys, c) in [
             ("spring −kθ", &self.spring, PALETTE[1]),
             ("jet s·F·l", &self.jet, PALETTE[2]),
@@ -277,13 +305,7 @@ impl Figure for Waveform {
             .label(name)
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 30, y)], c.stroke_width(3)));
         }
-        c2.configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(RGBColor(160, 160, 160))
-            .label_font((FONT, 20))
-            .position(SeriesLabelPosition::UpperRight)
-            .draw()
-            .map_err(msg)?;
+        legend(&mut c2, SeriesLabelPosition::UpperRight)?;
         Ok(())
     }
 }
@@ -363,13 +385,7 @@ impl Figure for HysteresisLoop {
             (FONT, 22),
         )))
         .map_err(msg)?;
-        c.configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(RGBColor(160, 160, 160))
-            .label_font((FONT, 20))
-            .position(SeriesLabelPosition::LowerLeft)
-            .draw()
-            .map_err(msg)?;
+        legend(&mut c, SeriesLabelPosition::LowerLeft)?;
         Ok(())
     }
 }
@@ -399,19 +415,7 @@ impl Figure for ZeroCrossingsPlot {
             self.t.last().copied().unwrap_or(1.0),
         );
         let th = self.theta_deg.iter().fold(1.0f64, |m, v| m.max(v.abs()));
-        let mut c1 = ChartBuilder::on(&top)
-            .margin(16)
-            .x_label_area_size(40)
-            .y_label_area_size(90)
-            .build_cartesian_2d(tr.clone(), -1.15 * th..1.6 * th)
-            .map_err(msg)?;
-        c1.configure_mesh()
-            .y_desc("θ (deg)")
-            .label_style((FONT, 22))
-            .axis_desc_style((FONT, 26))
-            .light_line_style(WHITE)
-            .draw()
-            .map_err(msg)?;
+        let mut c1 = panel(&top, tr.clone(), -1.15 * th..1.6 * th, None, "θ (deg)")?;
         c1.draw_series(LineSeries::new(
             self.t.iter().copied().zip(self.theta_deg.iter().copied()),
             PALETTE[0].stroke_width(2),
@@ -426,13 +430,7 @@ impl Figure for ZeroCrossingsPlot {
         .map_err(msg)?
         .label("upward zero crossing")
         .legend(move |(x, y)| Circle::new((x + 15, y), 6, mark.filled()));
-        c1.configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(RGBColor(160, 160, 160))
-            .label_font((FONT, 20))
-            .position(SeriesLabelPosition::UpperRight)
-            .draw()
-            .map_err(msg)?;
+        legend(&mut c1, SeriesLabelPosition::UpperRight)?;
 
         let per_cycle: Vec<(f64, f64)> = self
             .ups
@@ -445,20 +443,7 @@ impl Figure for ZeroCrossingsPlot {
             .chain(self.frequency_hz)
             .fold(1.0f64, f64::max)
             * 1.2;
-        let mut c2 = ChartBuilder::on(&bottom)
-            .margin(16)
-            .x_label_area_size(60)
-            .y_label_area_size(90)
-            .build_cartesian_2d(tr.clone(), 0.0..fmax)
-            .map_err(msg)?;
-        c2.configure_mesh()
-            .x_desc("Time (s)")
-            .y_desc("1/T (Hz)")
-            .label_style((FONT, 22))
-            .axis_desc_style((FONT, 26))
-            .light_line_style(WHITE)
-            .draw()
-            .map_err(msg)?;
+        let mut c2 = panel(&bottom, tr.clone(), 0.0..fmax, Some("Time (s)"), "1/T (Hz)")?;
         let dots = PALETTE[2];
         c2.draw_series(per_cycle.iter().map(|&p| Circle::new(p, 6, dots.filled())))
             .map_err(msg)?
@@ -476,13 +461,7 @@ impl Figure for ZeroCrossingsPlot {
             .label(format!("steady frequency {f:.3} Hz"))
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 30, y)], c.stroke_width(2)));
         }
-        c2.configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(RGBColor(160, 160, 160))
-            .label_font((FONT, 20))
-            .position(SeriesLabelPosition::LowerRight)
-            .draw()
-            .map_err(msg)?;
+        legend(&mut c2, SeriesLabelPosition::LowerRight)?;
         Ok(())
     }
 }
