@@ -4,22 +4,14 @@
 //! and a Jacobi eigensolver written here) and on the Rapier chain itself; and with the jet on, the
 //! N = 8 chain sustains exactly where the rod does, at the rod's frequency within 5%.
 
-use crate::common::{Rod, TABLE_II, load, scene};
+use crate::common::{Rod, SCENES, TABLE_II, load, scene, table_flows};
 use jetflex::run::simulate;
-
-const SCENES: [&str; 4] = [
-    "model_a.toml",
-    "model_b.toml",
-    "model_c.toml",
-    "model_d.toml",
-];
-const FLOWS: [[f64; 2]; 4] = [[30.0, 60.0], [20.0, 60.0], [20.0, 60.0], [30.0, 60.0]];
 
 #[test]
 fn chain_sustains_where_the_rod_does_at_its_frequency() {
     let mut worst: f64 = 0.0;
     for (m, file) in SCENES.iter().enumerate() {
-        for q in FLOWS[m] {
+        for q in table_flows(m) {
             let rod = Rod::table(m, q).run(1.0, 10.0, 1e-5);
             let f_rod = rod.frequency(5.0);
             let mut line = format!(

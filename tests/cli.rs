@@ -15,6 +15,11 @@ fn jetflex(dir: &Path, args: &[&str]) -> Output {
         .expect("the binary runs")
 }
 
+/// Number of files and directories directly in `dir`.
+fn entries(dir: &Path) -> usize {
+    std::fs::read_dir(dir).unwrap().count()
+}
+
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
@@ -97,7 +102,7 @@ fn run_writes_all_outputs() {
     assert_eq!(n, 25);
     assert_eq!(dec.repeat(), gif::Repeat::Infinite);
     // Nothing but the output directory was created.
-    assert_eq!(std::fs::read_dir(tmp.path()).unwrap().count(), 1);
+    assert_eq!(entries(tmp.path()), 1);
 }
 
 #[test]
@@ -195,7 +200,7 @@ fn missing_file_exits_2() {
         line.contains("nope.toml") && line.contains("cannot read scene"),
         "{line}"
     );
-    assert_eq!(std::fs::read_dir(tmp.path()).unwrap().count(), 0);
+    assert_eq!(entries(tmp.path()), 0);
 }
 
 #[test]
@@ -222,11 +227,7 @@ fn a_simulation_that_blows_up_exits_1_and_writes_nothing() {
         line.contains("bad.toml") && line.contains("blew up") && line.contains("sim.dt"),
         "{line}"
     );
-    assert_eq!(
-        std::fs::read_dir(tmp.path()).unwrap().count(),
-        1,
-        "only the scene file remains"
-    );
+    assert_eq!(entries(tmp.path()), 1, "only the scene file remains");
 }
 
 #[test]
@@ -246,11 +247,7 @@ fn no_graphics_adapter_is_a_clear_error_naming_the_setup_script() {
         line.contains("no graphics adapter") && line.contains("scripts/setup"),
         "{line}"
     );
-    assert_eq!(
-        std::fs::read_dir(tmp.path()).unwrap().count(),
-        1,
-        "no output directory"
-    );
+    assert_eq!(entries(tmp.path()), 1, "no output directory");
 }
 
 #[test]
@@ -413,11 +410,7 @@ fn assert_arg_error(args: &[&str], files: &[(&str, &str)], needles: &[&str]) {
     for n in needles {
         assert!(lines[0].contains(n), "`{n}` missing in {}", lines[0]);
     }
-    assert_eq!(
-        std::fs::read_dir(tmp.path()).unwrap().count(),
-        files.len(),
-        "{args:?} wrote something"
-    );
+    assert_eq!(entries(tmp.path()), files.len(), "{args:?} wrote something");
 }
 
 #[test]
@@ -522,7 +515,7 @@ fn render_strobe_writes_one_png() {
         })
         .collect();
     assert!(cols.len() > 120, "poses span {} columns", cols.len());
-    assert_eq!(std::fs::read_dir(tmp.path()).unwrap().count(), 1);
+    assert_eq!(entries(tmp.path()), 1);
 }
 
 #[test]
@@ -552,11 +545,7 @@ fn render_bad_input_is_one_line_and_writes_nothing() {
     assert!(!o.status.success());
     let line = error_line(&o);
     assert!(line.contains("no/such/dir/s.png"), "{line}");
-    assert_eq!(
-        std::fs::read_dir(tmp.path()).unwrap().count(),
-        0,
-        "no partial file"
-    );
+    assert_eq!(entries(tmp.path()), 0, "no partial file");
     // Zero or huge image sizes, a camera looking along its own up vector.
     for (body, field) in [
         ("[render]\nwidth = 0\n", "render.width"),

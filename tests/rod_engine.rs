@@ -3,17 +3,9 @@
 //! at their Table II flows, its frequency does not depend on the output sample rate, and the
 //! Rapier engine with one segment agrees with it to 0.5%.
 
-use crate::common::{Rod, TABLE_II, load, scene};
+use crate::common::{Rod, SCENES, TABLE_II, load, scene, table_flows};
 use jetflex::run::simulate;
 use jetflex::scene::Engine;
-
-const SCENES: [&str; 4] = [
-    "model_a.toml",
-    "model_b.toml",
-    "model_c.toml",
-    "model_d.toml",
-];
-const FLOWS: [[f64; 2]; 4] = [[30.0, 60.0], [20.0, 60.0], [20.0, 60.0], [30.0, 60.0]];
 
 fn rod_scene(file: &str, flow: f64, duration: f64, dt: Option<f64>) -> jetflex::scene::Scene {
     let mut s = load(&scene(file), None, Some(flow), Some(duration));
@@ -27,7 +19,7 @@ fn rod_scene(file: &str, flow: f64, duration: f64, dt: Option<f64>) -> jetflex::
 #[test]
 fn rod_engine_matches_an_independent_rk4_integrator() {
     for (m, file) in SCENES.iter().enumerate() {
-        for q in FLOWS[m] {
+        for q in table_flows(m) {
             let reference = Rod::table(m, q).run(1.0, 10.0, 1e-5);
             let run = simulate(&rod_scene(file, q, 10.0, None), false, &mut |_, _| {}).unwrap();
             let o = &run.oscillations[0];

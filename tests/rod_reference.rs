@@ -3,16 +3,9 @@
 //! of an independent RK4 integrator of I θ'' + c θ' + k θ = s·F·l (switching located by
 //! bisection), not at a number the code printed before.
 
-use crate::common::{Rod, TABLE_II, load, scene};
+use crate::common::{Rod, SCENES, TABLE_II, load, scene};
 use jetflex::analysis::{Signal, analyse};
 use jetflex::run::simulate;
-
-const SCENES: [&str; 4] = [
-    "model_a.toml",
-    "model_b.toml",
-    "model_c.toml",
-    "model_d.toml",
-];
 
 #[test]
 fn one_segment_free_vibration_matches_the_damped_natural_frequency() {

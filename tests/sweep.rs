@@ -3,16 +3,9 @@
 //! shorter actuators (mean strictly increasing from D to A), no sustained operation inside the
 //! 40–50 L/min stall band and sustained just outside it; and inverse design round-trips.
 
-use crate::common::{load, scene};
+use crate::common::{SCENES, load, scene};
 use jetflex::scene::Engine;
 use jetflex::sweep::{FlowRange, SweepSpec, run};
-
-const SCENES: [&str; 4] = [
-    "model_a.toml",
-    "model_b.toml",
-    "model_c.toml",
-    "model_d.toml",
-];
 
 fn rod_sweep(files: &[&str], flows: &str) -> Vec<jetflex::sweep::Row> {
     let spec = SweepSpec {

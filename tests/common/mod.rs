@@ -44,6 +44,19 @@ pub const TABLE_II: [Model; 4] = [
     ),
 ];
 pub const AREA: f64 = 2.80e-5;
+
+/// The bundled scene of each Table II model, A to D.
+pub const SCENES: [&str; 4] = [
+    "model_a.toml",
+    "model_b.toml",
+    "model_c.toml",
+    "model_d.toml",
+];
+
+/// The two flows (L/min) at which Table II gives Ψ for model `m` (0..4 = A..D).
+pub fn table_flows(m: usize) -> [f64; 2] {
+    TABLE_II[m].5.map(|(q, _)| q)
+}
 pub const RHO: f64 = 1.2;
 
 /// The paper's rod: I θ'' + c θ' + k θ = s·F·l.
