@@ -15,7 +15,19 @@ impl Sim {
             ..Default::default()
         };
         for (i, a) in self.actuators().iter().enumerate() {
-            frame.bases.push(base_cuboid(&a.spec));
+            // The block moves with its root (a clamp on a free body; a fixed base stays put).
+            let b0 = base_cuboid(&a.spec);
+            frame.bases.push(match a.spec.mount {
+                None => b0,
+                Some(_) => {
+                    let moved = a.mount_pose(self.bodies()) * a.mount_pose0.inverse();
+                    Cuboid {
+                        center: moved * b0.center,
+                        rotation: moved.rotation * b0.rotation,
+                        half_extents: b0.half_extents,
+                    }
+                }
+            });
             let h = a.calibration.segment_length as f32;
             let half = Vec3::new(
                 0.5 * h,

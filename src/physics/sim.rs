@@ -3,13 +3,46 @@
 use glam::{DVec3, Vec3};
 use rapier3d::prelude::*;
 
-use super::chain::ActuatorBody;
+use super::chain::{ActuatorBody, Mount};
 use crate::error::{Error, Result};
 use crate::jet::JetSide;
 use crate::scene::Scene;
 
 /// A bent actuator whose chord angle leaves ±(this) has blown up (rad): 170°.
 const RUNAWAY_ANGLE: f64 = 170.0 * std::f64::consts::PI / 180.0;
+
+/// Rapier's length scale (m). Its contact tolerances are tuned for metre-sized objects
+/// (`length_unit` = 1); ours are centimetre-sized, so slop and corrective velocity scale down.
+const LENGTH_UNIT: f32 = 0.01;
+/// Gap within which Rapier makes speculative contacts (m). Its default (2 cm at metre scale) is
+/// larger than the gaps between neighbouring actuators, and every pair inside it costs solver
+/// constraints each step, so the step cost grew faster than the number of actuators. 1 mm is
+/// still twice the distance a tip travels in one 0.5 ms step at 1 m/s.
+const PREDICTION_DISTANCE: f32 = 0.001;
+/// Largest speed Rapier lets a body reach (m/s): its default; the divergence check catches runaways.
+const MAX_LINEAR_VELOCITY: f32 = 400.0;
+
+/// A solid whose speed exceeds this has blown up (m/s).
+const RUNAWAY_SPEED: f64 = 100.0;
+
+/// A free rigid body or loose object in the world.
+#[derive(Debug)]
+pub struct SolidBody {
+    /// The scene's description.
+    pub spec: crate::scene::SolidSpec,
+    pub(crate) handle: RigidBodyHandle,
+}
+
+/// Where a solid is at one instant (plain data).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SolidState {
+    /// Centre of mass (m).
+    pub position: DVec3,
+    /// Orientation.
+    pub rotation: glam::DQuat,
+    /// Linear velocity (m/s).
+    pub velocity: DVec3,
+}
 
 /// What one actuator is doing at one instant (plain data).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -26,6 +59,7 @@ pub struct ActuatorState {
 pub struct Sim {
     world: PhysicsWorld,
     actuators: Vec<ActuatorBody>,
+    solids: Vec<SolidBody>,
     scene_path: std::path::PathBuf,
     dt: f64,
     time: f64,
@@ -41,6 +75,10 @@ impl Sim {
         world.gravity = scene.sim.gravity.as_vec3();
         world.integration_parameters.dt = scene.sim.dt as f32;
         world.integration_parameters.num_solver_iterations = scene.sim.solver_iterations;
+        let ip = &mut world.integration_parameters;
+        ip.length_unit = LENGTH_UNIT;
+        ip.normalized_prediction_distance = PREDICTION_DISTANCE / LENGTH_UNIT;
+        ip.normalized_max_linear_velocity = MAX_LINEAR_VELOCITY / LENGTH_UNIT;
         if let Some(g) = scene.ground {
             // A 100 m slab whose top face is the ground plane.
             let ground = world.insert_body(RigidBodyBuilder::fixed().translation(Vec3::new(
@@ -51,26 +89,38 @@ impl Sim {
             world.insert_collider(
                 ColliderBuilder::cuboid(50.0, 0.5, 50.0)
                     .friction(g.friction as f32)
+                    .friction_combine_rule(CoefficientCombineRule::Min)
                     .restitution(g.restitution as f32),
                 Some(ground),
             );
         }
+        let solids: Vec<SolidBody> = scene
+            .solids
+            .iter()
+            .map(|spec| SolidBody::insert(&mut world, spec))
+            .collect();
         let actuators = scene
             .actuators
             .iter()
             .map(|spec| {
+                let mount = match spec.mount {
+                    None => Mount::World,
+                    Some(s) => Mount::Body(solids[s].handle),
+                };
                 ActuatorBody::insert(
                     &mut world,
                     spec,
                     scene.sim.air_density,
                     scene.sim.dt,
                     scene.sim.solver_iterations,
+                    mount,
                 )
             })
             .collect();
         let mut sim = Self {
             world,
             actuators,
+            solids,
             scene_path: scene.path.clone(),
             dt: scene.sim.dt,
             time: 0.0,
@@ -81,7 +131,7 @@ impl Sim {
         // Make each switch consistent with the initial state.
         for i in 0..sim.actuators.len() {
             let (tip, _, _) = sim.actuators[i].tip(&sim.world.bodies);
-            let theta = sim.actuators[i].chord_angle(tip);
+            let theta = sim.actuators[i].chord_angle(&sim.world.bodies, tip);
             sim.actuators[i].jet.update(theta);
         }
         sim
@@ -123,7 +173,7 @@ impl Sim {
             .map(|a| {
                 let (tip, _, _) = a.tip(&self.world.bodies);
                 ActuatorState {
-                    chord_angle: a.chord_angle(tip),
+                    chord_angle: a.chord_angle(&self.world.bodies, tip),
                     side: a.jet.switch.side(),
                     tip: tip.as_dvec3(),
                 }
@@ -159,9 +209,26 @@ impl Sim {
         }
         self.world.step();
         self.time += self.dt;
+        for s in &self.solids {
+            let st = s.state(&self.world.bodies);
+            if !(st.position.is_finite() && st.velocity.is_finite())
+                || st.velocity.length() > RUNAWAY_SPEED
+            {
+                return Err(Error::Diverged {
+                    scene: self.scene_path.clone(),
+                    time: self.time,
+                    what: format!(
+                        "{} `{}`: speed {:.1} m/s",
+                        s.spec.role.table(),
+                        s.spec.name,
+                        st.velocity.length()
+                    ),
+                });
+            }
+        }
         for a in &mut self.actuators {
             let (tip, _, _) = a.tip(&self.world.bodies);
-            let theta = a.chord_angle(tip);
+            let theta = a.chord_angle(&self.world.bodies, tip);
             if !tip.is_finite() || !theta.is_finite() || theta.abs() > RUNAWAY_ANGLE {
                 return Err(Error::Diverged {
                     scene: self.scene_path.clone(),
@@ -178,6 +245,34 @@ impl Sim {
         Ok(())
     }
 
+    /// The free bodies and objects, bodies first, in scene order.
+    pub fn solids(&self) -> &[SolidBody] {
+        &self.solids
+    }
+
+    /// The state of every solid now.
+    pub fn solid_states(&self) -> Vec<SolidState> {
+        self.solids
+            .iter()
+            .map(|s| s.state(&self.world.bodies))
+            .collect()
+    }
+
+    /// For each actuator: whether its tip segment pressed on anything (the ground, a body, an
+    /// object, another actuator) in the last step, i.e. a contact pair of the tip carried a
+    /// normal impulse.
+    pub fn tip_contacts(&self) -> Vec<bool> {
+        self.actuators
+            .iter()
+            .map(|a| {
+                self.world
+                    .narrow_phase
+                    .contact_pairs_with(a.tip_collider)
+                    .any(|p| p.total_impulse().length() > 0.0)
+            })
+            .collect()
+    }
+
     /// Segment poses of actuator `i`: (centre, rotation) in the world.
     pub(crate) fn segment_poses(&self, i: usize) -> Vec<(Vec3, glam::Quat)> {
         self.actuators[i]
@@ -188,5 +283,51 @@ impl Sim {
                 (p.translation, p.rotation)
             })
             .collect()
+    }
+}
+
+impl SolidBody {
+    fn insert(world: &mut PhysicsWorld, spec: &crate::scene::SolidSpec) -> Self {
+        use crate::scene::Shape;
+        let handle = world.insert_body(
+            RigidBodyBuilder::dynamic()
+                .pose(Pose::from_parts(
+                    spec.position.as_vec3(),
+                    spec.rotation.as_quat(),
+                ))
+                .can_sleep(false),
+        );
+        let builder = match spec.shape {
+            Shape::Box { half_extents: h } => {
+                ColliderBuilder::cuboid(h.x as f32, h.y as f32, h.z as f32)
+            }
+            Shape::Capsule {
+                radius,
+                half_length,
+            } => ColliderBuilder::capsule_x(half_length as f32, radius as f32),
+            Shape::Sphere { radius } => ColliderBuilder::ball(radius as f32),
+        };
+        world.insert_collider(
+            builder
+                .mass(spec.mass as f32)
+                .friction(spec.friction as f32)
+                .friction_combine_rule(CoefficientCombineRule::Min)
+                .restitution(spec.restitution as f32),
+            Some(handle),
+        );
+        Self {
+            spec: spec.clone(),
+            handle,
+        }
+    }
+
+    fn state(&self, bodies: &RigidBodySet) -> SolidState {
+        let rb = &bodies[self.handle];
+        let p = rb.position();
+        SolidState {
+            position: rb.center_of_mass().as_dvec3(),
+            rotation: p.rotation.as_dquat(),
+            velocity: rb.linvel().as_dvec3(),
+        }
     }
 }

@@ -22,6 +22,42 @@ pub struct SceneFile {
     /// `[[supply]]`: one air input split among actuators by a manifold.
     #[serde(default, rename = "supply")]
     pub supplies: Vec<SupplyFile>,
+    /// `[[body]]`: free rigid bodies actuators can be mounted on.
+    #[serde(default, rename = "body")]
+    pub bodies: Vec<SolidFile>,
+    /// `[[object]]`: loose objects (carried, pushed).
+    #[serde(default, rename = "object")]
+    pub objects: Vec<SolidFile>,
+}
+
+/// `[[body]]` or `[[object]]`: a free rigid body. Bodies are boxes or capsules that actuators
+/// may be mounted on (`actuator.body`); objects are boxes or spheres lying loose.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SolidFile {
+    /// Name, used by `actuator.body` and in outputs. Default `body<i>` / `object<i>`.
+    pub name: Option<String>,
+    /// "box" (default), "capsule" (bodies) or "sphere" (objects).
+    pub shape: Option<String>,
+    /// Box: full side lengths along the local x, y, z (mm).
+    pub size_mm: Option<[f64; 3]>,
+    /// Capsule or sphere radius (mm).
+    pub radius_mm: Option<f64>,
+    /// Capsule: length of its cylinder along the local x, caps excluded (mm).
+    pub length_mm: Option<f64>,
+    /// Mass (g), uniform density.
+    pub mass_g: Option<f64>,
+    /// Initial centre (mm), world frame.
+    pub position_mm: Option<[f64; 3]>,
+    /// Initial orientation: rotations about the world x, then y, then z axes (degrees). Default 0.
+    pub rotation_deg: Option<[f64; 3]>,
+    /// Coulomb friction coefficient of its surface. Default 0.6.
+    pub friction: Option<f64>,
+    /// Restitution. Default 0.1.
+    pub restitution: Option<f64>,
+    /// The direction it is meant to travel, in its own frame: the axis `net_displacement_mm`
+    /// is measured along and `heading_drift_deg` from. Default [1, 0, 0].
+    pub forward: Option<[f64; 3]>,
 }
 
 /// `[ground]`: an infinite horizontal plane.
@@ -112,6 +148,9 @@ pub struct ActuatorFile {
     pub thickness_mm: Option<f64>,
     /// Outer size along the bending-plane normal (mm). Default 10.
     pub width_mm: Option<f64>,
+    /// The `[[body]]` it is mounted on. `base_mm`, `axis` and `bend_normal` are then in that
+    /// body's frame, relative to its centre. Default: a fixed base in the world.
+    pub body: Option<String>,
 }
 
 /// `[render]`.
@@ -145,6 +184,9 @@ pub struct RenderFile {
     pub channel_tint: Option<bool>,
     /// Simulated time and flow in the top-left corner. Default false.
     pub overlay: Option<bool>,
+    /// Draw the fading path of the followed body (or first object) on the ground over the last
+    /// this many seconds; 0 or omitted draws none.
+    pub trail_s: Option<f64>,
 }
 
 /// `[render.camera]`.
@@ -166,6 +208,7 @@ pub struct CameraFile {
     pub projection: Option<String>,
     /// Visible height for the orthographic projection (mm). Default: fits the actuators.
     pub ortho_height_mm: Option<f64>,
-    /// Follow the actuators' centre as it moves (target and eye keep their offset). Default false.
+    /// Follow the rig as it moves (target and eye keep their offset): the first `[[body]]`'s
+    /// centre if there is one, else the first object's, else the actuators'. Default false.
     pub follow: Option<bool>,
 }

@@ -5,9 +5,14 @@
 
 mod file;
 mod locate;
+mod overlap;
+mod solid;
 mod supply;
 mod validate;
 
-pub use file::{ActuatorFile, CameraFile, GroundFile, RenderFile, SceneFile, SimFile, SupplyFile};
+pub use file::{
+    ActuatorFile, CameraFile, GroundFile, RenderFile, SceneFile, SimFile, SolidFile, SupplyFile,
+};
+pub use solid::{Role, Shape, SolidSpec};
 pub use supply::{Feed, GroundSpec, SupplySpec};
 pub use validate::{ActuatorSpec, Engine, MAX_SEGMENTS, Overrides, RenderSpec, Scene, SimParams};

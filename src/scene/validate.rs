@@ -4,8 +4,8 @@ use std::path::{Path, PathBuf};
 
 use glam::DVec3;
 
-use super::file::SupplyFile;
-use super::file::{ActuatorFile, RenderFile, SceneFile};
+use super::file::{ActuatorFile, RenderFile, SceneFile, SolidFile, SupplyFile};
+use super::solid::{Role, Shape, SolidSpec, rotation_from_deg};
 use super::locate::{locate_field, location_of};
 use super::supply::{Feed, GroundSpec, SupplySpec};
 use crate::actuator::{ActuatorParams, Hysteresis, PRESET_NAMES, Preset, lpm_to_m3s, m3s_to_lpm};
@@ -119,6 +119,9 @@ pub struct ActuatorSpec {
     pub thickness: f64,
     /// Outer size along the bending-plane normal (m).
     pub width: f64,
+    /// The solid (index into [`Scene::solids`], a [`Role::Body`]) it is mounted on; `None` for a
+    /// fixed base. `base`, `axis` and `normal` are always in the world frame at t = 0.
+    pub mount: Option<usize>,
 }
 
 impl ActuatorSpec {
@@ -157,8 +160,11 @@ pub struct RenderSpec {
     pub channel_tint: bool,
     /// Time/flow overlay.
     pub overlay: bool,
-    /// The camera follows the actuators' centre.
+    /// The camera follows the rig: the first body's centre, else the first object's, else the
+    /// actuators' centre.
     pub follow: bool,
+    /// Seconds of the followed path drawn as a fading trail on the ground (0: none).
+    pub trail_s: f64,
 }
 
 impl RenderSpec {
@@ -193,16 +199,26 @@ pub struct Scene {
     pub supplies: Vec<SupplySpec>,
     /// The ground plane, if any.
     pub ground: Option<GroundSpec>,
+    /// Free rigid bodies (`[[body]]`, in file order), then loose objects (`[[object]]`).
+    pub solids: Vec<SolidSpec>,
+}
+
+impl Scene {
+    /// The scene has free bodies, objects or a ground: a rig whose motion the gait and
+    /// transport analysis describes.
+    pub fn is_rig(&self) -> bool {
+        !self.solids.is_empty() || self.ground.is_some()
+    }
 }
 
 /// Collects the context for field errors.
-struct Checker<'a> {
+pub(crate) struct Checker<'a> {
     path: &'a Path,
     src: &'a str,
 }
 
 impl Checker<'_> {
-    fn err(&self, field: &str, message: impl Into<String>) -> Error {
+    pub(crate) fn err(&self, field: &str, message: impl Into<String>) -> Error {
         Error::SceneField {
             path: self.path.to_path_buf(),
             field: field.to_string(),
@@ -401,6 +417,7 @@ impl Scene {
             .map(|(i, a)| a.name.clone().unwrap_or_else(|| format!("actuator{i}")))
             .collect();
         let supplies = validate_supplies(&c, &file.supplies, &names)?;
+        let solids = validate_solids(&c, &file.bodies, &file.objects, &names)?;
         let mut actuators = Vec::with_capacity(file.actuators.len());
         for (i, a) in file.actuators.iter().enumerate() {
             let feed = supplies.iter().enumerate().find_map(|(si, s)| {
@@ -411,7 +428,11 @@ impl Scene {
                     )
                 })
             });
-            let spec = validate_actuator(&c, i, a, &sim, feed)?;
+            let mount = match &a.body {
+                None => None,
+                Some(b) => Some(mount_of(&c, i, b, &solids)?),
+            };
+            let spec = validate_actuator(&c, i, a, &sim, feed, mount)?;
             if actuators.iter().any(|b: &ActuatorSpec| b.name == spec.name) {
                 return Err(c.err(
                     &format!("actuator[{i}].name"),
@@ -452,7 +473,8 @@ impl Scene {
                 )?,
             }),
         };
-        let render = validate_render(&c, &file.render, &actuators, ground.as_ref())?;
+        super::overlap::check_start(&c, &actuators, &solids, ground.as_ref())?;
+        let render = validate_render(&c, &file.render, &actuators, &solids, ground.as_ref())?;
         Ok(Scene {
             name,
             path: path.to_path_buf(),
@@ -461,6 +483,7 @@ impl Scene {
             render,
             supplies,
             ground,
+            solids,
         })
     }
 }
@@ -586,6 +609,189 @@ fn validate_supplies(
     Ok(out)
 }
 
+/// `[[body]]` then `[[object]]` tables → solids (bodies first).
+fn validate_solids(
+    c: &Checker,
+    bodies: &[SolidFile],
+    objects: &[SolidFile],
+    actuator_names: &[String],
+) -> Result<Vec<SolidSpec>> {
+    let mut out: Vec<SolidSpec> = Vec::with_capacity(bodies.len() + objects.len());
+    let tables = bodies
+        .iter()
+        .enumerate()
+        .map(|(i, f)| (Role::Body, i, f))
+        .chain(objects.iter().enumerate().map(|(i, f)| (Role::Object, i, f)));
+    for (role, i, sf) in tables {
+        let t = role.table();
+        let f = |k: &str| format!("{t}[{i}].{k}");
+        let name = sf.name.clone().unwrap_or_else(|| format!("{t}{i}"));
+        check_name(c, &f("name"), &name)?;
+        if actuator_names.contains(&name) || out.iter().any(|s| s.name == name) {
+            return Err(c.err(
+                &f("name"),
+                format!("`{name}` is already used: actuators, bodies and objects need unique names"),
+            ));
+        }
+        let shape_name = sf.shape.as_deref().unwrap_or("box");
+        let unused = |key: &str, set: bool| -> Result<()> {
+            if set {
+                Err(c.err(
+                    &f(key),
+                    format!("is not used by a {shape_name}: remove it"),
+                ))
+            } else {
+                Ok(())
+            }
+        };
+        let mm = |key: &str, v: Option<f64>| -> Result<f64> {
+            let v = v.ok_or_else(|| {
+                c.err(
+                    &f(key),
+                    format!("is missing: a {shape_name} needs `{key}`"),
+                )
+            })?;
+            Ok(c.range(&f(key), v, 0.0, true, 5000.0, "a size in millimetres")? * 1e-3)
+        };
+        let shape = match (role, shape_name) {
+            (_, "box") => {
+                unused("radius_mm", sf.radius_mm.is_some())?;
+                unused("length_mm", sf.length_mm.is_some())?;
+                let size = sf.size_mm.ok_or_else(|| {
+                    c.err(
+                        &f("size_mm"),
+                        "is missing: a box needs `size_mm = [x, y, z]` (full side lengths, mm)",
+                    )
+                })?;
+                if !size.iter().all(|v| v.is_finite() && *v > 0.0 && *v <= 5000.0) {
+                    return Err(c.err(
+                        &f("size_mm"),
+                        format!("must be three side lengths > 0 and ≤ 5000 mm (got {size:?})"),
+                    ));
+                }
+                Shape::Box {
+                    half_extents: DVec3::from_array(size) * 0.5e-3,
+                }
+            }
+            (Role::Body, "capsule") => {
+                unused("size_mm", sf.size_mm.is_some())?;
+                Shape::Capsule {
+                    radius: mm("radius_mm", sf.radius_mm)?,
+                    half_length: 0.5 * mm("length_mm", sf.length_mm)?,
+                }
+            }
+            (Role::Object, "sphere") => {
+                unused("size_mm", sf.size_mm.is_some())?;
+                unused("length_mm", sf.length_mm.is_some())?;
+                Shape::Sphere {
+                    radius: mm("radius_mm", sf.radius_mm)?,
+                }
+            }
+            (Role::Body, other) => {
+                return Err(c.err(
+                    &f("shape"),
+                    format!("unknown body shape `{other}`: use \"box\" or \"capsule\""),
+                ));
+            }
+            (Role::Object, other) => {
+                return Err(c.err(
+                    &f("shape"),
+                    format!("unknown object shape `{other}`: use \"box\" or \"sphere\""),
+                ));
+            }
+        };
+        let mass_g = sf.mass_g.ok_or_else(|| {
+            c.err(
+                &f("mass_g"),
+                "is missing: give the mass in grams (density is uniform)",
+            )
+        })?;
+        let mass = c.range(&f("mass_g"), mass_g, 0.0, true, 1.0e6, "the mass in grams")? * 1e-3;
+        let position = sf.position_mm.ok_or_else(|| {
+            c.err(
+                &f("position_mm"),
+                "is missing: give the initial centre [x, y, z] in mm (Y up)",
+            )
+        })?;
+        if !position.iter().all(|v| v.is_finite()) {
+            return Err(c.err(&f("position_mm"), "must be finite"));
+        }
+        let rotation_deg = sf.rotation_deg.unwrap_or([0.0; 3]);
+        if !rotation_deg.iter().all(|v| v.is_finite()) {
+            return Err(c.err(&f("rotation_deg"), "must be finite"));
+        }
+        out.push(SolidSpec {
+            name,
+            role,
+            index: i,
+            shape,
+            mass,
+            position: DVec3::from_array(position) * 1e-3,
+            rotation: rotation_from_deg(rotation_deg),
+            friction: c.range(
+                &f("friction"),
+                sf.friction.unwrap_or(0.6),
+                0.0,
+                false,
+                10.0,
+                "a Coulomb coefficient, e.g. 0.6",
+            )?,
+            restitution: c.range(
+                &f("restitution"),
+                sf.restitution.unwrap_or(0.1),
+                0.0,
+                false,
+                1.0,
+                "0 = no bounce, 1 = elastic",
+            )?,
+            forward: c.direction(&f("forward"), sf.forward.unwrap_or([1.0, 0.0, 0.0]))?,
+        });
+    }
+    Ok(out)
+}
+
+/// `actuator[i].body = "name"` → the index of that `[[body]]` among the solids.
+fn mount_of(c: &Checker, i: usize, name: &str, solids: &[SolidSpec]) -> Result<(usize, SolidSpec)> {
+    let field = format!("actuator[{i}].body");
+    match solids.iter().position(|s| s.name == name) {
+        Some(k) if solids[k].role == Role::Body => Ok((k, solids[k].clone())),
+        Some(_) => Err(c.err(
+            &field,
+            format!("names `{name}`, an [[object]]: actuators are mounted on [[body]] tables"),
+        )),
+        None => {
+            let bodies: Vec<&str> = solids
+                .iter()
+                .filter(|s| s.role == Role::Body)
+                .map(|s| s.name.as_str())
+                .collect();
+            Err(c.err(
+                &field,
+                if bodies.is_empty() {
+                    format!("names `{name}`, but the scene has no [[body]]: add one, or remove `body` for a fixed base")
+                } else {
+                    format!(
+                        "names `{name}`, which is not a [[body]] of this scene (bodies: {})",
+                        bodies.join(", ")
+                    )
+                },
+            ))
+        }
+    }
+}
+
+/// Names become CSV columns and file names: ASCII letters, digits, `_` and `-`.
+fn check_name(c: &Checker, field: &str, name: &str) -> Result<()> {
+    if name.is_empty()
+        || !name
+            .chars()
+            .all(|ch| ch.is_ascii_alphanumeric() || ch == '_' || ch == '-')
+    {
+        return Err(c.err(field, format!("`{name}` must be non-empty ASCII letters, digits, `_` or `-` (it names CSV columns)")));
+    }
+    Ok(())
+}
+
 fn check_arg(arg: &'static str, v: f64, lo: f64, hi: f64, why: &str) -> Result<f64> {
     if v.is_finite() && v > lo && v <= hi {
         Ok(v)
@@ -612,6 +818,7 @@ fn validate_actuator(
     a: &ActuatorFile,
     sim: &SimParams,
     feed: Option<(f64, Feed)>,
+    mount: Option<(usize, SolidSpec)>,
 ) -> Result<ActuatorSpec> {
     let f = |name: &str| format!("actuator[{i}].{name}");
     let preset = match &a.preset {
@@ -780,13 +987,16 @@ fn validate_actuator(
         }
     };
     let name = a.name.clone().unwrap_or_else(|| format!("actuator{i}"));
-    if name.is_empty()
-        || !name
-            .chars()
-            .all(|ch| ch.is_ascii_alphanumeric() || ch == '_' || ch == '-')
-    {
-        return Err(c.err(&f("name"), format!("`{name}` must be non-empty ASCII letters, digits, `_` or `-` (it names CSV columns)")));
-    }
+    check_name(c, &f("name"), &name)?;
+    // Mounted: the pose is given in the body's frame; store it in the world frame at t = 0.
+    let (base_pos, axis, normal) = match &mount {
+        None => (base_pos * 1e-3, axis, normal),
+        Some((_, b)) => (
+            b.position + b.rotation * (base_pos * 1e-3),
+            b.rotation * axis,
+            b.rotation * normal,
+        ),
+    };
     Ok(ActuatorSpec {
         name,
         preset,
@@ -803,11 +1013,12 @@ fn validate_actuator(
         stall_band,
         segments,
         initial_angle,
-        base: base_pos * 1e-3,
+        base: base_pos,
         axis,
         normal,
         thickness,
         width,
+        mount: mount.map(|m| m.0),
     })
 }
 
@@ -815,6 +1026,7 @@ fn validate_render(
     c: &Checker,
     r: &RenderFile,
     actuators: &[ActuatorSpec],
+    solids: &[SolidSpec],
     ground: Option<&GroundSpec>,
 ) -> Result<RenderSpec> {
     let size = |field: &str, v: Option<i64>, default: i64| -> Result<u32> {
@@ -851,6 +1063,11 @@ fn validate_render(
             lo = lo.min(p);
             hi = hi.max(p);
         }
+    }
+    for s in solids {
+        let h = s.shape.half_aabb().length();
+        lo = lo.min(s.position - DVec3::splat(h));
+        hi = hi.max(s.position + DVec3::splat(h));
     }
     let center = 0.5 * (lo + hi);
     let extent = (hi - lo).length().max(0.05);
@@ -998,6 +1215,14 @@ fn validate_render(
         channel_tint: r.channel_tint.unwrap_or(false),
         overlay: r.overlay.unwrap_or(false),
         follow: cam.and_then(|k| k.follow).unwrap_or(false),
+        trail_s: c.range(
+            "render.trail_s",
+            r.trail_s.unwrap_or(0.0),
+            0.0,
+            false,
+            3600.0,
+            "seconds of path to draw (0 = no trail)",
+        )?,
     })
 }
 

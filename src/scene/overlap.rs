@@ -1,0 +1,237 @@
+//! The start-overlap check: no two things (actuator segments, fixed base blocks, bodies,
+//! objects) may interpenetrate at t = 0, and nothing movable may start below the ground. Rapier
+//! would push overlapping bodies apart explosively and the run would blow up later with a less
+//! useful message; here the error names the field to change.
+//!
+//! The actuators' initial shape is rebuilt from the calibration's initial joint angles (the
+//! same angles the physics applies), with parry3d doing the shape tests.
+
+use glam::{DMat3, DQuat, DVec3};
+use parry3d::math::Pose;
+use parry3d::shape::{Ball, Capsule, Cuboid, Shape as ParryShape};
+
+use super::solid::{Shape, SolidSpec};
+use super::supply::GroundSpec;
+use super::validate::{ActuatorSpec, Checker};
+use crate::actuator::ChainCalibration;
+use crate::error::Result;
+
+/// Interpenetration allowed at the start (m): resting contact is fine, overlap is not.
+const TOLERANCE: f64 = 1.0e-4;
+
+/// One box of an actuator, or a solid, at t = 0.
+struct Item {
+    /// What it is, for the check's exclusions.
+    owner: Owner,
+    pose: Pose,
+    shape: Box<dyn ParryShape>,
+    /// Bounding-sphere centre and radius, for a cheap rejection (m).
+    centre: DVec3,
+    radius: f64,
+    /// Lowest world y of the shape (m).
+    lowest: f64,
+}
+
+#[derive(Clone, Copy, PartialEq)]
+enum Owner {
+    /// A segment of actuator `i`.
+    Segment(usize),
+    /// The fixed base block of actuator `i`.
+    Base(usize),
+    /// Solid `i`.
+    Solid(usize),
+}
+
+/// The straight actuator's frame: x = axis, y = lateral, z = bending normal.
+pub(crate) fn frame(a: &ActuatorSpec) -> DQuat {
+    DQuat::from_mat3(&DMat3::from_cols(a.axis, a.lateral(), a.normal)).normalize()
+}
+
+/// Centre and orientation of each segment of `a` at t = 0, base to tip (m).
+pub(crate) fn initial_segments(a: &ActuatorSpec) -> Vec<(DVec3, DQuat)> {
+    let cal = ChainCalibration::for_params(&a.params, a.segments);
+    let h = cal.segment_length;
+    let q0 = frame(a);
+    let mut start = a.base;
+    let mut phi = 0.0;
+    cal.initial_joint_angles(a.initial_angle)
+        .into_iter()
+        .map(|q| {
+            phi += q;
+            let rot = DQuat::from_axis_angle(a.normal, phi) * q0;
+            let dir = rot * DVec3::X;
+            let centre = start + 0.5 * h * dir;
+            start += h * dir;
+            (centre, rot)
+        })
+        .collect()
+}
+
+fn pose(c: DVec3, r: DQuat) -> Pose {
+    Pose::from_parts(c.as_vec3(), r.as_quat())
+}
+
+fn box_item(owner: Owner, c: DVec3, r: DQuat, half: DVec3) -> Item {
+    let lowest = (0..8)
+        .map(|k| {
+            let s = DVec3::new(
+                if k & 1 == 0 { -1.0 } else { 1.0 },
+                if k & 2 == 0 { -1.0 } else { 1.0 },
+                if k & 4 == 0 { -1.0 } else { 1.0 },
+            );
+            (c + r * (half * s)).y
+        })
+        .fold(f64::INFINITY, f64::min);
+    Item {
+        owner,
+        pose: pose(c, r),
+        shape: Box::new(Cuboid::new(half.as_vec3())),
+        centre: c,
+        radius: half.length(),
+        lowest,
+    }
+}
+
+fn solid_item(i: usize, s: &SolidSpec) -> Item {
+    let (c, r) = (s.position, s.rotation);
+    match s.shape {
+        Shape::Box { half_extents } => box_item(Owner::Solid(i), c, r, half_extents),
+        Shape::Capsule {
+            radius,
+            half_length,
+        } => {
+            let end = r * DVec3::X * half_length;
+            Item {
+                owner: Owner::Solid(i),
+                pose: pose(c, r),
+                shape: Box::new(Capsule::new_x(half_length as f32, radius as f32)),
+                centre: c,
+                radius: half_length + radius,
+                lowest: c.y - end.y.abs() - radius,
+            }
+        }
+        Shape::Sphere { radius } => Item {
+            owner: Owner::Solid(i),
+            pose: pose(c, r),
+            shape: Box::new(Ball::new(radius as f32)),
+            centre: c,
+            radius,
+            lowest: c.y - radius,
+        },
+    }
+}
+
+/// Whether the pair may touch at the start without being an error.
+fn exempt(a: Owner, b: Owner, actuators: &[ActuatorSpec]) -> bool {
+    use Owner::*;
+    let mounted_on = |i: usize, s: usize| actuators[i].mount == Some(s);
+    match (a, b) {
+        (Segment(i), Segment(j)) | (Segment(i), Base(j)) | (Base(j), Segment(i)) => i == j,
+        // Fixed blocks never move.
+        (Base(_), Base(_)) => true,
+        // A leg starts on its own body's surface; the physics ignores that pair.
+        (Segment(i), Solid(s)) | (Solid(s), Segment(i)) => mounted_on(i, s),
+        _ => false,
+    }
+}
+
+/// The field a user moves to separate `o`.
+fn field_of(o: Owner, actuators: &[ActuatorSpec], solids: &[SolidSpec]) -> (String, String) {
+    match o {
+        Owner::Segment(i) | Owner::Base(i) => {
+            // Mounted or not, `base_mm` places it (in its body's frame when mounted).
+            (
+                format!("actuator[{i}].base_mm"),
+                format!("actuator `{}`", actuators[i].name),
+            )
+        }
+        Owner::Solid(s) => (
+            solids[s].field("position_mm"),
+            format!("{} `{}`", solids[s].role.table(), solids[s].name),
+        ),
+    }
+}
+
+/// Fails with a field error if anything overlaps at t = 0.
+pub(crate) fn check_start(
+    c: &Checker,
+    actuators: &[ActuatorSpec],
+    solids: &[SolidSpec],
+    ground: Option<&GroundSpec>,
+) -> Result<()> {
+    let mut items = Vec::new();
+    for (i, a) in actuators.iter().enumerate() {
+        let half = DVec3::new(
+            0.5 * a.params.length / a.segments as f64,
+            0.5 * a.thickness,
+            0.5 * a.width,
+        );
+        for (centre, rot) in initial_segments(a) {
+            items.push(box_item(Owner::Segment(i), centre, rot, half));
+        }
+        if a.mount.is_none() {
+            let b = crate::view::base_cuboid(a);
+            items.push(box_item(
+                Owner::Base(i),
+                b.center.as_dvec3(),
+                b.rotation.as_dquat(),
+                b.half_extents.as_dvec3(),
+            ));
+        }
+    }
+    for (i, s) in solids.iter().enumerate() {
+        items.push(solid_item(i, s));
+    }
+
+    if let Some(g) = ground {
+        for it in &items {
+            if matches!(it.owner, Owner::Base(_)) {
+                continue;
+            }
+            let depth = g.y - it.lowest;
+            if depth > TOLERANCE {
+                let (field, what) = field_of(it.owner, actuators, solids);
+                return Err(c.err(
+                    &field,
+                    format!(
+                        "{what} starts {:.1} mm below the ground (y = {:.1} mm): raise it",
+                        depth * 1e3,
+                        g.y * 1e3
+                    ),
+                ));
+            }
+        }
+    }
+
+    for (ia, a) in items.iter().enumerate() {
+        for b in &items[ia + 1..] {
+            if exempt(a.owner, b.owner, actuators)
+                || (a.centre - b.centre).length() > a.radius + b.radius
+            {
+                continue;
+            }
+            let hit = parry3d::query::contact(
+                &a.pose,
+                a.shape.as_ref(),
+                &b.pose,
+                b.shape.as_ref(),
+                0.0,
+            )
+            .ok()
+            .flatten();
+            if let Some(hit) = hit.filter(|h| (h.dist as f64) < -TOLERANCE) {
+                // Name the later thing in the file (solids come after actuators).
+                let (field, what) = field_of(b.owner, actuators, solids);
+                let (_, other) = field_of(a.owner, actuators, solids);
+                return Err(c.err(
+                    &field,
+                    format!(
+                        "{what} overlaps {other} by {:.1} mm at the start: move them apart (overlapping bodies would be pushed apart explosively)",
+                        -hit.dist * 1e3
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
