@@ -1,5 +1,5 @@
-// jetflex scene shader: world-space meshes built on the CPU each frame (bases, smooth actuator
-// bodies, ground plane, jet plumes), lit per pixel, with a PCF-filtered directional shadow map.
+// jetflex scene shader: world-space meshes built on the CPU each frame (bases, free bodies and
+// objects, smooth actuator bodies, ground plane, trail, jet plumes), lit per pixel, with a PCF-filtered directional shadow map.
 //
 // Everything here works in linear colour; the render target is Rgba8UnormSrgb, so the
 // hardware encodes to sRGB on store. Colours written are premultiplied by alpha, so a
@@ -7,10 +7,13 @@
 // World units are metres, Y up.
 //
 // Vertex kinds (`extra.x`):
-//   0: lit solid, flat (bases)
+//   0: lit solid, shaded with the vertex normals (bases, free bodies, loose objects)
 //   1: ground plane (grid from the world position, fades into the background)
 //   2: jet plume (translucent, double sided, drawn after the opaque geometry)
 //   3: actuator body (lit solid with faint grooves at the segment joints)
+//   4: trail (translucent ribbon just above the ground, drawn before the plumes)
+//   5: free body or loose object (box, capsule, sphere): lit like 0, shadow lookup off the
+//      surface by the filter radius
 
 struct Globals {
     view_proj: mat4x4<f32>,
@@ -48,7 +51,8 @@ struct VsOut {
     @location(0) world: vec3<f32>,
     @location(1) normal: vec3<f32>,
     @location(2) color: vec4<f32>,
-    // y: segment coordinate (bodies) or 0..1 along a plume; z: segment count
+    // y: segment coordinate (bodies) or 0..1 along a plume or trail; z: segment count (bodies)
+    // or -1..1 across a trail
     @location(3) extra: vec4<f32>,
 };
 
@@ -122,6 +126,24 @@ fn sun_visibility(world: vec3<f32>, n: vec3<f32>) -> f32 {
     return sum / 12.0;
 }
 
+// `sun_visibility` for free bodies and objects. The PCF taps reach `r` (the filter radius,
+// world) from the looked-up point; on a convex surface, or a face the light grazes, they would
+// find the surface itself nearer the light (self-shadowing: blotches on a sphere, mottled
+// faces) unless the point stands at least `r` off it along the normal, so it does (plus the
+// bilinear footprint).
+fn sun_visibility_free(world: vec3<f32>, n: vec3<f32>) -> f32 {
+    if (g.shadow.x < 0.5) {
+        return 1.0;
+    }
+    let m = g.light_view_proj;
+    // Shadow-map uv per metre (the light's projection is orthographic and uniform in x, y).
+    let uv_per_m = 0.5 * length(vec3<f32>(m[0].x, m[1].x, m[2].x));
+    let filter_m = g.shadow.z / max(uv_per_m, 1e-12);
+    let lifted = world + n * (filter_m + g.shadow.w);
+    // Lifted this far, the usual (small) normal offset of `sun_visibility` is moot.
+    return sun_visibility(lifted, n);
+}
+
 fn shade(base: vec3<f32>, n: vec3<f32>, v: vec3<f32>, spec_strength: f32, sun: f32) -> vec3<f32> {
     let l = g.light_dir.xyz;
     let ndl = dot(n, l);
@@ -139,6 +161,16 @@ fn shade(base: vec3<f32>, n: vec3<f32>, v: vec3<f32>, spec_strength: f32, sun: f
     return base * (ambient + 0.9 * diffuse + fill + rim) + vec3<f32>(spec);
 }
 
+// How far the ground at `world` has faded into the background: 0 near, 1 gone.
+fn ground_fog(world: vec3<f32>) -> f32 {
+    var fog_dist = length(g.camera_pos.xyz - world);
+    if (g.camera_pos.w > 0.5) {
+        // Orthographic: distance from the point looked at, plus the viewing distance.
+        fog_dist = length(world - (g.camera_pos.xyz + g.camera_fwd.xyz * g.camera_fwd.w)) + g.camera_fwd.w;
+    }
+    return smoothstep(g.ground.z, g.ground.w, fog_dist);
+}
+
 fn view_vector(world: vec3<f32>) -> vec3<f32> {
     if (g.camera_pos.w > 0.5) {
         return -g.camera_fwd.xyz;
@@ -154,6 +186,8 @@ fn fs_main(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f
     let major = grid_lines(in.world.xz, g.ground.y, 1.6);
     let u = in.extra.y;
     let du = max(fwidth(u), 1e-6);
+    let across = in.extra.z;
+    let d_across = max(fwidth(across), 1e-6);
 
     let n0 = normalize(in.normal);
     let n = select(-n0, n0, front);
@@ -168,12 +202,7 @@ fn fs_main(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f
         let up = vec3<f32>(0.0, 1.0, 0.0);
         let sun = sun_visibility(in.world, up);
         let lit = shade(base, up, v, 0.0, sun);
-        var fog_dist = length(g.camera_pos.xyz - in.world);
-        if (g.camera_pos.w > 0.5) {
-            // Orthographic: distance from the point looked at, plus the viewing distance.
-            fog_dist = length(in.world - (g.camera_pos.xyz + g.camera_fwd.xyz * g.camera_fwd.w)) + g.camera_fwd.w;
-        }
-        let fog = smoothstep(g.ground.z, g.ground.w, fog_dist);
+        let fog = ground_fog(in.world);
         if (g.background.a < 0.5) {
             // Transparent background: fade out instead of into a colour (premultiplied).
             let a = 1.0 - fog;
@@ -192,6 +221,23 @@ fn fs_main(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f
         let fade = pow(1.0 - along, 1.4);
         let a = clamp(in.color.a * fade * (0.25 + 0.75 * edge), 0.0, 1.0);
         return vec4<f32>(rgb * a, a);
+    }
+    if (kind == 4) {
+        // Trail: lit and shadowed like the ground under it, the grid showing through, clear at
+        // its oldest end, anti-aliased at its edges, fading with the ground into the distance.
+        var base = in.color.rgb;
+        base = mix(base, g.grid_color.rgb, minor * 0.15);
+        base = mix(base, g.grid_color.rgb, major * 0.3);
+        let up = vec3<f32>(0.0, 1.0, 0.0);
+        let sun = sun_visibility(in.world, up);
+        let lit = shade(base, up, v, 0.0, sun);
+        let edge = clamp((1.0 - abs(across)) / d_across + 0.5, 0.0, 1.0);
+        let a = clamp(in.color.a, 0.0, 1.0) * edge * (1.0 - ground_fog(in.world));
+        return vec4<f32>(lit * a, a);
+    }
+    if (kind == 5) {
+        let sun = sun_visibility_free(in.world, n);
+        return vec4<f32>(shade(in.color.rgb, n, v, 0.22, sun), 1.0);
     }
     var base = in.color.rgb;
     if (kind == 3) {

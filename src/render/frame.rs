@@ -38,6 +38,51 @@ pub struct ActuatorView {
     pub jet: Option<JetView>,
 }
 
+/// The shape of a free rigid body or loose object, in its local frame (m).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum SolidShape {
+    /// A box with these half side lengths along local x, y, z (each > 0).
+    Box {
+        /// Half side lengths along local x, y, z (m).
+        half_extents: Vec3,
+    },
+    /// A capsule along local x: cylinder of `half_length` each side of the centre,
+    /// hemispherical caps of `radius`.
+    Capsule {
+        /// Radius of the cylinder and the caps (m), > 0.
+        radius: f32,
+        /// Half length of the cylinder between the caps' centres (m), ≥ 0 (0 is a sphere).
+        half_length: f32,
+    },
+    /// A sphere.
+    Sphere {
+        /// Radius (m), > 0.
+        radius: f32,
+    },
+}
+
+/// What a solid is, for its colour.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SolidRole {
+    /// A robot body actuators are mounted on.
+    Body,
+    /// A loose object (carried, pushed).
+    Object,
+}
+
+/// A free rigid body or loose object at one instant.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SolidView {
+    /// Centre of the shape (m), world frame.
+    pub center: Vec3,
+    /// Orientation of the shape's local axes in the world.
+    pub rotation: Quat,
+    /// The shape, in its local frame.
+    pub shape: SolidShape,
+    /// Body or object: decides the colour.
+    pub role: SolidRole,
+}
+
 /// Everything drawn in one image.
 #[derive(Clone, Debug, PartialEq, Default)]
 pub struct Frame {
@@ -47,6 +92,12 @@ pub struct Frame {
     pub bases: Vec<Cuboid>,
     /// The actuators.
     pub actuators: Vec<ActuatorView>,
+    /// Free rigid bodies (robot bodies) and loose objects, drawn opaque and shadowed.
+    pub solids: Vec<SolidView>,
+    /// Points of a path to draw as a fading line on the ground, oldest first (m); fewer than 2
+    /// draws none. Only each point's x and z count (it is laid on the ground); nothing is
+    /// drawn when [`Frame::ground_y`] is `None`.
+    pub trail: Vec<Vec3>,
     /// Height of the ground (reference) plane, y (m); `None` draws no plane.
     pub ground_y: Option<f32>,
     /// Lines of text drawn in the image's top-left corner, top to bottom (e.g. `"t = 1.250 s"`);

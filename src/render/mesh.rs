@@ -1,5 +1,6 @@
-//! World-space meshes built on the CPU every frame: boxes, the ground quad, the jet plumes and
-//! each actuator's smooth body (a rounded rectangle swept along its segment chain).
+//! World-space meshes built on the CPU every frame: boxes, capsules and spheres, the ground
+//! quad, the trail ribbon on it, the jet plumes and each actuator's smooth body (a rounded
+//! rectangle swept along its segment chain).
 //!
 //! Triangles wind counter-clockwise seen from outside; normals point outwards.
 
@@ -16,6 +17,12 @@ pub(crate) const KIND_GROUND: f32 = 1.0;
 pub(crate) const KIND_JET: f32 = 2.0;
 /// Actuator body (lit solid with faint grooves at the segment joints).
 pub(crate) const KIND_BODY: f32 = 3.0;
+/// Trail on the ground (translucent, fading towards its oldest end).
+pub(crate) const KIND_TRAIL: f32 = 4.0;
+/// Free body or loose object (box, capsule, sphere): lit like [`KIND_SOLID`], but its shadow
+/// lookup stands off the surface by the filter radius, so the soft filter does not shadow the
+/// surface itself (blotches on curved surfaces, mottling on faces the light grazes).
+pub(crate) const KIND_FREE: f32 = 5.0;
 
 /// One mesh vertex, world space.
 #[repr(C)]
@@ -28,8 +35,9 @@ pub(crate) struct Vertex {
     /// Linear colour and opacity.
     pub color: [f32; 4],
     /// x: kind; y: segment coordinate along a body (0 at the base, one per segment) or, for a
-    /// jet, 0 at the nozzle and 1 at the open end; z: the body's segment count (0 elsewhere);
-    /// w: unused.
+    /// jet, 0 at the nozzle and 1 at the open end, or, for a trail, 0 at its oldest end and 1
+    /// at its newest; z: the body's segment count, or, for a trail, −1 on its right edge and
+    /// +1 on its left (0 elsewhere); w: unused.
     pub extra: [f32; 4],
 }
 
@@ -70,9 +78,16 @@ const CORNER_SHARE: f32 = 0.35;
 pub(crate) const SUBDIVISIONS: u32 = 4;
 /// Radius of the plume at the nozzle, as a share of its radius at the open end.
 const PLUME_NOZZLE: f32 = 0.18;
+/// Slices around the axis of a capsule or sphere.
+pub(crate) const ROUND_SLICES: u32 = 24;
+/// Stacks from pole to pole of a sphere (even: a capsule splits them at the equator).
+pub(crate) const ROUND_STACKS: u32 = 16;
+/// Longest a trail's corner may stretch its half width (miter limit).
+const TRAIL_MITER_LIMIT: f32 = 2.0;
 
-/// Appends an oriented box with flat faces.
-pub(crate) fn push_box(mesh: &mut MeshData, c: &Cuboid, color: [f32; 4]) {
+/// Appends an oriented box with flat faces, of vertex kind `kind` ([`KIND_SOLID`] or
+/// [`KIND_FREE`]).
+pub(crate) fn push_box(mesh: &mut MeshData, c: &Cuboid, color: [f32; 4], kind: f32) {
     // (normal, u, v) with u × v = normal, so (-u-v, +u-v, +u+v, -u+v) winds CCW from outside.
     let faces: [(Vec3, Vec3, Vec3); 6] = [
         (Vec3::X, Vec3::Y, Vec3::Z),
@@ -83,7 +98,7 @@ pub(crate) fn push_box(mesh: &mut MeshData, c: &Cuboid, color: [f32; 4]) {
         (Vec3::NEG_Z, Vec3::Y, Vec3::X),
     ];
     let h = c.half_extents.abs();
-    let extra = [KIND_SOLID, 0.0, 0.0, 0.0];
+    let extra = [kind, 0.0, 0.0, 0.0];
     for (n, u, v) in faces {
         let base = mesh.next();
         for (su, sv) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
@@ -92,6 +107,131 @@ pub(crate) fn push_box(mesh: &mut MeshData, c: &Cuboid, color: [f32; 4]) {
         }
         mesh.indices
             .extend_from_slice(&[base, base + 1, base + 2, base, base + 2, base + 3]);
+    }
+}
+
+/// Appends a capsule (vertex kind [`KIND_FREE`]) along its local x (`rotation` unit): a cylinder of `half_length` each
+/// side of `center` capped by hemispheres of `radius`, with smooth normals. `half_length` 0
+/// gives a sphere.
+pub(crate) fn push_capsule(
+    mesh: &mut MeshData,
+    center: Vec3,
+    rotation: Quat,
+    radius: f32,
+    half_length: f32,
+    color: [f32; 4],
+) {
+    let extra = [KIND_FREE, 0.0, 0.0, 0.0];
+    let base = mesh.next();
+    let half_stacks = ROUND_STACKS / 2;
+    let mut rings = 0u32;
+    // Rings from the −x pole to the +x pole; a capsule doubles the equator ring (one at each
+    // end of the cylinder).
+    for k in 0..=ROUND_STACKS {
+        let phi = std::f32::consts::PI * (k as f32 / ROUND_STACKS as f32 - 0.5);
+        let (sin, cos) = phi.sin_cos();
+        let cos = if k == 0 || k == ROUND_STACKS {
+            0.0
+        } else {
+            cos
+        };
+        let shifts: &[f32] = if k < half_stacks {
+            &[-half_length]
+        } else if k > half_stacks {
+            &[half_length]
+        } else if half_length > 0.0 {
+            &[-half_length, half_length]
+        } else {
+            &[0.0]
+        };
+        for &shift in shifts {
+            for j in 0..ROUND_SLICES {
+                let theta = std::f32::consts::TAU * j as f32 / ROUND_SLICES as f32;
+                let (st, ct) = theta.sin_cos();
+                let normal = Vec3::new(sin, cos * ct, cos * st);
+                let local = Vec3::new(shift, 0.0, 0.0) + normal * radius;
+                mesh.push(center + rotation * local, rotation * normal, color, extra);
+            }
+            rings += 1;
+        }
+    }
+    // With the rings running along +x and the slices turning from +y to +z, (a, b, c) winds
+    // counter-clockwise seen from outside.
+    for r in 0..rings - 1 {
+        let (r0, r1) = (base + r * ROUND_SLICES, base + (r + 1) * ROUND_SLICES);
+        for j in 0..ROUND_SLICES {
+            let j1 = (j + 1) % ROUND_SLICES;
+            let (a, b, c, d) = (r0 + j, r0 + j1, r1 + j1, r1 + j);
+            mesh.indices.extend_from_slice(&[a, b, c, a, c, d]);
+        }
+    }
+}
+
+/// Appends a flat ribbon of half width `half_width` at height `y` along `points` (their x and
+/// z; oldest first), facing +Y, with mitred corners. Consecutive points closer than a
+/// thousandth of the width are merged; fewer than two distinct points draw nothing. Opacity
+/// grows linearly with the distance along the path, from 0 at the oldest point to
+/// `max_alpha` at the newest. `scratch` is reused between calls.
+pub(crate) fn push_trail(
+    mesh: &mut MeshData,
+    scratch: &mut Vec<Vec2>,
+    points: &[Vec3],
+    y: f32,
+    half_width: f32,
+    color: [f32; 3],
+    max_alpha: f32,
+) {
+    scratch.clear();
+    let merge = 2e-3 * half_width;
+    for p in points {
+        let q = Vec2::new(p.x, p.z);
+        if scratch.last().is_none_or(|&last| last.distance(q) > merge) {
+            scratch.push(q);
+        }
+    }
+    let pts = &scratch[..];
+    let n = pts.len();
+    if n < 2 {
+        return;
+    }
+    let total: f32 = pts.windows(2).map(|w| w[0].distance(w[1])).sum();
+    if !(total > 0.0 && total.is_finite()) {
+        return;
+    }
+    // Side of segment i (along d = (dx, dz)): +Y × d = (dz, −dx) in (x, z).
+    let side = |i: usize| {
+        let d = (pts[i + 1] - pts[i]).normalize_or_zero();
+        Vec2::new(d.y, -d.x)
+    };
+    let base = mesh.next();
+    let mut along = 0.0f32;
+    for i in 0..n {
+        if i > 0 {
+            along += pts[i - 1].distance(pts[i]);
+        }
+        let offset = if i == 0 {
+            side(0) * half_width
+        } else if i == n - 1 {
+            side(n - 2) * half_width
+        } else {
+            let (a, b) = (side(i - 1), side(i));
+            match (a + b).try_normalize() {
+                Some(m) => m * (half_width / m.dot(b).max(1.0 / TRAIL_MITER_LIMIT)),
+                // The path doubles back: square off on the newer segment's side.
+                None => b * half_width,
+            }
+        };
+        let t = (along / total).clamp(0.0, 1.0);
+        let rgba = [color[0], color[1], color[2], max_alpha * t];
+        let p = Vec3::new(pts[i].x, y, pts[i].y);
+        let o = Vec3::new(offset.x, 0.0, offset.y);
+        mesh.push(p + o, Vec3::Y, rgba, [KIND_TRAIL, t, 1.0, 0.0]);
+        mesh.push(p - o, Vec3::Y, rgba, [KIND_TRAIL, t, -1.0, 0.0]);
+    }
+    for i in 0..n as u32 - 1 {
+        let (a, b) = (base + 2 * i, base + 2 * i + 1);
+        let (c, d) = (b + 2, a + 2);
+        mesh.indices.extend_from_slice(&[a, b, c, a, c, d]);
     }
 }
 
@@ -199,11 +339,13 @@ fn smoothstep(e0: f32, e1: f32, x: f32) -> f32 {
     t * t * (3.0 - 2.0 * t)
 }
 
-/// Scratch space reused between bodies.
+/// Scratch space reused between bodies (and frames).
 #[derive(Debug, Default)]
 pub(crate) struct BodyScratch {
     section: Vec<(Vec2, Vec2)>,
     joints: Vec<(Vec3, Vec3, Quat, Vec2)>,
+    /// The trail's distinct points, for [`push_trail`].
+    pub trail: Vec<Vec2>,
 }
 
 /// Appends one actuator's body: the rounded-rectangle section (segment half extents y × z)
@@ -404,6 +546,7 @@ mod tests {
                 half_extents: Vec3::new(0.1, 0.2, 0.3),
             },
             [1.0; 4],
+            KIND_SOLID,
         );
         assert_eq!(m.indices.len(), 36);
         push_ground(&mut m, Vec3::ZERO, 1.0, [1.0; 4]);
@@ -427,6 +570,100 @@ mod tests {
                 rings * 4 * CORNER_POINTS + 2 * (1 + 4 * CORNER_POINTS)
             );
         }
+    }
+
+    #[test]
+    fn capsules_and_spheres_wind_outward_on_their_surface() {
+        let rotation = Quat::from_euler(glam::EulerRot::XYZ, 0.3, -0.7, 1.1);
+        let center = Vec3::new(0.1, 0.2, -0.3);
+        for (radius, half_length) in [(0.01f32, 0.0f32), (0.004, 0.012), (0.02, 0.001)] {
+            let mut m = MeshData::default();
+            push_capsule(&mut m, center, rotation, radius, half_length, [1.0; 4]);
+            check_winding(&m);
+            let rings = ROUND_STACKS + 1 + u32::from(half_length > 0.0);
+            assert_eq!(m.vertices.len() as u32, rings * ROUND_SLICES);
+            assert_eq!(m.indices.len() as u32, (rings - 1) * ROUND_SLICES * 6);
+            let axis = rotation * Vec3::X;
+            for v in &m.vertices {
+                let p = Vec3::from(v.position);
+                let n = Vec3::from(v.normal);
+                // On the surface: `radius` from the nearest point of the axis segment, along
+                // the (unit) normal.
+                let along = (p - center).dot(axis).clamp(-half_length, half_length);
+                let from_axis = p - (center + axis * along);
+                assert!(
+                    (from_axis.length() - radius).abs() < 1e-6,
+                    "{p} off the surface"
+                );
+                assert!((n.length() - 1.0).abs() < 1e-5);
+                assert!(
+                    (from_axis / radius - n).length() < 1e-4,
+                    "normal {n} at {p}"
+                );
+            }
+        }
+    }
+
+    fn trail_mesh(points: &[Vec3]) -> MeshData {
+        let mut m = MeshData::default();
+        push_trail(&mut m, &mut Vec::new(), points, 0.5, 0.001, [1.0; 3], 0.8);
+        m
+    }
+
+    #[test]
+    fn trail_is_a_flat_ribbon_fading_in() {
+        let points: Vec<Vec3> = (0..20)
+            .map(|i| {
+                let a = i as f32 * 0.25;
+                Vec3::new(0.05 * a.cos(), 7.0, 0.05 * a.sin())
+            })
+            .collect();
+        let m = trail_mesh(&points);
+        assert_eq!(m.vertices.len(), 40);
+        assert_eq!(m.indices.len(), 19 * 6);
+        check_winding(&m);
+        let mut last_alpha = -1.0;
+        for (i, pair) in m.vertices.chunks(2).enumerate() {
+            for v in pair {
+                assert_eq!(v.position[1], 0.5, "lies at the given height");
+                assert_eq!(v.normal, [0.0, 1.0, 0.0]);
+                assert_eq!(v.extra[0], KIND_TRAIL);
+            }
+            // Each pair straddles its point, a half width (or a little more at a corner) away.
+            let (l, r) = (Vec3::from(pair[0].position), Vec3::from(pair[1].position));
+            let p = Vec3::new(points[i].x, 0.5, points[i].z);
+            assert!(((l + r) * 0.5 - p).length() < 1e-6);
+            let half = (l - r).length() * 0.5;
+            assert!((0.001 - 1e-6..0.0021).contains(&half), "half width {half}");
+            let alpha = pair[0].color[3];
+            assert!(alpha > last_alpha, "opacity grows towards the newest point");
+            last_alpha = alpha;
+        }
+        assert_eq!(m.vertices[0].color[3], 0.0);
+        assert!((m.vertices[39].color[3] - 0.8).abs() < 1e-6);
+    }
+
+    #[test]
+    fn degenerate_trails_draw_nothing_or_skip_repeats() {
+        let p = Vec3::new(0.1, 0.0, 0.2);
+        assert!(trail_mesh(&[]).vertices.is_empty());
+        assert!(trail_mesh(&[p]).vertices.is_empty());
+        assert!(trail_mesh(&[p; 5]).vertices.is_empty());
+        // Points differing only in height are the same point on the ground.
+        assert!(trail_mesh(&[p, p + Vec3::Y]).vertices.is_empty());
+        let q = p + Vec3::new(0.01, 0.0, 0.0);
+        let r = q + Vec3::new(0.0, 0.0, 0.01);
+        let m = trail_mesh(&[p, p, q, q, q, r, r]);
+        assert_eq!(m.vertices.len(), 6);
+        check_winding(&m);
+        // Doubling back on itself stays finite.
+        let m = trail_mesh(&[p, q, p, q]);
+        assert_eq!(m.vertices.len(), 8);
+        assert!(
+            m.vertices
+                .iter()
+                .all(|v| Vec3::from(v.position).is_finite())
+        );
     }
 
     #[test]

@@ -2,14 +2,16 @@
 //!
 //! This module owns everything graphical: the wgpu instance, adapter, device and queue, the
 //! render pipelines and `shaders/scene.wgsl`, the meshes built on the CPU every frame (each
-//! actuator as one smooth swept body, boxes for the bases, translucent jet plumes, the ground),
+//! actuator as one smooth swept body, boxes for the bases, boxes, capsules and spheres for free
+//! bodies and loose objects, translucent jet plumes, the ground and a fading trail on it),
 //! the shadow map, the [`Camera`] maths and presets, reading the finished image back from the
 //! GPU and drawing the overlay text on it. It renders headlessly (no window, no surface) on
 //! any Vulkan or GL adapter, including Mesa's lavapipe software driver on machines with no
 //! GPU.
 //!
-//! It must not touch physics: it reads only the plain data of [`Frame`], [`ActuatorView`], [`JetView`] and [`Cuboid`] (no Rapier types), so
-//! tests can build a [`Frame`] by hand and render it.
+//! It must not touch physics: it reads only the plain data of [`Frame`], [`ActuatorView`],
+//! [`JetView`], [`Cuboid`] and [`SolidView`] (no Rapier types), so tests can build a [`Frame`]
+//! by hand and render it.
 
 mod camera;
 mod frame;
@@ -18,5 +20,7 @@ mod overlay;
 mod renderer;
 
 pub use camera::CameraPreset;
-pub use frame::{ActuatorView, Camera, Cuboid, Frame, JetView, Projection};
+pub use frame::{
+    ActuatorView, Camera, Cuboid, Frame, JetView, Projection, SolidRole, SolidShape, SolidView,
+};
 pub use renderer::{MAX_SIDE, RenderError, RenderSettings, Renderer, Theme};

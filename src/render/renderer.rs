@@ -5,7 +5,7 @@ use std::sync::{Arc, Mutex, mpsc};
 use bytemuck::{Pod, Zeroable};
 use glam::{Mat4, Quat, Vec3};
 
-use super::frame::{Camera, Cuboid, Frame, Projection};
+use super::frame::{Camera, Cuboid, Frame, Projection, SolidRole, SolidShape, SolidView};
 use super::mesh::{self, BodyLook, BodyScratch, MeshData, Vertex};
 use super::overlay::{self, OverlayLook};
 
@@ -28,6 +28,18 @@ const BODY_SRGB: [[f32; 3]; 2] = [[0.96, 0.58, 0.30], [0.30, 0.70, 0.68]];
 const JET_SRGB: [f32; 3] = [0.26, 0.58, 1.0];
 const JET_OPACITY: f32 = 0.72;
 const TINT_SRGB: [f32; 3] = [0.30, 0.52, 0.98];
+/// Free rigid bodies (robot bodies): a warm grey, apart from the bases' cool grey.
+const SOLID_BODY_SRGB: [f32; 3] = [0.66, 0.62, 0.57];
+/// Loose objects: amber, apart from the actuators' orange and teal.
+const SOLID_OBJECT_SRGB: [f32; 3] = [0.95, 0.74, 0.22];
+/// Opacity of the trail at its newest end (its oldest end is clear).
+const TRAIL_OPACITY: f32 = 0.8;
+/// Width of the trail (m), at least; it widens with the view beyond this.
+const TRAIL_WIDTH: f32 = 0.0015;
+/// Width of the trail as a share of the view's size, where that is more than [`TRAIL_WIDTH`].
+const TRAIL_WIDTH_SHARE: f32 = 0.008;
+/// Height of the trail above the ground, as a share of its width (0.3 mm at 1.5 mm).
+const TRAIL_LIFT: f32 = 0.2;
 /// Unit vector towards the light is this, normalised: above, to the right and in front.
 const LIGHT_TOWARDS: [f32; 3] = [0.45, 1.0, 0.6];
 /// Grid spacings on the ground (m).
@@ -61,6 +73,8 @@ struct ThemeLook {
     background: [f32; 3],
     ground: [f32; 3],
     grid: [f32; 3],
+    /// The trail on the ground.
+    trail: [f32; 3],
     ambient: f32,
     overlay: OverlayLook,
 }
@@ -72,6 +86,7 @@ impl Theme {
                 background: [1.0, 1.0, 1.0],
                 ground: [0.90, 0.90, 0.89],
                 grid: [0.72, 0.72, 0.72],
+                trail: [0.78, 0.10, 0.36],
                 ambient: 0.32,
                 overlay: OverlayLook {
                     text: [0x1c, 0x1e, 0x22],
@@ -83,6 +98,7 @@ impl Theme {
                 background: [22.0 / 255.0, 24.0 / 255.0, 28.0 / 255.0],
                 ground: [0.15, 0.16, 0.18],
                 grid: [0.34, 0.36, 0.40],
+                trail: [0.98, 0.42, 0.64],
                 ambient: 0.36,
                 overlay: OverlayLook {
                     text: [0xec, 0xee, 0xf2],
@@ -172,7 +188,8 @@ pub struct RenderSettings {
     /// own opacity. The ground is still drawn when the frame has one (set
     /// [`Frame::ground_y`] to `None` to leave it out).
     pub transparent: bool,
-    /// Soft directional shadows (a shadow map) on the ground, the bases and the actuators;
+    /// Soft directional shadows (a shadow map) on the ground, the bases, the free bodies and
+    /// objects and the actuators;
     /// `false` skips the shadow pass entirely.
     pub shadows: bool,
     /// Multisampling: 1 (none) or 4; 4 falls back to 1 where the adapter cannot do it.
@@ -400,11 +417,12 @@ fn check_size(width: u32, height: u32, max: u32) -> Result<(), RenderError> {
 
 /// What one frame's mesh holds, as index ranges in draw order.
 struct MeshRanges {
-    /// Shadow casters (bases, bodies): indices `0..casters`.
+    /// Shadow casters (bases, free bodies and objects, actuator bodies): indices
+    /// `0..casters`.
     casters: u32,
     /// Opaque geometry (casters, then the ground): `0..opaque`.
     opaque: u32,
-    /// Everything (opaque, then jets): `0..total`.
+    /// Everything (opaque, then the trail and the jets, translucent): `0..total`.
     total: u32,
 }
 
@@ -1269,6 +1287,41 @@ fn finite_cuboid(c: &Cuboid, what: &dyn Fn() -> String) -> Result<(), RenderErro
     }
 }
 
+/// Checks solid `i`: finite pose, finite positive sizes.
+fn check_solid(i: usize, s: &SolidView) -> Result<(), RenderError> {
+    let role = match s.role {
+        SolidRole::Body => "body",
+        SolidRole::Object => "object",
+    };
+    if !(s.center.is_finite() && s.rotation.is_finite()) {
+        return Err(RenderError::BadFrame {
+            reason: format!(
+                "solid {i} ({role}) has a non-finite centre or rotation (centre {}, rotation {}): the simulation probably diverged",
+                s.center, s.rotation
+            ),
+        });
+    }
+    let positive = |x: f32| x.is_finite() && x > 0.0;
+    let ok = match s.shape {
+        SolidShape::Box { half_extents: h } => positive(h.x) && positive(h.y) && positive(h.z),
+        SolidShape::Capsule {
+            radius,
+            half_length,
+        } => positive(radius) && half_length.is_finite() && half_length >= 0.0,
+        SolidShape::Sphere { radius } => positive(radius),
+    };
+    if ok {
+        Ok(())
+    } else {
+        Err(RenderError::BadFrame {
+            reason: format!(
+                "solid {i} ({role}) has an unusable size ({:?}): half extents and radii must be finite and > 0, a capsule's half length finite and >= 0",
+                s.shape
+            ),
+        })
+    }
+}
+
 /// A unit quaternion from any finite one; a zero quaternion becomes the identity.
 fn unit_rotation(q: Quat) -> Quat {
     let len = q.length();
@@ -1311,8 +1364,8 @@ fn check_jet(a: usize, jet: Option<&super::frame::JetView>) -> Result<CheckedJet
     )))
 }
 
-/// Builds the frame's meshes in draw order: shadow casters (bases, actuator bodies), the
-/// ground, then the jet plumes.
+/// Builds the frame's meshes in draw order: shadow casters (bases, free bodies and objects,
+/// actuator bodies), the ground, then the translucent trail and jet plumes.
 fn build_mesh(
     mesh: &mut MeshData,
     scratch: &mut BodyScratch,
@@ -1338,6 +1391,16 @@ fn build_mesh(
         }
         jets.push(check_jet(a, act.jet.as_ref())?);
     }
+    for (i, s) in frame.solids.iter().enumerate() {
+        check_solid(i, s)?;
+    }
+    if let Some((i, p)) = frame.trail.iter().enumerate().find(|(_, p)| !p.is_finite()) {
+        return Err(RenderError::BadFrame {
+            reason: format!(
+                "trail point {i} is {p}: give finite coordinates (the simulation probably diverged)"
+            ),
+        });
+    }
 
     let base = linear3(BASE_SRGB);
     for b in &frame.bases {
@@ -1345,7 +1408,32 @@ fn build_mesh(
             rotation: unit_rotation(b.rotation),
             ..*b
         };
-        mesh::push_box(mesh, &c, [base[0], base[1], base[2], 1.0]);
+        mesh::push_box(mesh, &c, [base[0], base[1], base[2], 1.0], mesh::KIND_SOLID);
+    }
+    for s in &frame.solids {
+        let c = linear3(match s.role {
+            SolidRole::Body => SOLID_BODY_SRGB,
+            SolidRole::Object => SOLID_OBJECT_SRGB,
+        });
+        let color = [c[0], c[1], c[2], 1.0];
+        let rotation = unit_rotation(s.rotation);
+        match s.shape {
+            SolidShape::Box { half_extents } => {
+                let b = Cuboid {
+                    center: s.center,
+                    rotation,
+                    half_extents,
+                };
+                mesh::push_box(mesh, &b, color, mesh::KIND_FREE);
+            }
+            SolidShape::Capsule {
+                radius,
+                half_length,
+            } => mesh::push_capsule(mesh, s.center, rotation, radius, half_length, color),
+            SolidShape::Sphere { radius } => {
+                mesh::push_capsule(mesh, s.center, rotation, radius, 0.0, color);
+            }
+        }
     }
     let tint_color = linear3(TINT_SRGB);
     let mut segments = Vec::new();
@@ -1382,6 +1470,18 @@ fn build_mesh(
         );
     }
     let opaque = mesh.indices.len() as u32;
+    if let Some(y) = frame.ground_y.filter(|_| frame.trail.len() >= 2) {
+        let width = TRAIL_WIDTH.max(TRAIL_WIDTH_SHARE * view_scale);
+        mesh::push_trail(
+            mesh,
+            &mut scratch.trail,
+            &frame.trail,
+            y + TRAIL_LIFT * width,
+            0.5 * width,
+            linear3(look.trail),
+            TRAIL_OPACITY,
+        );
+    }
     let jet = linear3(JET_SRGB);
     for &(origin, dir, length, radius) in jets.iter().flatten() {
         mesh::push_plume(
@@ -1486,6 +1586,8 @@ mod tests {
                 segments: segs,
                 jet,
             }],
+            solids: Vec::new(),
+            trail: Vec::new(),
             ground_y: Some(0.0),
             overlay: Vec::new(),
         }
@@ -1986,6 +2088,356 @@ mod tests {
         }
     }
 
+    fn ground_frame() -> Frame {
+        Frame {
+            ground_y: Some(0.0),
+            ..Frame::default()
+        }
+    }
+
+    fn solid(center: Vec3, shape: SolidShape, role: SolidRole) -> SolidView {
+        SolidView {
+            center,
+            rotation: Quat::from_rotation_y(0.4),
+            shape,
+            role,
+        }
+    }
+
+    /// Where the solids of the tests stand: near the point the camera looks at.
+    const SOLID_AT: Vec3 = Vec3::new(0.045, 0.012, -0.01);
+
+    fn shapes() -> [(&'static str, SolidShape); 3] {
+        [
+            (
+                "box",
+                SolidShape::Box {
+                    half_extents: Vec3::new(0.012, 0.008, 0.009),
+                },
+            ),
+            (
+                "capsule",
+                SolidShape::Capsule {
+                    radius: 0.007,
+                    half_length: 0.01,
+                },
+            ),
+            ("sphere", SolidShape::Sphere { radius: 0.01 }),
+        ]
+    }
+
+    /// Pixels far from the solids (image corners and a ground point beyond them).
+    fn far_pixels() -> Vec<(u32, u32)> {
+        let mut v = vec![(0, 0), (W - 1, 0), (0, H - 1), (W - 1, H - 1)];
+        v.push(project(Vec3::new(0.09, 0.0, 0.04)));
+        v
+    }
+
+    #[test]
+    fn solids_draw_where_they_project() {
+        for theme in [Theme::Light, Theme::Dark] {
+            let mut r = renderer_with(RenderSettings {
+                theme,
+                ..settings(W, H)
+            });
+            let ground = r.render(&ground_frame(), &camera()).expect("ground");
+            for (name, shape) in shapes() {
+                for role in [SolidRole::Body, SolidRole::Object] {
+                    let f = Frame {
+                        solids: vec![solid(SOLID_AT, shape, role)],
+                        ..ground_frame()
+                    };
+                    let img = r.render(&f, &camera()).expect("render solid");
+                    let _ = img.save(std::env::temp_dir().join(format!("render_test_{name}.png")));
+                    // Its centre and a point just inside its top, seen from above.
+                    for p in [SOLID_AT, SOLID_AT + Vec3::Y * 0.006] {
+                        let (x, y) = project(p);
+                        let (a, b) = (img.get_pixel(x, y), ground.get_pixel(x, y));
+                        assert!(
+                            diff(a, b) > 40,
+                            "{theme:?} {name} {role:?} at ({x},{y}): {a:?} looks like the ground {b:?}"
+                        );
+                    }
+                    for (x, y) in far_pixels() {
+                        let (a, b) = (img.get_pixel(x, y), ground.get_pixel(x, y));
+                        assert!(
+                            diff(a, b) <= 3,
+                            "{name}: far pixel ({x},{y}) {a:?} vs {b:?}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn bodies_and_objects_differ_in_colour() {
+        let mut r = renderer(W, H);
+        let (x, y) = project(SOLID_AT + Vec3::Y * 0.006);
+        let mut colours = Vec::new();
+        for role in [SolidRole::Body, SolidRole::Object] {
+            let f = Frame {
+                solids: vec![solid(SOLID_AT, SolidShape::Sphere { radius: 0.01 }, role)],
+                ..ground_frame()
+            };
+            colours.push(*r.render(&f, &camera()).expect("render").get_pixel(x, y));
+        }
+        let (body, object) = (colours[0], colours[1]);
+        assert!(
+            diff(&body, &object) > 60,
+            "body {body:?}, object {object:?}"
+        );
+        // The body is a grey (channels close), the object amber (red well above blue).
+        let spread = |p: &image::Rgba<u8>| i32::from(p[0]) - i32::from(p[2]);
+        assert!(spread(&body).abs() < 40, "body {body:?} is not greyish");
+        assert!(spread(&object) > 80, "object {object:?} is not amber");
+        // Neither looks like the bases or the actuators.
+        let base = frame(None);
+        let img = r.render(&base, &camera()).expect("actuator frame");
+        let (bx, by) = project(segment_top(&base, 3));
+        let actuator = img.get_pixel(bx, by);
+        assert!(
+            diff(actuator, &object) > 40,
+            "{actuator:?} vs object {object:?}"
+        );
+    }
+
+    #[test]
+    fn solids_cast_shadows_on_the_ground() {
+        let mut on = renderer(W, H);
+        let mut off = renderer_with(RenderSettings {
+            shadows: false,
+            ..settings(W, H)
+        });
+        let light = Vec3::from(LIGHT_TOWARDS).normalize();
+        // High enough, and seen from above, that the shadow lies clear of the solid.
+        let center = Vec3::new(0.05, 0.035, 0.0);
+        let cam = Camera::preset(
+            CameraPreset::Top,
+            Vec3::new(0.04, 0.0, -0.015),
+            0.05,
+            Vec3::Y,
+        );
+        let project = |p: Vec3| project_with(&cam, W, H, p);
+        for (name, shape) in shapes() {
+            let f = Frame {
+                solids: vec![solid(center, shape, SolidRole::Object)],
+                ..ground_frame()
+            };
+            let a = on.render(&f, &cam).expect("shadows on");
+            let b = off.render(&f, &cam).expect("shadows off");
+            let _ = a.save(std::env::temp_dir().join(format!("render_test_shadow_{name}.png")));
+            // Where the light ray through the centre meets the ground.
+            let g = center - light * (center.y / light.y);
+            let (x, y) = project(g);
+            let (pa, pb) = (a.get_pixel(x, y), b.get_pixel(x, y));
+            assert!(
+                i32::from(pb[0]) - i32::from(pa[0]) > 25,
+                "{name}: ground in the shadow {pa:?}, unshadowed {pb:?}"
+            );
+            // Darker than the ground beside the shadow, too, which shadows leave alone.
+            let (fx, fy) = project(g - Vec3::new(0.025, 0.0, 0.0));
+            let beside = a.get_pixel(fx, fy);
+            assert!(
+                i32::from(beside[0]) - i32::from(pa[0]) > 25,
+                "{name}: {pa:?} vs {beside:?}"
+            );
+            assert!(diff(beside, b.get_pixel(fx, fy)) <= 3);
+        }
+    }
+
+    /// An arc of `n` points on the ground (at a height the trail ignores), oldest first.
+    fn arc(n: usize) -> Vec<Vec3> {
+        (0..n)
+            .map(|i| {
+                let a = 2.6 * i as f32 / (n - 1) as f32;
+                Vec3::new(0.045 + 0.03 * a.cos(), 0.01, -0.01 + 0.03 * a.sin())
+            })
+            .collect()
+    }
+
+    fn trail_camera() -> Camera {
+        Camera::preset(
+            CameraPreset::ThreeQuarter,
+            Vec3::new(0.045, 0.0, -0.01),
+            0.04,
+            Vec3::Y,
+        )
+    }
+
+    #[test]
+    fn trail_fades_in_along_its_path() {
+        let mut r = renderer(W, H);
+        let cam = trail_camera();
+        let ground = r.render(&ground_frame(), &cam).expect("ground");
+        let points = arc(60);
+        let f = Frame {
+            trail: points.clone(),
+            ..ground_frame()
+        };
+        let img = r.render(&f, &cam).expect("trail");
+        let _ = img.save(std::env::temp_dir().join("render_test_trail.png"));
+        let change = |i: usize| {
+            let p = Vec3::new(points[i].x, 0.0, points[i].z);
+            let (x, y) = project_with(&cam, W, H, p);
+            diff(img.get_pixel(x, y), ground.get_pixel(x, y))
+        };
+        let (oldest, newest) = (change(2), change(57));
+        assert!(
+            newest > 60,
+            "the newest end changes the ground by only {newest}"
+        );
+        assert!(newest > oldest + 40, "newest {newest}, oldest {oldest}");
+        let changed = (10..60).filter(|&i| change(i) > 12).count();
+        assert!(
+            changed >= 45,
+            "only {changed} of 50 points along the trail show it"
+        );
+        // Away from the path the ground is untouched.
+        let (x, y) = project_with(&cam, W, H, Vec3::new(0.045, 0.0, -0.01));
+        assert_eq!(img.get_pixel(x, y), ground.get_pixel(x, y));
+        // Repeated points change nothing; none without a ground.
+        let mut doubled = Vec::new();
+        for p in &points {
+            doubled.extend([*p, *p, *p]);
+        }
+        let g = Frame {
+            trail: doubled,
+            ..ground_frame()
+        };
+        assert!(r.render(&g, &cam).expect("doubled").as_raw() == img.as_raw());
+        let no_ground = Frame {
+            trail: points,
+            ..Frame::default()
+        };
+        let empty = r.render(&Frame::default(), &cam).expect("empty");
+        assert!(r.render(&no_ground, &cam).expect("no ground").as_raw() == empty.as_raw());
+    }
+
+    #[test]
+    fn short_trails_draw_nothing() {
+        let mut r = renderer(W, H);
+        let cam = trail_camera();
+        let ground = r.render(&ground_frame(), &cam).expect("ground");
+        let p = Vec3::new(0.05, 0.0, 0.0);
+        for trail in [vec![], vec![p], vec![p; 7], vec![p, p + Vec3::Y * 0.01]] {
+            let f = Frame {
+                trail,
+                ..ground_frame()
+            };
+            let img = r.render(&f, &cam).expect("short trail");
+            assert!(img.as_raw() == ground.as_raw());
+        }
+    }
+
+    #[test]
+    fn bad_solids_and_trails_are_errors() {
+        let mut r = renderer(32, 24);
+        let good = solid(
+            SOLID_AT,
+            SolidShape::Sphere { radius: 0.01 },
+            SolidRole::Body,
+        );
+        let nan = f32::NAN;
+        let bad = [
+            SolidView {
+                center: Vec3::new(nan, 0.0, 0.0),
+                ..good
+            },
+            SolidView {
+                rotation: Quat::from_xyzw(0.0, f32::INFINITY, 0.0, 1.0),
+                ..good
+            },
+            SolidView {
+                shape: SolidShape::Box {
+                    half_extents: Vec3::new(0.01, 0.0, 0.01),
+                },
+                ..good
+            },
+            SolidView {
+                shape: SolidShape::Box {
+                    half_extents: Vec3::new(0.01, nan, 0.01),
+                },
+                ..good
+            },
+            SolidView {
+                shape: SolidShape::Sphere { radius: -0.01 },
+                ..good
+            },
+            SolidView {
+                shape: SolidShape::Sphere {
+                    radius: f32::INFINITY,
+                },
+                ..good
+            },
+            SolidView {
+                shape: SolidShape::Capsule {
+                    radius: 0.0,
+                    half_length: 0.01,
+                },
+                ..good
+            },
+            SolidView {
+                shape: SolidShape::Capsule {
+                    radius: 0.01,
+                    half_length: -0.01,
+                },
+                ..good
+            },
+        ];
+        for b in bad {
+            let f = Frame {
+                solids: vec![good, b],
+                ..frame(None)
+            };
+            match r.render(&f, &camera()) {
+                Err(RenderError::BadFrame { reason }) => {
+                    assert!(
+                        reason.contains("solid 1 (body)") && !reason.contains('\n'),
+                        "{reason}"
+                    );
+                }
+                other => panic!("{b:?}: {other:?}"),
+            }
+        }
+        let mut trail = arc(5);
+        trail[2].z = f32::NEG_INFINITY;
+        // Checked even when there is no ground to draw it on.
+        for ground_y in [Some(0.0), None] {
+            let f = Frame {
+                trail: trail.clone(),
+                ground_y,
+                ..Frame::default()
+            };
+            match r.render(&f, &camera()) {
+                Err(RenderError::BadFrame { reason }) => {
+                    assert!(reason.contains("trail point 2"), "{reason}")
+                }
+                other => panic!("{other:?}"),
+            }
+        }
+        // Degenerate but usable: a zero quaternion (drawn unrotated), a capsule with no
+        // cylinder.
+        let f = Frame {
+            solids: vec![
+                SolidView {
+                    rotation: Quat::from_xyzw(0.0, 0.0, 0.0, 0.0),
+                    ..good
+                },
+                SolidView {
+                    shape: SolidShape::Capsule {
+                        radius: 0.005,
+                        half_length: 0.0,
+                    },
+                    ..good
+                },
+            ],
+            trail: arc(5),
+            ..frame(Some(1.0))
+        };
+        r.render(&f, &camera()).expect("usable solids");
+    }
+
     #[test]
     fn renderer_is_send_and_sync() {
         fn check<T: Send + Sync>() {}
@@ -2050,6 +2502,18 @@ mod tests {
             .render(&row, &cam)
             .map(|img| img.save(std::env::temp_dir().join("render_test_row.png")));
         time(&mut r, &row, &cam, "12 actuators x 8 segments");
+        let look = Camera::preset(
+            CameraPreset::ThreeQuarter,
+            Vec3::new(0.02, 0.01, 0.005),
+            0.09,
+            Vec3::Y,
+        );
+        time(
+            &mut r,
+            &solids_scene(),
+            &look,
+            "3 solids, 4 legs, 1 actuator, trail",
+        );
         let mut plain = renderer_with(RenderSettings {
             shadows: false,
             msaa: 1,
@@ -2066,6 +2530,109 @@ mod tests {
             &camera(),
             "1 actuator, no shadows, MSAA 4",
         );
+    }
+
+    /// A box body on four short legs with an actuator on top, a sphere and a capsule object
+    /// and the body's curved trail.
+    fn solids_scene() -> Frame {
+        let body_at = Vec3::new(0.045, 0.02, -0.01);
+        let turn = Quat::from_rotation_y(0.35);
+        let half = Vec3::new(0.03, 0.006, 0.02);
+        let mut f = ground_frame();
+        f.solids.push(SolidView {
+            center: body_at,
+            rotation: turn,
+            shape: SolidShape::Box { half_extents: half },
+            role: SolidRole::Body,
+        });
+        for (sx, sz) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
+            let corner = turn * Vec3::new(sx * (half.x - 0.005), 0.0, sz * (half.z - 0.005));
+            f.bases.push(Cuboid {
+                center: Vec3::new(body_at.x, 0.007, body_at.z) + corner,
+                rotation: turn,
+                half_extents: Vec3::new(0.003, 0.007, 0.003),
+            });
+        }
+        let (segs, tip) = chain(Vec3::ZERO, SEGMENTS, 50.0);
+        let mount = body_at + turn * Vec3::new(half.x, half.y + HALF_WIDTH, 0.0);
+        let segments: Vec<Cuboid> = segs
+            .iter()
+            .map(|s| Cuboid {
+                center: mount + turn * s.center * 0.6,
+                rotation: turn * s.rotation,
+                half_extents: s.half_extents * 0.6,
+            })
+            .collect();
+        let j = jet(&segments, mount + turn * tip * 0.6, 1.0);
+        f.actuators.push(ActuatorView {
+            segments,
+            jet: Some(JetView {
+                length: 0.02,
+                radius: 0.007,
+                ..j
+            }),
+        });
+        f.solids.push(SolidView {
+            center: Vec3::new(0.115, 0.012, 0.03),
+            rotation: Quat::IDENTITY,
+            shape: SolidShape::Sphere { radius: 0.012 },
+            role: SolidRole::Object,
+        });
+        f.solids.push(SolidView {
+            center: Vec3::new(-0.005, 0.006, 0.045),
+            rotation: Quat::from_rotation_y(-0.8),
+            shape: SolidShape::Capsule {
+                radius: 0.006,
+                half_length: 0.012,
+            },
+            role: SolidRole::Object,
+        });
+        // The body's path so far: a bend towards where it stands now.
+        f.trail = (0..=80)
+            .map(|i| {
+                let t = i as f32 / 80.0;
+                Vec3::new(
+                    -0.09 + 0.135 * t,
+                    0.0,
+                    0.06 * (1.0 - t) * (1.0 - t) - 0.01 + 0.03 * (std::f32::consts::PI * t).sin(),
+                )
+            })
+            .collect();
+        f.overlay = vec!["t = 2.000 s".into()];
+        f
+    }
+
+    /// Writes /tmp/solids_look.png, /tmp/solids_look_dark.png and /tmp/solids_look_back.png
+    /// (640x480); run with `--ignored`.
+    #[test]
+    #[ignore]
+    fn save_solids_look() {
+        let f = solids_scene();
+        let cam = Camera::preset(
+            CameraPreset::ThreeQuarter,
+            Vec3::new(0.02, 0.01, 0.005),
+            0.09,
+            Vec3::Y,
+        );
+        // From the other side too, where the shadows are not hidden behind what casts them.
+        let back = Camera {
+            position: cam.target + Vec3::new(-0.2, 0.18, 0.16),
+            ..cam
+        };
+        for (theme, cam, name) in [
+            (Theme::Light, cam, ""),
+            (Theme::Dark, cam, "_dark"),
+            (Theme::Light, back, "_back"),
+        ] {
+            let mut r = renderer_with(RenderSettings {
+                theme,
+                ..settings(640, 480)
+            });
+            r.render(&f, &cam)
+                .expect("render")
+                .save(format!("/tmp/solids_look{name}.png"))
+                .expect("save");
+        }
     }
 
     /// Writes figure renders (light and dark) to /tmp/render_light.png and
