@@ -20,6 +20,7 @@ pub mod analysis;
 pub mod cli;
 pub mod design;
 pub mod error;
+pub mod gait;
 pub mod jet;
 pub mod output;
 pub mod physics;

@@ -37,27 +37,53 @@ pub struct Trace {
     pub side: Vec<Vec<i8>>,
     /// Tip position (m), `[actuator][sample]`.
     pub tip: Vec<Vec<DVec3>>,
+    /// Whether the tip pressed on something, `[actuator][sample]`; empty lists unless the scene
+    /// is a rig (ground, bodies or objects).
+    pub contact: Vec<Vec<bool>>,
+    /// Names of the free bodies and objects.
+    pub solid_names: Vec<String>,
+    /// Their centre of mass (m), `[solid][sample]`.
+    pub solid_pos: Vec<Vec<DVec3>>,
+    /// Their orientation, `[solid][sample]`.
+    pub solid_rot: Vec<Vec<glam::DQuat>>,
 }
 
 impl Trace {
-    fn record(&mut self, sim: &Sim) {
+    fn record(&mut self, sim: &Sim, rig: bool) {
         self.t.push(sim.time());
         for (i, s) in sim.states().into_iter().enumerate() {
             self.theta[i].push(s.chord_angle);
             self.side[i].push(s.side.sign() as i8);
             self.tip[i].push(s.tip);
         }
+        if rig {
+            for (i, c) in sim.tip_contacts().into_iter().enumerate() {
+                self.contact[i].push(c);
+            }
+        }
+        for (i, s) in sim.solid_states().into_iter().enumerate() {
+            self.solid_pos[i].push(s.position);
+            self.solid_rot[i].push(s.rotation);
+        }
     }
 
-    /// The trace as CSV: `t_s`, then per actuator `<name>_theta_deg,<name>_s,<name>_tip_{x,y,z}_mm`.
-    /// Fixed decimal places, so identical runs give identical bytes.
+    /// The trace as CSV: `t_s`, then per actuator `<name>_theta_deg,<name>_s,<name>_tip_{x,y,z}_mm`
+    /// (and `<name>_contact`, 0/1, in a rig), then per body or object `<name>_{x,y,z}_mm` (centre
+    /// of mass) and `<name>_yaw_deg` (turn of its forward axis about +Y). Fixed decimal places, so
+    /// identical runs give identical bytes.
     pub fn to_csv(&self) -> String {
         let mut out = String::from("t_s");
-        for n in &self.names {
+        for (i, n) in self.names.iter().enumerate() {
             let _ = write!(
                 out,
                 ",{n}_theta_deg,{n}_s,{n}_tip_x_mm,{n}_tip_y_mm,{n}_tip_z_mm"
             );
+            if !self.contact[i].is_empty() {
+                let _ = write!(out, ",{n}_contact");
+            }
+        }
+        for n in &self.solid_names {
+            let _ = write!(out, ",{n}_x_mm,{n}_y_mm,{n}_z_mm,{n}_yaw_deg");
         }
         out.push('\n');
         for k in 0..self.t.len() {
@@ -73,6 +99,15 @@ impl Trace {
                     p.y,
                     p.z
                 );
+                if let Some(c) = self.contact[i].get(k) {
+                    let _ = write!(out, ",{}", u8::from(*c));
+                }
+            }
+            for (p, r) in self.solid_pos.iter().zip(&self.solid_rot) {
+                let q = p[k] * 1e3;
+                let f = r[k] * DVec3::X;
+                let yaw = f.z.atan2(f.x).to_degrees() * -1.0;
+                let _ = write!(out, ",{:.6},{:.6},{:.6},{:.6}", q.x, q.y, q.z, yaw);
             }
             out.push('\n');
         }
@@ -136,6 +171,14 @@ pub fn simulate_with(
     match scene.sim.engine {
         Engine::Rapier => simulate_rapier(scene, &times, progress),
         Engine::Rod => {
+            if !scene.solids.is_empty() {
+                return Err(crate::Error::SceneField {
+                    path: scene.path.clone(),
+                    field: "sim.engine".into(),
+                    location: None,
+                    message: "the rod engine simulates actuators on fixed bases only, but the scene has [[body]] or [[object]] tables: use engine = \"rapier\"".into(),
+                });
+            }
             if let Some(s) = scene.supplies.iter().find(|s| s.is_scheduled()) {
                 return Err(crate::Error::SceneField {
                     path: scene.path.clone(),
@@ -163,12 +206,17 @@ fn frame_steps(scene: &Scene) -> impl Iterator<Item = usize> + '_ {
 
 fn empty_trace(scene: &Scene) -> Trace {
     let (n, steps) = (scene.actuators.len(), scene.sim.steps());
+    let m = scene.solids.len();
     Trace {
         names: scene.actuators.iter().map(|a| a.name.clone()).collect(),
         theta: vec![Vec::with_capacity(steps + 1); n],
         side: vec![Vec::with_capacity(steps + 1); n],
         tip: vec![Vec::with_capacity(steps + 1); n],
         t: Vec::with_capacity(steps + 1),
+        contact: vec![Vec::new(); n],
+        solid_names: scene.solids.iter().map(|s| s.name.clone()).collect(),
+        solid_pos: vec![Vec::with_capacity(steps + 1); m],
+        solid_rot: vec![Vec::with_capacity(steps + 1); m],
     }
 }
 
@@ -178,6 +226,7 @@ fn simulate_rapier(
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<RunResult> {
     let mut sim = Sim::new(scene);
+    let rig = scene.is_rig();
     let steps = scene.sim.steps();
     let mut trace = empty_trace(scene);
     let mut frames = Vec::new();
@@ -185,7 +234,7 @@ fn simulate_rapier(
         .iter()
         .map(|t| (t / scene.sim.dt).round() as usize)
         .peekable();
-    trace.record(&sim);
+    trace.record(&sim, rig);
     for k in 0..=steps {
         while frame_at.next_if_eq(&k).is_some() {
             frames.push(sim.frame());
@@ -194,7 +243,7 @@ fn simulate_rapier(
             break;
         }
         sim.step()?;
-        trace.record(&sim);
+        trace.record(&sim, rig);
         if k % 500 == 0 {
             progress(k, steps);
         }
@@ -312,8 +361,84 @@ fn rod_frame(scene: &Scene, sols: &[RodSolution], t: f64) -> Frame {
     frame
 }
 
-/// `summary.json`: the scene, the engine and each actuator's result.
-pub fn summary_json(scene: &Scene, osc: &[Oscillation]) -> String {
+/// Jet kinetic power of actuator `a` at its flow (W): ½ρq³/A², the kinetic energy flux of air
+/// leaving the channel at q/A. This is the power the jets carry, a lower bound on the pneumatic
+/// input power.
+pub fn jet_power(scene: &Scene, a: &ActuatorSpec) -> f64 {
+    0.5 * scene.sim.air_density * a.flow.powi(3) / a.params.channel_area.powi(2)
+}
+
+/// The rig part of `summary.json`: per solid its motion (and cost of transport for a body), per
+/// actuator its duty factor and phase to actuator 0 over the analysis window.
+pub fn rig_json(scene: &Scene, trace: &Trace) -> serde_json::Value {
+    use crate::gait;
+    let transient = TRANSIENT_FRACTION * scene.sim.duration;
+    let from = trace.t.partition_point(|&t| t < transient);
+    let g = scene.sim.gravity.length();
+    let solids: Vec<serde_json::Value> = scene
+        .solids
+        .iter()
+        .enumerate()
+        .map(|(i, s)| {
+            let m = gait::motion(&trace.t, &trace.solid_pos[i], &trace.solid_rot[i], s.forward);
+            let legs: Vec<&ActuatorSpec> =
+                scene.actuators.iter().filter(|a| a.mount == Some(i)).collect();
+            let leg_mass: f64 = legs
+                .iter()
+                .map(|a| {
+                    let c = crate::actuator::ChainCalibration::for_params(&a.params, a.segments);
+                    c.segment_mass * a.segments as f64
+                })
+                .sum();
+            let power: f64 = legs.iter().map(|a| jet_power(scene, a)).sum();
+            let mass = s.mass + leg_mass;
+            let cot = m.as_ref().and_then(|m| {
+                (!legs.is_empty())
+                    .then(|| gait::cost_of_transport(power, mass, g, m.mean_speed_mm_s * 1e-3))
+                    .flatten()
+            });
+            serde_json::json!({
+                "name": s.name,
+                "kind": s.role.table(),
+                "mass_kg": s.mass,
+                "moving_mass_kg": mass,
+                "actuators": legs.iter().map(|a| a.name.clone()).collect::<Vec<_>>(),
+                "net_displacement_mm": m.as_ref().map(|m| m.net_displacement_mm),
+                "mean_speed_mm_s": m.as_ref().map(|m| m.mean_speed_mm_s),
+                "path_length_mm": m.as_ref().map(|m| m.path_length_mm),
+                "heading_drift_deg": m.as_ref().map(|m| m.heading_drift_deg),
+                "path_angle_deg": m.as_ref().map(|m| m.path_angle_deg),
+                "jet_power_w": (!legs.is_empty()).then_some(power),
+                "cost_of_transport": cot,
+            })
+        })
+        .collect();
+    let reference = trace
+        .theta
+        .first()
+        .map(|y| gait::upward_crossings(&trace.t, y, transient))
+        .unwrap_or_default();
+    let actuators: Vec<serde_json::Value> = scene
+        .actuators
+        .iter()
+        .enumerate()
+        .map(|(i, a)| {
+            let c = gait::upward_crossings(&trace.t, &trace.theta[i], transient);
+            let p = gait::phase(&reference, &c);
+            serde_json::json!({
+                "name": a.name,
+                "duty_factor": gait::duty_factor(&trace.contact[i], from),
+                "phase_deg": p.map(|p| p.phase_deg),
+                "phase_coherence": p.map(|p| p.coherence),
+            })
+        })
+        .collect();
+    serde_json::json!({ "solids": solids, "actuators": actuators })
+}
+
+/// `summary.json`: the scene, the engine and each actuator's result, and for a rig its motion.
+pub fn summary_json(scene: &Scene, result: &RunResult) -> String {
+    let osc = &result.oscillations;
     let actuators: Vec<serde_json::Value> = scene
         .actuators
         .iter()
@@ -348,6 +473,10 @@ pub fn summary_json(scene: &Scene, osc: &[Oscillation]) -> String {
         "transient_s": TRANSIENT_FRACTION * scene.sim.duration,
         "actuators": actuators,
     });
+    let mut v = v;
+    if scene.is_rig() {
+        v["rig"] = rig_json(scene, &result.trace);
+    }
     serde_json::to_string_pretty(&v).expect("a JSON value always serialises") + "\n"
 }
 
@@ -404,9 +533,12 @@ pub fn run_to_dir(
     let dir = stage.path().to_path_buf();
     write_atomic(
         &dir.join("summary.json"),
-        summary_json(scene, &result.oscillations).as_bytes(),
+        summary_json(scene, &result).as_bytes(),
     )?;
     write_atomic(&dir.join("trace.csv"), result.trace.to_csv().as_bytes())?;
+    if scene.is_rig() {
+        write_rig_plots(scene, &result.trace, &dir)?;
+    }
     if let Some(r) = renderer.as_mut() {
         let frames_dir = dir.join("frames");
         if want_frames {
@@ -417,13 +549,14 @@ pub fn run_to_dir(
             })?;
         }
         let mut images = Vec::with_capacity(result.frames.len());
-        let start = result.frames.first().map(actuators_centre);
+        let start = result.frames.first().map(rig_centre);
         for (k, f) in result.frames.iter().enumerate() {
             let camera = match (scene.render.follow, start) {
-                (true, Some(c0)) => follow(&scene.render.camera, actuators_centre(f) - c0),
+                (true, Some(c0)) => follow(&scene.render.camera, rig_centre(f) - c0),
                 _ => scene.render.camera,
             };
             let mut f = f.clone();
+            f.trail = trail(scene, &result.trace, f.time as f64);
             if scene.render.overlay {
                 f.overlay = overlay_lines(scene, f.time);
             }
@@ -452,6 +585,76 @@ pub fn run_to_dir(
     }
     stage.commit()?;
     Ok(result)
+}
+
+/// What the camera follows: the first solid's centre (bodies come first), else the mean centre
+/// of all actuator segments (m).
+fn rig_centre(f: &Frame) -> Vec3 {
+    match f.solids.first() {
+        Some(s) => s.center,
+        None => actuators_centre(f),
+    }
+}
+
+/// Path of the first solid's centre over the last `render.trail_s` seconds up to `t`, about 200
+/// points, oldest first; empty without a trail or a solid.
+fn trail(scene: &Scene, trace: &Trace, t: f64) -> Vec<Vec3> {
+    let Some(path) = trace.solid_pos.first() else {
+        return Vec::new();
+    };
+    if scene.render.trail_s <= 0.0 || path.is_empty() {
+        return Vec::new();
+    }
+    let lo = trace.t.partition_point(|&s| s < t - scene.render.trail_s);
+    let hi = trace.t.partition_point(|&s| s <= t + 0.5 * scene.sim.dt).min(path.len());
+    if hi <= lo + 1 {
+        return Vec::new();
+    }
+    let stride = ((hi - lo) / 200).max(1);
+    let mut pts: Vec<Vec3> = (lo..hi).step_by(stride).map(|k| path[k].as_vec3()).collect();
+    pts.push(path[hi - 1].as_vec3());
+    pts
+}
+
+/// `gait.png/.svg` (contacts over the last second, or the last half of a shorter run) and
+/// `trajectory.png/.svg` (top view of every solid's path).
+fn write_rig_plots(scene: &Scene, trace: &Trace, dir: &Path) -> Result<()> {
+    use crate::plot::{GaitDiagram, Trajectory, save};
+    let end = trace.t.last().copied().unwrap_or(0.0);
+    let window = ((end - 1.0).max(0.5 * end), end);
+    let gait = GaitDiagram {
+        rows: scene
+            .actuators
+            .iter()
+            .enumerate()
+            .map(|(i, a)| {
+                (
+                    a.name.clone(),
+                    GaitDiagram::intervals(&trace.t, &trace.contact[i], window),
+                )
+            })
+            .collect(),
+        window,
+    };
+    save(&gait, dir, "gait")?;
+    let traj = Trajectory {
+        paths: trace
+            .solid_names
+            .iter()
+            .zip(&trace.solid_pos)
+            .map(|(n, p)| {
+                let stride = (p.len() / 2000).max(1);
+                (
+                    n.clone(),
+                    p.iter()
+                        .step_by(stride)
+                        .map(|q| (q.x * 1e3, q.z * 1e3))
+                        .collect(),
+                )
+            })
+            .collect(),
+    };
+    save(&traj, dir, "trajectory")
 }
 
 /// Mean centre of all actuator segments in a frame (m).

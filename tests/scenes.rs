@@ -15,9 +15,9 @@ fn bundled() -> Vec<std::path::PathBuf> {
 }
 
 #[test]
-fn every_bundled_scene_loads_and_runs_half_a_second_sanely() {
+fn every_bundled_scene_loads_and_runs_one_second_sanely() {
     let scenes = bundled();
-    assert!(scenes.len() >= 4, "model_a … model_d at least");
+    assert!(scenes.len() >= 8, "model_a … model_d, array12, walker4, walker6, conveyor");
     for path in scenes {
         let text = std::fs::read_to_string(&path).unwrap();
         assert!(
@@ -25,7 +25,7 @@ fn every_bundled_scene_loads_and_runs_half_a_second_sanely() {
             "{}: begins with a comment saying where its numbers come from",
             path.display()
         );
-        let s = load(&path, None, None, Some(0.5));
+        let s = load(&path, None, None, Some(1.0));
         let run = simulate(&s, true, &mut |_, _| {}).unwrap();
         for (i, a) in s.actuators.iter().enumerate() {
             for (k, (&th, tip)) in run.trace.theta[i].iter().zip(&run.trace.tip[i]).enumerate() {
@@ -34,17 +34,36 @@ fn every_bundled_scene_loads_and_runs_half_a_second_sanely() {
                     "{}: θ = {th} at sample {k}",
                     path.display()
                 );
+                // The tip stays within the actuator's reach of its pivot; on a free body the
+                // pivot rides at a fixed distance from the body's centre.
+                let (centre, reach) = match a.mount {
+                    None => (a.base, a.params.length),
+                    Some(b) => (
+                        run.trace.solid_pos[b][k],
+                        a.params.length + (a.base - s.solids[b].position).length(),
+                    ),
+                };
                 assert!(
-                    tip.is_finite() && (*tip - a.base).length() <= a.params.length * 1.0001,
+                    tip.is_finite() && (*tip - centre).length() <= reach * 1.0001,
                     "{}: tip {tip} leaves the actuator's reach",
                     path.display()
                 );
             }
         }
-        // Frames at the scene's fps over 0.5 s: t = 0, 1/fps, … up to 0.5 s.
+        for (i, sol) in s.solids.iter().enumerate() {
+            for p in &run.trace.solid_pos[i] {
+                assert!(
+                    p.is_finite() && (*p - sol.position).length() < 1.0 && p.y > -0.01,
+                    "{}: {} at {p} (m) is not finite, above the ground and within 1 m",
+                    path.display(),
+                    sol.name
+                );
+            }
+        }
+        // Frames at the scene's fps over 1 s: t = 0, 1/fps, … up to 1 s.
         assert_eq!(
             run.frames.len(),
-            (0.5 * s.render.fps + 1e-9).floor() as usize + 1,
+            (1.0 * s.render.fps + 1e-9).floor() as usize + 1,
             "{}",
             path.display()
         );

@@ -3,7 +3,8 @@
 use glam::Vec3;
 
 use super::sim::Sim;
-use crate::render::{ActuatorView, Cuboid, Frame};
+use crate::render::{ActuatorView, Cuboid, Frame, SolidRole, SolidShape, SolidView};
+use crate::scene::{Role, Shape};
 use crate::view::{base_cuboid, jet_view};
 
 impl Sim {
@@ -47,6 +48,33 @@ impl Sim {
             let s = a.jet.switch.side().sign() as f32;
             let jet = jet_view(&a.spec, a.jet.flow, a.jet.stalled, s, tip, dir, lateral);
             frame.actuators.push(ActuatorView { segments, jet });
+        }
+        for s in self.solids() {
+            let rb = &self.bodies()[s.handle];
+            let pose = rb.position();
+            frame.solids.push(SolidView {
+                center: pose.translation,
+                rotation: pose.rotation,
+                shape: match s.spec.shape {
+                    Shape::Box { half_extents } => SolidShape::Box {
+                        half_extents: half_extents.as_vec3(),
+                    },
+                    Shape::Capsule {
+                        radius,
+                        half_length,
+                    } => SolidShape::Capsule {
+                        radius: radius as f32,
+                        half_length: half_length as f32,
+                    },
+                    Shape::Sphere { radius } => SolidShape::Sphere {
+                        radius: radius as f32,
+                    },
+                },
+                role: match s.spec.role {
+                    Role::Body => SolidRole::Body,
+                    Role::Object => SolidRole::Object,
+                },
+            });
         }
         frame
     }

@@ -6,9 +6,11 @@
 //! Reads plain series only; knows nothing of scenes or engines.
 
 mod figures;
+mod gait;
 mod run_dir;
 
 pub use figures::{FrequencyVsFlow, HysteresisLoop, Series, Waveform, ZeroCrossingsPlot};
+pub use gait::{GaitDiagram, Trajectory};
 pub use run_dir::plot_run_dir;
 
 use std::path::Path;

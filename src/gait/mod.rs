@@ -1,0 +1,197 @@
+//! Gait and transport analysis of a rig: how far and how straight a body or object travelled,
+//! what it cost, and, per actuator, its phase to actuator 0 and the fraction of time its tip
+//! touched something (the duty factor of a gait diagram).
+//!
+//! Reads plain series only (times, positions, orientations, chord angles, contact flags).
+
+use glam::{DQuat, DVec3};
+
+/// How one free body or object moved over a run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Motion {
+    /// Displacement along its initial forward axis, projected on the ground (mm, signed).
+    pub net_displacement_mm: f64,
+    /// `net_displacement_mm` / duration (mm/s, signed).
+    pub mean_speed_mm_s: f64,
+    /// Length of the horizontal path (mm).
+    pub path_length_mm: f64,
+    /// Change of heading: the forward axis's turn about +Y from start to end (degrees,
+    /// counter-clockwise seen from above positive).
+    pub heading_drift_deg: f64,
+    /// Angle of the net horizontal displacement from the initial forward axis (degrees).
+    pub path_angle_deg: f64,
+}
+
+/// Horizontal (XZ-plane) part of `v`.
+fn horizontal(v: DVec3) -> DVec3 {
+    DVec3::new(v.x, 0.0, v.z)
+}
+
+/// Signed angle (rad) from `a` to `b` about +Y, both horizontal.
+fn yaw_between(a: DVec3, b: DVec3) -> f64 {
+    let cross = a.cross(b).y;
+    cross.atan2(a.dot(b))
+}
+
+/// The motion of a solid whose centre went through `pos` with orientation `rot` at times `t`;
+/// `forward` is its travel direction in its own frame. `None` with fewer than two samples.
+pub fn motion(t: &[f64], pos: &[DVec3], rot: &[DQuat], forward: DVec3) -> Option<Motion> {
+    let n = t.len().min(pos.len()).min(rot.len());
+    if n < 2 {
+        return None;
+    }
+    let f0 = horizontal(rot[0] * forward);
+    let f1 = horizontal(rot[n - 1] * forward);
+    let f0n = f0.try_normalize()?;
+    let d = horizontal(pos[n - 1] - pos[0]);
+    let net = d.dot(f0n);
+    let duration = t[n - 1] - t[0];
+    let path: f64 = pos[..n]
+        .windows(2)
+        .map(|w| horizontal(w[1] - w[0]).length())
+        .sum();
+    let heading = match f1.try_normalize() {
+        Some(f1n) => yaw_between(f0n, f1n),
+        None => f64::NAN,
+    };
+    let path_angle = if d.length() > 0.0 {
+        yaw_between(f0n, d.normalize())
+    } else {
+        0.0
+    };
+    Some(Motion {
+        net_displacement_mm: net * 1e3,
+        mean_speed_mm_s: if duration > 0.0 { net * 1e3 / duration } else { 0.0 },
+        path_length_mm: path * 1e3,
+        heading_drift_deg: heading.to_degrees(),
+        path_angle_deg: path_angle.to_degrees(),
+    })
+}
+
+/// Dimensionless cost of transport P / (m·g·|v|): input power over weight times speed. `None`
+/// where it is not defined (no speed, no mass).
+pub fn cost_of_transport(power_w: f64, mass_kg: f64, g: f64, speed_m_s: f64) -> Option<f64> {
+    let denom = mass_kg * g * speed_m_s.abs();
+    (denom > 1e-12 && power_w.is_finite()).then(|| power_w / denom)
+}
+
+/// Fraction of the samples from `from` on in which `contact` is true (0 without samples).
+pub fn duty_factor(contact: &[bool], from: usize) -> f64 {
+    let s = &contact[from.min(contact.len())..];
+    if s.is_empty() {
+        return 0.0;
+    }
+    s.iter().filter(|c| **c).count() as f64 / s.len() as f64
+}
+
+/// Upward zero crossings of `y(t)` at or after `t_from`, linearly interpolated (s).
+pub fn upward_crossings(t: &[f64], y: &[f64], t_from: f64) -> Vec<f64> {
+    t.windows(2)
+        .zip(y.windows(2))
+        .filter(|(tw, yw)| tw[0] >= t_from && yw[0] < 0.0 && yw[1] >= 0.0)
+        .map(|(tw, yw)| tw[0] + (tw[1] - tw[0]) * (-yw[0]) / (yw[1] - yw[0]))
+        .collect()
+}
+
+/// Phase of an oscillation to a reference one, from their upward zero crossings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Phase {
+    /// Circular mean of 360°·(tᵢ − t₀)/T₀ over the crossings, in (−180°, 180°]: positive lags
+    /// the reference.
+    pub phase_deg: f64,
+    /// Length of the mean phase vector, 0…1: 1 = locked at one phase, near 0 = drifting (e.g.
+    /// two different frequencies).
+    pub coherence: f64,
+}
+
+/// The phase of crossings `c` relative to reference crossings `r` (at least two of each).
+pub fn phase(r: &[f64], c: &[f64]) -> Option<Phase> {
+    if r.len() < 2 || c.is_empty() {
+        return None;
+    }
+    let (mut sx, mut sy, mut n) = (0.0, 0.0, 0usize);
+    for &ti in c {
+        // The reference period around ti: between the two reference crossings bracketing it.
+        let k = match r.iter().rposition(|&tr| tr <= ti) {
+            Some(k) if k + 1 < r.len() => k,
+            _ => continue,
+        };
+        let phi = std::f64::consts::TAU * (ti - r[k]) / (r[k + 1] - r[k]);
+        sx += phi.cos();
+        sy += phi.sin();
+        n += 1;
+    }
+    if n == 0 {
+        return None;
+    }
+    let (mx, my) = (sx / n as f64, sy / n as f64);
+    Some(Phase {
+        phase_deg: my.atan2(mx).to_degrees(),
+        coherence: (mx * mx + my * my).sqrt(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn straight_motion_along_forward() {
+        let t: Vec<f64> = (0..=10).map(|k| k as f64 * 0.1).collect();
+        let pos: Vec<DVec3> = t.iter().map(|&t| DVec3::new(0.02 * t, 0.01, 0.0)).collect();
+        let rot = vec![DQuat::IDENTITY; t.len()];
+        let m = motion(&t, &pos, &rot, DVec3::X).unwrap();
+        assert!((m.net_displacement_mm - 20.0).abs() < 1e-9);
+        assert!((m.mean_speed_mm_s - 20.0).abs() < 1e-9);
+        assert!((m.path_length_mm - 20.0).abs() < 1e-9);
+        assert_eq!(m.heading_drift_deg, 0.0);
+        // Backwards is negative.
+        let back: Vec<DVec3> = pos.iter().map(|p| DVec3::new(-p.x, p.y, p.z)).collect();
+        assert!(motion(&t, &back, &rot, DVec3::X).unwrap().net_displacement_mm < 0.0);
+    }
+
+    #[test]
+    fn heading_drift_is_the_yaw_change() {
+        let t = [0.0, 1.0];
+        let pos = [DVec3::ZERO, DVec3::new(0.0, 0.0, -0.01)];
+        let rot = [DQuat::IDENTITY, DQuat::from_rotation_y(0.3)];
+        let m = motion(&t, &pos, &rot, DVec3::X).unwrap();
+        // +X turned about +Y by 0.3 rad (toward −Z): counter-clockwise seen from above.
+        assert!((m.heading_drift_deg - 0.3f64.to_degrees()).abs() < 1e-9);
+        assert!((m.path_angle_deg.abs() - 90.0).abs() < 1e-9);
+        assert!(m.net_displacement_mm.abs() < 1e-12);
+    }
+
+    #[test]
+    fn phase_of_shifted_sines() {
+        let dt = 1e-3;
+        let t: Vec<f64> = (0..5000).map(|k| k as f64 * dt).collect();
+        let f = 3.0;
+        let y0: Vec<f64> = t.iter().map(|&t| (std::f64::consts::TAU * f * t).sin()).collect();
+        let y1: Vec<f64> = t
+            .iter()
+            .map(|&t| (std::f64::consts::TAU * f * t - 1.0).sin())
+            .collect();
+        let r = upward_crossings(&t, &y0, 0.0);
+        let c = upward_crossings(&t, &y1, 0.0);
+        let p = phase(&r, &c).unwrap();
+        assert!((p.phase_deg - 1f64.to_degrees()).abs() < 0.5, "{p:?}");
+        assert!(p.coherence > 0.999);
+        // Different frequencies drift: low coherence.
+        let y2: Vec<f64> = t
+            .iter()
+            .map(|&t| (std::f64::consts::TAU * 4.37 * t).sin())
+            .collect();
+        let p2 = phase(&r, &upward_crossings(&t, &y2, 0.0)).unwrap();
+        assert!(p2.coherence < 0.5, "{p2:?}");
+    }
+
+    #[test]
+    fn duty_factor_and_cost() {
+        assert_eq!(duty_factor(&[true, false, true, true], 0), 0.75);
+        assert_eq!(duty_factor(&[true, false, true, true], 2), 1.0);
+        assert_eq!(duty_factor(&[], 0), 0.0);
+        assert_eq!(cost_of_transport(1.0, 1.0, 10.0, 0.0), None);
+        assert_eq!(cost_of_transport(1.0, 1.0, 10.0, -0.1), Some(1.0));
+    }
+}
