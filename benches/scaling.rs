@@ -1,5 +1,7 @@
-//! How the step cost grows with the number of actuators (8 segments each, on fixed bases, each its
-//! own multibody root): 1, 4, 12, 24 actuators. Linear growth means the per-actuator cost stays flat.
+//! How the step cost grows with the number of actuators (8 segments each): 1, 4, 12, 24
+//! actuators on fixed bases (each its own multibody root), and the same counts mounted on one
+//! free body (one multibody of 6 + 8n coordinates). Linear growth means the per-actuator cost
+//! stays flat.
 
 use std::path::Path;
 
@@ -20,18 +22,41 @@ fn stack(n: usize) -> Scene {
     Scene::parse(Path::new("stack.toml"), &src, &Overrides::default()).expect("valid scene")
 }
 
-fn scaling(c: &mut Criterion) {
-    let mut g = c.benchmark_group("step_fixed_bases_8_segments");
-    for n in [1usize, 4, 12, 24] {
-        let mut sim = Sim::new(&stack(n));
-        for _ in 0..500 {
-            sim.step().expect("stable");
-        }
-        g.bench_function(format!("actuators={n}"), |b| {
-            b.iter(|| sim.step().expect("stable"))
-        });
+/// The same stack mounted on one free 1 kg column floating in zero gravity (no ground, no
+/// contacts: the cost is the multibody's).
+fn on_free_body(n: usize) -> Scene {
+    let h = 20.0 * n as f64 + 20.0;
+    let mut src = format!(
+        "[sim]\nduration = 4.0\ngravity = [0.0, 0.0, 0.0]\n[[body]]\nname = \"column\"\nsize_mm = [20.0, {h}, 20.0]\nmass_g = 1000.0\nposition_mm = [-10.0, {}, 0.0]\n",
+        0.5 * h
+    );
+    for i in 0..n {
+        src += &format!(
+            "[[actuator]]\nname = \"a{i}\"\npreset = \"D\"\nflow_lpm = 60\nsegments = 8\ninitial_angle_deg = {}\nbody = \"column\"\nbase_mm = [10.0, {}, 0.0]\n",
+            if i % 2 == 0 { 57.3 } else { -57.3 },
+            20.0 + 20.0 * i as f64 - 0.5 * h
+        );
     }
-    g.finish();
+    Scene::parse(Path::new("column.toml"), &src, &Overrides::default()).expect("valid scene")
+}
+
+fn scaling(c: &mut Criterion) {
+    for (group, build) in [
+        ("step_fixed_bases_8_segments", stack as fn(usize) -> Scene),
+        ("step_free_body_8_segments", on_free_body),
+    ] {
+        let mut g = c.benchmark_group(group);
+        for n in [1usize, 4, 12, 24] {
+            let mut sim = Sim::new(&build(n));
+            for _ in 0..200 {
+                sim.step().expect("stable");
+            }
+            g.bench_function(format!("actuators={n}"), |b| {
+                b.iter(|| sim.step().expect("stable"))
+            });
+        }
+        g.finish();
+    }
 }
 
 criterion_group!(benches, scaling);

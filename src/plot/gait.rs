@@ -56,27 +56,29 @@ impl Figure for GaitDiagram {
             .y_label_area_size(140)
             .build_cartesian_2d(xr, 0.0..n as f64)
             .map_err(msg)?;
-        let names: Vec<String> = self.rows.iter().map(|r| r.0.clone()).collect();
         chart
             .configure_mesh()
             .x_desc("Time (s)")
-            .y_labels(n)
-            .y_label_formatter(&|y| {
-                // Row i (from the top) is centred at n − i − 0.5.
-                let i = n as f64 - y - 0.5;
-                let k = i.round();
-                if (i - k).abs() < 0.26 && k >= 0.0 && (k as usize) < names.len() {
-                    names[k as usize].clone()
-                } else {
-                    String::new()
-                }
-            })
+            .y_labels(0)
             .disable_y_mesh()
             .label_style((FONT, 26))
             .axis_desc_style((FONT, 30))
             .light_line_style(WHITE)
             .draw()
             .map_err(msg)?;
+        // Row names in the label area, centred on their rows (font shrinks for many rows).
+        let size = (26.0f64).min(0.6 * chart.plotting_area().dim_in_pixel().1 as f64 / n as f64);
+        let font = (FONT, size.max(9.0)).into_font();
+        for (i, (name, _)) in self.rows.iter().enumerate() {
+            let (px, py) = chart.backend_coord(&(self.window.0, (n - i) as f64 - 0.5));
+            let (ax, ay) = area.get_base_pixel();
+            area.draw(&Text::new(
+                name.clone(),
+                (px - ax - 12 - (name.len() as f64 * size * 0.55) as i32, py - ay - (size * 0.5) as i32),
+                font.clone(),
+            ))
+            .map_err(msg)?;
+        }
         for (i, (_, bars)) in self.rows.iter().enumerate() {
             let y = (n - i - 1) as f64;
             let c = PALETTE[i % PALETTE.len()];
