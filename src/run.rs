@@ -380,9 +380,17 @@ pub fn rig_json(scene: &Scene, trace: &Trace) -> serde_json::Value {
         .iter()
         .enumerate()
         .map(|(i, s)| {
-            let m = gait::motion(&trace.t, &trace.solid_pos[i], &trace.solid_rot[i], s.forward);
-            let legs: Vec<&ActuatorSpec> =
-                scene.actuators.iter().filter(|a| a.mount == Some(i)).collect();
+            let m = gait::motion(
+                &trace.t,
+                &trace.solid_pos[i],
+                &trace.solid_rot[i],
+                s.forward,
+            );
+            let legs: Vec<&ActuatorSpec> = scene
+                .actuators
+                .iter()
+                .filter(|a| a.mount == Some(i))
+                .collect();
             let leg_mass: f64 = legs
                 .iter()
                 .map(|a| {
@@ -606,12 +614,18 @@ fn trail(scene: &Scene, trace: &Trace, t: f64) -> Vec<Vec3> {
         return Vec::new();
     }
     let lo = trace.t.partition_point(|&s| s < t - scene.render.trail_s);
-    let hi = trace.t.partition_point(|&s| s <= t + 0.5 * scene.sim.dt).min(path.len());
+    let hi = trace
+        .t
+        .partition_point(|&s| s <= t + 0.5 * scene.sim.dt)
+        .min(path.len());
     if hi <= lo + 1 {
         return Vec::new();
     }
     let stride = ((hi - lo) / 200).max(1);
-    let mut pts: Vec<Vec3> = (lo..hi).step_by(stride).map(|k| path[k].as_vec3()).collect();
+    let mut pts: Vec<Vec3> = (lo..hi)
+        .step_by(stride)
+        .map(|k| path[k].as_vec3())
+        .collect();
     pts.push(path[hi - 1].as_vec3());
     pts
 }

@@ -152,7 +152,11 @@ fn mirrored(mut s: Scene) -> Scene {
         a.normal = -r(a.normal);
     }
     for b in &mut s.solids {
-        assert_eq!(b.rotation, glam::DQuat::IDENTITY, "the bundled rigs start unrotated");
+        assert_eq!(
+            b.rotation,
+            glam::DQuat::IDENTITY,
+            "the bundled rigs start unrotated"
+        );
         b.position = r(b.position);
     }
     s
@@ -211,7 +215,10 @@ fn an_actuator_on_a_heavy_free_body_matches_its_fixed_base() {
             .unwrap()
     };
     let (fm, ff) = (f(&mounted), f(&fixed));
-    assert!(((fm - ff) / ff).abs() < 0.005, "mounted {fm} Hz, fixed {ff} Hz");
+    assert!(
+        ((fm - ff) / ff).abs() < 0.005,
+        "mounted {fm} Hz, fixed {ff} Hz"
+    );
 }
 
 fn rig_error(src: &str) -> String {
@@ -223,38 +230,65 @@ const BODY: &str = "[ground]\n[[body]]\nname = \"chassis\"\nsize_mm = [100.0, 20
 #[test]
 fn rig_mistakes_are_one_line_errors_naming_the_field() {
     let leg = |body: &str, base: &str| {
-        format!("[[actuator]]\nname = \"l\"\npreset = \"A\"\nflow_lpm = 60\nbody = \"{body}\"\nbase_mm = {base}\naxis = [0.0, 0.0, 1.0]\n")
+        format!(
+            "[[actuator]]\nname = \"l\"\npreset = \"A\"\nflow_lpm = 60\nbody = \"{body}\"\nbase_mm = {base}\naxis = [0.0, 0.0, 1.0]\n"
+        )
     };
     let e = rig_error(&format!("{BODY}{}", leg("chasis", "[0.0, 0.0, 20.0]")));
     assert!(
-        e.contains("actuator[0].body") && e.contains("chasis") && e.contains("chassis") && e.contains("rig.toml:"),
+        e.contains("actuator[0].body")
+            && e.contains("chasis")
+            && e.contains("chassis")
+            && e.contains("rig.toml:"),
         "{e}"
     );
     let e = rig_error(&format!(
         "{BODY}[[object]]\nname = \"box\"\nsize_mm = [10.0, 10.0, 10.0]\nmass_g = 5.0\nposition_mm = [0.0, 50.0, 0.0]\n{}",
         leg("box", "[0.0, 0.0, 20.0]")
     ));
-    assert!(e.contains("actuator[0].body") && e.contains("[[object]]"), "{e}");
+    assert!(
+        e.contains("actuator[0].body") && e.contains("[[object]]"),
+        "{e}"
+    );
     // A box inside the chassis.
     let e = rig_error(&format!(
         "{BODY}[[object]]\nname = \"box\"\nsize_mm = [10.0, 10.0, 10.0]\nmass_g = 5.0\nposition_mm = [20.0, 12.0, 0.0]\n{}",
         leg("chassis", "[0.0, 0.0, 20.0]")
     ));
-    assert!(e.contains("object[0].position_mm") && e.contains("overlaps body `chassis`") && e.contains("rig.toml:"), "{e}");
+    assert!(
+        e.contains("object[0].position_mm")
+            && e.contains("overlaps body `chassis`")
+            && e.contains("rig.toml:"),
+        "{e}"
+    );
     // A leg that starts in the ground (pointing down from a body resting on it).
     let e = rig_error(&format!(
         "{BODY}[[actuator]]\nname = \"l\"\npreset = \"A\"\nflow_lpm = 60\nbody = \"chassis\"\nbase_mm = [0.0, -10.0, 0.0]\naxis = [0.0, -1.0, 0.0]\nbend_normal = [0.0, 0.0, 1.0]\n"
     ));
-    assert!(e.contains("actuator[0].base_mm") && e.contains("below the ground"), "{e}");
+    assert!(
+        e.contains("actuator[0].base_mm") && e.contains("below the ground"),
+        "{e}"
+    );
     // Two fixed actuators crossing each other.
-    let e = rig_error("[[actuator]]\nname = \"a\"\npreset = \"A\"\nflow_lpm = 60\n[[actuator]]\nname = \"b\"\npreset = \"A\"\nflow_lpm = 60\nbase_mm = [0.0, 0.0, 5.0]\n");
-    assert!(e.contains("actuator[1].base_mm") && e.contains("overlaps actuator `a`"), "{e}");
+    let e = rig_error(
+        "[[actuator]]\nname = \"a\"\npreset = \"A\"\nflow_lpm = 60\n[[actuator]]\nname = \"b\"\npreset = \"A\"\nflow_lpm = 60\nbase_mm = [0.0, 0.0, 5.0]\n",
+    );
+    assert!(
+        e.contains("actuator[1].base_mm") && e.contains("overlaps actuator `a`"),
+        "{e}"
+    );
     // Shapes and masses.
-    let e = rig_error("[[body]]\nshape = \"sphere\"\nradius_mm = 5.0\nmass_g = 1.0\nposition_mm = [0.0, 0.0, 0.0]\n[[actuator]]\npreset = \"A\"\nflow_lpm = 60\nbase_mm = [0.0, 100.0, 0.0]\n");
+    let e = rig_error(
+        "[[body]]\nshape = \"sphere\"\nradius_mm = 5.0\nmass_g = 1.0\nposition_mm = [0.0, 0.0, 0.0]\n[[actuator]]\npreset = \"A\"\nflow_lpm = 60\nbase_mm = [0.0, 100.0, 0.0]\n",
+    );
     assert!(e.contains("body[0].shape") && e.contains("capsule"), "{e}");
-    let e = rig_error("[[object]]\nsize_mm = [10.0, 10.0, 10.0]\nposition_mm = [0.0, 0.0, 0.0]\n[[actuator]]\npreset = \"A\"\nflow_lpm = 60\nbase_mm = [0.0, 100.0, 0.0]\n");
+    let e = rig_error(
+        "[[object]]\nsize_mm = [10.0, 10.0, 10.0]\nposition_mm = [0.0, 0.0, 0.0]\n[[actuator]]\npreset = \"A\"\nflow_lpm = 60\nbase_mm = [0.0, 100.0, 0.0]\n",
+    );
     assert!(e.contains("object[0].mass_g") && e.contains("grams"), "{e}");
-    let e = rig_error("[[object]]\nsize_mm = [10.0, -1.0, 10.0]\nmass_g = 1.0\nposition_mm = [0.0, 0.0, 0.0]\n[[actuator]]\npreset = \"A\"\nflow_lpm = 60\nbase_mm = [0.0, 100.0, 0.0]\n");
+    let e = rig_error(
+        "[[object]]\nsize_mm = [10.0, -1.0, 10.0]\nmass_g = 1.0\nposition_mm = [0.0, 0.0, 0.0]\n[[actuator]]\npreset = \"A\"\nflow_lpm = 60\nbase_mm = [0.0, 100.0, 0.0]\n",
+    );
     assert!(e.contains("object[0].size_mm"), "{e}");
     for e in [e] {
         assert_eq!(e.lines().count(), 1, "{e}");

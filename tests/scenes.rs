@@ -17,7 +17,10 @@ fn bundled() -> Vec<std::path::PathBuf> {
 #[test]
 fn every_bundled_scene_loads_and_runs_one_second_sanely() {
     let scenes = bundled();
-    assert!(scenes.len() >= 8, "model_a … model_d, array12, walker4, walker6, conveyor");
+    assert!(
+        scenes.len() >= 8,
+        "model_a … model_d, array12, walker4, walker6, conveyor"
+    );
     for path in scenes {
         let text = std::fs::read_to_string(&path).unwrap();
         assert!(

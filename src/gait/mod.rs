@@ -61,7 +61,11 @@ pub fn motion(t: &[f64], pos: &[DVec3], rot: &[DQuat], forward: DVec3) -> Option
     };
     Some(Motion {
         net_displacement_mm: net * 1e3,
-        mean_speed_mm_s: if duration > 0.0 { net * 1e3 / duration } else { 0.0 },
+        mean_speed_mm_s: if duration > 0.0 {
+            net * 1e3 / duration
+        } else {
+            0.0
+        },
         path_length_mm: path * 1e3,
         heading_drift_deg: heading.to_degrees(),
         path_angle_deg: path_angle.to_degrees(),
@@ -147,7 +151,12 @@ mod tests {
         assert_eq!(m.heading_drift_deg, 0.0);
         // Backwards is negative.
         let back: Vec<DVec3> = pos.iter().map(|p| DVec3::new(-p.x, p.y, p.z)).collect();
-        assert!(motion(&t, &back, &rot, DVec3::X).unwrap().net_displacement_mm < 0.0);
+        assert!(
+            motion(&t, &back, &rot, DVec3::X)
+                .unwrap()
+                .net_displacement_mm
+                < 0.0
+        );
     }
 
     #[test]
@@ -167,7 +176,10 @@ mod tests {
         let dt = 1e-3;
         let t: Vec<f64> = (0..5000).map(|k| k as f64 * dt).collect();
         let f = 3.0;
-        let y0: Vec<f64> = t.iter().map(|&t| (std::f64::consts::TAU * f * t).sin()).collect();
+        let y0: Vec<f64> = t
+            .iter()
+            .map(|&t| (std::f64::consts::TAU * f * t).sin())
+            .collect();
         let y1: Vec<f64> = t
             .iter()
             .map(|&t| (std::f64::consts::TAU * f * t - 1.0).sin())

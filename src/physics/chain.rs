@@ -243,7 +243,10 @@ impl ActuatorBody {
     /// lateral direction, measured in the bending plane of the mount (which moves with a free
     /// body).
     pub(crate) fn chord_angle(&self, bodies: &RigidBodySet, tip: Vec3) -> f64 {
-        let d: DVec3 = self.mount_pose(bodies).inverse_transform_point(tip).as_dvec3();
+        let d: DVec3 = self
+            .mount_pose(bodies)
+            .inverse_transform_point(tip)
+            .as_dvec3();
         d.y.atan2(d.x)
     }
 }

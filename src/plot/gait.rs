@@ -74,7 +74,10 @@ impl Figure for GaitDiagram {
             let (ax, ay) = area.get_base_pixel();
             area.draw(&Text::new(
                 name.clone(),
-                (px - ax - 12 - (name.len() as f64 * size * 0.55) as i32, py - ay - (size * 0.5) as i32),
+                (
+                    px - ax - 12 - (name.len() as f64 * size * 0.55) as i32,
+                    py - ay - (size * 0.5) as i32,
+                ),
                 font.clone(),
             ))
             .map_err(msg)?;
@@ -195,9 +198,6 @@ mod tests {
             GaitDiagram::intervals(&t, &c, (0.0, 5.0)),
             vec![(1.0, 3.0), (4.0, 5.0)]
         );
-        assert_eq!(
-            GaitDiagram::intervals(&t, &c, (2.5, 5.0)),
-            vec![(4.0, 5.0)]
-        );
+        assert_eq!(GaitDiagram::intervals(&t, &c, (2.5, 5.0)), vec![(4.0, 5.0)]);
     }
 }

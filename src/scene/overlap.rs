@@ -210,15 +210,10 @@ pub(crate) fn check_start(
             {
                 continue;
             }
-            let hit = parry3d::query::contact(
-                &a.pose,
-                a.shape.as_ref(),
-                &b.pose,
-                b.shape.as_ref(),
-                0.0,
-            )
-            .ok()
-            .flatten();
+            let hit =
+                parry3d::query::contact(&a.pose, a.shape.as_ref(), &b.pose, b.shape.as_ref(), 0.0)
+                    .ok()
+                    .flatten();
             if let Some(hit) = hit.filter(|h| (h.dist as f64) < -TOLERANCE) {
                 // Name the later thing in the file (solids come after actuators).
                 let (field, what) = field_of(b.owner, actuators, solids);

@@ -5,8 +5,8 @@ use std::path::{Path, PathBuf};
 use glam::DVec3;
 
 use super::file::{ActuatorFile, RenderFile, SceneFile, SolidFile, SupplyFile};
-use super::solid::{Role, Shape, SolidSpec, rotation_from_deg};
 use super::locate::{locate_field, location_of};
+use super::solid::{Role, Shape, SolidSpec, rotation_from_deg};
 use super::supply::{Feed, GroundSpec, SupplySpec};
 use crate::actuator::{ActuatorParams, Hysteresis, PRESET_NAMES, Preset, lpm_to_m3s, m3s_to_lpm};
 use crate::error::{Error, READ_SCENE, Result};
@@ -621,7 +621,12 @@ fn validate_solids(
         .iter()
         .enumerate()
         .map(|(i, f)| (Role::Body, i, f))
-        .chain(objects.iter().enumerate().map(|(i, f)| (Role::Object, i, f)));
+        .chain(
+            objects
+                .iter()
+                .enumerate()
+                .map(|(i, f)| (Role::Object, i, f)),
+        );
     for (role, i, sf) in tables {
         let t = role.table();
         let f = |k: &str| format!("{t}[{i}].{k}");
@@ -630,26 +635,22 @@ fn validate_solids(
         if actuator_names.contains(&name) || out.iter().any(|s| s.name == name) {
             return Err(c.err(
                 &f("name"),
-                format!("`{name}` is already used: actuators, bodies and objects need unique names"),
+                format!(
+                    "`{name}` is already used: actuators, bodies and objects need unique names"
+                ),
             ));
         }
         let shape_name = sf.shape.as_deref().unwrap_or("box");
         let unused = |key: &str, set: bool| -> Result<()> {
             if set {
-                Err(c.err(
-                    &f(key),
-                    format!("is not used by a {shape_name}: remove it"),
-                ))
+                Err(c.err(&f(key), format!("is not used by a {shape_name}: remove it")))
             } else {
                 Ok(())
             }
         };
         let mm = |key: &str, v: Option<f64>| -> Result<f64> {
             let v = v.ok_or_else(|| {
-                c.err(
-                    &f(key),
-                    format!("is missing: a {shape_name} needs `{key}`"),
-                )
+                c.err(&f(key), format!("is missing: a {shape_name} needs `{key}`"))
             })?;
             Ok(c.range(&f(key), v, 0.0, true, 5000.0, "a size in millimetres")? * 1e-3)
         };
@@ -663,7 +664,10 @@ fn validate_solids(
                         "is missing: a box needs `size_mm = [x, y, z]` (full side lengths, mm)",
                     )
                 })?;
-                if !size.iter().all(|v| v.is_finite() && *v > 0.0 && *v <= 5000.0) {
+                if !size
+                    .iter()
+                    .all(|v| v.is_finite() && *v > 0.0 && *v <= 5000.0)
+                {
                     return Err(c.err(
                         &f("size_mm"),
                         format!("must be three side lengths > 0 and ≤ 5000 mm (got {size:?})"),
