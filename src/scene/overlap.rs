@@ -6,7 +6,7 @@
 //! The actuators' initial shape is rebuilt from the calibration's initial joint angles (the
 //! same angles the physics applies), with parry3d doing the shape tests.
 
-use glam::{DMat3, DQuat, DVec3};
+use glam::{DQuat, DVec3};
 use parry3d::math::Pose;
 use parry3d::shape::{Ball, Capsule, Cuboid, Shape as ParryShape};
 
@@ -42,16 +42,12 @@ enum Owner {
     Solid(usize),
 }
 
-/// The straight actuator's frame: x = axis, y = lateral, z = bending normal.
-pub(crate) fn frame(a: &ActuatorSpec) -> DQuat {
-    DQuat::from_mat3(&DMat3::from_cols(a.axis, a.lateral(), a.normal)).normalize()
-}
-
 /// Centre and orientation of each segment of `a` at t = 0, base to tip (m).
-pub(crate) fn initial_segments(a: &ActuatorSpec) -> Vec<(DVec3, DQuat)> {
+fn initial_segments(a: &ActuatorSpec) -> Vec<(DVec3, DQuat)> {
     let cal = ChainCalibration::for_params(&a.params, a.segments);
     let h = cal.segment_length;
-    let q0 = frame(a);
+    // The straight actuator's frame: x = axis, y = lateral, z = bending normal.
+    let q0 = crate::view::actuator_frame(a).as_dquat();
     let mut start = a.base;
     let mut phi = 0.0;
     cal.initial_joint_angles(a.initial_angle)
