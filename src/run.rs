@@ -69,7 +69,8 @@ impl Trace {
 
     /// The trace as CSV: `t_s`, then per actuator `<name>_theta_deg,<name>_s,<name>_tip_{x,y,z}_mm`
     /// (and `<name>_contact`, 0/1, in a rig), then per body or object `<name>_{x,y,z}_mm` (centre
-    /// of mass) and `<name>_yaw_deg` (turn of its forward axis about +Y). Fixed decimal places, so
+    /// of mass) and `<name>_yaw_deg` (heading of its local x axis about +Y, counter-clockwise seen
+    /// from above). Fixed decimal places, so
     /// identical runs give identical bytes.
     pub fn to_csv(&self) -> String {
         let mut out = String::from("t_s");

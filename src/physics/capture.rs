@@ -5,7 +5,8 @@ use glam::Vec3;
 use super::sim::Sim;
 use crate::render::{ActuatorView, Cuboid, Frame, SolidRole, SolidShape, SolidView};
 use crate::scene::{Role, Shape};
-use crate::view::{base_cuboid, jet_view};
+use crate::view::{actuator_frame, base_cuboid, jet_view};
+use rapier3d::prelude::Pose;
 
 impl Sim {
     /// The current poses, sizes and jet states as a plain [`Frame`].
@@ -21,7 +22,9 @@ impl Sim {
             frame.bases.push(match a.spec.mount {
                 None => b0,
                 Some(_) => {
-                    let moved = a.mount_pose(self.bodies()) * a.mount_pose0.inverse();
+                    // The block's pose relative to the mount is that at t = 0.
+                    let mount0 = Pose::from_parts(a.spec.base.as_vec3(), actuator_frame(&a.spec));
+                    let moved = a.mount_pose(self.bodies()) * mount0.inverse();
                     Cuboid {
                         center: moved * b0.center,
                         rotation: moved.rotation * b0.rotation,

@@ -57,8 +57,6 @@ pub struct ActuatorBody {
     pub(crate) root: RigidBodyHandle,
     /// The mount (pivot; x = axis, y = lateral, z = normal) in the root's frame.
     pub(crate) mount_local: Pose,
-    /// The mount's world pose at t = 0.
-    pub(crate) mount_pose0: Pose,
 }
 
 impl ActuatorBody {
@@ -216,7 +214,6 @@ impl ActuatorBody {
             tip_collider,
             root: base,
             mount_local,
-            mount_pose0,
         }
     }
 
