@@ -598,7 +598,7 @@ pub fn run_to_dir(
 
 /// What the camera follows: the first solid's centre (bodies come first), else the mean centre
 /// of all actuator segments (m).
-fn rig_centre(f: &Frame) -> Vec3 {
+pub(crate) fn rig_centre(f: &Frame) -> Vec3 {
     match f.solids.first() {
         Some(s) => s.center,
         None => actuators_centre(f),
@@ -683,7 +683,7 @@ fn actuators_centre(f: &Frame) -> Vec3 {
 }
 
 /// The camera moved by `shift` (eye and target together).
-fn follow(camera: &crate::render::Camera, shift: Vec3) -> crate::render::Camera {
+pub(crate) fn follow(camera: &crate::render::Camera, shift: Vec3) -> crate::render::Camera {
     crate::render::Camera {
         position: camera.position + shift,
         target: camera.target + shift,

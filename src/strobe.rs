@@ -61,18 +61,30 @@ pub fn render_strobe(scene: &Scene, poses: usize, out: &Path) -> Result<f64> {
     };
     let period = t_b - t_a;
     // Pass 2: the same (deterministic) run, capturing the K instants.
-    let times: Vec<f64> = (0..poses)
-        .map(|k| t_a + period * k as f64 / poses as f64)
+    // t = 0 first: a following camera keeps its offset from where the rig started.
+    let times: Vec<f64> = std::iter::once(0.0)
+        .chain((0..poses).map(|k| t_a + period * k as f64 / poses as f64))
         .collect();
-    let frames = simulate_with(scene, &Capture::At(times), &mut |_, _| {})?.frames;
+    let mut frames = simulate_with(scene, &Capture::At(times), &mut |_, _| {})?.frames;
+    let start = frames.remove(0);
 
     let first = frames.first().expect("K ≥ 2 frames were captured");
+    let camera = if scene.render.follow {
+        crate::run::follow(
+            &scene.render.camera,
+            crate::run::rig_centre(first) - crate::run::rig_centre(&start),
+        )
+    } else {
+        scene.render.camera
+    };
     let bg_frame = Frame {
         actuators: Vec::new(),
+        // Free bodies and objects move: they are drawn with each pose, not in the background.
+        solids: Vec::new(),
         overlay: Vec::new(),
         ..first.clone()
     };
-    let mut img = background.render(&bg_frame, &scene.render.camera)?;
+    let mut img = background.render(&bg_frame, &camera)?;
     for (k, f) in frames.iter().enumerate() {
         let pose = Frame {
             bases: Vec::new(),
@@ -80,7 +92,7 @@ pub fn render_strobe(scene: &Scene, poses: usize, out: &Path) -> Result<f64> {
             overlay: Vec::new(),
             ..f.clone()
         };
-        let layer = poses_renderer.render(&pose, &scene.render.camera)?;
+        let layer = poses_renderer.render(&pose, &camera)?;
         let a_k = opacity(k, poses);
         for (dst, src) in img.pixels_mut().zip(layer.pixels()) {
             let a = a_k * src.0[3] as f32 / 255.0;
