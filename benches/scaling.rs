@@ -1,7 +1,7 @@
 //! How the step cost grows with the number of actuators (8 segments each): 1, 4, 12, 24
 //! actuators on fixed bases (each its own multibody root), and the same counts mounted on one
-//! free body (one multibody of 6 + 8n coordinates). Linear growth means the per-actuator cost
-//! stays flat.
+//! free body (each its own multibody on a clamp jointed to the body). Linear growth means the
+//! per-actuator cost stays flat.
 
 use std::path::Path;
 

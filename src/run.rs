@@ -396,7 +396,7 @@ pub fn rig_json(scene: &Scene, trace: &Trace) -> serde_json::Value {
                 .iter()
                 .map(|a| {
                     let c = crate::actuator::ChainCalibration::for_params(&a.params, a.segments);
-                    c.segment_mass * a.segments as f64
+                    c.segment_mass * a.segments as f64 + crate::physics::CLAMP_MASS
                 })
                 .sum();
             let power: f64 = legs.iter().map(|a| jet_power(scene, a)).sum();

@@ -1,13 +1,15 @@
-//! One actuator as a branch of a Rapier multibody: N dynamic segments on revolute joints with
-//! implicit springs, rooted on a fixed base of its own (so chains on fixed bases never merge into
-//! one dense multibody) or on the free body it is mounted on.
+//! One actuator as a Rapier multibody: a root of its own (so chains never merge into one dense
+//! multibody) and N dynamic segments on revolute joints with implicit springs.
 //!
-//! A free body is the free-floating root (6 coordinates) of one multibody that holds all its
-//! actuators: reduced coordinates keep every leg exactly attached, where a body joined to its
-//! legs by impulse joints proved unstable for light bodies. The cost of a body's multibody grows
-//! with the cube of its coordinate count (6 + Σ N), so large arrays belong on fixed bases.
-//! Contacts inside one multibody are off: a leg does not collide with its own body, nor with the
-//! other legs of that body.
+//! The root is a fixed base, or, for an actuator mounted on a free body, a small dynamic clamp
+//! (mass [`CLAMP_MASS`]) held to the body by a fixed impulse joint. The multibody is then
+//! free-floating (6 + N coordinates) but still one per actuator, so a rig's cost grows linearly
+//! with its actuators; rooting every leg on the body would make one dense multibody of
+//! 6 + Σ N coordinates, whose solve grows with the cube of that (measured: 188 ms per step for 24
+//! legs of 8 segments, against 2.4 ms with clamps). The clamp's joint is regularised at
+//! [`CLAMP_JOINT_HZ`]: at Rapier's default (10⁶ Hz, i.e. fully corrected every substep) a leg on a
+//! light body 26 mm off its surface blew up within 0.05 s, at 1 kHz it holds the clamp to
+//! within micrometres and stays stable.
 //!
 //! Joint damping goes into the multibody's damping vector (overwriting Rapier's default 0.1 per
 //! DoF). Rapier integrates a joint spring κ by backward Euler in each substep of length
@@ -32,13 +34,37 @@ pub(crate) const BASE_GROUP: Group = Group::GROUP_2;
 /// collider combines friction by the smaller coefficient of the two surfaces.
 pub const SEGMENT_FRICTION: f32 = 1.0;
 
+/// Mass of the clamp that holds a mounted actuator to its body (kg): 1 g, small beside the
+/// actuator (12–30 g for Models A–D) and any plausible body.
+pub const CLAMP_MASS: f64 = 1.0e-3;
+
+/// Natural frequency of the fixed joint between a clamp and its body (Hz, critically damped):
+/// far above every actuator mode (< 10 Hz) and far below the 8 kHz substep rate.
+pub const CLAMP_JOINT_HZ: f32 = 1000.0;
+
+/// Collider tag (user data) of solid `s` (`leg` false) and of the segments of an actuator
+/// mounted on it (`leg` true); untagged colliders carry 0. See [`super::sim::RigFilter`].
+pub(crate) fn carrier_tag(solid: usize, leg: bool) -> u128 {
+    ((solid as u128 + 1) << 1) | leg as u128
+}
+
+/// Whether two collider tags are a leg and its own body (whose contacts are dropped).
+pub(crate) fn leg_and_own_body(a: u128, b: u128) -> bool {
+    a != 0 && b != 0 && (a >> 1) == (b >> 1) && (a & 1) != (b & 1)
+}
+
 /// Where an actuator is fixed: the world, or a free body.
 #[derive(Clone, Copy, Debug)]
 pub(crate) enum Mount {
     /// A fixed base of its own.
     World,
-    /// The free body `handle`.
-    Body(RigidBodyHandle),
+    /// A clamp on the free body `handle`, solid `solid` of the scene.
+    Body {
+        /// The body.
+        handle: RigidBodyHandle,
+        /// Its index among the scene's solids.
+        solid: usize,
+    },
 }
 
 /// An actuator's bodies in the world, with its calibration and jet.
@@ -53,10 +79,9 @@ pub struct ActuatorBody {
     pub(crate) segments: Vec<RigidBodyHandle>,
     /// The tip segment's collider.
     pub(crate) tip_collider: ColliderHandle,
-    /// The body the chain hangs from: its fixed base, or the free body it is mounted on.
+    /// The multibody root: the fixed base or the clamp, whose frame is the mount's (pivot;
+    /// x = axis, y = lateral, z = normal).
     pub(crate) root: RigidBodyHandle,
-    /// The mount (pivot; x = axis, y = lateral, z = normal) in the root's frame.
-    pub(crate) mount_local: Pose,
 }
 
 impl ActuatorBody {
@@ -77,10 +102,10 @@ impl ActuatorBody {
         let (t, w) = (spec.thickness as f32, spec.width as f32);
 
         let mount_pose0 = Pose::from_parts(pivot, frame);
-        let (base, mount_local) = match mount {
+        let block = crate::view::base_cuboid(spec);
+        let base = match mount {
             Mount::World => {
                 // The base block (the same box the renderer draws), fixed at the pivot.
-                let block = crate::view::base_cuboid(spec);
                 let base = world.insert_body(RigidBodyBuilder::fixed().pose(mount_pose0));
                 world.insert_collider(
                     ColliderBuilder::cuboid(
@@ -98,9 +123,46 @@ impl ActuatorBody {
                     .density(0.0),
                     Some(base),
                 );
-                (base, Pose::IDENTITY)
+                base
             }
-            Mount::Body(body) => (body, world.bodies[body].position().inv_mul(&mount_pose0)),
+            Mount::Body { handle, .. } => {
+                // The clamp: the block's mass properties, no collider (it sits in its body, whose
+                // collider stands for it).
+                let m = CLAMP_MASS as f32;
+                let e = block.half_extents * 2.0;
+                let principal = Vec3::new(
+                    e.y * e.y + e.z * e.z,
+                    e.x * e.x + e.z * e.z,
+                    e.x * e.x + e.y * e.y,
+                ) * (m / 12.0);
+                let clamp = world.insert_body(
+                    RigidBodyBuilder::dynamic()
+                        .pose(mount_pose0)
+                        .additional_mass_properties(MassProperties::new(Vec3::ZERO, m, principal))
+                        .can_sleep(false),
+                );
+                let frame1 = world.bodies[handle].position().inv_mul(&mount_pose0);
+                world.impulse_joints.insert(
+                    handle,
+                    clamp,
+                    FixedJointBuilder::new()
+                        .local_frame1(frame1)
+                        .local_frame2(Pose::IDENTITY)
+                        .softness(SpringCoefficients {
+                            natural_frequency: CLAMP_JOINT_HZ,
+                            damping_ratio: 1.0,
+                        })
+                        .contacts_enabled(false),
+                    true,
+                );
+                clamp
+            }
+        };
+        let (tag, hooks) = match mount {
+            Mount::World => (0, ActiveHooks::empty()),
+            Mount::Body { solid, .. } => {
+                (carrier_tag(solid, true), ActiveHooks::FILTER_CONTACT_PAIRS)
+            }
         };
 
         // Segment mass properties: COM at the middle, thin-bar inertia J = m·h²/12 about the
@@ -127,6 +189,8 @@ impl ActuatorBody {
                     .density(0.0)
                     .friction(SEGMENT_FRICTION)
                     .friction_combine_rule(CoefficientCombineRule::Min)
+                    .user_data(tag)
+                    .active_hooks(hooks)
                     .collision_groups(InteractionGroups::new(
                         SEGMENT_GROUP,
                         Group::ALL,
@@ -139,19 +203,10 @@ impl ActuatorBody {
             } else {
                 Vec3::new(0.5 * h, 0.0, 0.0)
             };
-            let mut joint: GenericJoint = RevoluteJointBuilder::new(Vec3::Z)
+            let joint = RevoluteJointBuilder::new(Vec3::Z)
                 .local_anchor1(anchor1)
                 .local_anchor2(Vec3::new(-0.5 * h, 0.0, 0.0))
-                .contacts_enabled(false)
-                .into();
-            if i == 0 {
-                // On the root: the pivot and the segment's straight orientation in its frame, so
-                // coordinate 0 is the straight pose.
-                joint.local_frame1 = Pose::from_parts(
-                    mount_local.translation,
-                    mount_local.rotation * joint.local_frame2.rotation,
-                );
-            }
+                .contacts_enabled(false);
             let handle = world
                 .multibody_joints
                 .insert(parent, body, joint, true)
@@ -213,7 +268,6 @@ impl ActuatorBody {
             segments,
             tip_collider,
             root: base,
-            mount_local,
         }
     }
 
@@ -231,9 +285,9 @@ impl ActuatorBody {
         )
     }
 
-    /// The mount's current world pose (pivot; x = axis, y = lateral, z = normal).
+    /// The mount's current world pose (pivot; x = axis, y = lateral, z = normal): the root's.
     pub(crate) fn mount_pose(&self, bodies: &RigidBodySet) -> Pose {
-        *bodies[self.root].position() * self.mount_local
+        *bodies[self.root].position()
     }
 
     /// Chord angle θ (rad): the angle of the pivot→tip line from the axis, positive toward the

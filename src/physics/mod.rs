@@ -8,5 +8,5 @@ mod capture;
 mod chain;
 mod sim;
 
-pub use chain::ActuatorBody;
-pub use sim::{ActuatorState, Sim};
+pub use chain::{ActuatorBody, CLAMP_JOINT_HZ, CLAMP_MASS, SEGMENT_FRICTION};
+pub use sim::{ActuatorState, Sim, SolidBody, SolidState};

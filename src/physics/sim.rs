@@ -3,7 +3,7 @@
 use glam::{DVec3, Vec3};
 use rapier3d::prelude::*;
 
-use super::chain::{ActuatorBody, Mount};
+use super::chain::{ActuatorBody, Mount, carrier_tag, leg_and_own_body};
 use crate::error::{Error, Result};
 use crate::jet::JetSide;
 use crate::scene::Scene;
@@ -24,6 +24,19 @@ const MAX_LINEAR_VELOCITY: f32 = 400.0;
 
 /// A solid whose speed exceeds this has blown up (m/s).
 const RUNAWAY_SPEED: f64 = 100.0;
+
+/// Drops the contacts between a mounted actuator's segments and its own body: a leg starts on
+/// the body's surface and is held there by its clamp, not by contact. Everything else collides,
+/// legs of one body with each other too. Only bodies and mounted segments ask for this hook.
+pub(crate) struct RigFilter;
+
+impl PhysicsHooks for RigFilter {
+    fn filter_contact_pair(&self, ctx: &PairFilterContext) -> Option<SolverFlags> {
+        let a = ctx.colliders[ctx.collider1].user_data;
+        let b = ctx.colliders[ctx.collider2].user_data;
+        (!leg_and_own_body(a, b)).then_some(SolverFlags::COMPUTE_RIGID_IMPULSES)
+    }
+}
 
 /// A free rigid body or loose object in the world.
 #[derive(Debug)]
@@ -97,7 +110,8 @@ impl Sim {
         let solids: Vec<SolidBody> = scene
             .solids
             .iter()
-            .map(|spec| SolidBody::insert(&mut world, spec))
+            .enumerate()
+            .map(|(i, spec)| SolidBody::insert(&mut world, i, spec))
             .collect();
         let actuators = scene
             .actuators
@@ -105,7 +119,10 @@ impl Sim {
             .map(|spec| {
                 let mount = match spec.mount {
                     None => Mount::World,
-                    Some(s) => Mount::Body(solids[s].handle),
+                    Some(s) => Mount::Body {
+                        handle: solids[s].handle,
+                        solid: s,
+                    },
                 };
                 ActuatorBody::insert(
                     &mut world,
@@ -207,7 +224,7 @@ impl Sim {
             rb.reset_torques(false);
             rb.add_force_at_point(force, tip, true);
         }
-        self.world.step();
+        self.world.step_with_events(&RigFilter, &());
         self.time += self.dt;
         for s in &self.solids {
             let st = s.state(&self.world.bodies);
@@ -287,8 +304,8 @@ impl Sim {
 }
 
 impl SolidBody {
-    fn insert(world: &mut PhysicsWorld, spec: &crate::scene::SolidSpec) -> Self {
-        use crate::scene::Shape;
+    fn insert(world: &mut PhysicsWorld, index: usize, spec: &crate::scene::SolidSpec) -> Self {
+        use crate::scene::{Role, Shape};
         let handle = world.insert_body(
             RigidBodyBuilder::dynamic()
                 .pose(Pose::from_parts(
@@ -312,7 +329,12 @@ impl SolidBody {
                 .mass(spec.mass as f32)
                 .friction(spec.friction as f32)
                 .friction_combine_rule(CoefficientCombineRule::Min)
-                .restitution(spec.restitution as f32),
+                .restitution(spec.restitution as f32)
+                .user_data(carrier_tag(index, false))
+                .active_hooks(match spec.role {
+                    Role::Body => ActiveHooks::FILTER_CONTACT_PAIRS,
+                    Role::Object => ActiveHooks::empty(),
+                }),
             Some(handle),
         );
         Self {
