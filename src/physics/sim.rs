@@ -353,3 +353,54 @@ impl SolidBody {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::Overrides;
+
+    /// The regularised clamp joint holds each leg where it was mounted. Over 2 s of walker4
+    /// (legs released from 40° bends, then shaking a 60 g body at 8 Hz) the clamp stays within
+    /// 10 µm of its mount throughout; it turns by up to 0.5° in the violent first 0.5 s and by
+    /// less than 0.01° after. (At 3 kHz the turn grows without bound; at 300 Hz it is 0.6°.)
+    #[test]
+    fn clamps_stay_on_their_mounts() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/walker4.toml");
+        let scene = Scene::load(&path, &Overrides::default()).unwrap();
+        let mut sim = Sim::new(&scene);
+        let body = sim.solids[0].handle;
+        let local: Vec<Pose> = sim
+            .actuators
+            .iter()
+            .map(|a| {
+                sim.world.bodies[body]
+                    .position()
+                    .inv_mul(&a.mount_pose(&sim.world.bodies))
+            })
+            .collect();
+        let (mut worst_m, mut start_rad, mut late_rad) = (0.0f32, 0.0f32, 0.0f32);
+        for _ in 0..4000 {
+            sim.step().unwrap();
+            for (a, l) in sim.actuators.iter().zip(&local) {
+                let want = *sim.world.bodies[body].position() * *l;
+                let got = a.mount_pose(&sim.world.bodies);
+                worst_m = worst_m.max((want.translation - got.translation).length());
+                let turn = want.rotation.angle_between(got.rotation);
+                if sim.time() < 0.5 {
+                    start_rad = start_rad.max(turn);
+                } else {
+                    late_rad = late_rad.max(turn);
+                }
+            }
+        }
+        assert!(worst_m < 1e-5, "clamp off its mount by {worst_m} m");
+        assert!(
+            start_rad < 0.5f32.to_radians(),
+            "clamp turned {start_rad} rad"
+        );
+        assert!(
+            late_rad < 0.01f32.to_radians(),
+            "clamp turned {late_rad} rad"
+        );
+    }
+}
