@@ -106,8 +106,7 @@ impl Trace {
             }
             for (p, r) in self.solid_pos.iter().zip(&self.solid_rot) {
                 let q = p[k] * 1e3;
-                let f = r[k] * DVec3::X;
-                let yaw = f.z.atan2(f.x).to_degrees() * -1.0;
+                let yaw = crate::gait::yaw_between(DVec3::X, r[k] * DVec3::X).to_degrees();
                 let _ = write!(out, ",{:.6},{:.6},{:.6},{:.6}", q.x, q.y, q.z, yaw);
             }
             out.push('\n');
@@ -172,24 +171,20 @@ pub fn simulate_with(
     match scene.sim.engine {
         Engine::Rapier => simulate_rapier(scene, &times, progress),
         Engine::Rod => {
+            let refuse = |message: String| crate::Error::SceneField {
+                path: scene.path.clone(),
+                field: "sim.engine".into(),
+                location: None,
+                message,
+            };
             if !scene.solids.is_empty() {
-                return Err(crate::Error::SceneField {
-                    path: scene.path.clone(),
-                    field: "sim.engine".into(),
-                    location: None,
-                    message: "the rod engine simulates actuators on fixed bases only, but the scene has [[body]] or [[object]] tables: use engine = \"rapier\"".into(),
-                });
+                return Err(refuse("the rod engine simulates actuators on fixed bases only, but the scene has [[body]] or [[object]] tables: use engine = \"rapier\"".into()));
             }
             if let Some(s) = scene.supplies.iter().find(|s| s.is_scheduled()) {
-                return Err(crate::Error::SceneField {
-                    path: scene.path.clone(),
-                    field: "sim.engine".into(),
-                    location: None,
-                    message: format!(
-                        "the rod engine needs constant flows, but supply `{}` follows a schedule: use engine = \"rapier\" or a constant flow_lpm",
-                        s.name
-                    ),
-                });
+                return Err(refuse(format!(
+                    "the rod engine needs constant flows, but supply `{}` follows a schedule: use engine = \"rapier\" or a constant flow_lpm",
+                    s.name
+                )));
             }
             Ok(simulate_rod(scene, &times))
         }

@@ -27,10 +27,11 @@ fn horizontal(v: DVec3) -> DVec3 {
     DVec3::new(v.x, 0.0, v.z)
 }
 
-/// Signed angle (rad) from `a` to `b` about +Y, both horizontal.
-fn yaw_between(a: DVec3, b: DVec3) -> f64 {
-    let cross = a.cross(b).y;
-    cross.atan2(a.dot(b))
+/// Signed angle (rad) from `a` to `b` about +Y (counter-clockwise seen from above), of their
+/// horizontal parts.
+pub fn yaw_between(a: DVec3, b: DVec3) -> f64 {
+    let (a, b) = (horizontal(a), horizontal(b));
+    a.cross(b).y.atan2(a.dot(b))
 }
 
 /// The motion of a solid whose centre went through `pos` with orientation `rot` at times `t`;
