@@ -1,0 +1,296 @@
+//! Convergence study of the time step: for each (dt, substeps) setting, the frequency and
+//! amplitude of Models A–D at their Table II flows (N = 8) and of the rigs (walker4, conveyor,
+//! array12), as errors against a converged run (dt = 1/16 ms with 4 substeps for the chains,
+//! 1/8 ms with 4 substeps for the rigs). Prints the tables the README quotes and the cheapest
+//! setting whose chain frequencies stay within 0.1% of converged.
+//!
+//! `cargo bench --bench convergence` (all, ~10 min of CPU on 2 cores);
+//! `JETFLEX_STUDY=chains` or `=rigs` runs one half. Cost is reported as Rapier substeps per
+//! simulated second (steps/s × substeps): the step cost is nearly proportional to it.
+
+use std::path::Path;
+
+use jetflex::run::{RunResult, simulate};
+use jetflex::scene::{Overrides, Scene};
+use rayon::prelude::*;
+
+/// (dt (s), substeps) settings studied, finest first.
+const CHAIN_GRID: &[(f64, usize)] = &[
+    (0.25e-3, 4),
+    (0.25e-3, 1),
+    (0.5e-3, 4),
+    (0.5e-3, 2),
+    (0.5e-3, 1),
+    (1e-3, 4),
+    (1e-3, 2),
+    (1e-3, 1),
+    (2e-3, 2),
+    (2e-3, 1),
+    (4e-3, 1),
+];
+const CHAIN_REFERENCE: (f64, usize) = (0.0625e-3, 4);
+const RIG_GRID: &[(f64, usize)] = &[
+    (0.25e-3, 4),
+    (0.25e-3, 1),
+    (0.5e-3, 4),
+    (0.5e-3, 2),
+    (0.5e-3, 1),
+    (1e-3, 4),
+    (1e-3, 1),
+    (2e-3, 1),
+];
+const RIG_REFERENCE: (f64, usize) = (0.125e-3, 4);
+
+/// The chain cases: Models A–D at the two flows of Table II (L/min).
+const CHAINS: &[(&str, f64)] = &[
+    ("model_a", 30.0),
+    ("model_a", 60.0),
+    ("model_b", 20.0),
+    ("model_b", 60.0),
+    ("model_c", 20.0),
+    ("model_c", 60.0),
+    ("model_d", 30.0),
+    ("model_d", 60.0),
+];
+const RIGS: &[&str] = &["walker4", "conveyor", "array12"];
+
+/// What one run measured: per actuator (frequency Hz, amplitude °), per solid its net
+/// displacement (mm); `None` if it blew up.
+#[derive(Clone, Debug)]
+struct Measure {
+    actuators: Vec<(Option<f64>, f64)>,
+    displacement: Vec<f64>,
+}
+
+fn load(name: &str, flow: Option<f64>) -> Scene {
+    let ov = Overrides {
+        flow_lpm: flow,
+        ..Default::default()
+    };
+    Scene::load(Path::new(&format!("scenes/{name}.toml")), &ov).expect("bundled scene")
+}
+
+fn measure(scene: &Scene, (dt, substeps): (f64, usize)) -> Option<Measure> {
+    let mut s = scene.clone();
+    s.sim.dt = dt;
+    s.sim.solver_iterations = substeps;
+    // The damping compensation needs dt / substeps < c/k (validation enforces dt < c/k).
+    if s.actuators
+        .iter()
+        .any(|a| a.params.damping / a.params.stiffness <= dt / substeps as f64)
+    {
+        return None;
+    }
+    let r: RunResult = simulate(&s, false, &mut |_, _| {}).ok()?;
+    Some(Measure {
+        actuators: r
+            .oscillations
+            .iter()
+            .map(|o| (o.frequency_hz.filter(|_| o.sustained), o.amplitude_deg))
+            .collect(),
+        displacement: s
+            .solids
+            .iter()
+            .enumerate()
+            .map(|(i, sp)| {
+                jetflex::gait::motion(
+                    &r.trace.t,
+                    &r.trace.solid_pos[i],
+                    &r.trace.solid_rot[i],
+                    sp.forward,
+                )
+                .map_or(f64::NAN, |m| m.net_displacement_mm)
+            })
+            .collect(),
+    })
+}
+
+/// Worst relative error (%) of frequencies, amplitudes and displacements against `reference`;
+/// a frequency present in one and not the other is infinite.
+fn errors(m: &Measure, reference: &Measure) -> (f64, f64, f64) {
+    let rel = |a: f64, b: f64| 100.0 * ((a - b) / b).abs();
+    let mut ef: f64 = 0.0;
+    let mut ea: f64 = 0.0;
+    for (a, b) in m.actuators.iter().zip(&reference.actuators) {
+        ef = ef.max(match (a.0, b.0) {
+            (Some(x), Some(y)) => rel(x, y),
+            (None, None) => 0.0,
+            _ => f64::INFINITY,
+        });
+        ea = ea.max(rel(a.1, b.1));
+    }
+    let ed = m
+        .displacement
+        .iter()
+        .zip(&reference.displacement)
+        .map(|(a, b)| rel(*a, *b))
+        .fold(0.0, f64::max);
+    (ef, ea, ed)
+}
+
+fn cost((dt, substeps): (f64, usize)) -> f64 {
+    substeps as f64 / dt
+}
+
+fn label((dt, substeps): (f64, usize)) -> String {
+    format!("{} ms × {substeps}", dt * 1e3)
+}
+
+fn pct(x: f64) -> String {
+    if x.is_infinite() {
+        "lost".into()
+    } else {
+        format!("{x:.3}%")
+    }
+}
+
+/// Runs `cases` × (`reference` + `grid`) in parallel; prints one row per setting with the worst
+/// errors over all cases and per-case errors; returns per setting the worst frequency error.
+fn study(
+    title: &str,
+    cases: &[(String, Scene)],
+    grid: &[(f64, usize)],
+    reference: (f64, usize),
+) -> Vec<f64> {
+    let settings: Vec<(f64, usize)> = std::iter::once(reference)
+        .chain(grid.iter().copied())
+        .collect();
+    let jobs: Vec<(usize, usize)> = (0..cases.len())
+        .flat_map(|c| (0..settings.len()).map(move |s| (c, s)))
+        .collect();
+    let results: Vec<Option<Measure>> = jobs
+        .par_iter()
+        .map(|&(c, s)| measure(&cases[c].1, settings[s]))
+        .collect();
+    let at = |c: usize, s: usize| &results[c * settings.len() + s];
+    println!("\n### {title}: worst error against {}\n", label(reference));
+    let mut head = String::from("| dt × substeps | substeps/s |");
+    let mut rule = String::from("| --- | --- |");
+    for (name, _) in cases {
+        head += &format!(" {name} Δf / ΔA |");
+        rule += " --- |";
+    }
+    println!(
+        "{head} worst Δf | worst ΔA |{}",
+        if cases.iter().any(|c| !c.1.solids.is_empty()) {
+            " worst Δx |"
+        } else {
+            ""
+        }
+    );
+    println!(
+        "{rule} --- | --- |{}",
+        if cases.iter().any(|c| !c.1.solids.is_empty()) {
+            " --- |"
+        } else {
+            ""
+        }
+    );
+    // Reference values first.
+    let mut row = format!(
+        "| {} (reference) | {:.0} |",
+        label(reference),
+        cost(reference)
+    );
+    for c in 0..cases.len() {
+        row += &match at(c, 0) {
+            Some(m) => {
+                let f = m
+                    .actuators
+                    .iter()
+                    .map(|a| a.0.map_or("—".into(), |f| format!("{f:.4}")))
+                    .collect::<Vec<_>>();
+                let disp = m
+                    .displacement
+                    .iter()
+                    .map(|d| format!(", x {d:.1} mm"))
+                    .collect::<String>();
+                format!(" {} Hz, {:.2}°{disp} |", f[0], m.actuators[0].1)
+            }
+            None => " blew up |".into(),
+        };
+    }
+    println!(
+        "{row} | |{}",
+        if cases.iter().any(|c| !c.1.solids.is_empty()) {
+            " |"
+        } else {
+            ""
+        }
+    );
+    let mut worst_f = Vec::new();
+    for s in 1..settings.len() {
+        let mut row = format!("| {} | {:.0} |", label(settings[s]), cost(settings[s]));
+        let (mut wf, mut wa, mut wd): (f64, f64, f64) = (0.0, 0.0, 0.0);
+        for c in 0..cases.len() {
+            row += &match (at(c, s), at(c, 0)) {
+                (Some(m), Some(r)) => {
+                    let (ef, ea, ed) = errors(m, r);
+                    wf = wf.max(ef);
+                    wa = wa.max(ea);
+                    wd = wd.max(ed);
+                    let d = if m.displacement.is_empty() {
+                        String::new()
+                    } else {
+                        format!(" / Δx {}", pct(ed))
+                    };
+                    format!(" {} / {}{d} |", pct(ef), pct(ea))
+                }
+                (None, _) => {
+                    wf = f64::INFINITY;
+                    " blew up |".into()
+                }
+                (_, None) => " — |".into(),
+            };
+        }
+        let d = if cases.iter().any(|c| !c.1.solids.is_empty()) {
+            format!(" {} |", pct(wd))
+        } else {
+            String::new()
+        };
+        println!("{row} {} | {} |{d}", pct(wf), pct(wa));
+        worst_f.push(wf);
+    }
+    worst_f
+}
+
+fn main() {
+    let which = std::env::var("JETFLEX_STUDY").unwrap_or_default();
+    if which.is_empty() || which == "chains" {
+        let cases: Vec<(String, Scene)> = CHAINS
+            .iter()
+            .map(|&(n, q)| {
+                (
+                    format!("{} {q:.0}", n.trim_start_matches("model_").to_uppercase()),
+                    load(n, Some(q)),
+                )
+            })
+            .collect();
+        let worst = study(
+            "Chains (Models A–D, N = 8, Table II flows, 10 s)",
+            &cases,
+            CHAIN_GRID,
+            CHAIN_REFERENCE,
+        );
+        let best = CHAIN_GRID
+            .iter()
+            .zip(&worst)
+            .filter(|(_, w)| **w <= 0.1)
+            .min_by(|a, b| cost(*a.0).total_cmp(&cost(*b.0)));
+        match best {
+            Some((s, w)) => println!(
+                "\ncheapest chain setting within 0.1% of converged: {} (worst Δf {})",
+                label(*s),
+                pct(*w)
+            ),
+            None => println!("\nno setting keeps the chain frequencies within 0.1%"),
+        }
+    }
+    if which.is_empty() || which == "rigs" {
+        let cases: Vec<(String, Scene)> = RIGS
+            .iter()
+            .map(|&n| (n.to_string(), load(n, None)))
+            .collect();
+        study("Rigs", &cases, RIG_GRID, RIG_REFERENCE);
+    }
+}
