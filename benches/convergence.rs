@@ -31,9 +31,7 @@ const CHAIN_GRID: &[(f64, usize)] = &[
 const CHAIN_REFERENCE: (f64, usize) = (0.0625e-3, 4);
 const RIG_GRID: &[(f64, usize)] = &[
     (0.25e-3, 4),
-    (0.25e-3, 1),
     (0.5e-3, 4),
-    (0.5e-3, 2),
     (0.5e-3, 1),
     (1e-3, 4),
     (1e-3, 1),
@@ -117,7 +115,10 @@ fn errors(m: &Measure, reference: &Measure) -> (f64, f64, f64) {
             (None, None) => 0.0,
             _ => f64::INFINITY,
         });
-        ea = ea.max(rel(a.1, b.1));
+        // The amplitude of an oscillation that dies out is only how far it has decayed.
+        if b.0.is_some() {
+            ea = ea.max(rel(a.1, b.1));
+        }
     }
     let ed = m
         .displacement

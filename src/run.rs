@@ -13,7 +13,7 @@ use crate::analysis::{Oscillation, Signal, analyse, analyse_events};
 use crate::error::{Error, Result};
 use crate::jet::Jet;
 use crate::output::{StagedDir, write_atomic, write_gif, write_gif_within, write_png};
-use crate::physics::Sim;
+use crate::physics::{History, Sim};
 use crate::render::{ActuatorView, Cuboid};
 use crate::render::{Frame, Renderer};
 use crate::rod::{self, RodSolution};
@@ -49,29 +49,39 @@ pub struct Trace {
 }
 
 impl Trace {
-    fn record(&mut self, sim: &Sim, rig: bool) {
-        self.t.push(sim.time());
-        for (i, s) in sim.states().into_iter().enumerate() {
-            self.theta[i].push(s.chord_angle);
-            self.side[i].push(s.side.sign() as i8);
-            self.tip[i].push(s.tip);
+    /// The trace of a recorded simulation of `scene`.
+    pub fn from_history(scene: &Scene, h: History) -> Self {
+        let n = h.actuators.len();
+        let mut trace = Trace {
+            names: scene.actuators.iter().map(|a| a.name.clone()).collect(),
+            t: h.t,
+            theta: Vec::with_capacity(n),
+            side: Vec::with_capacity(n),
+            tip: Vec::with_capacity(n),
+            contact: Vec::with_capacity(n),
+            solid_names: scene.solids.iter().map(|s| s.name.clone()).collect(),
+            solid_pos: Vec::with_capacity(h.solids.len()),
+            solid_rot: Vec::with_capacity(h.solids.len()),
+        };
+        for a in h.actuators {
+            trace.theta.push(a.chord_angle);
+            trace.side.push(a.side);
+            trace.tip.push(a.tip);
+            trace.contact.push(a.contact);
         }
-        if rig {
-            for (i, c) in sim.tip_contacts().into_iter().enumerate() {
-                self.contact[i].push(c);
-            }
+        for s in h.solids {
+            trace.solid_pos.push(s.position);
+            trace.solid_rot.push(s.rotation);
         }
-        for (i, s) in sim.solid_states().into_iter().enumerate() {
-            self.solid_pos[i].push(s.position);
-            self.solid_rot[i].push(s.rotation);
-        }
+        trace
     }
 
     /// The trace as CSV: `t_s`, then per actuator `<name>_theta_deg,<name>_s,<name>_tip_{x,y,z}_mm`
     /// (and `<name>_contact`, 0/1, in a rig), then per body or object `<name>_{x,y,z}_mm` (centre
     /// of mass) and `<name>_yaw_deg` (heading of its local x axis about +Y, counter-clockwise seen
-    /// from above). Fixed decimal places, so
-    /// identical runs give identical bytes.
+    /// from above). `t_s` has six decimals; the other values are the shortest text that reads
+    /// back as the same single-precision number (the precision of Rapier's state), e.g.
+    /// `57.29578` or `-1.25e-5`. Identical runs give identical bytes.
     pub fn to_csv(&self) -> String {
         let mut out = String::from("t_s");
         for (i, n) in self.names.iter().enumerate() {
@@ -87,32 +97,62 @@ impl Trace {
             let _ = write!(out, ",{n}_x_mm,{n}_y_mm,{n}_z_mm,{n}_yaw_deg");
         }
         out.push('\n');
+        let columns = 1 + 6 * self.names.len() + 4 * self.solid_names.len();
+        out.reserve(self.t.len() * columns * 11);
+        let mut float = zmij::Buffer::new();
+        let mut value = |out: &mut String, x: f64| {
+            out.push(',');
+            out.push_str(float.format(x as f32));
+        };
+        let mut int = itoa::Buffer::new();
         for k in 0..self.t.len() {
-            let _ = write!(out, "{:.6}", self.t[k]);
+            push_fixed6(&mut out, self.t[k]);
             for i in 0..self.names.len() {
+                value(&mut out, self.theta[i][k].to_degrees());
+                out.push(',');
+                out.push_str(int.format(self.side[i][k]));
                 let p = self.tip[i][k] * 1e3;
-                let _ = write!(
-                    out,
-                    ",{:.6},{},{:.6},{:.6},{:.6}",
-                    self.theta[i][k].to_degrees(),
-                    self.side[i][k],
-                    p.x,
-                    p.y,
-                    p.z
-                );
+                for c in [p.x, p.y, p.z] {
+                    value(&mut out, c);
+                }
                 if let Some(c) = self.contact[i].get(k) {
-                    let _ = write!(out, ",{}", u8::from(*c));
+                    out.push_str(if *c { ",1" } else { ",0" });
                 }
             }
             for (p, r) in self.solid_pos.iter().zip(&self.solid_rot) {
                 let q = p[k] * 1e3;
                 let yaw = crate::gait::yaw_between(DVec3::X, r[k] * DVec3::X).to_degrees();
-                let _ = write!(out, ",{:.6},{:.6},{:.6},{:.6}", q.x, q.y, q.z, yaw);
+                for c in [q.x, q.y, q.z, yaw] {
+                    value(&mut out, c);
+                }
             }
             out.push('\n');
         }
         out
     }
+}
+
+/// Appends a time `x` ≥ 0 (s) with six decimals, rounded to the nearest millionth, without
+/// `format!`'s cost; beyond 9·10¹² s as `format!` writes it.
+fn push_fixed6(out: &mut String, x: f64) {
+    let micro = (x * 1e6).round();
+    if !(micro.abs() < 9e18) {
+        let _ = write!(out, "{x:.6}");
+        return;
+    }
+    let micro = micro as i64;
+    if micro < 0 {
+        out.push('-');
+    }
+    let m = micro.unsigned_abs();
+    let mut int = itoa::Buffer::new();
+    out.push_str(int.format(m / 1_000_000));
+    out.push('.');
+    let frac = int.format(m % 1_000_000);
+    for _ in frac.len()..6 {
+        out.push('0');
+    }
+    out.push_str(frac);
 }
 
 /// What a run produced, in memory.
@@ -221,30 +261,36 @@ fn simulate_rapier(
     times: &[f64],
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<RunResult> {
+    /// Steps between progress reports.
+    const PROGRESS_EVERY: usize = 500;
     let mut sim = Sim::new(scene);
-    let rig = scene.is_rig();
     let steps = scene.sim.steps();
-    let mut trace = empty_trace(scene);
+    sim.record(steps + 1);
     let mut frames = Vec::new();
-    let mut frame_at = times
+    let frame_at: Vec<usize> = times
         .iter()
         .map(|t| (t / scene.sim.dt).round() as usize)
-        .peekable();
-    trace.record(&sim, rig);
-    for k in 0..=steps {
-        while frame_at.next_if_eq(&k).is_some() {
+        .collect();
+    let mut next_frame = 0;
+    let mut k = 0;
+    loop {
+        while frame_at.get(next_frame) == Some(&k) {
             frames.push(sim.frame());
+            next_frame += 1;
         }
         if k == steps {
             break;
         }
-        sim.step()?;
-        trace.record(&sim, rig);
-        if k % 500 == 0 {
-            progress(k, steps);
+        // The worlds step on their own until the next frame, progress report or the end.
+        let mut stop = ((k / PROGRESS_EVERY + 1) * PROGRESS_EVERY).min(steps);
+        if let Some(&f) = frame_at.get(next_frame).filter(|&&f| f > k) {
+            stop = stop.min(f);
         }
+        sim.advance(stop - k)?;
+        k = stop;
+        progress(k, steps);
     }
-    progress(steps, steps);
+    let trace = Trace::from_history(scene, sim.take_history());
     let transient = TRANSIENT_FRACTION * scene.sim.duration;
     let oscillations = trace
         .theta
@@ -705,4 +751,22 @@ pub fn frame_name(k: usize) -> String {
 /// The default output directory for a scene: `out/<scene>`.
 pub fn default_out_dir(scene: &Scene) -> PathBuf {
     Path::new("out").join(&scene.name)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn times_have_six_decimals_like_format() {
+        let mut out = String::new();
+        for dt in [0.0005, 0.001, 0.00025, 1.0 / 3.0e3] {
+            for k in (0..200_000).step_by(7) {
+                let t = k as f64 * dt;
+                out.clear();
+                push_fixed6(&mut out, t);
+                assert_eq!(out, format!("{t:.6}"), "k = {k}, dt = {dt}");
+            }
+        }
+    }
 }

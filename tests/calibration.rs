@@ -188,7 +188,7 @@ fn explicit_scene(
 ) -> Scene {
     let (_, l, i, k, c, _) = TABLE_II[m];
     let src = format!(
-        "[sim]\ndt = 0.0005\nduration = {duration}\n[[actuator]]\nlength_mm = {}\ninertia = {i}\nstiffness = {k}\ndamping = {c}\n\
+        "[sim]\nduration = {duration}\n[[actuator]]\nlength_mm = {}\ninertia = {i}\nstiffness = {k}\ndamping = {c}\n\
          channel_area = 2.8e-5\nhysteresis = [[0.0, {psi_deg}]]\nflow_lpm = {flow_lpm}\nsegments = {n}\ninitial_angle_deg = {theta0_deg}\n",
         l * 1e3
     );

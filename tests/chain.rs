@@ -41,3 +41,40 @@ fn chain_sustains_where_the_rod_does_at_its_frequency() {
     }
     eprintln!("worst N=8 frequency difference: {:.2}%", 100.0 * worst);
 }
+
+/// The README's "Measured against independent references" table: for Models A–D at their
+/// Table II flows, the RK4 rod's frequency and the Rapier chain's error against it for N = 1, 8
+/// and 16, at the scenes' time step. Prints only (the asserting tests are above and in
+/// `rod_reference.rs`): `cargo test --release reference_table -- --ignored --nocapture`.
+#[test]
+#[ignore = "prints the README table; run on demand"]
+fn reference_table() {
+    println!(
+        "| model, flow | rod (RK4, 10 µs steps, switch by bisection) | N = 1 | N = 8 | N = 16 |"
+    );
+    println!("| --- | --- | --- | --- | --- |");
+    for (m, file) in SCENES.iter().enumerate() {
+        for q in table_flows(m) {
+            let f_rod = Rod::table(m, q).run(1.0, 10.0, 1e-5).frequency(5.0);
+            let rod = Rod::table(m, q).run(1.0, 10.0, 1e-5);
+            let mut row = format!(
+                "| {}, {q:.0} L/min | {} |",
+                TABLE_II[m].0,
+                match (f_rod, rod.sustained()) {
+                    (Some(f), true) => format!("{f:.4} Hz"),
+                    _ => "does not sustain".into(),
+                }
+            );
+            for n in [1, 8, 16] {
+                let s = load(&scene(file), Some(n), Some(q), Some(10.0));
+                let o = &simulate(&s, false, &mut |_, _| {}).unwrap().oscillations[0];
+                row += &match (o.sustained, o.frequency_hz, f_rod) {
+                    (true, Some(f), Some(r)) => format!(" {:+.2}% |", 100.0 * (f - r) / r),
+                    (false, _, _) => " dies |".into(),
+                    _ => " — |".into(),
+                };
+            }
+            println!("{row}");
+        }
+    }
+}

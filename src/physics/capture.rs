@@ -16,7 +16,7 @@ impl Sim {
             ground_y: self.plane_y().map(|y| y as f32),
             ..Default::default()
         };
-        for (i, a) in self.actuators().iter().enumerate() {
+        for (i, (a, bodies)) in self.actuators_in_worlds().enumerate() {
             // The block moves with its root (a clamp on a free body; a fixed base stays put).
             let b0 = base_cuboid(&a.spec);
             frame.bases.push(match a.spec.mount {
@@ -24,7 +24,7 @@ impl Sim {
                 Some(_) => {
                     // The block's pose relative to the mount is that at t = 0.
                     let mount0 = Pose::from_parts(a.spec.base.as_vec3(), actuator_frame(&a.spec));
-                    let moved = a.mount_pose(self.bodies()) * mount0.inverse();
+                    let moved = a.mount_pose(bodies) * mount0.inverse();
                     Cuboid {
                         center: moved * b0.center,
                         rotation: moved.rotation * b0.rotation,
@@ -40,20 +40,19 @@ impl Sim {
             );
             let segments = self
                 .segment_poses(i)
-                .into_iter()
                 .map(|(center, rotation)| Cuboid {
                     center,
                     rotation,
                     half_extents: half,
                 })
                 .collect();
-            let (tip, dir, lateral) = a.tip(self.bodies());
+            let (tip, dir, lateral) = a.tip(bodies);
             let s = a.jet.switch.side().sign() as f32;
             let jet = jet_view(&a.spec, a.jet.flow, a.jet.stalled, s, tip, dir, lateral);
             frame.actuators.push(ActuatorView { segments, jet });
         }
-        for s in self.solids() {
-            let rb = &self.bodies()[s.handle];
+        for (s, bodies) in self.solids_in_world() {
+            let rb = &bodies[s.handle];
             let pose = rb.position();
             frame.solids.push(SolidView {
                 center: pose.translation,

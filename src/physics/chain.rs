@@ -77,8 +77,8 @@ pub struct ActuatorBody {
     /// The jet (thrust and hysteresis switch).
     pub jet: Jet,
     pub(crate) segments: Vec<RigidBodyHandle>,
-    /// The tip segment's collider.
-    pub(crate) tip_collider: ColliderHandle,
+    /// The tip segment's collider; none where the actuator can touch nothing.
+    pub(crate) tip_collider: Option<ColliderHandle>,
     /// The multibody root: the fixed base or the clamp, whose frame is the mount's (pivot;
     /// x = axis, y = lateral, z = normal).
     pub(crate) root: RigidBodyHandle,
@@ -86,7 +86,9 @@ pub struct ActuatorBody {
 
 impl ActuatorBody {
     /// Inserts the actuator into `world`, bent to its initial chord angle through the joint
-    /// coordinates and forward kinematics.
+    /// coordinates and forward kinematics. Without `colliders` (an actuator that can touch
+    /// nothing) neither its base nor its segments get one: their masses are set explicitly, so
+    /// only contacts would differ, and there are none.
     pub(crate) fn insert(
         world: &mut PhysicsWorld,
         spec: &ActuatorSpec,
@@ -94,6 +96,7 @@ impl ActuatorBody {
         dt: f64,
         substeps: usize,
         mount: Mount,
+        colliders: bool,
     ) -> Self {
         let cal = ChainCalibration::for_params(&spec.params, spec.segments);
         let frame = crate::view::actuator_frame(spec);
@@ -107,22 +110,24 @@ impl ActuatorBody {
             Mount::World => {
                 // The base block (the same box the renderer draws), fixed at the pivot.
                 let base = world.insert_body(RigidBodyBuilder::fixed().pose(mount_pose0));
-                world.insert_collider(
-                    ColliderBuilder::cuboid(
-                        block.half_extents.x,
-                        block.half_extents.y,
-                        block.half_extents.z,
-                    )
-                    .translation(frame.inverse() * (block.center - pivot))
-                    .collision_groups(InteractionGroups::new(
-                        BASE_GROUP,
-                        Group::ALL,
-                        InteractionTestMode::And,
-                    ))
-                    .friction_combine_rule(CoefficientCombineRule::Min)
-                    .density(0.0),
-                    Some(base),
-                );
+                if colliders {
+                    world.insert_collider(
+                        ColliderBuilder::cuboid(
+                            block.half_extents.x,
+                            block.half_extents.y,
+                            block.half_extents.z,
+                        )
+                        .translation(frame.inverse() * (block.center - pivot))
+                        .collision_groups(InteractionGroups::new(
+                            BASE_GROUP,
+                            Group::ALL,
+                            InteractionTestMode::And,
+                        ))
+                        .friction_combine_rule(CoefficientCombineRule::Min)
+                        .density(0.0),
+                        Some(base),
+                    );
+                }
                 base
             }
             Mount::Body { handle, .. } => {
@@ -173,7 +178,7 @@ impl ActuatorBody {
         let mprops = MassProperties::new(Vec3::ZERO, m, principal);
 
         let mut segments = Vec::with_capacity(spec.segments);
-        let mut tip_collider = ColliderHandle::invalid();
+        let mut tip_collider = None;
         let mut parent = base;
         let mut joints = Vec::with_capacity(spec.segments);
         for i in 0..spec.segments {
@@ -184,20 +189,22 @@ impl ActuatorBody {
                     .additional_mass_properties(mprops)
                     .can_sleep(false),
             );
-            tip_collider = world.insert_collider(
-                ColliderBuilder::cuboid(0.5 * h, 0.5 * t, 0.5 * w)
-                    .density(0.0)
-                    .friction(SEGMENT_FRICTION)
-                    .friction_combine_rule(CoefficientCombineRule::Min)
-                    .user_data(tag)
-                    .active_hooks(hooks)
-                    .collision_groups(InteractionGroups::new(
-                        SEGMENT_GROUP,
-                        Group::ALL,
-                        InteractionTestMode::And,
-                    )),
-                Some(body),
-            );
+            tip_collider = colliders.then(|| {
+                world.insert_collider(
+                    ColliderBuilder::cuboid(0.5 * h, 0.5 * t, 0.5 * w)
+                        .density(0.0)
+                        .friction(SEGMENT_FRICTION)
+                        .friction_combine_rule(CoefficientCombineRule::Min)
+                        .user_data(tag)
+                        .active_hooks(hooks)
+                        .collision_groups(InteractionGroups::new(
+                            SEGMENT_GROUP,
+                            Group::ALL,
+                            InteractionTestMode::And,
+                        )),
+                    Some(body),
+                )
+            });
             let anchor1 = if i == 0 {
                 Vec3::ZERO
             } else {

@@ -1,12 +1,18 @@
-//! The Rapier world: one fixed base and one multibody chain per actuator, the jet thrust applied
-//! every step, and the plain-data snapshots ([`ActuatorState`], [`Frame`](crate::render::Frame))
+//! The Rapier worlds: one fixed base and one multibody chain per actuator, the jet thrust applied
+//! every step, parts that cannot touch in worlds of their own stepped in parallel, and the
+//! plain-data history and snapshots ([`ActuatorState`], [`Frame`](crate::render::Frame))
 //! that the rest of jetflex reads.
 //!
 //! Owns every Rapier type in jetflex; nothing outside this module touches them.
 
 mod capture;
 mod chain;
+mod history;
+mod partition;
 mod sim;
+mod world;
 
 pub use chain::{ActuatorBody, CLAMP_JOINT_HZ, CLAMP_MASS, SEGMENT_FRICTION};
-pub use sim::{ActuatorState, Sim, SolidBody, SolidState};
+pub use history::{ActuatorHistory, History, SolidHistory};
+pub use sim::Sim;
+pub use world::{ActuatorState, SolidBody, SolidState};

@@ -1,162 +1,54 @@
-//! [`Sim`]: all simulation state in one struct, stepped with the jet thrust applied each tick.
+//! [`Sim`]: all simulation state in one struct: the scene's Rapier worlds (one, or one per group
+//! of parts that can touch each other, see [`super::partition`]), stepped side by side on rayon's
+//! thread pool. Each world steps and records on its own, so the result is the same whatever the
+//! number of threads.
 
-use glam::{DVec3, Vec3};
 use rapier3d::prelude::*;
+use rayon::prelude::*;
 
-use super::chain::{ActuatorBody, Mount, carrier_tag, leg_and_own_body};
-use crate::error::{Error, Result};
-use crate::jet::JetSide;
+use super::chain::ActuatorBody;
+use super::history::History;
+use super::partition::partition;
+use super::world::{ActuatorState, SolidBody, SolidState, World};
+use crate::error::Result;
 use crate::scene::Scene;
 
-/// A bent actuator whose chord angle leaves ±(this) has blown up (rad): 170°.
-const RUNAWAY_ANGLE: f64 = 170.0 * std::f64::consts::PI / 180.0;
-
-/// Rapier's length scale (m). Its contact tolerances are tuned for metre-sized objects
-/// (`length_unit` = 1); ours are centimetre-sized, so slop and corrective velocity scale down.
-const LENGTH_UNIT: f32 = 0.01;
-/// Gap within which Rapier makes speculative contacts (m). Its default (2 cm at metre scale) is
-/// larger than the gaps between neighbouring actuators, and every pair inside it costs solver
-/// constraints each step, so the step cost grew faster than the number of actuators. 1 mm is
-/// still twice the distance a tip travels in one 0.5 ms step at 1 m/s.
-const PREDICTION_DISTANCE: f32 = 0.001;
-/// Largest speed Rapier lets a body reach (m/s): its default; the divergence check catches runaways.
-const MAX_LINEAR_VELOCITY: f32 = 400.0;
-
-/// A solid whose speed exceeds this has blown up (m/s).
-const RUNAWAY_SPEED: f64 = 100.0;
-
-/// Drops the contacts between a mounted actuator's segments and its own body: a leg starts on
-/// the body's surface and is held there by its clamp, not by contact. Everything else collides,
-/// legs of one body with each other too. Only bodies and mounted segments ask for this hook.
-pub(crate) struct RigFilter;
-
-impl PhysicsHooks for RigFilter {
-    fn filter_contact_pair(&self, ctx: &PairFilterContext) -> Option<SolverFlags> {
-        let a = ctx.colliders[ctx.collider1].user_data;
-        let b = ctx.colliders[ctx.collider2].user_data;
-        (!leg_and_own_body(a, b)).then_some(SolverFlags::COMPUTE_RIGID_IMPULSES)
-    }
-}
-
-/// A free rigid body or loose object in the world.
-#[derive(Debug)]
-pub struct SolidBody {
-    /// The scene's description.
-    pub spec: crate::scene::SolidSpec,
-    pub(crate) handle: RigidBodyHandle,
-}
-
-/// Where a solid is at one instant (plain data).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct SolidState {
-    /// Centre of mass (m).
-    pub position: DVec3,
-    /// Orientation.
-    pub rotation: glam::DQuat,
-    /// Linear velocity (m/s).
-    pub velocity: DVec3,
-}
-
-/// What one actuator is doing at one instant (plain data).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ActuatorState {
-    /// Chord angle θ (rad).
-    pub chord_angle: f64,
-    /// The jet's side for the coming step.
-    pub side: JetSide,
-    /// Tip position (m).
-    pub tip: DVec3,
-}
-
-/// The simulation: the Rapier world and the actuators in it.
+/// The simulation: the Rapier worlds and the actuators in them.
 pub struct Sim {
-    world: PhysicsWorld,
-    actuators: Vec<ActuatorBody>,
-    solids: Vec<SolidBody>,
-    scene_path: std::path::PathBuf,
+    pub(crate) worlds: Vec<World>,
+    /// Where each of the scene's actuators lives: (world, index in it).
+    actuator_at: Vec<(usize, usize)>,
     dt: f64,
-    time: f64,
     plane_y: Option<f64>,
-    air_density: f64,
-    supplies: Vec<crate::scene::SupplySpec>,
 }
 
 impl Sim {
-    /// Builds the world for a validated scene, actuators bent to their initial angles.
+    /// Builds the worlds for a validated scene, actuators bent to their initial angles.
     pub fn new(scene: &Scene) -> Self {
-        let mut world = PhysicsWorld::new();
-        world.gravity = scene.sim.gravity.as_vec3();
-        world.integration_parameters.dt = scene.sim.dt as f32;
-        world.integration_parameters.num_solver_iterations = scene.sim.solver_iterations;
-        let ip = &mut world.integration_parameters;
-        ip.length_unit = LENGTH_UNIT;
-        ip.normalized_prediction_distance = PREDICTION_DISTANCE / LENGTH_UNIT;
-        ip.normalized_max_linear_velocity = MAX_LINEAR_VELOCITY / LENGTH_UNIT;
-        if let Some(g) = scene.ground {
-            // A 100 m slab whose top face is the ground plane.
-            let ground = world.insert_body(RigidBodyBuilder::fixed().translation(Vec3::new(
-                0.0,
-                g.y as f32 - 0.5,
-                0.0,
-            )));
-            world.insert_collider(
-                ColliderBuilder::cuboid(50.0, 0.5, 50.0)
-                    .friction(g.friction as f32)
-                    .friction_combine_rule(CoefficientCombineRule::Min)
-                    .restitution(g.restitution as f32),
-                Some(ground),
-            );
+        let parts = partition(scene);
+        let mut actuator_at = vec![(0, 0); scene.actuators.len()];
+        for (w, p) in parts.iter().enumerate() {
+            for (k, &i) in p.actuators.iter().enumerate() {
+                actuator_at[i] = (w, k);
+            }
         }
-        let solids: Vec<SolidBody> = scene
-            .solids
-            .iter()
-            .enumerate()
-            .map(|(i, spec)| SolidBody::insert(&mut world, i, spec))
-            .collect();
-        let actuators = scene
-            .actuators
-            .iter()
-            .map(|spec| {
-                let mount = match spec.mount {
-                    None => Mount::World,
-                    Some(s) => Mount::Body {
-                        handle: solids[s].handle,
-                        solid: s,
-                    },
-                };
-                ActuatorBody::insert(
-                    &mut world,
-                    spec,
-                    scene.sim.air_density,
-                    scene.sim.dt,
-                    scene.sim.solver_iterations,
-                    mount,
-                )
-            })
-            .collect();
-        let mut sim = Self {
-            world,
-            actuators,
-            solids,
-            scene_path: scene.path.clone(),
+        let worlds = parts.iter().map(|p| World::new(scene, p)).collect();
+        Self {
+            worlds,
+            actuator_at,
             dt: scene.sim.dt,
-            time: 0.0,
             plane_y: scene.render.plane_y,
-            air_density: scene.sim.air_density,
-            supplies: scene.supplies.clone(),
-        };
-        // Make each switch consistent with the initial state.
-        for i in 0..sim.actuators.len() {
-            let (tip, _, _) = sim.actuators[i].tip(&sim.world.bodies);
-            let theta = sim.actuators[i].chord_angle(&sim.world.bodies, tip);
-            sim.actuators[i].jet.update(theta);
         }
-        sim
+    }
+
+    /// Number of separate Rapier worlds the scene was split into.
+    pub fn world_count(&self) -> usize {
+        self.worlds.len()
     }
 
     /// Simulated time (s).
     pub fn time(&self) -> f64 {
-        self.time
+        self.worlds[0].time
     }
 
     /// Time step (s).
@@ -165,13 +57,34 @@ impl Sim {
     }
 
     /// The actuators, in scene order.
-    pub fn actuators(&self) -> &[ActuatorBody] {
-        &self.actuators
+    pub fn actuators(&self) -> impl ExactSizeIterator<Item = &ActuatorBody> + '_ {
+        self.actuator_at
+            .iter()
+            .map(|&(w, k)| &self.worlds[w].actuators[k])
+    }
+
+    /// The actuators in scene order, each with the bodies of its world.
+    pub(crate) fn actuators_in_worlds(
+        &self,
+    ) -> impl Iterator<Item = (&ActuatorBody, &RigidBodySet)> + '_ {
+        self.actuator_at.iter().map(|&(w, k)| {
+            let world = &self.worlds[w];
+            (&world.actuators[k], world.bodies())
+        })
+    }
+
+    /// The free bodies and objects (bodies first, in scene order), with the bodies of their world
+    /// (a scene with solids is a single world).
+    pub(crate) fn solids_in_world(&self) -> impl Iterator<Item = (&SolidBody, &RigidBodySet)> + '_ {
+        self.worlds
+            .iter()
+            .flat_map(|w| w.solids.iter().map(move |s| (s, w.bodies())))
     }
 
     /// Flow through actuator `i` now (m³/s).
     pub fn flow(&self, i: usize) -> f64 {
-        self.actuators[i].jet.flow
+        let (w, k) = self.actuator_at[i];
+        self.worlds[w].actuators[k].jet.flow
     }
 
     /// Height of the scene's reference plane (m), if any.
@@ -179,99 +92,24 @@ impl Sim {
         self.plane_y
     }
 
-    pub(crate) fn bodies(&self) -> &RigidBodySet {
-        &self.world.bodies
-    }
-
     /// The state of every actuator now.
     pub fn states(&self) -> Vec<ActuatorState> {
-        self.actuators
+        self.actuator_at
             .iter()
-            .map(|a| {
-                let (tip, _, _) = a.tip(&self.world.bodies);
-                ActuatorState {
-                    chord_angle: a.chord_angle(&self.world.bodies, tip),
-                    side: a.jet.switch.side(),
-                    tip: tip.as_dvec3(),
-                }
-            })
+            .map(|&(w, k)| self.worlds[w].state(k))
             .collect()
     }
 
-    /// Advances one time step: applies each jet's thrust at its tip (perpendicular to the tip
-    /// segment, in the bending plane, signed by the switch), steps the world, then feeds each
-    /// switch the new chord angle. Fails if the state stops being finite or runs away.
-    pub fn step(&mut self) -> Result<()> {
-        // Supplies that follow a schedule: this step's flow through each manifold branch.
-        for s in self.supplies.iter().filter(|s| s.is_scheduled()) {
-            let q = s.flow_at(self.time);
-            for &(i, share) in &s.members {
-                let a = &mut self.actuators[i];
-                a.jet.set_flow(
-                    &a.spec.params,
-                    self.air_density,
-                    q * share,
-                    a.spec.stall_band,
-                );
-            }
-        }
-        for a in &self.actuators {
-            let (tip, _, lateral) = a.tip(&self.world.bodies);
-            let force = lateral * (a.jet.switch.side().sign() * a.jet.thrust) as f32; // 0 when stalled
-            let rb = &mut self.world.bodies[*a.segments.last().expect("at least one segment")];
-            // Rapier keeps user forces until reset: clear both, then apply this step's thrust.
-            rb.reset_forces(false);
-            rb.reset_torques(false);
-            rb.add_force_at_point(force, tip, true);
-        }
-        self.world.step_with_events(&RigFilter, &());
-        self.time += self.dt;
-        for s in &self.solids {
-            let st = s.state(&self.world.bodies);
-            if !(st.position.is_finite() && st.velocity.is_finite())
-                || st.velocity.length() > RUNAWAY_SPEED
-            {
-                return Err(Error::Diverged {
-                    scene: self.scene_path.clone(),
-                    time: self.time,
-                    what: format!(
-                        "{} `{}`: speed {:.1} m/s",
-                        s.spec.role.table(),
-                        s.spec.name,
-                        st.velocity.length()
-                    ),
-                });
-            }
-        }
-        for a in &mut self.actuators {
-            let (tip, _, _) = a.tip(&self.world.bodies);
-            let theta = a.chord_angle(&self.world.bodies, tip);
-            if !tip.is_finite() || !theta.is_finite() || theta.abs() > RUNAWAY_ANGLE {
-                return Err(Error::Diverged {
-                    scene: self.scene_path.clone(),
-                    time: self.time,
-                    what: format!(
-                        "actuator `{}`: chord angle {:.1}°",
-                        a.spec.name,
-                        theta.to_degrees()
-                    ),
-                });
-            }
-            a.jet.update(theta);
-        }
-        Ok(())
-    }
-
     /// The free bodies and objects, bodies first, in scene order.
-    pub fn solids(&self) -> &[SolidBody] {
-        &self.solids
+    pub fn solids(&self) -> impl Iterator<Item = &SolidBody> + '_ {
+        self.solids_in_world().map(|(s, _)| s)
     }
 
     /// The state of every solid now.
     pub fn solid_states(&self) -> Vec<SolidState> {
-        self.solids
+        self.worlds
             .iter()
-            .map(|s| s.state(&self.world.bodies))
+            .flat_map(|w| (0..w.solids.len()).map(move |s| w.solid_state(s)))
             .collect()
     }
 
@@ -279,78 +117,84 @@ impl Sim {
     /// object, another actuator) in the last step, i.e. a contact pair of the tip carried a
     /// normal impulse.
     pub fn tip_contacts(&self) -> Vec<bool> {
-        self.actuators
+        self.actuator_at
             .iter()
-            .map(|a| {
-                self.world
-                    .narrow_phase
-                    .contact_pairs_with(a.tip_collider)
-                    .any(|p| p.total_impulse().length() > 0.0)
-            })
+            .map(|&(w, k)| self.worlds[w].tip_contact(k))
             .collect()
     }
 
     /// Segment poses of actuator `i`: (centre, rotation) in the world.
-    pub(crate) fn segment_poses(&self, i: usize) -> Vec<(Vec3, glam::Quat)> {
-        self.actuators[i]
-            .segments
-            .iter()
-            .map(|h| {
-                let p = self.world.bodies[*h].position();
-                (p.translation, p.rotation)
-            })
-            .collect()
+    pub(crate) fn segment_poses(
+        &self,
+        i: usize,
+    ) -> impl Iterator<Item = (glam::Vec3, glam::Quat)> + '_ {
+        let (w, k) = self.actuator_at[i];
+        let world = &self.worlds[w];
+        world.actuators[k].segments.iter().map(move |h| {
+            let p = world.bodies()[*h].position();
+            (p.translation, p.rotation)
+        })
     }
-}
 
-impl SolidBody {
-    fn insert(world: &mut PhysicsWorld, index: usize, spec: &crate::scene::SolidSpec) -> Self {
-        use crate::scene::{Role, Shape};
-        let handle = world.insert_body(
-            RigidBodyBuilder::dynamic()
-                .pose(Pose::from_parts(
-                    spec.position.as_vec3(),
-                    spec.rotation.as_quat(),
-                ))
-                .can_sleep(false),
-        );
-        let builder = match spec.shape {
-            Shape::Box { half_extents: h } => {
-                ColliderBuilder::cuboid(h.x as f32, h.y as f32, h.z as f32)
-            }
-            Shape::Capsule {
-                radius,
-                half_length,
-            } => ColliderBuilder::capsule_x(half_length as f32, radius as f32),
-            Shape::Sphere { radius } => ColliderBuilder::ball(radius as f32),
-        };
-        world.insert_collider(
-            builder
-                .mass(spec.mass as f32)
-                .friction(spec.friction as f32)
-                .friction_combine_rule(CoefficientCombineRule::Min)
-                .restitution(spec.restitution as f32)
-                .user_data(carrier_tag(index, false))
-                .active_hooks(match spec.role {
-                    Role::Body => ActiveHooks::FILTER_CONTACT_PAIRS,
-                    Role::Object => ActiveHooks::empty(),
-                }),
-            Some(handle),
-        );
-        Self {
-            spec: spec.clone(),
-            handle,
+    /// Starts recording every step into a [`History`] (taken with [`Self::take_history`]), the
+    /// current state as its first sample, with room for `capacity` samples.
+    pub fn record(&mut self, capacity: usize) {
+        for w in &mut self.worlds {
+            w.record(capacity);
         }
     }
 
-    fn state(&self, bodies: &RigidBodySet) -> SolidState {
-        let rb = &bodies[self.handle];
-        let p = rb.position();
-        SolidState {
-            position: rb.center_of_mass().as_dvec3(),
-            rotation: p.rotation.as_dquat(),
-            velocity: rb.linvel().as_dvec3(),
+    /// What was recorded since [`Self::record`], in scene order; recording stops.
+    pub fn take_history(&mut self) -> History {
+        let n = self.actuator_at.len();
+        let mut per_world: Vec<_> = self
+            .worlds
+            .iter_mut()
+            .map(|w| w.history.take().unwrap_or_default())
+            .collect();
+        let samples = per_world
+            .first()
+            .and_then(|(a, _)| a.first())
+            .map_or(0, |h| h.chord_angle.len());
+        let mut actuators = vec![Default::default(); n];
+        for (i, &(w, k)) in self.actuator_at.iter().enumerate() {
+            actuators[i] = std::mem::take(&mut per_world[w].0[k]);
         }
+        let solids = per_world.into_iter().flat_map(|(_, s)| s).collect();
+        History {
+            t: (0..samples).map(|k| self.dt * k as f64).collect(),
+            actuators,
+            solids,
+        }
+    }
+
+    /// Advances one time step (see [`Self::advance`]).
+    pub fn step(&mut self) -> Result<()> {
+        self.advance(1)
+    }
+
+    /// Advances `steps` time steps: in every world, each jet's thrust is applied at its tip
+    /// (perpendicular to the tip segment, in the bending plane, signed by the switch), the world
+    /// steps, then each switch is fed the new chord angle. The worlds advance in parallel. Fails
+    /// if the state stops being finite or runs away, with the earliest such failure of all
+    /// worlds; the simulation must not be stepped after a failure.
+    pub fn advance(&mut self, steps: usize) -> Result<()> {
+        if let [w] = self.worlds.as_mut_slice() {
+            return w.advance(steps);
+        }
+        let results: Vec<Result<()>> = self
+            .worlds
+            .par_iter_mut()
+            .map(|w| w.advance(steps))
+            .collect();
+        // The earliest failure (then the first world's): the same whatever ran where.
+        let times: Vec<f64> = self.worlds.iter().map(|w| w.time).collect();
+        results
+            .into_iter()
+            .zip(times)
+            .filter_map(|(r, t)| r.err().map(|e| (t, e)))
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+            .map_or(Ok(()), |(_, e)| Err(e))
     }
 }
 
@@ -358,6 +202,7 @@ impl SolidBody {
 mod tests {
     use super::*;
     use crate::scene::Overrides;
+    use rapier3d::prelude::Pose;
 
     /// The regularised clamp joint holds each leg where it was mounted. Over 2 s of walker4
     /// (legs released from 40° bends, then shaking a 60 g body at 8 Hz) the clamp stays within
@@ -368,22 +213,23 @@ mod tests {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/walker4.toml");
         let scene = Scene::load(&path, &Overrides::default()).unwrap();
         let mut sim = Sim::new(&scene);
-        let body = sim.solids[0].handle;
-        let local: Vec<Pose> = sim
+        assert_eq!(sim.worlds.len(), 1, "a rig with a body is one world");
+        let body = sim.worlds[0].solids[0].handle;
+        let local: Vec<Pose> = sim.worlds[0]
             .actuators
             .iter()
             .map(|a| {
-                sim.world.bodies[body]
-                    .position()
-                    .inv_mul(&a.mount_pose(&sim.world.bodies))
+                let bodies = sim.worlds[0].bodies();
+                bodies[body].position().inv_mul(&a.mount_pose(bodies))
             })
             .collect();
         let (mut worst_m, mut start_rad, mut late_rad) = (0.0f32, 0.0f32, 0.0f32);
         for _ in 0..4000 {
             sim.step().unwrap();
-            for (a, l) in sim.actuators.iter().zip(&local) {
-                let want = *sim.world.bodies[body].position() * *l;
-                let got = a.mount_pose(&sim.world.bodies);
+            let w = &sim.worlds[0];
+            for (a, l) in w.actuators.iter().zip(&local) {
+                let want = *w.bodies()[body].position() * *l;
+                let got = a.mount_pose(w.bodies());
                 worst_m = worst_m.max((want.translation - got.translation).length());
                 let turn = want.rotation.angle_between(got.rotation);
                 if sim.time() < 0.5 {
@@ -393,6 +239,7 @@ mod tests {
                 }
             }
         }
+        eprintln!("clamp: {worst_m} m, {start_rad} rad, {late_rad} rad");
         assert!(worst_m < 1e-5, "clamp off its mount by {worst_m} m");
         assert!(
             start_rad < 0.5f32.to_radians(),

@@ -93,13 +93,13 @@ pub struct SupplyFile {
 #[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SimFile {
-    /// Time step (s). Default 0.0005.
+    /// Time step (s). Default 0.001 (see `DEFAULT_DT`).
     pub dt: Option<f64>,
     /// Simulated time (s). Default 10.
     pub duration: Option<f64>,
     /// Gravity vector (m/s²). Default [0, −9.81, 0] (Y up).
     pub gravity: Option<[f64; 3]>,
-    /// Rapier constraint-solver iterations per step. Default 4.
+    /// Rapier substeps (constraint-solver iterations) per step. Default 1.
     pub solver_iterations: Option<usize>,
     /// Air density ρ (kg/m³). Default 1.2.
     pub air_density: Option<f64>,

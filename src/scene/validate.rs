@@ -13,10 +13,16 @@ use crate::error::{Error, READ_SCENE, Result};
 use crate::jet::AIR_DENSITY;
 use crate::render::{Camera, CameraPreset, Projection, RenderSettings, Theme};
 
-/// Default time step (s). Rapier's joint springs are implicit, so stability is not the limit;
-/// the jet switch is checked once per step, and 0.5 ms keeps that timing error below 0.3% of the
-/// shortest Table II period (Model A, about 160 ms).
-pub const DEFAULT_DT: f64 = 0.0005;
+/// Default time step (s), chosen by measured accuracy (README, "Time step";
+/// `cargo bench --bench convergence`): with [`DEFAULT_SOLVER_ITERATIONS`] it is the cheapest
+/// setting that keeps every Table II chain's frequency within 0.1% of a converged run (worst
+/// 0.085%, Model C at 60 L/min). Rapier's joint springs are implicit, so stability is not the
+/// limit, and the jet switches inside the step (`jet::Jet::update`), so the period does not lock
+/// to whole steps. The damping compensation needs dt / substeps < c/k (5.7 ms for Model A).
+pub const DEFAULT_DT: f64 = 0.001;
+/// Default Rapier substeps per step, with [`DEFAULT_DT`]: one. Contact rigs whose clamps or
+/// contacts need more set their own (`scenes/walker4.toml`).
+pub const DEFAULT_SOLVER_ITERATIONS: usize = 1;
 /// Default simulated time (s): 20+ periods of the slowest preset, the first half discarded as
 /// transient by the analysis.
 pub const DEFAULT_DURATION: f64 = 10.0;
@@ -353,7 +359,7 @@ impl Scene {
             0.0,
             true,
             0.01,
-            "use a step of at most 10 ms (0.5 ms is the default)",
+            "use a step of at most 10 ms (1 ms is the default)",
         )?;
         let duration = c.range(
             "sim.duration",
@@ -376,7 +382,7 @@ impl Scene {
                 "must be a finite vector of at most 1000 m/s²",
             ));
         }
-        let solver_iterations = s.solver_iterations.unwrap_or(4);
+        let solver_iterations = s.solver_iterations.unwrap_or(DEFAULT_SOLVER_ITERATIONS);
         if !(1..=100).contains(&solver_iterations) {
             return Err(c.err(
                 "sim.solver_iterations",

@@ -1,0 +1,386 @@
+//! [`World`]: one Rapier world and the actuators and solids in it, stepped with the jet thrust
+//! applied each tick. A scene is one world, or several when its parts cannot touch
+//! ([`super::partition`]); [`super::Sim`] steps them side by side.
+
+use std::path::PathBuf;
+
+use glam::{DVec3, Vec3};
+use rapier3d::prelude::*;
+
+use super::chain::{ActuatorBody, Mount, carrier_tag, leg_and_own_body};
+use super::history::{ActuatorHistory, SolidHistory};
+use super::partition::WorldSpec;
+use crate::error::{Error, Result};
+use crate::jet::JetSide;
+use crate::scene::{Scene, SupplySpec};
+
+/// A bent actuator whose chord angle leaves ±(this) has blown up (rad): 170°.
+const RUNAWAY_ANGLE: f64 = 170.0 * std::f64::consts::PI / 180.0;
+
+/// Rapier's length scale (m). Its contact tolerances are tuned for metre-sized objects
+/// (`length_unit` = 1); ours are centimetre-sized, so slop and corrective velocity scale down.
+const LENGTH_UNIT: f32 = 0.01;
+/// Gap within which Rapier makes speculative contacts (m). Its default (2 cm at metre scale) is
+/// larger than the gaps between neighbouring actuators, and every pair inside it costs solver
+/// constraints each step, so the step cost grew faster than the number of actuators. 1 mm is
+/// still twice the distance a tip travels in one 0.5 ms step at 1 m/s.
+pub(crate) const PREDICTION_DISTANCE: f32 = 0.001;
+/// Largest speed Rapier lets a body reach (m/s): its default; the divergence check catches runaways.
+const MAX_LINEAR_VELOCITY: f32 = 400.0;
+
+/// A solid whose speed exceeds this has blown up (m/s).
+const RUNAWAY_SPEED: f64 = 100.0;
+
+/// Drops the contacts between a mounted actuator's segments and its own body: a leg starts on
+/// the body's surface and is held there by its clamp, not by contact. Everything else collides,
+/// legs of one body with each other too. Only bodies and mounted segments ask for this hook.
+pub(crate) struct RigFilter;
+
+impl PhysicsHooks for RigFilter {
+    fn filter_contact_pair(&self, ctx: &PairFilterContext) -> Option<SolverFlags> {
+        let a = ctx.colliders[ctx.collider1].user_data;
+        let b = ctx.colliders[ctx.collider2].user_data;
+        (!leg_and_own_body(a, b)).then_some(SolverFlags::COMPUTE_RIGID_IMPULSES)
+    }
+}
+
+/// A free rigid body or loose object in the world.
+#[derive(Debug)]
+pub struct SolidBody {
+    /// The scene's description.
+    pub spec: crate::scene::SolidSpec,
+    pub(crate) handle: RigidBodyHandle,
+}
+
+/// Where a solid is at one instant (plain data).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SolidState {
+    /// Centre of mass (m).
+    pub position: DVec3,
+    /// Orientation.
+    pub rotation: glam::DQuat,
+    /// Linear velocity (m/s).
+    pub velocity: DVec3,
+}
+
+/// What one actuator is doing at one instant (plain data).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ActuatorState {
+    /// Chord angle θ (rad).
+    pub chord_angle: f64,
+    /// The jet's side for the coming step.
+    pub side: JetSide,
+    /// Tip position (m).
+    pub tip: DVec3,
+}
+
+/// A scheduled supply's members in one world: (local actuator index, share).
+type Schedule = (SupplySpec, Vec<(usize, f64)>);
+
+/// One Rapier world with its share of the scene.
+pub(crate) struct World {
+    world: PhysicsWorld,
+    pub(crate) actuators: Vec<ActuatorBody>,
+    pub(crate) solids: Vec<SolidBody>,
+    schedules: Vec<Schedule>,
+    scene_path: PathBuf,
+    dt: f64,
+    /// Steps done.
+    steps: u64,
+    /// Simulated time (s): steps · dt.
+    pub(crate) time: f64,
+    air_density: f64,
+    /// Record tip contacts (the scene is a rig).
+    contacts: bool,
+    /// What this world recorded so far, when recording: per actuator, per solid.
+    pub(crate) history: Option<(Vec<ActuatorHistory>, Vec<SolidHistory>)>,
+}
+
+impl World {
+    /// Builds the world of `part` of a validated scene, actuators bent to their initial angles.
+    pub(crate) fn new(scene: &Scene, part: &WorldSpec) -> Self {
+        let mut world = PhysicsWorld::new();
+        world.gravity = scene.sim.gravity.as_vec3();
+        world.integration_parameters.dt = scene.sim.dt as f32;
+        world.integration_parameters.num_solver_iterations = scene.sim.solver_iterations;
+        let ip = &mut world.integration_parameters;
+        ip.length_unit = LENGTH_UNIT;
+        ip.normalized_prediction_distance = PREDICTION_DISTANCE / LENGTH_UNIT;
+        ip.normalized_max_linear_velocity = MAX_LINEAR_VELOCITY / LENGTH_UNIT;
+        if let (Some(g), true) = (scene.ground, part.ground) {
+            // A 100 m slab whose top face is the ground plane.
+            let ground = world.insert_body(RigidBodyBuilder::fixed().translation(Vec3::new(
+                0.0,
+                g.y as f32 - 0.5,
+                0.0,
+            )));
+            world.insert_collider(
+                ColliderBuilder::cuboid(50.0, 0.5, 50.0)
+                    .friction(g.friction as f32)
+                    .friction_combine_rule(CoefficientCombineRule::Min)
+                    .restitution(g.restitution as f32),
+                Some(ground),
+            );
+        }
+        let solids: Vec<SolidBody> = if part.solids {
+            scene
+                .solids
+                .iter()
+                .enumerate()
+                .map(|(i, spec)| SolidBody::insert(&mut world, i, spec))
+                .collect()
+        } else {
+            Vec::new()
+        };
+        let actuators = part
+            .actuators
+            .iter()
+            .map(|&i| {
+                let spec = &scene.actuators[i];
+                let mount = match spec.mount {
+                    None => Mount::World,
+                    Some(s) => Mount::Body {
+                        handle: solids[s].handle,
+                        solid: s,
+                    },
+                };
+                ActuatorBody::insert(
+                    &mut world,
+                    spec,
+                    scene.sim.air_density,
+                    scene.sim.dt,
+                    scene.sim.solver_iterations,
+                    mount,
+                    part.colliders,
+                )
+            })
+            .collect();
+        let schedules = scene
+            .supplies
+            .iter()
+            .filter(|s| s.is_scheduled())
+            .filter_map(|s| {
+                let members: Vec<(usize, f64)> = s
+                    .members
+                    .iter()
+                    .filter_map(|&(i, share)| {
+                        part.actuators
+                            .iter()
+                            .position(|&j| j == i)
+                            .map(|k| (k, share))
+                    })
+                    .collect();
+                (!members.is_empty()).then(|| (s.clone(), members))
+            })
+            .collect();
+        let mut w = Self {
+            world,
+            actuators,
+            solids,
+            schedules,
+            scene_path: scene.path.clone(),
+            dt: scene.sim.dt,
+            steps: 0,
+            time: 0.0,
+            air_density: scene.sim.air_density,
+            contacts: scene.is_rig(),
+            history: None,
+        };
+        // Make each switch consistent with the initial state.
+        for a in &mut w.actuators {
+            let (tip, _, _) = a.tip(&w.world.bodies);
+            let theta = a.chord_angle(&w.world.bodies, tip);
+            a.jet.update(theta);
+        }
+        w
+    }
+
+    pub(crate) fn bodies(&self) -> &RigidBodySet {
+        &self.world.bodies
+    }
+
+    /// The state of local actuator `i` now.
+    pub(crate) fn state(&self, i: usize) -> ActuatorState {
+        let a = &self.actuators[i];
+        let (tip, _, _) = a.tip(&self.world.bodies);
+        ActuatorState {
+            chord_angle: a.chord_angle(&self.world.bodies, tip),
+            side: a.jet.switch.side(),
+            tip: tip.as_dvec3(),
+        }
+    }
+
+    /// Whether local actuator `i`'s tip segment pressed on anything in the last step: a contact
+    /// pair of the tip carried a normal impulse. Always false without colliders.
+    pub(crate) fn tip_contact(&self, i: usize) -> bool {
+        self.actuators[i].tip_collider.is_some_and(|c| {
+            self.world
+                .narrow_phase
+                .contact_pairs_with(c)
+                .any(|p| p.total_impulse().length() > 0.0)
+        })
+    }
+
+    pub(crate) fn solid_state(&self, s: usize) -> SolidState {
+        self.solids[s].state(&self.world.bodies)
+    }
+
+    /// Starts recording, the current state as the first sample; room for `capacity` samples.
+    pub(crate) fn record(&mut self, capacity: usize) {
+        self.history = Some((
+            (0..self.actuators.len())
+                .map(|_| ActuatorHistory::with_capacity(capacity, self.contacts))
+                .collect(),
+            (0..self.solids.len())
+                .map(|_| SolidHistory::with_capacity(capacity))
+                .collect(),
+        ));
+        self.push_history();
+    }
+
+    fn push_history(&mut self) {
+        let Some((mut acts, mut sols)) = self.history.take() else {
+            return;
+        };
+        for (i, h) in acts.iter_mut().enumerate() {
+            let s = self.state(i);
+            h.chord_angle.push(s.chord_angle);
+            h.side.push(s.side.sign() as i8);
+            h.tip.push(s.tip);
+            if self.contacts {
+                h.contact.push(self.tip_contact(i));
+            }
+        }
+        for (s, h) in sols.iter_mut().enumerate() {
+            let st = self.solid_state(s);
+            h.position.push(st.position);
+            h.rotation.push(st.rotation);
+        }
+        self.history = Some((acts, sols));
+    }
+
+    /// Advances `steps` time steps (see [`Self::step`]), stopping at the first failure.
+    pub(crate) fn advance(&mut self, steps: usize) -> Result<()> {
+        for _ in 0..steps {
+            self.step()?;
+            self.push_history();
+        }
+        Ok(())
+    }
+
+    /// Advances one time step: applies each jet's thrust at its tip (perpendicular to the tip
+    /// segment, in the bending plane, signed by the switch), steps the world, then feeds each
+    /// switch the new chord angle. Fails if the state stops being finite or runs away.
+    fn step(&mut self) -> Result<()> {
+        // Supplies that follow a schedule: this step's flow through each manifold branch.
+        for (s, members) in &self.schedules {
+            let q = s.flow_at(self.time);
+            for &(i, share) in members {
+                let a = &mut self.actuators[i];
+                a.jet.set_flow(
+                    &a.spec.params,
+                    self.air_density,
+                    q * share,
+                    a.spec.stall_band,
+                );
+            }
+        }
+        for a in &self.actuators {
+            let (tip, _, lateral) = a.tip(&self.world.bodies);
+            let force = lateral * a.jet.step_thrust() as f32; // 0 when stalled
+            let rb = &mut self.world.bodies[*a.segments.last().expect("at least one segment")];
+            // Rapier keeps user forces until reset: clear both, then apply this step's thrust.
+            rb.reset_forces(false);
+            rb.reset_torques(false);
+            rb.add_force_at_point(force, tip, true);
+        }
+        self.world.step_with_events(&RigFilter, &());
+        self.steps += 1;
+        self.time = self.steps as f64 * self.dt;
+        for s in &self.solids {
+            let st = s.state(&self.world.bodies);
+            if !(st.position.is_finite() && st.velocity.is_finite())
+                || st.velocity.length() > RUNAWAY_SPEED
+            {
+                return Err(Error::Diverged {
+                    scene: self.scene_path.clone(),
+                    time: self.time,
+                    what: format!(
+                        "{} `{}`: speed {:.1} m/s",
+                        s.spec.role.table(),
+                        s.spec.name,
+                        st.velocity.length()
+                    ),
+                });
+            }
+        }
+        for a in &mut self.actuators {
+            let (tip, _, _) = a.tip(&self.world.bodies);
+            let theta = a.chord_angle(&self.world.bodies, tip);
+            if !tip.is_finite() || !theta.is_finite() || theta.abs() > RUNAWAY_ANGLE {
+                return Err(Error::Diverged {
+                    scene: self.scene_path.clone(),
+                    time: self.time,
+                    what: format!(
+                        "actuator `{}`: chord angle {:.1}°",
+                        a.spec.name,
+                        theta.to_degrees()
+                    ),
+                });
+            }
+            a.jet.update(theta);
+        }
+        Ok(())
+    }
+}
+
+impl SolidBody {
+    fn insert(world: &mut PhysicsWorld, index: usize, spec: &crate::scene::SolidSpec) -> Self {
+        use crate::scene::{Role, Shape};
+        let handle = world.insert_body(
+            RigidBodyBuilder::dynamic()
+                .pose(Pose::from_parts(
+                    spec.position.as_vec3(),
+                    spec.rotation.as_quat(),
+                ))
+                .can_sleep(false),
+        );
+        let builder = match spec.shape {
+            Shape::Box { half_extents: h } => {
+                ColliderBuilder::cuboid(h.x as f32, h.y as f32, h.z as f32)
+            }
+            Shape::Capsule {
+                radius,
+                half_length,
+            } => ColliderBuilder::capsule_x(half_length as f32, radius as f32),
+            Shape::Sphere { radius } => ColliderBuilder::ball(radius as f32),
+        };
+        world.insert_collider(
+            builder
+                .mass(spec.mass as f32)
+                .friction(spec.friction as f32)
+                .friction_combine_rule(CoefficientCombineRule::Min)
+                .restitution(spec.restitution as f32)
+                .user_data(carrier_tag(index, false))
+                .active_hooks(match spec.role {
+                    Role::Body => ActiveHooks::FILTER_CONTACT_PAIRS,
+                    Role::Object => ActiveHooks::empty(),
+                }),
+            Some(handle),
+        );
+        Self {
+            spec: spec.clone(),
+            handle,
+        }
+    }
+
+    fn state(&self, bodies: &RigidBodySet) -> SolidState {
+        let rb = &bodies[self.handle];
+        let p = rb.position();
+        SolidState {
+            position: rb.center_of_mass().as_dvec3(),
+            rotation: p.rotation.as_dquat(),
+            velocity: rb.linvel().as_dvec3(),
+        }
+    }
+}
