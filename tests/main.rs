@@ -6,6 +6,7 @@ mod chain;
 mod cli;
 mod common;
 mod golden;
+mod parallel;
 mod render;
 mod rigs;
 mod rod_engine;
