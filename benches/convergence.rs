@@ -31,7 +31,9 @@ const CHAIN_GRID: &[(f64, usize)] = &[
 const CHAIN_REFERENCE: (f64, usize) = (0.0625e-3, 4);
 const RIG_GRID: &[(f64, usize)] = &[
     (0.25e-3, 4),
+    (0.25e-3, 1),
     (0.5e-3, 4),
+    (0.5e-3, 2),
     (0.5e-3, 1),
     (1e-3, 4),
     (1e-3, 1),

@@ -9,7 +9,8 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use jetflex::physics::Sim;
 use jetflex::scene::{Overrides, Scene};
 
-/// `n` Model D actuators stacked 20 mm apart, each bending in its own horizontal plane.
+/// `n` Model D actuators stacked 20 mm apart, each bending in its own horizontal plane (so
+/// each is a Rapier world of its own, stepped in parallel), at the default step.
 fn stack(n: usize) -> Scene {
     let mut src = String::from("[sim]\nduration = 4.0\n");
     for i in 0..n {
@@ -23,11 +24,12 @@ fn stack(n: usize) -> Scene {
 }
 
 /// The same stack mounted on one free 1 kg column floating in zero gravity (no ground, no
-/// contacts: the cost is the multibody's).
+/// contacts: the cost is the multibody's), at the rigs' step (0.5 ms × 4 substeps: the clamps
+/// need substeps well above their 1 kHz joint).
 fn on_free_body(n: usize) -> Scene {
     let h = 20.0 * n as f64 + 20.0;
     let mut src = format!(
-        "[sim]\nduration = 4.0\ngravity = [0.0, 0.0, 0.0]\n[[body]]\nname = \"column\"\nsize_mm = [20.0, {h}, 20.0]\nmass_g = 1000.0\nposition_mm = [-10.0, {}, 0.0]\n",
+        "[sim]\nduration = 4.0\ndt = 0.0005\nsolver_iterations = 4\ngravity = [0.0, 0.0, 0.0]\n[[body]]\nname = \"column\"\nsize_mm = [20.0, {h}, 20.0]\nmass_g = 1000.0\nposition_mm = [-10.0, {}, 0.0]\n",
         0.5 * h
     );
     for i in 0..n {

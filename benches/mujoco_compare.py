@@ -1,0 +1,211 @@
+#!/usr/bin/env python3
+"""jetflex against MuJoCo on the same two jobs, whole processes, alternated: the README's table.
+
+    pip install mujoco==4.0.1 pillow numpy
+    cargo build --release
+    python3 benches/mujoco_compare.py [--reps 5] [--jobs physics,run]
+
+Jobs (both sides do the same work):
+  physics  12 Model D actuators of 10 segments, 10 s simulated at dt = 1 ms, the jet's
+           hysteresis switch every step, no frames. jetflex: `jetflex run
+           benches/scenes/chains_12x10.toml --no-render` (it also writes trace.csv and
+           summary.json). MuJoCo: capsule chains on hinge joints calibrated like jetflex's
+           (joint stiffness k(N+1)(2N+1)/(6N), damping in the same ratio, segment masses scaled
+           so the first mode is the rod's), Euler integrator, the switch evaluated in Python
+           between mj_step1 and mj_step2, the tip thrust through xfrc_applied.
+  run      `jetflex run scenes/model_d.toml` (one Model D actuator, N = 8, 10 s, 201 frames at
+           360x270 and 20 fps: PNGs, GIF, trace, summary) against the same in MuJoCo: one chain
+           of 8 segments, a frame every 50 ms from mujoco.Renderer (default quality: shadows,
+           4x MSAA) written as PNG, the GIF from Pillow, the trace as CSV.
+
+Each repetition runs jetflex, then MuJoCo, so drifts of the machine's speed hit both; the table
+gives the medians and the ratio of medians. This script's own MuJoCo side runs in a child
+process (`python3 mujoco_compare.py mujoco-physics|mujoco-run OUT`), timed like jetflex.
+Rendering uses EGL (Mesa llvmpipe without a GPU): MUJOCO_GL=egl.
+"""
+import argparse
+import math
+import os
+import resource
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+# Model D of the paper (Table II) at 60 L/min, as in scenes/model_d.toml.
+LENGTH, INERTIA, K_ROD, C_ROD = 0.14, 7.90e-5, 0.0163, 2.57e-4
+AREA, RHO, Q = 2.8e-5, 1.2, 60.0 / 60000.0
+F_JET = RHO * Q * Q / AREA
+PSI = math.radians(35.0)
+DT = 0.001
+RADIUS = 0.005
+
+
+def chain_mjcf(n_chains, n_seg, width, height):
+    import numpy as np
+
+    h = LENGTH / n_seg
+    m = 3.0 * INERTIA / (LENGTH ** 2 * n_seg)  # the uniform chain with the rod's inertia
+    a = np.array([[h if j < i else (h / 2 if j == i else 0.0) for j in range(n_seg)]
+                  for i in range(n_seg)])
+    lo = np.tril(np.ones((n_seg, n_seg)))
+    mass = lo.T @ (m * a.T @ a + m * h * h / 12.0 * np.eye(n_seg)) @ lo
+    kappa = K_ROD * (n_seg + 1) * (2 * n_seg + 1) / (6 * n_seg)
+    w1sq = np.min(np.linalg.eigvals(np.linalg.solve(mass, kappa * np.eye(n_seg))).real)
+    ms = w1sq * INERTIA / K_ROD * m  # segment mass scaled so the first mode is sqrt(k/I)
+    it, ia = ms * h * h / 12.0, 0.5 * ms * RADIUS ** 2
+    out = [f"""<mujoco model="chains">
+  <option timestep="{DT}" gravity="0 0 0" integrator="Euler"><flag contact="disable"/></option>
+  <visual><global offwidth="{width}" offheight="{height}"/><quality shadowsize="2048"/></visual>
+  <asset>
+    <texture name="grid" type="2d" builtin="checker" rgb1=".85 .85 .85" rgb2=".75 .75 .75" width="256" height="256"/>
+    <material name="grid" texture="grid" texrepeat="8 8" reflectance="0.1"/>
+  </asset>
+  <default>
+    <geom contype="0" conaffinity="0" rgba="0.9 0.5 0.2 1"/>
+    <joint type="hinge" axis="0 1 0" stiffness="{kappa:.10g}" damping="{C_ROD / K_ROD * kappa:.10g}"/>
+  </default>
+  <worldbody>
+    <light pos="0 0 1.2" dir="0 0 -1"/>
+    <geom type="plane" size="1 1 0.01" material="grid" pos="0 0 -0.02"/>
+    <camera name="cam" pos="0.05 -0.4 0.12" xyaxes="1 0 0 0 0.3 0.95"/>
+"""]
+    for c in range(n_chains):
+        y = (c - 0.5 * (n_chains - 1)) * 0.03
+        for j in range(n_seg):
+            pos = f"0 {y:.4f} 0" if j == 0 else f"0 0 {h:.10g}"
+            out.append(f'<body name="c{c}s{j}" pos="{pos}"><joint/>'
+                       f'<inertial pos="0 0 {h / 2:.10g}" mass="{ms:.10g}" diaginertia="{it:.10g} {it:.10g} {ia:.10g}"/>'
+                       f'<geom type="capsule" fromto="0 0 0 0 0 {h:.10g}" size="{RADIUS}"/>')
+        out.append("</body>" * n_seg + "\n")
+    out.append("  </worldbody>\n</mujoco>\n")
+    return "".join(out)
+
+
+class Chains:
+    """The MuJoCo model and data, and each chain's jet switch."""
+
+    def __init__(self, n_chains, n_seg, width=640, height=480):
+        import mujoco
+        import numpy as np
+
+        self.mj, self.np = mujoco, np
+        self.m = mujoco.MjModel.from_xml_string(chain_mjcf(n_chains, n_seg, width, height))
+        self.d = mujoco.MjData(self.m)
+        self.n = n_seg
+        self.tip = np.array([self.m.body(f"c{c}s{n_seg - 1}").id for c in range(n_chains)])
+        self.h = LENGTH / n_seg
+        g = (n_seg - np.arange(n_seg)) / n_seg  # static shape under a tip force
+        self.d.qpos[:] = np.tile(g / g.sum() * 1.0, n_chains)  # chord angle 1 rad
+        self.s = np.full(n_chains, -1.0)
+        mujoco.mj_forward(self.m, self.d)
+        self.push()
+
+    def tip_and_theta(self):
+        rot = self.d.xmat[self.tip]
+        tip = self.d.xpos[self.tip] + self.h * rot[:, [2, 5, 8]]
+        v = tip - self.d.xpos[self.tip - (self.n - 1)]
+        return tip, self.np.arctan2(v[:, 0], v[:, 2])
+
+    def push(self):
+        rot = self.d.xmat[self.tip]
+        tip = self.d.xpos[self.tip] + self.h * rot[:, [2, 5, 8]]
+        f = (self.s * F_JET)[:, None] * rot[:, [0, 3, 6]]
+        self.d.xfrc_applied[self.tip, :3] = f
+        self.d.xfrc_applied[self.tip, 3:] = self.np.cross(tip - self.d.xipos[self.tip], f)
+
+    def step(self):
+        self.mj.mj_step1(self.m, self.d)
+        tip, theta = self.tip_and_theta()
+        np = self.np
+        self.s = np.where(theta >= PSI, -1.0, np.where(theta <= -PSI, 1.0, self.s))
+        self.push()
+        self.mj.mj_step2(self.m, self.d)
+        return tip, theta
+
+
+def mujoco_physics(out):
+    sim = Chains(12, 10)
+    for _ in range(int(round(10.0 / DT))):
+        sim.step()
+
+
+def mujoco_run(out):
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    import mujoco
+    import numpy as np
+    from PIL import Image
+
+    os.makedirs(os.path.join(out, "frames"), exist_ok=True)
+    sim = Chains(1, 8, 360, 270)
+    renderer = mujoco.Renderer(sim.m, height=270, width=360)
+    steps, every = int(round(10.0 / DT)), int(round(1.0 / (20 * DT)))
+    rows, frames = [], []
+    for k in range(steps + 1):
+        if k % every == 0:
+            renderer.update_scene(sim.d, camera="cam")
+            img = Image.fromarray(renderer.render())
+            img.save(os.path.join(out, "frames", f"frame_{len(frames):05d}.png"))
+            frames.append(img)
+        tip, theta = sim.step()
+        rows.append((k * DT, math.degrees(theta[0]), sim.s[0], *(tip[0] * 1e3)))
+    np.savetxt(os.path.join(out, "trace.csv"), np.array(rows), delimiter=",",
+               header="t_s,theta_deg,s,tip_x_mm,tip_y_mm,tip_z_mm", comments="", fmt="%.6g")
+    frames[0].save(os.path.join(out, "model_d.gif"), save_all=True, append_images=frames[1:],
+                   duration=50, loop=0)
+
+
+def timed(cmd):
+    """Wall time (s) and CPU time (user + system, s) of one whole process."""
+    r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, cwd=ROOT)
+    wall = time.perf_counter() - t0
+    r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return wall, (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
+
+
+def main():
+    if len(sys.argv) == 3 and sys.argv[1] in ("mujoco-physics", "mujoco-run"):
+        (mujoco_physics if sys.argv[1] == "mujoco-physics" else mujoco_run)(sys.argv[2])
+        return
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--reps", type=int, default=5)
+    ap.add_argument("--jobs", default="physics,run")
+    ap.add_argument("--jetflex", default=os.path.join(ROOT, "target/release/jetflex"))
+    args = ap.parse_args()
+    me = os.path.abspath(__file__)
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for job in args.jobs.split(","):
+            out = os.path.join(tmp, job)
+            if job == "physics":
+                ours = [args.jetflex, "run", "benches/scenes/chains_12x10.toml", "--no-render",
+                        "--out", out + "_jetflex"]
+                what = "12 Model D × 10 segments, 10 s, no frames"
+            else:
+                ours = [args.jetflex, "run", "scenes/model_d.toml", "--out", out + "_jetflex"]
+                what = "`run scenes/model_d.toml`: 10 s, 201 frames 360×270, PNGs + GIF + trace"
+            theirs = [sys.executable, me, "mujoco-" + job, out + "_mujoco"]
+            a, b = [], []
+            for _ in range(args.reps):
+                a.append(timed(ours))
+                b.append(timed(theirs))
+                print(f"{job}: jetflex {a[-1][0]:.2f} s ({a[-1][1]:.2f} s CPU), "
+                      f"MuJoCo {b[-1][0]:.2f} s ({b[-1][1]:.2f} s CPU)", file=sys.stderr)
+            med = lambda xs, i: statistics.median(x[i] for x in xs)  # noqa: E731
+            rows.append((what, med(a, 0), med(b, 0), med(a, 1), med(b, 1)))
+    print(f"\n{os.cpu_count()} CPUs, load {os.getloadavg()[0]:.1f}, {args.reps} alternated "
+          "repetitions, medians (CPU = user + system of the whole process)\n")
+    print("| job | jetflex wall | MuJoCo wall | ratio | jetflex CPU | MuJoCo CPU | CPU ratio |")
+    print("| --- | --- | --- | --- | --- | --- | --- |")
+    for what, wa, wb, ca, cb in rows:
+        print(f"| {what} | {wa:.2f} s | {wb:.2f} s | **{wa / wb:.2f}** | {ca:.2f} s | {cb:.2f} s | "
+              f"{ca / cb:.2f} |")
+
+
+if __name__ == "__main__":
+    main()
