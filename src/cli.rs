@@ -232,7 +232,10 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                 bar.set_position(done as u64);
             })?;
             bar.finish_and_clear();
-            let sustained = rows.iter().filter(|r| r.oscillation.sustained).count();
+            let sustained = rows
+                .iter()
+                .filter(|r| r.oscillation.sustained.is_yes())
+                .count();
             println!(
                 "{} cases ({} rows, {} sustained) in {:.2} s on {jobs} thread(s) → {}",
                 spec.cases().len(),
@@ -283,6 +286,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                 );
             }
             if let Some(out) = out {
+                crate::output::may_replace_file(&out, "scene", crate::design::is_designed_scene)?;
                 crate::output::write_atomic(&out, d.to_scene_toml().as_bytes())?;
                 println!(
                     "wrote {} (run it with `jetflex run {}`)",
@@ -419,7 +423,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                     m3s_to_lpm(a.flow),
                     f,
                     o.amplitude_deg,
-                    if o.sustained { "yes" } else { "no" }
+                    o.sustained.word()
                 );
             }
             Ok(())

@@ -87,6 +87,26 @@ pub enum Error {
     /// Rendering failed (no adapter, bad size, bad camera, GPU error).
     #[error(transparent)]
     Render(#[from] RenderError),
+    /// An output path exists and jetflex cannot prove it wrote it: nothing was touched.
+    #[error(
+        "{}: {reason}: jetflex replaces only what it wrote (a directory with its .jetflex marker, or an empty one): choose another output path, or move this one away yourself",
+        path.display()
+    )]
+    NotOurs {
+        /// The output path given.
+        path: PathBuf,
+        /// What was found there.
+        reason: String,
+    },
+    /// The run was stopped by a signal (SIGINT, SIGTERM) before it finished.
+    #[error(
+        "interrupted by {}: stopped before writing anything (an earlier output is untouched)",
+        crate::interrupt::signal_name(*signal)
+    )]
+    Interrupted {
+        /// The signal number.
+        signal: i32,
+    },
     /// An image or animation could not be encoded.
     #[error("{}: cannot encode {what}: {message}", path.display())]
     Encode {
@@ -104,7 +124,10 @@ impl Error {
     pub fn is_bad_input(&self) -> bool {
         matches!(
             self,
-            Error::SceneSyntax { .. } | Error::SceneField { .. } | Error::BadArgument { .. }
+            Error::SceneSyntax { .. }
+                | Error::SceneField { .. }
+                | Error::BadArgument { .. }
+                | Error::NotOurs { .. }
         ) || matches!(self, Error::Io { action, .. } if *action == READ_SCENE || *action == READ_INPUT)
     }
 }

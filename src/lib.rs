@@ -21,6 +21,7 @@ pub mod cli;
 pub mod design;
 pub mod error;
 pub mod gait;
+pub mod interrupt;
 pub mod jet;
 pub mod output;
 pub mod physics;

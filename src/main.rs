@@ -1,10 +1,15 @@
 //! The `jetflex` binary: parse arguments, call the library, print the error chain on one line,
-//! exit 0 (ok), 2 (bad input: scene or arguments) or 1 (anything else).
+//! exit 0 (ok), 2 (bad input: scene, arguments, an output path jetflex did not write), 130/143
+//! (stopped by SIGINT/SIGTERM) or 1 (anything else).
 
 use clap::Parser as _;
 
 fn main() -> std::process::ExitCode {
     quiet_vulkan_loader();
+    if let Err(e) = jetflex::interrupt::install() {
+        eprintln!("error: {e}");
+        return std::process::ExitCode::from(1);
+    }
     let cli = match jetflex::cli::Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) if !e.use_stderr() => e.exit(), // --help, --version
@@ -26,6 +31,11 @@ fn main() -> std::process::ExitCode {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e:#}");
+            if let Some(&jetflex::Error::Interrupted { signal }) =
+                e.chain().find_map(|c| c.downcast_ref::<jetflex::Error>())
+            {
+                return std::process::ExitCode::from(jetflex::interrupt::exit_status(signal));
+            }
             let bad_input = e.chain().any(|c| {
                 c.downcast_ref::<jetflex::Error>()
                     .is_some_and(jetflex::Error::is_bad_input)

@@ -241,6 +241,7 @@ fn simulate_rapier(
         sim.step()?;
         trace.record(&sim, rig);
         if k % 500 == 0 {
+            crate::interrupt::check()?;
             progress(k, steps);
         }
     }
@@ -530,10 +531,11 @@ pub fn run_to_dir(
     } else {
         None
     };
+    // Refuses an output path jetflex did not write before any work is done.
+    let stage = StagedDir::new(&opts.out, &format!("jetflex run {}", scene.path.display()))?;
     let result = simulate(scene, renderer.is_some(), &mut |done, total| {
         progress(Progress::Simulating { done, total })
     })?;
-    let stage = StagedDir::new(&opts.out)?;
     let dir = stage.path().to_path_buf();
     write_atomic(
         &dir.join("summary.json"),
@@ -555,6 +557,7 @@ pub fn run_to_dir(
         let mut images = Vec::with_capacity(result.frames.len());
         let start = result.frames.first().map(rig_centre);
         for (k, f) in result.frames.iter().enumerate() {
+            crate::interrupt::check()?;
             let camera = match (scene.render.follow, start) {
                 (true, Some(c0)) => follow(&scene.render.camera, rig_centre(f) - c0),
                 _ => scene.render.camera,

@@ -21,6 +21,7 @@ fn opacity(k: usize, n: usize) -> f32 {
 /// Renders `poses` poses over the last full period of actuator 0 and writes the composite PNG
 /// to `out` (atomically). Returns the period (s).
 pub fn render_strobe(scene: &Scene, poses: usize, out: &Path) -> Result<f64> {
+    crate::output::may_replace_file(out, "PNG", crate::output::png_is_ours)?;
     if !(2..=MAX_POSES).contains(&poses) {
         return Err(Error::BadArgument {
             arg: "--strobe",
@@ -47,7 +48,7 @@ pub fn render_strobe(scene: &Scene, poses: usize, out: &Path) -> Result<f64> {
     });
     let osc = &run.oscillations[0];
     let (t_a, t_b) = match ev.up.as_slice() {
-        [.., a, b] if osc.sustained => (*a, *b),
+        [.., a, b] if osc.sustained.is_yes() => (*a, *b),
         _ => {
             return Err(Error::BadArgument {
                 arg: "--strobe",

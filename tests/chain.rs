@@ -25,14 +25,14 @@ fn chain_sustains_where_the_rod_does_at_its_frequency() {
             let run = simulate(&s, false, &mut |_, _| {}).unwrap();
             let o = &run.oscillations[0];
             let diff = match (o.frequency_hz, f_rod) {
-                (Some(f), Some(r)) if o.sustained => {
+                (Some(f), Some(r)) if o.sustained.is_yes() => {
                     format!("{f:.4} ({:+.2}%)", 100.0 * (f - r) / r)
                 }
                 _ => format!("sustained={}", o.sustained),
             };
             line += &format!(" | N={n}: {diff}");
-            assert_eq!(o.sustained, rod.sustained(), "{line}");
-            if let (true, Some(f), Some(r)) = (o.sustained, o.frequency_hz, f_rod) {
+            assert_eq!(o.sustained.is_yes(), rod.sustained(), "{line}");
+            if let (true, Some(f), Some(r)) = (o.sustained.is_yes(), o.frequency_hz, f_rod) {
                 worst = worst.max(((f - r) / r).abs());
                 assert!(((f - r) / r).abs() < 0.05, "{line}");
             }

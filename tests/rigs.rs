@@ -41,7 +41,7 @@ fn array12_runs_every_actuator_at_its_share_and_the_single_frequency() {
             "{}: equal weights give 60 L/min",
             a.name
         );
-        assert!(o.sustained, "{} does not sustain", a.name);
+        assert!(o.sustained.is_yes(), "{} does not sustain", a.name);
         let f = o.frequency_hz.unwrap();
         assert!(
             ((f - f1) / f1).abs() < 0.05,

@@ -24,7 +24,7 @@ fn rod_engine_matches_an_independent_rk4_integrator() {
             let run = simulate(&rod_scene(file, q, 10.0, None), false, &mut |_, _| {}).unwrap();
             let o = &run.oscillations[0];
             assert_eq!(
-                o.sustained,
+                o.sustained.is_yes(),
                 reference.sustained(),
                 "model {} {q}",
                 TABLE_II[m].0
@@ -39,7 +39,7 @@ fn rod_engine_matches_an_independent_rk4_integrator() {
                 assert!(err.abs() < 0.001, "model {} {q}: {f} vs {r}", TABLE_II[m].0);
             } else {
                 eprintln!("model {} {q} L/min: both stop", TABLE_II[m].0);
-                assert!(!o.sustained);
+                assert!(!o.sustained.is_yes());
             }
         }
     }

@@ -81,6 +81,6 @@ fn one_segment_with_jet_matches_an_independent_rod_integrator() {
         "model D 60 L/min: rapier N=1 {f:.5} Hz, RK4 rod {f_ref:.5} Hz, {:+.3}%",
         100.0 * err
     );
-    assert!(o.sustained);
+    assert!(o.sustained.is_yes());
     assert!(err.abs() < 0.01, "{f} vs {f_ref}");
 }

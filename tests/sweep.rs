@@ -29,7 +29,11 @@ fn frequency_is_almost_independent_of_flow_and_grows_as_the_actuator_shortens() 
             .iter()
             .filter(|r| r.scene == s && !(40.0..=50.0).contains(&r.case.flow_lpm))
             .map(|r| {
-                assert!(r.oscillation.sustained, "{s} at {} L/min", r.case.flow_lpm);
+                assert!(
+                    r.oscillation.sustained.is_yes(),
+                    "{s} at {} L/min",
+                    r.case.flow_lpm
+                );
                 r.oscillation.frequency_hz.unwrap()
             })
             .collect();
@@ -59,6 +63,7 @@ fn stall_band_stops_model_c_inside_and_not_outside() {
             .unwrap()
             .oscillation
             .sustained
+            .is_yes()
     };
     assert!(at(35.0), "35 L/min sustains");
     assert!(!at(45.0), "45 L/min is inside the 40–50 L/min band");

@@ -18,15 +18,71 @@ pub struct Oscillation {
     pub frequency_hz: Option<f64>,
     /// Half the peak-to-peak chord angle after the transient (degrees).
     pub amplitude_deg: f64,
-    /// The oscillation is still there in the last second: half peak-to-peak above 1° and the
-    /// chord angle still crosses zero.
-    pub sustained: bool,
+    /// Whether the oscillation is still there at the end (see [`Sustained`]).
+    pub sustained: Sustained,
     /// Full cycles the frequency was measured over.
     pub cycles: usize,
 }
 
 /// Amplitude (degrees) below which an oscillation counts as gone.
 pub const SUSTAIN_AMPLITUDE_DEG: f64 = 1.0;
+
+/// Full cycles after the transient needed to call an oscillation sustained.
+pub const SUSTAIN_MIN_CYCLES: usize = 2;
+
+/// Whether an oscillation is sustained, judged over the tail: the last second of the run, or
+/// of the analysis window when that is shorter.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Sustained {
+    /// In the tail, the half peak-to-peak is above [`SUSTAIN_AMPLITUDE_DEG`] and the chord
+    /// angle crosses zero, and the window after the transient holds at least
+    /// [`SUSTAIN_MIN_CYCLES`] full cycles.
+    Yes,
+    /// A full second of tail shows the oscillation gone: the half peak-to-peak is at most
+    /// [`SUSTAIN_AMPLITUDE_DEG`], or the chord angle no longer crosses zero (a parked bend).
+    No,
+    /// The run is too short to tell: neither of the above (too few cycles after the transient,
+    /// or less than a second of tail).
+    Unknown,
+}
+
+impl Sustained {
+    /// True only for [`Sustained::Yes`].
+    pub fn is_yes(self) -> bool {
+        self == Sustained::Yes
+    }
+
+    /// `yes`, `no` or `unknown`, for tables.
+    pub fn word(self) -> &'static str {
+        match self {
+            Sustained::Yes => "yes",
+            Sustained::No => "no",
+            Sustained::Unknown => "unknown",
+        }
+    }
+}
+
+/// `true`, `false`, or `null` for unknown (JSON).
+impl serde::Serialize for Sustained {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self {
+            Sustained::Yes => s.serialize_bool(true),
+            Sustained::No => s.serialize_bool(false),
+            Sustained::Unknown => s.serialize_none(),
+        }
+    }
+}
+
+/// `true`, `false` or `unknown` (CSV).
+impl std::fmt::Display for Sustained {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Sustained::Yes => "true",
+            Sustained::No => "false",
+            Sustained::Unknown => "unknown",
+        })
+    }
+}
 
 /// The features of a chord-angle history the analysis needs: zero crossings, extrema, the ends.
 /// The Rapier engine derives them from its samples ([`Events::from_signal`]); the rod engine
@@ -119,9 +175,16 @@ pub fn analyse_events(ev: &Events, transient: f64) -> Oscillation {
         (None, 0)
     };
     let amplitude_deg = half_peak_to_peak(ev, transient).to_degrees();
-    let last = ev.end.0 - 1.0;
-    let sustained = half_peak_to_peak(ev, last).to_degrees() > SUSTAIN_AMPLITUDE_DEG
+    let last = (ev.end.0 - 1.0).max(transient);
+    let alive = half_peak_to_peak(ev, last).to_degrees() > SUSTAIN_AMPLITUDE_DEG
         && ev.zeros.iter().any(|&t| t >= last);
+    let sustained = if alive && cycles >= SUSTAIN_MIN_CYCLES {
+        Sustained::Yes
+    } else if !alive && ev.end.0 - last >= 1.0 {
+        Sustained::No
+    } else {
+        Sustained::Unknown
+    };
     Oscillation {
         frequency_hz,
         amplitude_deg,
@@ -150,7 +213,7 @@ mod tests {
         let o = analyse(Signal { t: &t, y: &y }, 5.0);
         assert!((o.frequency_hz.unwrap() - 3.7).abs() < 1e-4, "{o:?}");
         assert!((o.amplitude_deg - 0.3f64.to_degrees()).abs() < 0.01);
-        assert!(o.sustained);
+        assert_eq!(o.sustained, Sustained::Yes);
         assert!(o.cycles >= 17);
     }
 
@@ -158,7 +221,7 @@ mod tests {
     fn decayed_to_a_static_bend_is_not_sustained() {
         let (t, y) = sampled(|t| 0.2 + 0.5 * (-t).exp() * (20.0 * t).cos(), 1e-3, 10.0);
         let o = analyse(Signal { t: &t, y: &y }, 5.0);
-        assert!(!o.sustained);
+        assert_eq!(o.sustained, Sustained::No);
         assert!(o.frequency_hz.is_none());
     }
 
@@ -166,7 +229,44 @@ mod tests {
     fn small_oscillation_is_not_sustained() {
         let (t, y) = sampled(|t| 0.01 * (20.0 * t).sin(), 1e-3, 10.0);
         let o = analyse(Signal { t: &t, y: &y }, 5.0);
-        assert!(!o.sustained, "0.57° is below the 1° threshold");
+        assert_eq!(
+            o.sustained,
+            Sustained::No,
+            "0.57° is below the 1° threshold"
+        );
         assert!(o.frequency_hz.is_some());
+    }
+
+    #[test]
+    fn too_short_to_tell_is_unknown() {
+        // 2.7 Hz from a 1 rad start, 1 s run: half a second after the transient holds one
+        // upward crossing at most.
+        let (t, y) = sampled(|t| (std::f64::consts::TAU * 2.7 * t).cos(), 1e-3, 1.0);
+        let o = analyse(Signal { t: &t, y: &y }, 0.5);
+        assert_eq!(o.sustained, Sustained::Unknown, "{o:?}");
+        // The same oscillation over 10 s is sustained, and a decay over 10 s is not.
+        let (t, y) = sampled(|t| (std::f64::consts::TAU * 2.7 * t).cos(), 1e-3, 10.0);
+        assert_eq!(
+            analyse(Signal { t: &t, y: &y }, 5.0).sustained,
+            Sustained::Yes
+        );
+        // A short run whose oscillation has clearly died is still unknown: less than a second
+        // of tail to judge by.
+        let (t, y) = sampled(|t| 1e-4 * (40.0 * t).sin(), 1e-3, 1.0);
+        assert_eq!(
+            analyse(Signal { t: &t, y: &y }, 0.5).sustained,
+            Sustained::Unknown
+        );
+        // Two full cycles are enough; one is not.
+        let (t, y) = sampled(|t| (std::f64::consts::TAU * 5.0 * t).sin(), 1e-3, 2.0);
+        assert_eq!(
+            analyse(Signal { t: &t, y: &y }, 1.0).sustained,
+            Sustained::Yes
+        );
+        let (t, y) = sampled(|t| (std::f64::consts::TAU * 1.2 * t).sin(), 1e-3, 4.0);
+        assert_eq!(
+            analyse(Signal { t: &t, y: &y }, 2.0).sustained,
+            Sustained::Unknown
+        );
     }
 }

@@ -144,7 +144,11 @@ impl LengthLaws {
         let jet = Jet::new(&p, AIR_DENSITY, q, band, 1.0);
         let sol = rod::solve(&p, jet.thrust, jet.switch.psi(), jet.stalled, 1.0, DURATION);
         let o = analyse_events(&sol.events, 0.5 * DURATION);
-        if o.sustained { o.frequency_hz } else { None }
+        if o.sustained.is_yes() {
+            o.frequency_hz
+        } else {
+            None
+        }
     }
 }
 
@@ -259,7 +263,7 @@ impl Design {
             .to_degrees();
         let l = self.length_mm;
         format!(
-            "# Designed by `jetflex design --target-hz {t} --flow {q}`: a {l:.1} mm actuator whose rod-model\n\
+            "{DESIGN_HEADER} --target-hz {t} --flow {q}`: a {l:.1} mm actuator whose rod-model\n\
              # frequency at {q} L/min is {f:.4} Hz. Parameters from Table II of the paper, interpolated in\n\
              # length between Models A–D (80–140 mm) and extrapolated outside with fitted power laws{ex}.\n\
              # Ψ is the design-flow value, held constant (a one-point table).\n\n\
@@ -288,6 +292,19 @@ impl Design {
             tx = 0.45 * l,
         )
     }
+}
+
+/// How every scene `jetflex design` writes begins: how it recognises its own files before
+/// replacing one.
+pub const DESIGN_HEADER: &str = "# Designed by `jetflex design";
+
+/// Whether the file at `path` is a scene `jetflex design` wrote.
+pub fn is_designed_scene(path: &std::path::Path) -> bool {
+    use std::io::Read as _;
+    let mut head = vec![0; DESIGN_HEADER.len()];
+    std::fs::File::open(path)
+        .and_then(|mut f| f.read_exact(&mut head))
+        .is_ok_and(|()| head == DESIGN_HEADER.as_bytes())
 }
 
 #[cfg(test)]

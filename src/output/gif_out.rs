@@ -152,6 +152,7 @@ fn encode_gif(path: &Path, frames: &[image::RgbaImage], fps: f64) -> Result<Vec<
         enc.set_repeat(gif::Repeat::Infinite)
             .map_err(|e| encode_err(e.to_string()))?;
         for (i, idx) in indexed.iter().enumerate() {
+            crate::interrupt::check()?;
             // The changed rectangle (the whole frame for the first one).
             let (mut x0, mut y0, mut x1, mut y1) = (0, 0, wu, hu);
             if i > 0 {

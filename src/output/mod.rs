@@ -6,25 +6,94 @@ mod gif_out;
 mod stage;
 
 pub use gif_out::{GifFit, gif_delays_cs, write_gif, write_gif_within};
-pub use stage::{StagedDir, write_atomic};
+pub use stage::{
+    MARKER, StagedDir, may_replace_dir, may_replace_file, may_replace_in, record_in, write_atomic,
+};
 
 use std::path::Path;
 
 use crate::error::{Error, Result};
 
-/// Encodes an RGBA image as PNG bytes.
+/// The `Software` text every PNG jetflex writes carries: how jetflex recognises its own images
+/// before replacing one ([`png_is_ours`]).
+pub const PNG_SOFTWARE: &str = "jetflex";
+
+/// Encodes an RGBA image as PNG bytes, with a `Software` text chunk naming jetflex.
 pub fn png_bytes(img: &image::RgbaImage, path: &Path) -> Result<Vec<u8>> {
+    encode_png(img.as_raw(), img.dimensions(), png::ColorType::Rgba, path)
+}
+
+/// Encodes 8-bit pixels (`color` RGB or RGBA) as PNG bytes, with a `Software` text chunk naming
+/// jetflex.
+pub(crate) fn encode_png(
+    pixels: &[u8],
+    (width, height): (u32, u32),
+    color: png::ColorType,
+    path: &Path,
+) -> Result<Vec<u8>> {
+    let err = |e: png::EncodingError| Error::Encode {
+        path: path.to_path_buf(),
+        what: "png",
+        message: e.to_string(),
+    };
     let mut out = Vec::new();
-    img.write_to(&mut std::io::Cursor::new(&mut out), image::ImageFormat::Png)
-        .map_err(|e| Error::Encode {
-            path: path.to_path_buf(),
-            what: "png",
-            message: e.to_string(),
-        })?;
+    {
+        let mut enc = png::Encoder::new(&mut out, width, height);
+        enc.set_color(color);
+        enc.set_depth(png::BitDepth::Eight);
+        // What `image` uses by default: zlib level 6 with adaptive filtering.
+        enc.set_compression(png::Compression::Balanced);
+        enc.set_filter(png::Filter::Adaptive);
+        enc.add_text_chunk(
+            "Software".into(),
+            format!("{PNG_SOFTWARE} {}", env!("CARGO_PKG_VERSION")),
+        )
+        .map_err(err)?;
+        let mut w = enc.write_header().map_err(err)?;
+        w.write_image_data(pixels).map_err(err)?;
+        w.finish().map_err(err)?;
+    }
     Ok(out)
+}
+
+/// Whether the file at `path` is a PNG that jetflex wrote (its `Software` text names jetflex).
+pub fn png_is_ours(path: &Path) -> bool {
+    let Ok(file) = std::fs::File::open(path) else {
+        return false;
+    };
+    let Ok(reader) = png::Decoder::new(std::io::BufReader::new(file)).read_info() else {
+        return false;
+    };
+    reader
+        .info()
+        .uncompressed_latin1_text
+        .iter()
+        .any(|t| t.keyword == "Software" && t.text.split(' ').next() == Some(PNG_SOFTWARE))
 }
 
 /// Writes an RGBA image as a PNG file, atomically.
 pub fn write_png(img: &image::RgbaImage, path: &Path) -> Result<()> {
     write_atomic(path, &png_bytes(img, path)?)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pngs_carry_jetflex_s_name_and_decode_unchanged() {
+        let tmp = tempfile::tempdir().unwrap();
+        let img = image::RgbaImage::from_fn(7, 5, |x, y| {
+            image::Rgba([x as u8 * 30, y as u8 * 40, 9, 200])
+        });
+        let ours = tmp.path().join("ours.png");
+        write_png(&img, &ours).unwrap();
+        assert!(png_is_ours(&ours));
+        assert_eq!(image::open(&ours).unwrap().to_rgba8(), img);
+        let theirs = tmp.path().join("theirs.png");
+        img.save(&theirs).unwrap();
+        assert!(!png_is_ours(&theirs), "a PNG written by another program");
+        std::fs::write(tmp.path().join("text.png"), b"not a png").unwrap();
+        assert!(!png_is_ours(&tmp.path().join("text.png")));
+    }
 }

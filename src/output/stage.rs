@@ -1,8 +1,26 @@
-//! Atomic file and directory writes.
+//! Atomic file and directory writes, and the rule that jetflex replaces only what it wrote.
+//!
+//! Every output directory carries a marker file, [`MARKER`], listing the files and directories
+//! jetflex put there (with their sizes). An existing output path is replaced only when it is
+//! provably jetflex's own: an empty directory, or a directory whose every entry is listed in its
+//! marker with the size jetflex wrote. Anything else (a directory without a marker, a file a user
+//! added or changed, a regular file given where a directory is expected) is a [`Error::NotOurs`]
+//! refusal, and nothing is touched.
+//!
+//! A run stages its directory beside the target (`.NAME.partial-PID-SEQ`) and renames it into
+//! place at the end. A staging directory left by a process that died (`kill -9`, power loss) is
+//! removed by the next run into the same target, once that process is gone (PID check) and the
+//! directory carries jetflex's marker.
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 use crate::error::{Error, Result};
+
+/// The marker file in every directory jetflex writes: JSON with the tool, its version, the
+/// command, and every file (with its size in bytes) and directory jetflex put there.
+pub const MARKER: &str = ".jetflex";
 
 fn io<'a>(path: &'a Path, action: &'static str) -> impl FnOnce(std::io::Error) -> Error + 'a {
     move |source| Error::Io {
@@ -12,18 +30,29 @@ fn io<'a>(path: &'a Path, action: &'static str) -> impl FnOnce(std::io::Error) -
     }
 }
 
-/// Writes `bytes` to `path` through a temporary file in the same directory and a rename, so
-/// readers see the old file or the whole new one, never a part.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let dir = path
-        .parent()
+/// A per-process sequence, so that two stagings (or temporary files) of one process never share
+/// a name.
+fn next_seq() -> usize {
+    static SEQ: AtomicUsize = AtomicUsize::new(0);
+    SEQ.fetch_add(1, Ordering::Relaxed)
+}
+
+fn parent_of(path: &Path) -> &Path {
+    path.parent()
         .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
+        .unwrap_or(Path::new("."))
+}
+
+/// Writes `bytes` to `path` through a temporary file in the same directory and a rename, so
+/// readers see the old file or the whole new one, never a part. It does not check who wrote an
+/// existing `path`: callers writing to a path the user named check [`may_replace_file`] first.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    let dir = parent_of(path);
     let name = path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
+    let tmp = dir.join(format!(".{name}.tmp-{}-{}", std::process::id(), next_seq()));
     let result = std::fs::write(&tmp, bytes)
         .map_err(io(path, "cannot write file"))
         .and_then(|()| {
@@ -35,6 +64,252 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     result
 }
 
+/// Fails unless `path` may be replaced by a file jetflex writes: it does not exist, or it is a
+/// regular file for which `ours` says jetflex wrote it (e.g. a PNG carrying jetflex's `Software`
+/// text, [`super::png_is_ours`]). `what` names the kind of file for the message ("PNG").
+pub fn may_replace_file(path: &Path, what: &str, ours: impl FnOnce(&Path) -> bool) -> Result<()> {
+    let refuse = |reason: String| {
+        Err(Error::NotOurs {
+            path: path.to_path_buf(),
+            reason,
+        })
+    };
+    match std::fs::symlink_metadata(path) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+        Err(e) => Err(io(path, "cannot inspect output path")(e)),
+        Ok(m) if m.is_dir() => refuse("is a directory, not a file".into()),
+        Ok(m) if !m.is_file() => refuse("exists and is not a regular file".into()),
+        Ok(_) if ours(path) => Ok(()),
+        Ok(_) => refuse(format!("exists and is not a {what} jetflex wrote")),
+    }
+}
+
+/// What a marker file holds.
+#[derive(Debug, Default, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Marker {
+    /// Always "jetflex".
+    tool: String,
+    /// The version that wrote the directory.
+    version: String,
+    /// What wrote it, e.g. `jetflex run scenes/model_d.toml`.
+    command: String,
+    /// Every file jetflex wrote (path relative to the directory, `/`-separated) and its size.
+    files: BTreeMap<String, u64>,
+    /// Every subdirectory jetflex made.
+    dirs: Vec<String>,
+}
+
+impl Marker {
+    fn new(command: &str) -> Self {
+        Self {
+            tool: "jetflex".into(),
+            version: env!("CARGO_PKG_VERSION").into(),
+            command: command.into(),
+            ..Self::default()
+        }
+    }
+
+    fn read(dir: &Path) -> Option<Self> {
+        let text = std::fs::read_to_string(dir.join(MARKER)).ok()?;
+        serde_json::from_str::<Marker>(&text)
+            .ok()
+            .filter(|m| m.tool == "jetflex")
+    }
+
+    fn write(&self, dir: &Path) -> Result<()> {
+        let json = serde_json::to_string_pretty(self).expect("a marker always serialises") + "\n";
+        write_atomic(&dir.join(MARKER), json.as_bytes())
+    }
+}
+
+/// One entry found under a directory.
+enum Entry {
+    File(u64),
+    Dir,
+    /// A symlink, socket, fifo: never something jetflex writes.
+    Other,
+}
+
+/// Every entry under `dir` except its top-level marker, by relative `/`-separated path.
+fn walk(dir: &Path) -> std::io::Result<BTreeMap<String, Entry>> {
+    fn go(root: &Path, rel: &str, out: &mut BTreeMap<String, Entry>) -> std::io::Result<()> {
+        for e in std::fs::read_dir(root.join(rel))? {
+            let e = e?;
+            let name = e.file_name().to_string_lossy().into_owned();
+            let path = if rel.is_empty() {
+                name
+            } else {
+                format!("{rel}/{name}")
+            };
+            if path == MARKER {
+                continue;
+            }
+            let m = std::fs::symlink_metadata(e.path())?;
+            if m.is_dir() {
+                out.insert(path.clone(), Entry::Dir);
+                go(root, &path, out)?;
+            } else if m.is_file() {
+                out.insert(path, Entry::File(m.len()));
+            } else {
+                out.insert(path, Entry::Other);
+            }
+        }
+        Ok(())
+    }
+    let mut out = BTreeMap::new();
+    go(dir, "", &mut out)?;
+    Ok(out)
+}
+
+/// Why `dir` (an existing directory) is not provably jetflex's, or `None` when it is: empty, or
+/// every entry listed in its marker with the size jetflex wrote.
+fn not_ours_reason(dir: &Path) -> std::io::Result<Option<String>> {
+    let entries = walk(dir)?;
+    let marker = Marker::read(dir);
+    if entries.is_empty() && (marker.is_some() || !dir.join(MARKER).exists()) {
+        return Ok(None);
+    }
+    let Some(marker) = marker else {
+        return Ok(Some(
+            "is a directory jetflex did not write (it is not empty and has no .jetflex marker)"
+                .into(),
+        ));
+    };
+    let foreign: Vec<&str> = entries
+        .iter()
+        .filter(|(path, e)| match e {
+            Entry::File(len) => marker.files.get(*path) != Some(len),
+            Entry::Dir => !marker.dirs.iter().any(|d| d == *path),
+            Entry::Other => true,
+        })
+        .map(|(p, _)| p.as_str())
+        .collect();
+    Ok(match foreign.as_slice() {
+        [] => None,
+        [one] => Some(format!(
+            "holds `{one}`, which jetflex did not write (or which was changed since)"
+        )),
+        [first, rest @ ..] => Some(format!(
+            "holds `{first}` and {} more entries jetflex did not write (or which were changed since)",
+            rest.len()
+        )),
+    })
+}
+
+/// Fails unless jetflex may replace `target` with a directory: it does not exist, or it is a
+/// directory that is empty or provably jetflex's own (see the module docs).
+pub fn may_replace_dir(target: &Path) -> Result<()> {
+    let refuse = |reason: String| {
+        Err(Error::NotOurs {
+            path: target.to_path_buf(),
+            reason,
+        })
+    };
+    match std::fs::symlink_metadata(target) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+        Err(e) => Err(io(target, "cannot inspect output directory")(e)),
+        Ok(m) if m.file_type().is_symlink() => refuse("is a symbolic link".into()),
+        Ok(m) if !m.is_dir() => refuse("exists and is not a directory".into()),
+        Ok(_) => match not_ours_reason(target) {
+            Ok(None) => Ok(()),
+            Ok(Some(reason)) => refuse(reason),
+            // The directory vanished while it was read: another run moved it away.
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+            Err(e) => Err(io(target, "cannot read output directory")(e)),
+        },
+    }
+}
+
+/// Fails unless jetflex may write the files `names` (relative to `dir`) into the existing
+/// directory `dir`: each is absent, or listed in `dir`'s marker with its current size.
+pub fn may_replace_in(dir: &Path, names: &[&str]) -> Result<()> {
+    let marker = Marker::read(dir);
+    for name in names {
+        let path = dir.join(name);
+        let len = match std::fs::symlink_metadata(&path) {
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => continue,
+            Err(e) => return Err(io(&path, "cannot inspect output file")(e)),
+            Ok(m) if m.is_file() => m.len(),
+            Ok(_) => u64::MAX,
+        };
+        if marker.as_ref().and_then(|m| m.files.get(*name)) != Some(&len) {
+            return Err(Error::NotOurs {
+                path,
+                reason: "exists and is not a file jetflex wrote".into(),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Records the files `names` (relative to `dir`, just written by jetflex) in `dir`'s marker, so
+/// that a later command may replace them. A directory without a marker is not jetflex's: it gets
+/// none.
+pub fn record_in(dir: &Path, names: &[&str]) -> Result<()> {
+    let Some(mut marker) = Marker::read(dir) else {
+        return Ok(());
+    };
+    for name in names {
+        let path = dir.join(name);
+        let len = std::fs::metadata(&path)
+            .map_err(io(&path, "cannot inspect output file"))?
+            .len();
+        marker.files.insert((*name).to_string(), len);
+    }
+    marker.write(dir)
+}
+
+/// Whether process `pid` may still be running (a PID that cannot be checked counts as alive).
+fn process_alive(pid: u32) -> bool {
+    #[cfg(unix)]
+    {
+        let Ok(pid) = libc::pid_t::try_from(pid) else {
+            return true;
+        };
+        // SAFETY: signal 0 only checks that the process exists; nothing is delivered.
+        let r = unsafe { libc::kill(pid, 0) };
+        r == 0 || std::io::Error::last_os_error().raw_os_error() != Some(libc::ESRCH)
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = pid;
+        true
+    }
+}
+
+/// Removes the staging (`.NAME.partial-PID-…`) and replaced (`.NAME.old-PID-…`) directories that
+/// runs into `parent/NAME` left behind when they died: only those whose process is gone and that
+/// carry jetflex's marker. Returns how many were removed.
+fn clean_stale(parent: &Path, name: &str) -> usize {
+    let Ok(entries) = std::fs::read_dir(parent) else {
+        return 0;
+    };
+    let prefixes = [format!(".{name}.partial-"), format!(".{name}.old-")];
+    let mut removed = 0;
+    for e in entries.flatten() {
+        let file = e.file_name().to_string_lossy().into_owned();
+        let Some(rest) = prefixes.iter().find_map(|p| file.strip_prefix(p.as_str())) else {
+            continue;
+        };
+        let Ok(pid) = rest.split('-').next().unwrap_or("").parse::<u32>() else {
+            continue;
+        };
+        let path = e.path();
+        if pid == std::process::id()
+            || process_alive(pid)
+            || !std::fs::symlink_metadata(&path).is_ok_and(|m| m.is_dir())
+            || Marker::read(&path).is_none()
+        {
+            continue;
+        }
+        if std::fs::remove_dir_all(&path).is_ok() {
+            removed += 1;
+        }
+    }
+    removed
+}
+
 /// An output directory being written: files go to a hidden staging directory beside the target,
 /// which [`StagedDir::commit`] renames into place (replacing an older run's directory). Dropped
 /// without commit, the staging directory is removed and the target is left as it was.
@@ -42,17 +317,17 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 pub struct StagedDir {
     target: PathBuf,
     staging: PathBuf,
+    command: String,
     committed: bool,
 }
 
 impl StagedDir {
-    /// Starts staging output for `target`. Creates `target`'s parent directories if needed.
-    pub fn new(target: &Path) -> Result<Self> {
-        let parent = target
-            .parent()
-            .filter(|p| !p.as_os_str().is_empty())
-            .unwrap_or(Path::new("."));
-        std::fs::create_dir_all(parent).map_err(io(parent, "cannot create output directory"))?;
+    /// Starts staging output for `target`, written by `command` (recorded in the marker, e.g.
+    /// `jetflex run scenes/model_d.toml`). Fails with [`Error::NotOurs`], touching nothing, when
+    /// `target` exists and is not provably jetflex's (see [`may_replace_dir`]). Creates
+    /// `target`'s parent directories if needed and removes stale stagings of dead runs into
+    /// `target`.
+    pub fn new(target: &Path, command: &str) -> Result<Self> {
         let name = target
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
@@ -61,17 +336,25 @@ impl StagedDir {
                 action: "output path has no directory name (give e.g. --out out/run1)",
                 source: std::io::Error::from(std::io::ErrorKind::InvalidInput),
             })?;
-        let staging = parent.join(format!(".{name}.partial-{}", std::process::id()));
-        if staging.exists() {
-            std::fs::remove_dir_all(&staging)
-                .map_err(io(&staging, "cannot clear stale staging directory"))?;
-        }
+        may_replace_dir(target)?;
+        let parent = parent_of(target);
+        std::fs::create_dir_all(parent).map_err(io(parent, "cannot create output directory"))?;
+        clean_stale(parent, &name);
+        let staging = parent.join(format!(
+            ".{name}.partial-{}-{}",
+            std::process::id(),
+            next_seq()
+        ));
         std::fs::create_dir(&staging).map_err(io(target, "cannot create output directory"))?;
-        Ok(Self {
+        let stage = Self {
             target: target.to_path_buf(),
             staging,
+            command: command.to_string(),
             committed: false,
-        })
+        };
+        // Marked at once, so that a crash leftover is recognisably jetflex's.
+        Marker::new(command).write(&stage.staging)?;
+        Ok(stage)
     }
 
     /// Where files are written until commit.
@@ -84,21 +367,35 @@ impl StagedDir {
         &self.target
     }
 
-    /// Moves the staged directory into place, replacing an existing one.
+    /// Lists everything staged in the marker and moves the staged directory into place,
+    /// replacing an existing one only if it is still provably jetflex's.
     pub fn commit(mut self) -> Result<PathBuf> {
+        let mut marker = Marker::new(&self.command);
+        for (path, e) in walk(&self.staging).map_err(io(&self.staging, "cannot read staging"))? {
+            match e {
+                Entry::File(len) => {
+                    marker.files.insert(path, len);
+                }
+                Entry::Dir => marker.dirs.push(path),
+                Entry::Other => {}
+            }
+        }
+        marker.write(&self.staging)?;
+        may_replace_dir(&self.target)?;
         let old = self.staging.with_file_name(format!(
-            ".{}.old-{}",
+            ".{}.old-{}-{}",
             self.target
                 .file_name()
                 .map(|n| n.to_string_lossy().into_owned())
                 .unwrap_or_default(),
-            std::process::id()
+            std::process::id(),
+            next_seq()
         ));
-        let had_old = self.target.exists();
-        if had_old {
-            std::fs::rename(&self.target, &old)
-                .map_err(io(&self.target, "cannot replace existing output directory"))?;
-        }
+        let had_old = match std::fs::rename(&self.target, &old) {
+            Ok(()) => true,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => false,
+            Err(e) => return Err(io(&self.target, "cannot replace existing output directory")(e)),
+        };
         if let Err(e) = std::fs::rename(&self.staging, &self.target) {
             if had_old {
                 let _ = std::fs::rename(&old, &self.target);
@@ -127,33 +424,137 @@ impl Drop for StagedDir {
 mod tests {
     use super::*;
 
+    fn count(dir: &Path) -> usize {
+        std::fs::read_dir(dir).unwrap().count()
+    }
+
     #[test]
     fn uncommitted_stage_leaves_nothing() {
         let tmp = tempfile::tempdir().unwrap();
         let target = tmp.path().join("run");
         {
-            let s = StagedDir::new(&target).unwrap();
+            let s = StagedDir::new(&target, "test").unwrap();
             std::fs::write(s.path().join("a.txt"), b"x").unwrap();
         }
         assert!(!target.exists());
+        assert_eq!(count(tmp.path()), 0, "staging removed");
+    }
+
+    #[test]
+    fn commit_replaces_an_older_run_of_its_own() {
+        let tmp = tempfile::tempdir().unwrap();
+        let target = tmp.path().join("run");
+        let s = StagedDir::new(&target, "first").unwrap();
+        std::fs::create_dir(s.path().join("frames")).unwrap();
+        write_atomic(&s.path().join("frames/old.txt"), b"old").unwrap();
+        s.commit().unwrap();
+        let m = Marker::read(&target).unwrap();
+        assert_eq!(m.files.get("frames/old.txt"), Some(&3));
+        assert_eq!(m.dirs, ["frames"]);
+        assert_eq!(m.command, "first");
+
+        let s = StagedDir::new(&target, "second").unwrap();
+        write_atomic(&s.path().join("new.txt"), b"new").unwrap();
+        s.commit().unwrap();
+        assert!(target.join("new.txt").exists());
+        assert!(!target.join("frames").exists());
+        assert_eq!(count(tmp.path()), 1, "no staging or old directory left");
+    }
+
+    #[test]
+    fn an_empty_directory_may_be_replaced() {
+        let tmp = tempfile::tempdir().unwrap();
+        let target = tmp.path().join("run");
+        std::fs::create_dir(&target).unwrap();
+        let s = StagedDir::new(&target, "t").unwrap();
+        s.commit().unwrap();
+        assert!(target.join(MARKER).exists());
+    }
+
+    #[test]
+    fn a_directory_without_marker_is_refused_and_kept() {
+        let tmp = tempfile::tempdir().unwrap();
+        let target = tmp.path().join("precious");
+        std::fs::create_dir(&target).unwrap();
+        std::fs::write(target.join("thesis.tex"), b"my thesis").unwrap();
+        let e = StagedDir::new(&target, "t").unwrap_err();
+        assert!(matches!(e, Error::NotOurs { .. }), "{e}");
+        assert!(e.is_bad_input());
         assert_eq!(
-            std::fs::read_dir(tmp.path()).unwrap().count(),
-            0,
-            "staging removed"
+            std::fs::read(target.join("thesis.tex")).unwrap(),
+            b"my thesis"
+        );
+        assert_eq!(count(tmp.path()), 1, "no staging made");
+    }
+
+    #[test]
+    fn a_file_added_or_changed_in_a_run_directory_is_refused() {
+        let tmp = tempfile::tempdir().unwrap();
+        let target = tmp.path().join("run");
+        let s = StagedDir::new(&target, "t").unwrap();
+        write_atomic(&s.path().join("summary.json"), b"{}").unwrap();
+        s.commit().unwrap();
+        assert!(may_replace_dir(&target).is_ok());
+
+        std::fs::write(target.join("notes.txt"), b"mine").unwrap();
+        let e = may_replace_dir(&target).unwrap_err().to_string();
+        assert!(e.contains("notes.txt"), "{e}");
+        std::fs::remove_file(target.join("notes.txt")).unwrap();
+
+        std::fs::write(target.join("summary.json"), b"{\"edited\": 1}").unwrap();
+        let e = may_replace_dir(&target).unwrap_err().to_string();
+        assert!(e.contains("summary.json"), "{e}");
+
+        // A forged marker of another tool does not count.
+        std::fs::write(target.join(MARKER), b"{\"tool\": \"other\"}").unwrap();
+        assert!(may_replace_dir(&target).is_err());
+    }
+
+    #[test]
+    fn a_regular_file_is_refused_as_a_directory() {
+        let tmp = tempfile::tempdir().unwrap();
+        let target = tmp.path().join("afile");
+        std::fs::write(&target, b"data").unwrap();
+        let e = StagedDir::new(&target, "t").unwrap_err().to_string();
+        assert!(e.contains("not a directory"), "{e}");
+        assert_eq!(std::fs::read(&target).unwrap(), b"data");
+    }
+
+    #[test]
+    fn files_in_a_directory_are_replaced_only_when_listed() {
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path().join("run");
+        let s = StagedDir::new(&dir, "t").unwrap();
+        s.commit().unwrap();
+        assert!(may_replace_in(&dir, &["a.png"]).is_ok(), "absent");
+        std::fs::write(dir.join("a.png"), b"png").unwrap();
+        assert!(may_replace_in(&dir, &["a.png"]).is_err(), "not recorded");
+        record_in(&dir, &["a.png"]).unwrap();
+        assert!(may_replace_in(&dir, &["a.png"]).is_ok(), "recorded");
+        assert!(
+            may_replace_dir(&dir).is_ok(),
+            "the recorded file is jetflex's"
         );
     }
 
     #[test]
-    fn commit_replaces_an_older_run() {
+    fn stale_stagings_of_dead_processes_are_cleaned_and_live_ones_kept() {
         let tmp = tempfile::tempdir().unwrap();
-        let target = tmp.path().join("run");
-        std::fs::create_dir(&target).unwrap();
-        std::fs::write(target.join("old.txt"), b"old").unwrap();
-        let s = StagedDir::new(&target).unwrap();
-        write_atomic(&s.path().join("new.txt"), b"new").unwrap();
-        s.commit().unwrap();
-        assert!(target.join("new.txt").exists());
-        assert!(!target.join("old.txt").exists());
-        assert_eq!(std::fs::read_dir(tmp.path()).unwrap().count(), 1);
+        let mut child = std::process::Command::new("true").spawn().unwrap();
+        let dead = child.id();
+        child.wait().unwrap();
+        let live = std::process::id(); // our own: skipped
+        let dead_marked = tmp.path().join(format!(".run.partial-{dead}-0"));
+        let dead_unmarked = tmp.path().join(format!(".run.partial-{dead}-1"));
+        let own = tmp.path().join(format!(".run.partial-{live}-99"));
+        for d in [&dead_marked, &dead_unmarked, &own] {
+            std::fs::create_dir(d).unwrap();
+        }
+        Marker::new("t").write(&dead_marked).unwrap();
+        Marker::new("t").write(&own).unwrap();
+        assert_eq!(clean_stale(tmp.path(), "run"), 1);
+        assert!(!dead_marked.exists());
+        assert!(dead_unmarked.exists(), "no marker: not provably jetflex's");
+        assert!(own.exists());
     }
 }

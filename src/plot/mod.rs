@@ -68,13 +68,7 @@ pub fn save(fig: &impl Figure, dir: &Path, stem: &str) -> Result<()> {
         fig.draw(&area).map_err(|m| err(&png, m))?;
         area.present().map_err(|e| err(&png, msg(e)))?;
     }
-    let img = image::RgbImage::from_raw(w, h, rgb).expect("the buffer has w·h·3 bytes");
-    let mut bytes = Vec::new();
-    img.write_to(
-        &mut std::io::Cursor::new(&mut bytes),
-        image::ImageFormat::Png,
-    )
-    .map_err(|e| err(&png, e.to_string()))?;
+    let bytes = crate::output::encode_png(&rgb, SIZE, png::ColorType::Rgb, &png)?;
     write_atomic(&png, &bytes)?;
 
     let svg_path = dir.join(format!("{stem}.svg"));

@@ -36,6 +36,9 @@ fn read(path: &Path) -> Result<String> {
     })
 }
 
+/// The figures written per actuator, in order.
+const FIGURES: [&str; 3] = ["waveform", "hysteresis", "zero_crossings"];
+
 /// Reads the run in `dir` and writes `waveform`, `hysteresis` and `zero_crossings` (PNG and SVG)
 /// into it; with several actuators each file name gets the actuator's name (`waveform_<name>`).
 /// Returns the files written.
@@ -141,15 +144,26 @@ pub fn plot_run_dir(dir: &Path) -> Result<Vec<PathBuf>> {
     }
     let end = *t.last().expect("two samples");
     let multi = acts.len() > 1;
-    let mut written = Vec::new();
+    let stem_of = |a: &Actuator, s: &str| {
+        if multi {
+            format!("{s}_{}", a.name)
+        } else {
+            s.to_string()
+        }
+    };
+    let names: Vec<String> = acts
+        .iter()
+        .flat_map(|a| {
+            FIGURES
+                .iter()
+                .flat_map(move |s| ["png", "svg"].map(|ext| format!("{}.{ext}", stem_of(a, s))))
+        })
+        .collect();
+    let names: Vec<&str> = names.iter().map(String::as_str).collect();
+    // Figures replace only figures jetflex wrote.
+    crate::output::may_replace_in(dir, &names)?;
     for a in &acts {
-        let stem = |s: &str| {
-            if multi {
-                format!("{s}_{}", a.name)
-            } else {
-                s.to_string()
-            }
-        };
+        let stem = |s: &str| stem_of(a, s);
         let title = format!("{} · {engine} · {:.1} L/min", a.name, a.flow_lpm);
         // Waveform: the start, about five periods (at least 1 s).
         let span = a.frequency_hz.map_or(2.0, |f| (5.0 / f).max(1.0)).min(end);
@@ -192,11 +206,7 @@ pub fn plot_run_dir(dir: &Path) -> Result<Vec<PathBuf>> {
             frequency_hz: a.frequency_hz,
         };
         save(&zc, dir, &stem("zero_crossings"))?;
-        for s in ["waveform", "hysteresis", "zero_crossings"] {
-            for ext in ["png", "svg"] {
-                written.push(dir.join(format!("{}.{ext}", stem(s))));
-            }
-        }
     }
-    Ok(written)
+    crate::output::record_in(dir, &names)?;
+    Ok(names.iter().map(|n| dir.join(n)).collect())
 }

@@ -205,6 +205,7 @@ pub fn run(
         cases
             .par_iter()
             .map(|c| {
+                crate::interrupt::check()?;
                 let r = run_case(&spec.scenes[c.scene], c);
                 progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
                 r
@@ -315,7 +316,7 @@ pub fn figure(rows: &[Row], measured: &[Measured]) -> FrequencyVsFlow {
             }
         };
         let series = &mut model[idx].1;
-        match (r.oscillation.sustained, r.oscillation.frequency_hz) {
+        match (r.oscillation.sustained.is_yes(), r.oscillation.frequency_hz) {
             (true, Some(f)) => series
                 .pieces
                 .last_mut()
@@ -362,8 +363,9 @@ pub fn run_to_dir(
     out: &Path,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Vec<Row>> {
+    // Refuses an output path jetflex did not write before any work is done.
+    let stage = StagedDir::new(out, "jetflex sweep")?;
     let rows = run(spec, jobs, progress)?;
-    let stage = StagedDir::new(out)?;
     write_atomic(&stage.path().join("sweep.csv"), to_csv(&rows).as_bytes())?;
     crate::plot::save(&figure(&rows, measured), stage.path(), "frequency_vs_flow")?;
     stage.commit()?;
