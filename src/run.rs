@@ -526,6 +526,10 @@ pub fn run_to_dir(
 ) -> Result<RunResult> {
     let want_frames = opts.render && scene.render.frames;
     let want_gif = opts.render && scene.render.gif;
+    if want_frames || want_gif {
+        // Counted, not iterated: an absurd fps must not hang the check.
+        scene.check_render_limits((scene.sim.duration * scene.render.fps).floor() as usize + 1)?;
+    }
     let mut renderer = if want_frames || want_gif {
         Some(Renderer::new(scene.render.settings())?)
     } else {

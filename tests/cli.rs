@@ -7,7 +7,7 @@ use std::process::{Command, Output};
 
 use crate::common::root;
 
-fn jetflex(dir: &Path, args: &[&str]) -> Output {
+pub(crate) fn jetflex(dir: &Path, args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_jetflex"))
         .args(args)
         .current_dir(dir)
@@ -16,16 +16,16 @@ fn jetflex(dir: &Path, args: &[&str]) -> Output {
 }
 
 /// Number of files and directories directly in `dir`.
-fn entries(dir: &Path) -> usize {
+pub(crate) fn entries(dir: &Path) -> usize {
     std::fs::read_dir(dir).unwrap().count()
 }
 
-fn stderr(o: &Output) -> String {
+pub(crate) fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
 /// The error line (the driver may print its own noise on stderr before it).
-fn error_line(o: &Output) -> String {
+pub(crate) fn error_line(o: &Output) -> String {
     stderr(o)
         .lines()
         .rfind(|l| l.starts_with("error: "))
@@ -62,7 +62,8 @@ fn run_writes_all_outputs() {
     assert_eq!(a["flow_lpm"], 60.0);
     assert!(a["frequency_hz"].as_f64().unwrap() > 1.0);
     assert!(a["amplitude_deg"].as_f64().unwrap() > 1.0);
-    assert!(a["sustained"].is_boolean());
+    // 1.2 s leaves 0.6 s after the transient: too short to tell (null, not a guess).
+    assert!(a["sustained"].is_null(), "{a}");
 
     let trace = std::fs::read_to_string(out.join("trace.csv")).unwrap();
     let mut lines = trace.lines();

@@ -54,7 +54,15 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
         .unwrap_or_default();
     let tmp = dir.join(format!(".{name}.tmp-{}-{}", std::process::id(), next_seq()));
     let result = std::fs::write(&tmp, bytes)
-        .map_err(io(path, "cannot write file"))
+        .map_err(|e| {
+            let action = match e.kind() {
+                std::io::ErrorKind::StorageFull | std::io::ErrorKind::FileTooLarge => {
+                    "cannot write file (free some disk space or raise the file-size limit, or write elsewhere with --out)"
+                }
+                _ => "cannot write file",
+            };
+            io(path, action)(e)
+        })
         .and_then(|()| {
             std::fs::rename(&tmp, path).map_err(io(path, "cannot move file into place"))
         });

@@ -15,4 +15,7 @@ pub use file::{
 };
 pub use solid::{Role, Shape, SolidSpec};
 pub use supply::{Feed, GroundSpec, SupplySpec};
-pub use validate::{ActuatorSpec, Engine, MAX_SEGMENTS, Overrides, RenderSpec, Scene, SimParams};
+pub use validate::{
+    ActuatorSpec, Engine, MAX_COORDINATE_MM, MAX_SEGMENTS, Overrides, RenderSpec, Scene, SimParams,
+    limits,
+};

@@ -23,7 +23,9 @@ const TOLERANCE: f64 = 1.0e-4;
 struct Item {
     /// What it is, for the check's exclusions.
     owner: Owner,
-    pose: Pose,
+    /// Orientation; the position is `centre`, kept in f64 (parry3d is f32 here, so each pair is
+    /// tested in a frame centred on one of its items, whatever the distance from the origin).
+    rotation: DQuat,
     shape: Box<dyn ParryShape>,
     /// Bounding-sphere centre and radius, for a cheap rejection (m).
     centre: DVec3,
@@ -63,8 +65,9 @@ fn initial_segments(a: &ActuatorSpec) -> Vec<(DVec3, DQuat)> {
         .collect()
 }
 
-fn pose(c: DVec3, r: DQuat) -> Pose {
-    Pose::from_parts(c.as_vec3(), r.as_quat())
+/// An f32 pose at `c − origin`: small wherever the pair is, so f32 keeps its precision.
+fn pose(c: DVec3, r: DQuat, origin: DVec3) -> Pose {
+    Pose::from_parts((c - origin).as_vec3(), r.as_quat())
 }
 
 fn box_item(owner: Owner, c: DVec3, r: DQuat, half: DVec3) -> Item {
@@ -80,7 +83,7 @@ fn box_item(owner: Owner, c: DVec3, r: DQuat, half: DVec3) -> Item {
         .fold(f64::INFINITY, f64::min);
     Item {
         owner,
-        pose: pose(c, r),
+        rotation: r,
         shape: Box::new(Cuboid::new(half.as_vec3())),
         centre: c,
         radius: half.length(),
@@ -99,7 +102,7 @@ fn solid_item(i: usize, s: &SolidSpec) -> Item {
             let end = r * DVec3::X * half_length;
             Item {
                 owner: Owner::Solid(i),
-                pose: pose(c, r),
+                rotation: r,
                 shape: Box::new(Capsule::new_x(half_length as f32, radius as f32)),
                 centre: c,
                 radius: half_length + radius,
@@ -108,7 +111,7 @@ fn solid_item(i: usize, s: &SolidSpec) -> Item {
         }
         Shape::Sphere { radius } => Item {
             owner: Owner::Solid(i),
-            pose: pose(c, r),
+            rotation: r,
             shape: Box::new(Ball::new(radius as f32)),
             centre: c,
             radius,
@@ -206,10 +209,15 @@ pub(crate) fn check_start(
             {
                 continue;
             }
-            let hit =
-                parry3d::query::contact(&a.pose, a.shape.as_ref(), &b.pose, b.shape.as_ref(), 0.0)
-                    .ok()
-                    .flatten();
+            let hit = parry3d::query::contact(
+                &pose(a.centre, a.rotation, a.centre),
+                a.shape.as_ref(),
+                &pose(b.centre, b.rotation, a.centre),
+                b.shape.as_ref(),
+                0.0,
+            )
+            .ok()
+            .flatten();
             if let Some(hit) = hit.filter(|h| (h.dist as f64) < -TOLERANCE) {
                 // Name the later thing in the file (solids come after actuators).
                 let (field, what) = field_of(b.owner, actuators, solids);

@@ -25,6 +25,33 @@ pub const DEFAULT_SEGMENTS: usize = 8;
 /// Largest number of segments a scene may ask for (cost grows with N³ in Rapier's multibody).
 pub const MAX_SEGMENTS: usize = 64;
 
+/// Largest coordinate of any position in a scene (mm): 10 m. Rapier computes in f32, whose
+/// resolution at 10 m is 0.95 µm, 0.1% of the 1 mm contact distance and 0.5% of a body's resting
+/// contact depth (0.2 mm). Measured: a box rests at the same height to 0.1 µm out to 48 m and a
+/// fixed-base chain's frequency holds to 10⁻⁷ out to 1 km, but walker4 walks backwards 100 m out
+/// and its legs stop sustaining 1 km out.
+pub const MAX_COORDINATE_MM: f64 = 10_000.0;
+
+/// Resource bounds: a scene within them runs (perhaps for long); one beyond them is refused
+/// with the numbers, before any work. They keep a run inside this project's reference machine
+/// (2 cores, 24 GiB) and keep a malformed scene from hanging or exhausting memory.
+pub mod limits {
+    /// Actuators in one scene (the bundled conveyor has 24).
+    pub const MAX_ACTUATORS: usize = 256;
+    /// Segments of all actuators together: 4096 segments step in about 30 ms (measured step
+    /// cost ≈ 7.5 µs per segment), so 10 simulated seconds at dt = 0.5 ms take about 10 min.
+    pub const MAX_TOTAL_SEGMENTS: usize = 4096;
+    /// Free bodies and objects together.
+    pub const MAX_SOLIDS: usize = 256;
+    /// Trace values (samples × actuators): the trace holds about 40 bytes per value in memory
+    /// and writes about 50 to trace.csv, so 5·10⁷ is ≈ 2 GB of memory and ≈ 2.5 GB of CSV
+    /// (one actuator for an hour at dt = 0.5 ms is 7.2·10⁶).
+    pub const MAX_TRACE_VALUES: f64 = 5.0e7;
+    /// Rendered frames × pixels per frame: the GIF keeps every frame in memory (4 bytes a
+    /// pixel), so 5·10⁸ is 2 GB (10 s at 20 fps and 1920×1080 is 4.1·10⁸).
+    pub const MAX_FRAME_PIXELS: f64 = 5.0e8;
+}
+
 /// Which model integrates the actuators.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Engine {
@@ -250,6 +277,22 @@ impl Checker<'_> {
         }
     }
 
+    /// Checks a position (mm) is finite and within [`MAX_COORDINATE_MM`] of the origin.
+    fn coordinates(&self, field: &str, v: [f64; 3]) -> Result<()> {
+        if !v.iter().all(|x| x.is_finite()) {
+            return Err(self.err(field, "must be finite"));
+        }
+        match v.iter().map(|x| x.abs()).fold(0.0, f64::max) {
+            far if far > MAX_COORDINATE_MM => Err(self.err(
+                field,
+                format!(
+                    "a coordinate of {far:.0} mm is beyond ±{MAX_COORDINATE_MM:.0} mm, the range the physics keeps accurate (Rapier computes in f32, whose resolution there is 1 µm): move the scene towards the origin"
+                ),
+            )),
+            _ => Ok(()),
+        }
+    }
+
     fn positive(&self, field: &str, v: f64, why: &str) -> Result<f64> {
         if v.is_finite() && v > 0.0 {
             Ok(v)
@@ -325,7 +368,59 @@ impl Scene {
         if let Some(e) = ov.engine {
             s.sim.engine = e;
         }
+        s.check_limits()?;
         Ok(s)
+    }
+
+    /// Fails when the run would exceed [`limits`]: segments in all (after `--segments`), or
+    /// trace values (samples × actuators).
+    fn check_limits(&self) -> Result<()> {
+        let refuse = |field: &str, message: String| Error::SceneField {
+            path: self.path.clone(),
+            field: field.into(),
+            location: None,
+            message,
+        };
+        let segments: usize = self.actuators.iter().map(|a| a.segments).sum();
+        if segments > limits::MAX_TOTAL_SEGMENTS {
+            return Err(refuse(
+                "actuator",
+                format!(
+                    "{segments} segments in all is more than the {} one scene may hold: use fewer segments per actuator or fewer actuators",
+                    limits::MAX_TOTAL_SEGMENTS
+                ),
+            ));
+        }
+        let values = (self.sim.steps() + 1) as f64 * self.actuators.len() as f64;
+        if values > limits::MAX_TRACE_VALUES {
+            return Err(refuse(
+                "sim.duration",
+                format!(
+                    "the trace would hold {values:.2e} values (samples × actuators), more than the {:.0e} allowed (≈ 2 GB): shorten sim.duration, raise sim.dt or split the actuators over several scenes",
+                    limits::MAX_TRACE_VALUES
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Fails when rendering this run would exceed [`limits::MAX_FRAME_PIXELS`].
+    pub fn check_render_limits(&self, frames: usize) -> Result<()> {
+        let px = frames as f64 * f64::from(self.render.width) * f64::from(self.render.height);
+        if px > limits::MAX_FRAME_PIXELS {
+            return Err(Error::SceneField {
+                path: self.path.clone(),
+                field: "render.fps".into(),
+                location: None,
+                message: format!(
+                    "{frames} frames of {}×{} is {px:.2e} pixels, more than the {:.0e} allowed (the GIF holds every frame in memory): lower render.fps or the size, shorten the run, or use --no-render",
+                    self.render.width,
+                    self.render.height,
+                    limits::MAX_FRAME_PIXELS
+                ),
+            });
+        }
+        Ok(())
     }
 
     /// Parses and validates scene text; `path` names it in errors and gives the scene's name.
@@ -407,6 +502,44 @@ impl Scene {
         };
 
         // [[actuator]]
+        let count = file.actuators.len();
+        if count > limits::MAX_ACTUATORS {
+            return Err(c.err(
+                "actuator",
+                format!(
+                    "{count} actuators is more than the {} one scene may hold: split them over several scenes",
+                    limits::MAX_ACTUATORS
+                ),
+            ));
+        }
+        let segments: i64 = file
+            .actuators
+            .iter()
+            .map(|a| {
+                a.segments
+                    .unwrap_or(DEFAULT_SEGMENTS as i64)
+                    .clamp(0, MAX_SEGMENTS as i64)
+            })
+            .sum();
+        if segments > limits::MAX_TOTAL_SEGMENTS as i64 {
+            return Err(c.err(
+                "actuator",
+                format!(
+                    "{segments} segments in all is more than the {} one scene may hold: use fewer segments per actuator or fewer actuators",
+                    limits::MAX_TOTAL_SEGMENTS
+                ),
+            ));
+        }
+        let solid_count = file.bodies.len() + file.objects.len();
+        if solid_count > limits::MAX_SOLIDS {
+            return Err(c.err(
+                "body",
+                format!(
+                    "{solid_count} bodies and objects is more than the {} one scene may hold",
+                    limits::MAX_SOLIDS
+                ),
+            ));
+        }
         if file.actuators.is_empty() {
             return Err(c.err("actuator", "the scene has no [[actuator]] table: add one, e.g. `[[actuator]]` with `preset = \"D\"` and `flow_lpm = 60`"));
         }
@@ -450,9 +583,7 @@ impl Scene {
             Some(g) => Some(GroundSpec {
                 y: {
                     let y = g.y_mm.unwrap_or(0.0);
-                    if !y.is_finite() {
-                        return Err(c.err("ground.y_mm", format!("must be finite (got {y})")));
-                    }
+                    c.coordinates("ground.y_mm", [0.0, y, 0.0])?;
                     y * 1e-3
                 },
                 friction: c.range(
@@ -717,9 +848,7 @@ fn validate_solids(
                 "is missing: give the initial centre [x, y, z] in mm (Y up)",
             )
         })?;
-        if !position.iter().all(|v| v.is_finite()) {
-            return Err(c.err(&f("position_mm"), "must be finite"));
-        }
+        c.coordinates(&f("position_mm"), position)?;
         let rotation_deg = sf.rotation_deg.unwrap_or([0.0; 3]);
         if !rotation_deg.iter().all(|v| v.is_finite()) {
             return Err(c.err(&f("rotation_deg"), "must be finite"));
@@ -952,9 +1081,7 @@ fn validate_actuator(
         .copysign(theta0_deg)
         .to_radians();
     let base_pos = DVec3::from_array(a.base_mm.unwrap_or([0.0; 3]));
-    if !base_pos.is_finite() {
-        return Err(c.err(&f("base_mm"), "must be finite"));
-    }
+    c.coordinates(&f("base_mm"), base_pos.to_array())?;
     let axis = c.direction(&f("axis"), a.axis.unwrap_or([1.0, 0.0, 0.0]))?;
     let normal_raw = c.direction(&f("bend_normal"), a.bend_normal.unwrap_or([0.0, 1.0, 0.0]))?;
     let normal = normal_raw - axis * normal_raw.dot(axis);
