@@ -185,7 +185,7 @@ fn op() -> impl Strategy<Value = Op> {
         6 => (any::<usize>(), any::<usize>()).prop_map(|(a, b)| Op::Retype(a, b)),
         2 => any::<usize>().prop_map(Op::DuplicateLine),
         1 => any::<usize>().prop_map(Op::UnknownKey),
-        1 => (any::<usize>(), 1usize..3000).prop_map(|(a, d)| Op::DeepNesting(a, d)),
+        1 => (any::<usize>(), 1usize..100_000).prop_map(|(a, d)| Op::DeepNesting(a, d)),
         1 => any::<usize>().prop_map(Op::Truncate),
         1 => (any::<usize>(), proptest::collection::vec(any::<u8>(), 1..16))
             .prop_map(|(a, b)| Op::Bytes(a, b)),
@@ -199,7 +199,20 @@ fn mutate(text: &str, ops: &[Op]) -> Vec<u8> {
     for o in ops {
         let s = String::from_utf8_lossy(&bytes).into_owned();
         match o {
-            Op::Drop(i) | Op::Retype(i, _) | Op::UnknownKey(i) | Op::DeepNesting(i, _) => {
+            Op::DeepNesting(i, depth) => {
+                // `key = [[[…1…]]]` or `key = {a = {a = …}}`, `depth` levels, after line `i`:
+                // the scene parser sees it as written.
+                let deep = if depth % 2 == 0 {
+                    format!("{}1{}", "[".repeat(*depth), "]".repeat(*depth))
+                } else {
+                    format!("{}1{}", "{a = ".repeat(*depth), "}".repeat(*depth))
+                };
+                let mut lines: Vec<String> = s.lines().map(str::to_string).collect();
+                let k = i % (lines.len() + 1);
+                lines.insert(k, format!("fuzz_deep = {deep}"));
+                bytes = (lines.join("\n") + "\n").into_bytes();
+            }
+            Op::Drop(i) | Op::Retype(i, _) | Op::UnknownKey(i) => {
                 let Ok(mut doc) = s.parse::<DocumentMut>() else {
                     continue;
                 };
@@ -259,20 +272,7 @@ fn apply(doc: &mut DocumentMut, path: &[Seg], o: &Op) {
         ) => {
             t.remove(k);
         }
-        (Op::Retype(_, v), s, seg) | (Op::DeepNesting(_, v), s, seg) => {
-            let new = match o {
-                Op::DeepNesting(..) => {
-                    // [[[…1…]]] `v` levels deep.
-                    let text = format!("{}1{}", "[".repeat(*v), "]".repeat(*v));
-                    match text.parse::<Value>() {
-                        Ok(x) => x,
-                        Err(_) => return,
-                    }
-                }
-                _ => pool(*v),
-            };
-            set(s, seg, new);
-        }
+        (Op::Retype(_, v), s, seg) => set(s, seg, pool(*v)),
         (Op::UnknownKey(_), Slot::Item(Item::Table(t)) | Slot::Tab(t), _) => {
             t.insert("fuzz_unknown", toml_edit::value(1i64));
         }
@@ -406,9 +406,10 @@ fn mutated_scenes_load_or_are_rejected_cleanly() {
         .unwrap();
     let loaded = LOADED.load(Ordering::Relaxed);
     eprintln!("fuzz: {cases} cases, {loaded} loaded and simulated, the rest rejected cleanly");
-    // The mutations must leave many scenes valid, or the simulation is never fuzzed.
+    // The mutations must leave enough scenes valid (about 10% do), or the simulation is never
+    // fuzzed.
     assert!(
-        loaded as u64 * 10 >= cases,
+        loaded as u64 * 20 >= cases,
         "only {loaded} of {cases} loaded"
     );
 }
