@@ -110,6 +110,42 @@ pub enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Render the frame at simulated time T as a PNG (for render tests: compare it with a
+    /// reference with `jetflex compare`).
+    Snapshot {
+        /// The scene file (TOML).
+        scene: PathBuf,
+        /// Simulated time of the frame (s).
+        #[arg(long, allow_negative_numbers = true)]
+        at: f64,
+        /// Output PNG.
+        #[arg(long)]
+        out: PathBuf,
+        /// Engine (overrides the scene's `sim.engine`).
+        #[arg(long, value_enum)]
+        engine: Option<EngineArg>,
+        /// Air flow per actuator in L/min (overrides the scene).
+        #[arg(long)]
+        flow: Option<f64>,
+    },
+    /// Compare a new image with a reference (NVIDIA FLIP, as the golden tests do): print the mean
+    /// and 99th percentile error; exit 0 within the bounds, 1 outside, 2 if unreadable or of
+    /// different sizes.
+    Compare {
+        /// The reference image (PNG).
+        reference: PathBuf,
+        /// The new image (PNG).
+        new: PathBuf,
+        /// Largest mean FLIP error allowed.
+        #[arg(long, default_value_t = crate::compare::DEFAULT_MAX_MEAN)]
+        max_mean: f32,
+        /// Largest 99th-percentile FLIP error allowed.
+        #[arg(long, default_value_t = crate::compare::DEFAULT_MAX_P99)]
+        max_p99: f32,
+        /// Write the per-pixel error map here (PNG).
+        #[arg(long)]
+        diff: Option<PathBuf>,
+    },
     /// Validate a scene file and print what it describes.
     Check {
         /// The scene file (TOML).
@@ -317,6 +353,30 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             );
             Ok(())
         }
+        Command::Snapshot {
+            scene,
+            at,
+            out,
+            engine,
+            flow,
+        } => {
+            let ov = Overrides {
+                flow_lpm: flow,
+                engine: engine.map(Engine::from),
+                ..Default::default()
+            };
+            let s = Scene::load(&scene, &ov)?;
+            crate::snapshot::snapshot(&s, at, &out)?;
+            println!("{} at t = {at} s → {}", scene.display(), out.display());
+            Ok(())
+        }
+        Command::Compare {
+            reference,
+            new,
+            max_mean,
+            max_p99,
+            diff,
+        } => compare_images(&reference, &new, max_mean, max_p99, diff.as_deref()),
         Command::Plot { dir } => {
             let files = crate::plot::plot_run_dir(&dir)?;
             println!("{} → {} figures", dir.display(), files.len());
@@ -428,5 +488,69 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             }
             Ok(())
         }
+    }
+}
+
+/// `jetflex compare`: prints the FLIP figures; an error (exit 1) outside the bounds.
+fn compare_images(
+    reference: &std::path::Path,
+    new: &std::path::Path,
+    max_mean: f32,
+    max_p99: f32,
+    diff: Option<&std::path::Path>,
+) -> anyhow::Result<()> {
+    for (v, arg) in [(max_mean, "--max-mean"), (max_p99, "--max-p99")] {
+        if !(v.is_finite() && (0.0..=1.0).contains(&v)) {
+            return Err(crate::Error::BadArgument {
+                arg,
+                message: format!("must be a FLIP error between 0 and 1 (got {v})"),
+            }
+            .into());
+        }
+    }
+    let read = |path: &std::path::Path| -> crate::Result<image::RgbaImage> {
+        image::open(path)
+            .map(|i| i.to_rgba8())
+            .map_err(|e| crate::Error::BadImage {
+                path: path.to_path_buf(),
+                message: format!("cannot read the image: {e}"),
+            })
+    };
+    let (a, b) = (read(reference)?, read(new)?);
+    let c = crate::compare::compare(&a, &b).map_err(|e| crate::Error::BadImage {
+        path: new.to_path_buf(),
+        message: format!("{e} ({})", reference.display()),
+    })?;
+    if let Some(d) = diff {
+        crate::output::may_replace_file(d, "PNG", crate::output::png_is_ours)?;
+        let rgba = image::DynamicImage::ImageRgb8(c.diff).to_rgba8();
+        crate::output::write_png(&rgba, d)?;
+    }
+    let s = c.score;
+    println!(
+        "{} vs {}: FLIP mean {:.5} (max {max_mean}), p99 {:.5} (max {max_p99}): {}",
+        new.display(),
+        reference.display(),
+        s.mean,
+        s.p99,
+        if s.within(max_mean, max_p99) {
+            "ok"
+        } else {
+            "differs"
+        }
+    );
+    if s.within(max_mean, max_p99) {
+        Ok(())
+    } else {
+        Err(crate::Error::ImagesDiffer {
+            reference: reference.to_path_buf(),
+            test: new.to_path_buf(),
+            mean: s.mean,
+            p99: s.p99,
+            max_mean,
+            max_p99,
+            diff: diff.map(std::path::Path::to_path_buf),
+        }
+        .into())
     }
 }

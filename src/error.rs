@@ -107,6 +107,37 @@ pub enum Error {
         /// The signal number.
         signal: i32,
     },
+    /// An input image cannot be read or compared (unreadable, not an image, another size).
+    #[error("{}: {message}", path.display())]
+    BadImage {
+        /// The image file.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
+    /// Two images differ by more than the FLIP bounds allowed (`jetflex compare`).
+    #[error(
+        "{} differs from {}: FLIP mean {mean:.5} (max {max_mean}), p99 {p99:.5} (max {max_p99}){}",
+        test.display(),
+        reference.display(),
+        diff.as_ref().map_or(String::new(), |d| format!(": see {}", d.display()))
+    )]
+    ImagesDiffer {
+        /// The reference image.
+        reference: PathBuf,
+        /// The new image.
+        test: PathBuf,
+        /// Mean FLIP error.
+        mean: f32,
+        /// 99th percentile FLIP error.
+        p99: f32,
+        /// The mean allowed.
+        max_mean: f32,
+        /// The 99th percentile allowed.
+        max_p99: f32,
+        /// Where the error map was written, if it was.
+        diff: Option<PathBuf>,
+    },
     /// An image or animation could not be encoded.
     #[error("{}: cannot encode {what}: {message}", path.display())]
     Encode {
@@ -128,6 +159,7 @@ impl Error {
                 | Error::SceneField { .. }
                 | Error::BadArgument { .. }
                 | Error::NotOurs { .. }
+                | Error::BadImage { .. }
         ) || matches!(self, Error::Io { action, .. } if *action == READ_SCENE || *action == READ_INPUT)
     }
 }

@@ -18,6 +18,7 @@
 pub mod actuator;
 pub mod analysis;
 pub mod cli;
+pub mod compare;
 pub mod design;
 pub mod error;
 pub mod gait;
@@ -30,6 +31,7 @@ pub mod render;
 pub mod rod;
 pub mod run;
 pub mod scene;
+pub mod snapshot;
 pub mod strobe;
 pub mod sweep;
 pub mod view;

@@ -5,7 +5,6 @@
 use clap::Parser as _;
 
 fn main() -> std::process::ExitCode {
-    quiet_vulkan_loader();
     if let Err(e) = jetflex::interrupt::install() {
         eprintln!("error: {e}");
         return std::process::ExitCode::from(1);
@@ -42,25 +41,5 @@ fn main() -> std::process::ExitCode {
             });
             std::process::ExitCode::from(if bad_input { 2 } else { 1 })
         }
-    }
-}
-
-/// Mesa's Vulkan drivers print "error: XDG_RUNTIME_DIR is invalid or not set" on headless
-/// machines (CI, servers, root shells) although nothing is wrong. Point it at a private
-/// directory when it is unset, so the only `error:` line a user sees is jetflex's own.
-fn quiet_vulkan_loader() {
-    if std::env::var_os("XDG_RUNTIME_DIR").is_some() {
-        return;
-    }
-    let dir = std::env::temp_dir().join(format!("jetflex-runtime-{}", std::process::id()));
-    if std::fs::create_dir_all(&dir).is_ok() {
-        #[cfg(unix)]
-        {
-            use std::os::unix::fs::PermissionsExt as _;
-            let _ = std::fs::set_permissions(&dir, std::fs::Permissions::from_mode(0o700));
-        }
-        // SAFETY: called first thing in main, before any thread exists, so nothing reads the
-        // environment concurrently.
-        unsafe { std::env::set_var("XDG_RUNTIME_DIR", &dir) };
     }
 }

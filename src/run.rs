@@ -562,15 +562,7 @@ pub fn run_to_dir(
         let start = result.frames.first().map(rig_centre);
         for (k, f) in result.frames.iter().enumerate() {
             crate::interrupt::check()?;
-            let camera = match (scene.render.follow, start) {
-                (true, Some(c0)) => follow(&scene.render.camera, rig_centre(f) - c0),
-                _ => scene.render.camera,
-            };
-            let mut f = f.clone();
-            f.trail = trail(scene, &result.trace, f.time as f64);
-            if scene.render.overlay {
-                f.overlay = overlay_lines(scene, f.time);
-            }
+            let (f, camera) = as_drawn(scene, &result.trace, start, f);
             let img = r.render(&f, &camera)?;
             if want_frames {
                 write_png(&img, &frames_dir.join(frame_name(k)))?;
@@ -596,6 +588,26 @@ pub fn run_to_dir(
     }
     stage.commit()?;
     Ok(result)
+}
+
+/// A captured frame as the scene draws it: with its trail and overlay, and the camera (moved
+/// with the rig since `start`, the first frame's [`rig_centre`], when the camera follows).
+pub(crate) fn as_drawn(
+    scene: &Scene,
+    trace: &Trace,
+    start: Option<Vec3>,
+    f: &Frame,
+) -> (Frame, crate::render::Camera) {
+    let camera = match (scene.render.follow, start) {
+        (true, Some(c0)) => follow(&scene.render.camera, rig_centre(f) - c0),
+        _ => scene.render.camera,
+    };
+    let mut f = f.clone();
+    f.trail = trail(scene, trace, f.time as f64);
+    if scene.render.overlay {
+        f.overlay = overlay_lines(scene, f.time);
+    }
+    (f, camera)
 }
 
 /// What the camera follows: the first solid's centre (bodies come first), else the mean centre

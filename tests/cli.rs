@@ -589,3 +589,49 @@ fn gif_budget_is_respected() {
         .unwrap();
     assert!(dec.width() <= 360);
 }
+
+#[test]
+fn snapshot_is_the_run_s_frame_at_that_time() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = root().join("scenes/model_d.toml");
+    let d = d.to_str().unwrap();
+    let o = jetflex(tmp.path(), &["run", d, "--duration", "0.3", "--out", "run"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = jetflex(
+        tmp.path(),
+        &["snapshot", d, "--at", "0.3", "--out", "snap.png"],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        !stderr(&o).contains("error"),
+        "no stray error lines (XDG_RUNTIME_DIR): {}",
+        stderr(&o)
+    );
+    // model_d renders at 20 fps: frame 6 is t = 0.3 s.
+    let frame = tmp.path().join("run/frames/frame_00006.png");
+    let same = jetflex(
+        tmp.path(),
+        &[
+            "compare",
+            frame.to_str().unwrap(),
+            "snap.png",
+            "--max-mean",
+            "0",
+            "--max-p99",
+            "0",
+        ],
+    );
+    assert_eq!(same.status.code(), Some(0), "{}", stderr(&same));
+    // A later time is another pose.
+    let o = jetflex(
+        tmp.path(),
+        &["snapshot", d, "--at", "0.35", "--out", "later.png"],
+    );
+    assert!(o.status.success());
+    let other = jetflex(tmp.path(), &["compare", "snap.png", "later.png"]);
+    assert_eq!(other.status.code(), Some(1), "{}", stderr(&other));
+    // A bad time is bad input.
+    let o = jetflex(tmp.path(), &["snapshot", d, "--at", "-1", "--out", "x.png"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(error_line(&o).contains("--at"), "{}", error_line(&o));
+}

@@ -16,14 +16,10 @@ use jetflex::render::{
 
 use crate::common::{load, root};
 
-/// Mean FLIP error allowed. Set on Mesa lavapipe (llvmpipe, LLVM 15, Debian 12): a re-render
-/// there gives exactly 0.0; the known defects below give a mean of 0.0065 (jet missing) and 0.029
-/// (pose 0.1 rad off), so 0.004 rejects them while leaving room for the small rasterisation and
-/// filtering differences between adapters (real GPUs not yet measured: no device was available).
-const MAX_MEAN_FLIP: f32 = 0.004;
-/// 99th percentile FLIP error allowed: a local defect pushes the tail up even when the mean stays
-/// small (jet missing: 0.25; pose off: 0.59).
-const MAX_P99_FLIP: f32 = 0.15;
+/// Mean and 99th-percentile FLIP error allowed: the library's defaults, which `jetflex
+/// compare` uses too (see `jetflex::compare` for how they were set).
+const MAX_MEAN_FLIP: f32 = jetflex::compare::DEFAULT_MAX_MEAN;
+const MAX_P99_FLIP: f32 = jetflex::compare::DEFAULT_MAX_P99;
 
 const W: u32 = 200;
 const H: u32 = 150;
@@ -115,22 +111,9 @@ fn settings() -> RenderSettings {
 }
 
 /// FLIP error of `img` against `expected`: (mean, 99th percentile) and the error map.
-fn flip(
-    expected: &image::RgbaImage,
-    img: &image::RgbaImage,
-) -> (f32, f32, nv_flip::FlipImageFloat) {
-    let rgb = |i: &image::RgbaImage| {
-        image::DynamicImage::ImageRgba8(i.clone())
-            .to_rgb8()
-            .into_raw()
-    };
-    let error = nv_flip::flip(
-        nv_flip::FlipImageRgb8::with_data(W, H, &rgb(expected)),
-        nv_flip::FlipImageRgb8::with_data(W, H, &rgb(img)),
-        nv_flip::DEFAULT_PIXELS_PER_DEGREE,
-    );
-    let mut pool = nv_flip::FlipPool::from_image(&error);
-    (pool.mean(), pool.get_percentile(0.99, false), error)
+fn flip(expected: &image::RgbaImage, img: &image::RgbaImage) -> (f32, f32, image::RgbImage) {
+    let c = jetflex::compare::compare(expected, img).expect("same size");
+    (c.score.mean, c.score.p99, c.diff)
 }
 
 /// Renders and compares with `screenshots/golden/<name>.png`.
@@ -167,11 +150,7 @@ fn check(name: &str, settings: RenderSettings, frame: &Frame, camera: &Camera) {
         let actual = dir.join(format!("{name}.actual.png"));
         let diff = dir.join(format!("{name}.diff.png"));
         img.save(&actual).unwrap();
-        let map = error.apply_color_lut(&nv_flip::magma_lut());
-        image::RgbImage::from_raw(W, H, map.to_vec())
-            .unwrap()
-            .save(&diff)
-            .unwrap();
+        error.save(&diff).unwrap();
         panic!(
             "{name}: FLIP mean {mean:.4} (max {MAX_MEAN_FLIP}), p99 {p99:.4} (max {MAX_P99_FLIP}); see {} and {}",
             actual.display(),
@@ -300,4 +279,74 @@ fn golden_tolerance_catches_a_missing_jet_and_a_changed_bend() {
         mean > MAX_MEAN_FLIP || p99 > MAX_P99_FLIP,
         "a different pose passed: mean {mean}, p99 {p99}"
     );
+}
+
+#[test]
+fn golden_compare_command_exits_by_the_same_bounds() {
+    // `jetflex compare` on the real binary: the same defects the tolerance test uses.
+    let tmp = tempfile::tempdir().unwrap();
+    let mut r = Renderer::new(settings()).expect("a graphics adapter");
+    let save = |name: &str, img: &image::RgbaImage| {
+        let p = tmp.path().join(name);
+        img.save(&p).unwrap();
+        p.to_str().unwrap().to_string()
+    };
+    let reference = save(
+        "ref.png",
+        &r.render(&frame(0.6, Some(1.0), true), &top_ortho())
+            .unwrap(),
+    );
+    let same = save(
+        "same.png",
+        &r.render(&frame(0.6, Some(1.0), true), &top_ortho())
+            .unwrap(),
+    );
+    let no_jet = save(
+        "no_jet.png",
+        &r.render(&frame(0.6, None, true), &top_ortho()).unwrap(),
+    );
+    let bent = save(
+        "bent.png",
+        &r.render(&frame(0.7, Some(1.0), true), &top_ortho())
+            .unwrap(),
+    );
+    let small = save("small.png", &image::RgbaImage::new(W / 2, H / 2));
+    let compare = |new: &str, extra: &[&str]| {
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_jetflex"))
+            .args(["compare", &reference, new])
+            .args(extra)
+            .current_dir(tmp.path())
+            .output()
+            .unwrap();
+        let out = String::from_utf8_lossy(&o.stdout).into_owned();
+        let err = String::from_utf8_lossy(&o.stderr).into_owned();
+        eprintln!("compare {new}: {} {out}{err}", o.status);
+        (o.status.code(), out, err)
+    };
+    let (code, out, _) = compare(&same, &[]);
+    assert_eq!(code, Some(0));
+    assert!(
+        out.contains("FLIP mean 0.00000") && out.contains("ok"),
+        "{out}"
+    );
+    for defect in [&no_jet, &bent] {
+        let (code, out, err) = compare(defect, &["--diff", "diff.png"]);
+        assert_eq!(code, Some(1), "{out}{err}");
+        assert!(
+            out.contains("differs") && err.contains("see diff.png"),
+            "{err}"
+        );
+        assert!(jetflex::output::png_is_ours(&tmp.path().join("diff.png")));
+    }
+    // Looser bounds let the missing jet through.
+    assert_eq!(
+        compare(&no_jet, &["--max-mean", "0.5", "--max-p99", "1"]).0,
+        Some(0)
+    );
+    let (code, _, err) = compare(&small, &[]);
+    assert_eq!(code, Some(2));
+    assert!(err.contains("differ in size"), "{err}");
+    let (code, _, err) = compare("missing.png", &[]);
+    assert_eq!(code, Some(2));
+    assert!(err.contains("missing.png"), "{err}");
 }

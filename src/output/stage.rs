@@ -326,6 +326,8 @@ pub struct StagedDir {
     target: PathBuf,
     staging: PathBuf,
     command: String,
+    /// Parent directories this staging created, deepest first.
+    created: Vec<PathBuf>,
     committed: bool,
 }
 
@@ -346,6 +348,13 @@ impl StagedDir {
             })?;
         may_replace_dir(target)?;
         let parent = parent_of(target);
+        // The parents this creates, deepest first: removed again (if still empty) when the run
+        // fails, so that a failed run leaves nothing behind.
+        let created: Vec<PathBuf> = parent
+            .ancestors()
+            .take_while(|p| !p.as_os_str().is_empty() && !p.exists())
+            .map(Path::to_path_buf)
+            .collect();
         std::fs::create_dir_all(parent).map_err(io(parent, "cannot create output directory"))?;
         clean_stale(parent, &name);
         let staging = parent.join(format!(
@@ -358,6 +367,7 @@ impl StagedDir {
             target: target.to_path_buf(),
             staging,
             command: command.to_string(),
+            created,
             committed: false,
         };
         // Marked at once, so that a crash leftover is recognisably jetflex's.
@@ -424,6 +434,10 @@ impl Drop for StagedDir {
     fn drop(&mut self) {
         if !self.committed {
             let _ = std::fs::remove_dir_all(&self.staging);
+            for dir in &self.created {
+                // Only while empty: another run may have put something there meanwhile.
+                let _ = std::fs::remove_dir(dir);
+            }
         }
     }
 }
@@ -446,6 +460,19 @@ mod tests {
         }
         assert!(!target.exists());
         assert_eq!(count(tmp.path()), 0, "staging removed");
+    }
+
+    #[test]
+    fn a_failed_run_removes_the_parents_it_created() {
+        let tmp = tempfile::tempdir().unwrap();
+        drop(StagedDir::new(&tmp.path().join("out/a/run"), "t").unwrap());
+        assert_eq!(count(tmp.path()), 0, "out/a removed again");
+        std::fs::create_dir(tmp.path().join("out")).unwrap();
+        drop(StagedDir::new(&tmp.path().join("out/run"), "t").unwrap());
+        assert!(
+            tmp.path().join("out").exists(),
+            "a parent that existed is kept"
+        );
     }
 
     #[test]

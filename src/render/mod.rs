@@ -18,6 +18,7 @@ mod frame;
 mod mesh;
 mod overlay;
 mod renderer;
+mod runtime_dir;
 
 pub use camera::CameraPreset;
 pub use frame::{

@@ -453,6 +453,7 @@ impl Renderer {
             reason: format!("the embedded DejaVu Sans font could not be read: {e}"),
         })?;
 
+        super::runtime_dir::ensure();
         // Vulkan first, GL only where Vulkan has no adapter (initialising EGL is slow and noisy
         // on headless machines). `WGPU_BACKEND` (e.g. "gl") replaces both.
         let (attempts, backends_text) = match wgpu::Backends::from_env() {

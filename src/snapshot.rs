@@ -1,0 +1,44 @@
+//! `jetflex snapshot`: the frame a run shows at one simulated time, as a PNG, for render tests in
+//! a user's own CI. The scene is simulated up to that time only, and the frame is drawn exactly
+//! as `jetflex run` draws it (camera, follow, trail, overlay).
+
+use std::path::Path;
+
+use crate::error::{Error, Result};
+use crate::output::{may_replace_file, png_is_ours, write_png};
+use crate::render::Renderer;
+use crate::run::{Capture, as_drawn, rig_centre, simulate_with};
+use crate::scene::{Overrides, Scene};
+
+/// Latest time a snapshot may be taken at (s), the longest run a scene may describe.
+pub const MAX_AT: f64 = 3600.0;
+
+/// Simulates `scene` to `at` seconds and writes the frame there to `out` (atomically). Replaces
+/// `out` only if it is a PNG jetflex wrote.
+pub fn snapshot(scene: &Scene, at: f64, out: &Path) -> Result<()> {
+    if !(at.is_finite() && (0.0..=MAX_AT).contains(&at)) {
+        return Err(Error::BadArgument {
+            arg: "--at",
+            message: format!("must be a time between 0 and {MAX_AT} s (got {at})"),
+        });
+    }
+    may_replace_file(out, "PNG", png_is_ours)?;
+    // The adapter first, so a machine without one fails before simulating.
+    let mut renderer = Renderer::new(scene.render.settings())?;
+    let short = scene.with_overrides(&Overrides {
+        duration: Some(at.max(scene.sim.dt)),
+        ..Default::default()
+    })?;
+    let run = simulate_with(&short, &Capture::At(vec![0.0, at]), &mut |_, _| {})?;
+    let first = run
+        .frames
+        .first()
+        .expect("two capture times give two frames");
+    let last = run
+        .frames
+        .last()
+        .expect("two capture times give two frames");
+    let (frame, camera) = as_drawn(&short, &run.trace, Some(rig_centre(first)), last);
+    let img = renderer.render(&frame, &camera)?;
+    write_png(&img, out)
+}
