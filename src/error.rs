@@ -87,6 +87,57 @@ pub enum Error {
     /// Rendering failed (no adapter, bad size, bad camera, GPU error).
     #[error(transparent)]
     Render(#[from] RenderError),
+    /// An output path exists and jetflex cannot prove it wrote it: nothing was touched.
+    #[error(
+        "{}: {reason}: jetflex replaces only what it wrote (a directory with its .jetflex marker, or an empty one): choose another output path, or move this one away yourself",
+        path.display()
+    )]
+    NotOurs {
+        /// The output path given.
+        path: PathBuf,
+        /// What was found there.
+        reason: String,
+    },
+    /// The run was stopped by a signal (SIGINT, SIGTERM) before it finished.
+    #[error(
+        "interrupted by {}: stopped before writing anything (an earlier output is untouched)",
+        crate::interrupt::signal_name(*signal)
+    )]
+    Interrupted {
+        /// The signal number.
+        signal: i32,
+    },
+    /// An input image cannot be read or compared (unreadable, not an image, another size).
+    #[error("{}: {message}", path.display())]
+    BadImage {
+        /// The image file.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
+    /// Two images differ by more than the FLIP bounds allowed (`jetflex compare`).
+    #[error(
+        "{} differs from {}: FLIP mean {mean:.5} (max {max_mean}), p99 {p99:.5} (max {max_p99}){}",
+        test.display(),
+        reference.display(),
+        diff.as_ref().map_or(String::new(), |d| format!(": see {}", d.display()))
+    )]
+    ImagesDiffer {
+        /// The reference image.
+        reference: PathBuf,
+        /// The new image.
+        test: PathBuf,
+        /// Mean FLIP error.
+        mean: f32,
+        /// 99th percentile FLIP error.
+        p99: f32,
+        /// The mean allowed.
+        max_mean: f32,
+        /// The 99th percentile allowed.
+        max_p99: f32,
+        /// Where the error map was written, if it was.
+        diff: Option<PathBuf>,
+    },
     /// An image or animation could not be encoded.
     #[error("{}: cannot encode {what}: {message}", path.display())]
     Encode {
@@ -104,7 +155,11 @@ impl Error {
     pub fn is_bad_input(&self) -> bool {
         matches!(
             self,
-            Error::SceneSyntax { .. } | Error::SceneField { .. } | Error::BadArgument { .. }
+            Error::SceneSyntax { .. }
+                | Error::SceneField { .. }
+                | Error::BadArgument { .. }
+                | Error::NotOurs { .. }
+                | Error::BadImage { .. }
         ) || matches!(self, Error::Io { action, .. } if *action == READ_SCENE || *action == READ_INPUT)
     }
 }

@@ -288,6 +288,9 @@ fn simulate_rapier(
         }
         sim.advance(stop - k)?;
         k = stop;
+        if k % PROGRESS_EVERY == 0 {
+            crate::interrupt::check()?;
+        }
         progress(k, steps);
     }
     let trace = Trace::from_history(scene, sim.take_history());
@@ -571,15 +574,20 @@ pub fn run_to_dir(
 ) -> Result<RunResult> {
     let want_frames = opts.render && scene.render.frames;
     let want_gif = opts.render && scene.render.gif;
+    if want_frames || want_gif {
+        // Counted, not iterated: an absurd fps must not hang the check.
+        scene.check_render_limits((scene.sim.duration * scene.render.fps).floor() as usize + 1)?;
+    }
     let mut renderer = if want_frames || want_gif {
         Some(Renderer::new(scene.render.settings())?)
     } else {
         None
     };
+    // Refuses an output path jetflex did not write before any work is done.
+    let stage = StagedDir::new(&opts.out, &format!("jetflex run {}", scene.path.display()))?;
     let result = simulate(scene, renderer.is_some(), &mut |done, total| {
         progress(Progress::Simulating { done, total })
     })?;
-    let stage = StagedDir::new(&opts.out)?;
     let dir = stage.path().to_path_buf();
     write_atomic(
         &dir.join("summary.json"),
@@ -601,15 +609,8 @@ pub fn run_to_dir(
         let mut images = Vec::with_capacity(result.frames.len());
         let start = result.frames.first().map(rig_centre);
         for (k, f) in result.frames.iter().enumerate() {
-            let camera = match (scene.render.follow, start) {
-                (true, Some(c0)) => follow(&scene.render.camera, rig_centre(f) - c0),
-                _ => scene.render.camera,
-            };
-            let mut f = f.clone();
-            f.trail = trail(scene, &result.trace, f.time as f64);
-            if scene.render.overlay {
-                f.overlay = overlay_lines(scene, f.time);
-            }
+            crate::interrupt::check()?;
+            let (f, camera) = as_drawn(scene, &result.trace, start, f);
             let img = r.render(&f, &camera)?;
             if want_frames {
                 write_png(&img, &frames_dir.join(frame_name(k)))?;
@@ -635,6 +636,26 @@ pub fn run_to_dir(
     }
     stage.commit()?;
     Ok(result)
+}
+
+/// A captured frame as the scene draws it: with its trail and overlay, and the camera (moved
+/// with the rig since `start`, the first frame's [`rig_centre`], when the camera follows).
+pub(crate) fn as_drawn(
+    scene: &Scene,
+    trace: &Trace,
+    start: Option<Vec3>,
+    f: &Frame,
+) -> (Frame, crate::render::Camera) {
+    let camera = match (scene.render.follow, start) {
+        (true, Some(c0)) => follow(&scene.render.camera, rig_centre(f) - c0),
+        _ => scene.render.camera,
+    };
+    let mut f = f.clone();
+    f.trail = trail(scene, trace, f.time as f64);
+    if scene.render.overlay {
+        f.overlay = overlay_lines(scene, f.time);
+    }
+    (f, camera)
 }
 
 /// What the camera follows: the first solid's centre (bodies come first), else the mean centre

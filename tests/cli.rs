@@ -7,7 +7,7 @@ use std::process::{Command, Output};
 
 use crate::common::root;
 
-fn jetflex(dir: &Path, args: &[&str]) -> Output {
+pub(crate) fn jetflex(dir: &Path, args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_jetflex"))
         .args(args)
         .current_dir(dir)
@@ -16,16 +16,16 @@ fn jetflex(dir: &Path, args: &[&str]) -> Output {
 }
 
 /// Number of files and directories directly in `dir`.
-fn entries(dir: &Path) -> usize {
+pub(crate) fn entries(dir: &Path) -> usize {
     std::fs::read_dir(dir).unwrap().count()
 }
 
-fn stderr(o: &Output) -> String {
+pub(crate) fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
 /// The error line (the driver may print its own noise on stderr before it).
-fn error_line(o: &Output) -> String {
+pub(crate) fn error_line(o: &Output) -> String {
     stderr(o)
         .lines()
         .rfind(|l| l.starts_with("error: "))
@@ -62,7 +62,8 @@ fn run_writes_all_outputs() {
     assert_eq!(a["flow_lpm"], 60.0);
     assert!(a["frequency_hz"].as_f64().unwrap() > 1.0);
     assert!(a["amplitude_deg"].as_f64().unwrap() > 1.0);
-    assert!(a["sustained"].is_boolean());
+    // 1.2 s leaves 0.6 s after the transient: too short to tell (null, not a guess).
+    assert!(a["sustained"].is_null(), "{a}");
 
     let trace = std::fs::read_to_string(out.join("trace.csv")).unwrap();
     let mut lines = trace.lines();
@@ -587,4 +588,50 @@ fn gif_budget_is_respected() {
         .read_info(std::fs::File::open(&gif).unwrap())
         .unwrap();
     assert!(dec.width() <= 360);
+}
+
+#[test]
+fn snapshot_is_the_run_s_frame_at_that_time() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = root().join("scenes/model_d.toml");
+    let d = d.to_str().unwrap();
+    let o = jetflex(tmp.path(), &["run", d, "--duration", "0.3", "--out", "run"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = jetflex(
+        tmp.path(),
+        &["snapshot", d, "--at", "0.3", "--out", "snap.png"],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        !stderr(&o).contains("error"),
+        "no stray error lines (XDG_RUNTIME_DIR): {}",
+        stderr(&o)
+    );
+    // model_d renders at 20 fps: frame 6 is t = 0.3 s.
+    let frame = tmp.path().join("run/frames/frame_00006.png");
+    let same = jetflex(
+        tmp.path(),
+        &[
+            "compare",
+            frame.to_str().unwrap(),
+            "snap.png",
+            "--max-mean",
+            "0",
+            "--max-p99",
+            "0",
+        ],
+    );
+    assert_eq!(same.status.code(), Some(0), "{}", stderr(&same));
+    // A later time is another pose.
+    let o = jetflex(
+        tmp.path(),
+        &["snapshot", d, "--at", "0.35", "--out", "later.png"],
+    );
+    assert!(o.status.success());
+    let other = jetflex(tmp.path(), &["compare", "snap.png", "later.png"]);
+    assert_eq!(other.status.code(), Some(1), "{}", stderr(&other));
+    // A bad time is bad input.
+    let o = jetflex(tmp.path(), &["snapshot", d, "--at", "-1", "--out", "x.png"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(error_line(&o).contains("--at"), "{}", error_line(&o));
 }
