@@ -68,7 +68,7 @@ fn reference_table() {
             for n in [1, 8, 16] {
                 let s = load(&scene(file), Some(n), Some(q), Some(10.0));
                 let o = &simulate(&s, false, &mut |_, _| {}).unwrap().oscillations[0];
-                row += &match (o.sustained, o.frequency_hz, f_rod) {
+                row += &match (o.sustained.is_yes(), o.frequency_hz, f_rod) {
                     (true, Some(f), Some(r)) => format!(" {:+.2}% |", 100.0 * (f - r) / r),
                     (false, _, _) => " dies |".into(),
                     _ => " — |".into(),
