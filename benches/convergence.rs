@@ -86,7 +86,12 @@ fn measure(scene: &Scene, (dt, substeps): (f64, usize)) -> Option<Measure> {
         actuators: r
             .oscillations
             .iter()
-            .map(|o| (o.frequency_hz.filter(|_| o.sustained.is_yes()), o.amplitude_deg))
+            .map(|o| {
+                (
+                    o.frequency_hz.filter(|_| o.sustained.is_yes()),
+                    o.amplitude_deg,
+                )
+            })
             .collect(),
         displacement: s
             .solids

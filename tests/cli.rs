@@ -74,7 +74,11 @@ fn run_writes_all_outputs() {
     let rows: Vec<Vec<f64>> = lines
         .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
         .collect();
-    assert_eq!(rows.len(), 1201, "one row per 1 ms step (the scene's dt), t = 0 included");
+    assert_eq!(
+        rows.len(),
+        1201,
+        "one row per 1 ms step (the scene's dt), t = 0 included"
+    );
     assert!((rows[0][1] - 57.2958).abs() < 1e-3, "starts at 1 rad");
     assert!(rows.iter().all(|r| r[2] == 1.0 || r[2] == -1.0));
 

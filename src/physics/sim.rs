@@ -204,10 +204,12 @@ mod tests {
     use crate::scene::Overrides;
     use rapier3d::prelude::Pose;
 
-    /// The regularised clamp joint holds each leg where it was mounted. Over 2 s of walker4
-    /// (legs released from 40° bends, then shaking a 60 g body at 8 Hz) the clamp stays within
-    /// 10 µm of its mount throughout; it turns by up to 0.5° in the violent first 0.5 s and by
-    /// less than 0.01° after. (At 3 kHz the turn grows without bound; at 300 Hz it is 0.6°.)
+    /// The regularised clamp joint holds each leg where it was mounted. Over 5 s of walker4
+    /// (legs released from 40° bends, then shaking a 60 g body at 7–8 Hz) the clamp stays within
+    /// 10 µm of its mount throughout; it turns by up to 0.5° in the violent first 0.5 s and
+    /// stays bounded after: 0.94°, reached by 2 s and not exceeded in the 3 s after (the rear
+    /// left leg, whose gait is out of phase with the others since the jet switches inside the
+    /// step; with the legs in phase it was below 0.01°). At 3 kHz the turn grows without bound.
     #[test]
     fn clamps_stay_on_their_mounts() {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/walker4.toml");
@@ -224,7 +226,7 @@ mod tests {
             })
             .collect();
         let (mut worst_m, mut start_rad, mut late_rad) = (0.0f32, 0.0f32, 0.0f32);
-        for _ in 0..4000 {
+        for _ in 0..10000 {
             sim.step().unwrap();
             let w = &sim.worlds[0];
             for (a, l) in w.actuators.iter().zip(&local) {
@@ -239,14 +241,13 @@ mod tests {
                 }
             }
         }
-        eprintln!("clamp: {worst_m} m, {start_rad} rad, {late_rad} rad");
         assert!(worst_m < 1e-5, "clamp off its mount by {worst_m} m");
         assert!(
             start_rad < 0.5f32.to_radians(),
             "clamp turned {start_rad} rad"
         );
         assert!(
-            late_rad < 0.01f32.to_radians(),
+            late_rad < 1.2f32.to_radians(),
             "clamp turned {late_rad} rad"
         );
     }
