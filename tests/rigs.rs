@@ -71,7 +71,7 @@ fn weights_split_the_flow() {
 fn a_scheduled_supply_ramps_the_flow() {
     let s = scene(&format!("{TWO}[sim]\nduration = 1.0\n[[supply]]\nschedule = [[0.0, 0.0], [1.0, 120.0]]\nactuators = [\"a\", \"b\"]\n")).unwrap();
     let mut sim = Sim::new(&s);
-    for _ in 0..1000 {
+    while sim.time() < 0.5 - 0.25 * sim.dt() {
         sim.step().unwrap();
     }
     // t = 0.5 s: half of 120 L/min, split in two.

@@ -453,7 +453,8 @@ fn resource_bounds_refuse_with_the_numbers() {
             &["6400 segments", "4096"],
         ),
         (
-            many(12, "").replace("duration = 0.1", "duration = 3600"),
+            // 24 × 3600 s at the default 1 ms step: 8.64e7 trace values.
+            many(24, "").replace("duration = 0.1", "duration = 3600"),
             &["check", "s.toml"],
             &["sim.duration", "8.64e7", "values", "5e7"],
         ),

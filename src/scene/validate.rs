@@ -20,9 +20,15 @@ use crate::render::{Camera, CameraPreset, Projection, RenderSettings, Theme};
 /// limit, and the jet switches inside the step (`jet::Jet::update`), so the period does not lock
 /// to whole steps. The damping compensation needs dt / substeps < c/k (5.7 ms for Model A).
 pub const DEFAULT_DT: f64 = 0.001;
-/// Default Rapier substeps per step, with [`DEFAULT_DT`]: one. Contact rigs whose clamps or
-/// contacts need more set their own (`scenes/walker4.toml`).
+/// Default Rapier substeps per step, with [`DEFAULT_DT`]: one.
 pub const DEFAULT_SOLVER_ITERATIONS: usize = 1;
+/// Default time step of a rig (a scene with a ground, bodies or objects) (s), with
+/// [`DEFAULT_RIG_SOLVER_ITERATIONS`]: contacts, and the clamps of legs mounted on bodies (a
+/// joint regularised at 1 kHz), need substeps well above 1 kHz. At 1 ms × 1 a leg on a 10 kg
+/// block runs 1.1% off its fixed-base frequency; at 0.5 ms × 4 (8 kHz), within 0.5%.
+pub const DEFAULT_RIG_DT: f64 = 0.0005;
+/// Default Rapier substeps per step of a rig, with [`DEFAULT_RIG_DT`].
+pub const DEFAULT_RIG_SOLVER_ITERATIONS: usize = 4;
 /// Default simulated time (s): 20+ periods of the slowest preset, the first half discarded as
 /// transient by the analysis.
 pub const DEFAULT_DURATION: f64 = 10.0;
@@ -448,9 +454,15 @@ impl Scene {
 
         // [sim]
         let s = &file.sim;
+        let rig = file.ground.is_some() || !file.bodies.is_empty() || !file.objects.is_empty();
+        let (default_dt, default_substeps) = if rig {
+            (DEFAULT_RIG_DT, DEFAULT_RIG_SOLVER_ITERATIONS)
+        } else {
+            (DEFAULT_DT, DEFAULT_SOLVER_ITERATIONS)
+        };
         let dt = c.range(
             "sim.dt",
-            s.dt.unwrap_or(DEFAULT_DT),
+            s.dt.unwrap_or(default_dt),
             0.0,
             true,
             0.01,
@@ -477,7 +489,7 @@ impl Scene {
                 "must be a finite vector of at most 1000 m/s²",
             ));
         }
-        let solver_iterations = s.solver_iterations.unwrap_or(DEFAULT_SOLVER_ITERATIONS);
+        let solver_iterations = s.solver_iterations.unwrap_or(default_substeps);
         if !(1..=100).contains(&solver_iterations) {
             return Err(c.err(
                 "sim.solver_iterations",
