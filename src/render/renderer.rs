@@ -16,8 +16,10 @@ pub const MAX_SIDE: u32 = 8192;
 const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
 /// Depth format (scene and shadow map).
 const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
-/// Side of the shadow map (texels), or less where the device allows less.
+/// Largest side of the shadow map (texels), or less where the device allows less.
 const SHADOW_SIZE: u32 = 2048;
+/// Smallest side of the shadow map (texels).
+const SHADOW_MIN_SIZE: u32 = 512;
 /// Vertices and indices the dynamic buffers hold before they first grow.
 const INITIAL_VERTICES: u64 = 16 * 1024;
 const INITIAL_INDICES: u64 = 64 * 1024;
@@ -514,8 +516,15 @@ impl Renderer {
             } else {
                 1
             };
+        // The map is fitted to the shadow casters, which cover at most the frame: about one
+        // texel per output pixel along the longer side is as sharp as the frame can show (the
+        // soft PCF edge is sized in world units, not texels). On lavapipe the 2048² map of a
+        // 360×270 frame was a quarter of the frame's cost.
         let shadow_size = if settings.shadows {
-            SHADOW_SIZE.min(max_texture)
+            (2 * settings.width.max(settings.height))
+                .next_power_of_two()
+                .clamp(SHADOW_MIN_SIZE, SHADOW_SIZE)
+                .min(max_texture)
         } else {
             1
         };
