@@ -227,8 +227,8 @@ fn study(
         }
     );
     let mut worst_f = Vec::new();
-    for s in 1..settings.len() {
-        let mut row = format!("| {} | {:.0} |", label(settings[s]), cost(settings[s]));
+    for (s, &setting) in settings.iter().enumerate().skip(1) {
+        let mut row = format!("| {} | {:.0} |", label(setting), cost(setting));
         let (mut wf, mut wa, mut wd): (f64, f64, f64) = (0.0, 0.0, 0.0);
         for c in 0..cases.len() {
             row += &match (at(c, s), at(c, 0)) {

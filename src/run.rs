@@ -136,7 +136,7 @@ impl Trace {
 /// `format!`'s cost; beyond 9·10¹² s as `format!` writes it.
 fn push_fixed6(out: &mut String, x: f64) {
     let micro = (x * 1e6).round();
-    if !(micro.abs() < 9e18) {
+    if micro.is_nan() || micro.abs() >= 9e18 {
         let _ = write!(out, "{x:.6}");
         return;
     }

@@ -67,7 +67,7 @@ pub(crate) fn partition(scene: &Scene) -> Vec<WorldSpec> {
     }
     let mut worlds: Vec<WorldSpec> = Vec::new();
     let mut world_of_root = vec![usize::MAX; n];
-    for i in 0..n {
+    for (i, reach) in reach.iter().enumerate() {
         let r = find(&mut root, i);
         if world_of_root[r] == usize::MAX {
             world_of_root[r] = worlds.len();
@@ -81,7 +81,7 @@ pub(crate) fn partition(scene: &Scene) -> Vec<WorldSpec> {
         let w = &mut worlds[world_of_root[r]];
         w.actuators.push(i);
         if let Some(g) = scene.ground {
-            w.ground |= reach[i].lowest() < g.y + MARGIN;
+            w.ground |= reach.lowest() < g.y + MARGIN;
         }
     }
     for w in &mut worlds {
