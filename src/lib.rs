@@ -11,6 +11,7 @@
 //! scenes/x.toml ─► scene::SceneFile (serde, as written) ─► scene::Scene (validated, SI)
 //!   ─► physics::Sim::new(&scene) ─► loop { apply jet thrust; step; jet switch update }
 //!        ├─► run::Trace (every step) ─► analysis::analyse ─► summary.json, trace.csv
+//!        │     └─► gait (stance bouts, regime) ─► rig::report ─► summary.json `rig`, sweep.csv
 //!        └─► render::Frame (at fps) ─► render::Renderer::render ─► PNG frames, GIF
 //! ```
 #![warn(missing_docs)]
@@ -26,6 +27,7 @@ pub mod output;
 pub mod physics;
 pub mod plot;
 pub mod render;
+pub mod rig;
 pub mod rod;
 pub mod run;
 pub mod scene;

@@ -46,6 +46,9 @@ pub struct Trace {
     pub solid_pos: Vec<Vec<DVec3>>,
     /// Their orientation, `[solid][sample]`.
     pub solid_rot: Vec<Vec<glam::DQuat>>,
+    /// Whether each solid, or a leg mounted on it, pressed on the ground, `[solid][sample]`
+    /// (all false without a ground).
+    pub grounded: Vec<Vec<bool>>,
 }
 
 impl Trace {
@@ -64,6 +67,9 @@ impl Trace {
         for (i, s) in sim.solid_states().into_iter().enumerate() {
             self.solid_pos[i].push(s.position);
             self.solid_rot[i].push(s.rotation);
+        }
+        for (i, g) in sim.grounded().into_iter().enumerate() {
+            self.grounded[i].push(g);
         }
     }
 
@@ -213,6 +219,7 @@ fn empty_trace(scene: &Scene) -> Trace {
         solid_names: scene.solids.iter().map(|s| s.name.clone()).collect(),
         solid_pos: vec![Vec::with_capacity(steps + 1); m],
         solid_rot: vec![Vec::with_capacity(steps + 1); m],
+        grounded: vec![Vec::with_capacity(steps + 1); m],
     }
 }
 
@@ -364,80 +371,9 @@ pub fn jet_power(scene: &Scene, a: &ActuatorSpec) -> f64 {
     0.5 * scene.sim.air_density * a.flow.powi(3) / a.params.channel_area.powi(2)
 }
 
-/// The rig part of `summary.json`: per solid its motion (and cost of transport for a body), per
-/// actuator its duty factor and phase to actuator 0 over the analysis window.
+/// The rig part of `summary.json`: see [`crate::rig::report`].
 pub fn rig_json(scene: &Scene, trace: &Trace) -> serde_json::Value {
-    use crate::gait;
-    let transient = TRANSIENT_FRACTION * scene.sim.duration;
-    let from = trace.t.partition_point(|&t| t < transient);
-    let g = scene.sim.gravity.length();
-    let solids: Vec<serde_json::Value> = scene
-        .solids
-        .iter()
-        .enumerate()
-        .map(|(i, s)| {
-            let m = gait::motion(
-                &trace.t,
-                &trace.solid_pos[i],
-                &trace.solid_rot[i],
-                s.forward,
-            );
-            let legs: Vec<&ActuatorSpec> = scene
-                .actuators
-                .iter()
-                .filter(|a| a.mount == Some(i))
-                .collect();
-            let leg_mass: f64 = legs
-                .iter()
-                .map(|a| {
-                    let c = crate::actuator::ChainCalibration::for_params(&a.params, a.segments);
-                    c.segment_mass * a.segments as f64 + crate::physics::CLAMP_MASS
-                })
-                .sum();
-            let power: f64 = legs.iter().map(|a| jet_power(scene, a)).sum();
-            let mass = s.mass + leg_mass;
-            let cot = m.as_ref().and_then(|m| {
-                (!legs.is_empty())
-                    .then(|| gait::cost_of_transport(power, mass, g, m.mean_speed_mm_s * 1e-3))
-                    .flatten()
-            });
-            serde_json::json!({
-                "name": s.name,
-                "kind": s.role.table(),
-                "mass_kg": s.mass,
-                "moving_mass_kg": mass,
-                "actuators": legs.iter().map(|a| a.name.clone()).collect::<Vec<_>>(),
-                "net_displacement_mm": m.as_ref().map(|m| m.net_displacement_mm),
-                "mean_speed_mm_s": m.as_ref().map(|m| m.mean_speed_mm_s),
-                "path_length_mm": m.as_ref().map(|m| m.path_length_mm),
-                "heading_drift_deg": m.as_ref().map(|m| m.heading_drift_deg),
-                "path_angle_deg": m.as_ref().map(|m| m.path_angle_deg),
-                "jet_power_w": (!legs.is_empty()).then_some(power),
-                "cost_of_transport": cot,
-            })
-        })
-        .collect();
-    let reference = trace
-        .theta
-        .first()
-        .map(|y| gait::upward_crossings(&trace.t, y, transient))
-        .unwrap_or_default();
-    let actuators: Vec<serde_json::Value> = scene
-        .actuators
-        .iter()
-        .enumerate()
-        .map(|(i, a)| {
-            let c = gait::upward_crossings(&trace.t, &trace.theta[i], transient);
-            let p = gait::phase(&reference, &c);
-            serde_json::json!({
-                "name": a.name,
-                "duty_factor": gait::duty_factor(&trace.contact[i], from),
-                "phase_deg": p.map(|p| p.phase_deg),
-                "phase_coherence": p.map(|p| p.coherence),
-            })
-        })
-        .collect();
-    serde_json::json!({ "solids": solids, "actuators": actuators })
+    serde_json::to_value(crate::rig::report(scene, trace)).expect("a rig report serialises")
 }
 
 /// `summary.json`: the scene, the engine and each actuator's result, and for a rig its motion.
@@ -640,7 +576,13 @@ fn write_rig_plots(scene: &Scene, trace: &Trace, dir: &Path) -> Result<()> {
             .map(|(i, a)| {
                 (
                     a.name.clone(),
-                    GaitDiagram::intervals(&trace.t, &trace.contact[i], window),
+                    // Stance bouts with contact chatter merged, as the gait numbers count them.
+                    crate::gait::stance::bouts(
+                        &trace.t,
+                        &trace.contact[i],
+                        window,
+                        crate::gait::STANCE_GAP_S,
+                    ),
                 )
             })
             .collect(),

@@ -54,6 +54,12 @@ impl Hysteresis {
         &self.points
     }
 
+    /// Whether flow `q` (m³/s) lies outside the table's flows, where [`Self::psi`] extrapolates.
+    pub fn extrapolates(&self, q: f64) -> bool {
+        let p = &self.points;
+        q < p[0].0 || q > p[p.len() - 1].0
+    }
+
     /// Ψ (rad) at flow `q` (m³/s).
     pub fn psi(&self, q: f64) -> f64 {
         let p = &self.points;

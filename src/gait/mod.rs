@@ -3,6 +3,16 @@
 //! touched something (the duty factor of a gait diagram).
 //!
 //! Reads plain series only (times, positions, orientations, chord angles, contact flags).
+//! [`stance`] merges contact chatter into stance bouts, [`regime`] names what a run is doing,
+//! [`summary`] reads a robot's series into both.
+
+pub mod regime;
+pub mod stance;
+pub mod summary;
+
+pub use regime::{Regime, classify};
+pub use stance::{LegGait, STANCE_GAP_S};
+pub use summary::{GaitInput, GaitSummary, LegSeries, LegSummary, summarise};
 
 use glam::{DQuat, DVec3};
 

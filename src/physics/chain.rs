@@ -48,6 +48,12 @@ pub(crate) fn carrier_tag(solid: usize, leg: bool) -> u128 {
     ((solid as u128 + 1) << 1) | leg as u128
 }
 
+/// The solid a collider tag belongs to (the solid itself, or a leg mounted on it); `None` for
+/// untagged colliders.
+pub(crate) fn carrier_of(tag: u128) -> Option<usize> {
+    (tag != 0).then(|| (tag >> 1) as usize - 1)
+}
+
 /// Whether two collider tags are a leg and its own body (whose contacts are dropped).
 pub(crate) fn leg_and_own_body(a: u128, b: u128) -> bool {
     a != 0 && b != 0 && (a >> 1) == (b >> 1) && (a & 1) != (b & 1)

@@ -6,6 +6,7 @@
 
 mod capture;
 mod chain;
+mod feet;
 mod sim;
 
 pub use chain::{ActuatorBody, CLAMP_JOINT_HZ, CLAMP_MASS, SEGMENT_FRICTION};

@@ -79,6 +79,8 @@ pub struct Sim {
     plane_y: Option<f64>,
     air_density: f64,
     supplies: Vec<crate::scene::SupplySpec>,
+    hooks: super::feet::RigHooks,
+    ground: Option<ColliderHandle>,
 }
 
 impl Sim {
@@ -92,6 +94,7 @@ impl Sim {
         ip.length_unit = LENGTH_UNIT;
         ip.normalized_prediction_distance = PREDICTION_DISTANCE / LENGTH_UNIT;
         ip.normalized_max_linear_velocity = MAX_LINEAR_VELOCITY / LENGTH_UNIT;
+        let mut ground_collider = None;
         if let Some(g) = scene.ground {
             // A 100 m slab whose top face is the ground plane.
             let ground = world.insert_body(RigidBodyBuilder::fixed().translation(Vec3::new(
@@ -99,12 +102,14 @@ impl Sim {
                 g.y as f32 - 0.5,
                 0.0,
             )));
-            world.insert_collider(
-                ColliderBuilder::cuboid(50.0, 0.5, 50.0)
-                    .friction(g.friction as f32)
-                    .friction_combine_rule(CoefficientCombineRule::Min)
-                    .restitution(g.restitution as f32),
-                Some(ground),
+            ground_collider = Some(
+                world.insert_collider(
+                    ColliderBuilder::cuboid(50.0, 0.5, 50.0)
+                        .friction(g.friction as f32)
+                        .friction_combine_rule(CoefficientCombineRule::Min)
+                        .restitution(g.restitution as f32),
+                    Some(ground),
+                ),
             );
         }
         let solids: Vec<SolidBody> = scene
@@ -113,7 +118,7 @@ impl Sim {
             .enumerate()
             .map(|(i, spec)| SolidBody::insert(&mut world, i, spec))
             .collect();
-        let actuators = scene
+        let actuators: Vec<ActuatorBody> = scene
             .actuators
             .iter()
             .map(|spec| {
@@ -134,6 +139,7 @@ impl Sim {
                 )
             })
             .collect();
+        let hooks = super::feet::RigHooks::for_actuators(&mut world, &actuators, &solids);
         let mut sim = Self {
             world,
             actuators,
@@ -144,6 +150,8 @@ impl Sim {
             plane_y: scene.render.plane_y,
             air_density: scene.sim.air_density,
             supplies: scene.supplies.clone(),
+            hooks,
+            ground: ground_collider,
         };
         // Make each switch consistent with the initial state.
         for i in 0..sim.actuators.len() {
@@ -224,7 +232,7 @@ impl Sim {
             rb.reset_torques(false);
             rb.add_force_at_point(force, tip, true);
         }
-        self.world.step_with_events(&RigFilter, &());
+        self.world.step_with_events(&self.hooks, &());
         self.time += self.dt;
         for s in &self.solids {
             let st = s.state(&self.world.bodies);
@@ -288,6 +296,32 @@ impl Sim {
                     .any(|p| p.total_impulse().length() > 0.0)
             })
             .collect()
+    }
+
+    /// For each solid: whether it, or a segment of an actuator mounted on it, pressed on the
+    /// ground in the last step (a contact pair with the ground carried a normal impulse). All
+    /// false without a ground.
+    pub fn grounded(&self) -> Vec<bool> {
+        let mut out = vec![false; self.solids.len()];
+        let Some(g) = self.ground else {
+            return out;
+        };
+        for p in self.world.narrow_phase.contact_pairs_with(g) {
+            if p.total_impulse().length() <= 0.0 {
+                continue;
+            }
+            let other = if p.collider1 == g {
+                p.collider2
+            } else {
+                p.collider1
+            };
+            if let Some(s) = super::chain::carrier_of(self.world.colliders[other].user_data)
+                && let Some(o) = out.get_mut(s)
+            {
+                *o = true;
+            }
+        }
+        out
     }
 
     /// Segment poses of actuator `i`: (centre, rotation) in the world.

@@ -151,6 +151,10 @@ pub struct ActuatorFile {
     /// The `[[body]]` it is mounted on. `base_mm`, `axis` and `bend_normal` are then in that
     /// body's frame, relative to its centre. Default: a fixed base in the world.
     pub body: Option<String>,
+    /// A directional (ratchet, seta-like) foot: the tip segment's friction while the tip moves
+    /// forward relative to its body (along the body's `forward`) is this fraction of its
+    /// friction otherwise. Default 1 (an isotropic foot); mounted actuators only.
+    pub foot_ratchet: Option<f64>,
 }
 
 /// `[render]`.

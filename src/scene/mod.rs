@@ -6,6 +6,7 @@
 mod file;
 mod locate;
 mod overlap;
+mod set;
 mod solid;
 mod supply;
 mod validate;
@@ -13,6 +14,7 @@ mod validate;
 pub use file::{
     ActuatorFile, CameraFile, GroundFile, RenderFile, SceneFile, SimFile, SolidFile, SupplyFile,
 };
+pub use set::SetField;
 pub use solid::{Role, Shape, SolidSpec};
 pub use supply::{Feed, GroundSpec, SupplySpec};
 pub use validate::{ActuatorSpec, Engine, MAX_SEGMENTS, Overrides, RenderSpec, Scene, SimParams};

@@ -122,6 +122,9 @@ pub struct ActuatorSpec {
     /// The solid (index into [`Scene::solids`], a [`Role::Body`]) it is mounted on; `None` for a
     /// fixed base. `base`, `axis` and `normal` are always in the world frame at t = 0.
     pub mount: Option<usize>,
+    /// Directional foot: the tip's friction while it moves forward relative to its body is
+    /// this fraction (0…1] of its friction otherwise; 1 is an isotropic foot.
+    pub foot_ratchet: f64,
 }
 
 impl ActuatorSpec {
@@ -990,6 +993,20 @@ fn validate_actuator(
             ));
         }
     };
+    let foot_ratchet = c.range(
+        &f("foot_ratchet"),
+        a.foot_ratchet.unwrap_or(1.0),
+        0.0,
+        true,
+        1.0,
+        "the forward/backward friction ratio of a directional foot (1 = isotropic)",
+    )?;
+    if foot_ratchet != 1.0 && mount.is_none() {
+        return Err(c.err(
+            &f("foot_ratchet"),
+            "needs a mounted actuator: forward is its body's `forward`, so set `body` or remove foot_ratchet",
+        ));
+    }
     let name = a.name.clone().unwrap_or_else(|| format!("actuator{i}"));
     check_name(c, &f("name"), &name)?;
     // Mounted: the pose is given in the body's frame; store it in the world frame at t = 0.
@@ -1023,6 +1040,7 @@ fn validate_actuator(
         thickness,
         width,
         mount: mount.map(|m| m.0),
+        foot_ratchet,
     })
 }
 

@@ -1,0 +1,128 @@
+//! What a run's legs and body are doing, as one word: the [`Regime`], classified from plain
+//! per-leg and per-body numbers over the analysis window.
+//!
+//! The rules, checked in this order:
+//! 1. **lifted**: the body is off the ground for at least [`LIFTED_AIRBORNE`] of the window:
+//!    the jets' net thrust carries it.
+//! 2. **hopping**: the body is off the ground for at least [`HOP_AIRBORNE`] of the window, in
+//!    airborne spells (longer than the stance debounce) that recur at least once every
+//!    [`HOP_CYCLES`] leg cycles.
+//! 3. **parked**: fewer than half of the legs still switch (two jet switches, a full cycle, in
+//!    the last second).
+//! 4. Of the legs that switch, the median merged stance duty factor decides: below
+//!    [`TOUCH_DUTY`] **vibrating** (no tip contact), above 1 − [`TOUCH_DUTY`] **dragging** (the
+//!    tips never leave the ground), otherwise **stepping** (stance and swing phases).
+//!
+//! `dragging` is not among the five words; it is the sixth case the rules have to put
+//! somewhere (legs that switch with their tips sliding on the ground all the time), and calling
+//! it stepping or vibrating would be wrong.
+
+/// Airborne fraction of the window from which the body counts as lifted.
+pub const LIFTED_AIRBORNE: f64 = 0.5;
+/// Airborne fraction of the window from which recurring airborne spells count as hops.
+pub const HOP_AIRBORNE: f64 = 0.05;
+/// Hops must recur at least once every this many leg cycles.
+pub const HOP_CYCLES: f64 = 2.0;
+/// Median duty factor below which switching legs only vibrate (and above one minus which they
+/// drag).
+pub const TOUCH_DUTY: f64 = 0.05;
+
+/// A run's regime.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Regime {
+    /// Most legs stopped switching.
+    Parked,
+    /// Switching, with no tip contact.
+    Vibrating,
+    /// Switching, with stance and swing phases.
+    Stepping,
+    /// Switching with the tips on the ground all the time.
+    Dragging,
+    /// The whole body is airborne for part of each cycle.
+    Hopping,
+    /// The jets carry the body off the ground.
+    Lifted,
+}
+
+impl Regime {
+    /// All regimes, in the order of the gait map's legend.
+    pub const ALL: [Regime; 6] = [
+        Regime::Parked,
+        Regime::Vibrating,
+        Regime::Stepping,
+        Regime::Dragging,
+        Regime::Hopping,
+        Regime::Lifted,
+    ];
+
+    /// The word written in CSV and JSON.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Parked => "parked",
+            Self::Vibrating => "vibrating",
+            Self::Stepping => "stepping",
+            Self::Dragging => "dragging",
+            Self::Hopping => "hopping",
+            Self::Lifted => "lifted",
+        }
+    }
+}
+
+/// One leg over the analysis window.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LegState {
+    /// Its jet still switches (a full cycle in the last second).
+    pub switching: bool,
+    /// Merged stance duty factor, 0…1.
+    pub duty_factor: f64,
+}
+
+/// The body the legs carry, over the analysis window.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BodyAir {
+    /// Fraction of the window in which neither the body nor any of its legs touched the ground.
+    pub airborne_fraction: f64,
+    /// Airborne spells (longer than the stance debounce) in the window.
+    pub airborne_spells: usize,
+    /// Leg cycles in the window (window length × the legs' median switching frequency).
+    pub cycles: f64,
+}
+
+/// The regime of a run whose legs are `legs`, carried by `body` (`None`: actuators on fixed
+/// bases, or no ground).
+pub fn classify(legs: &[LegState], body: Option<BodyAir>) -> Regime {
+    if let Some(b) = body {
+        if b.airborne_fraction >= LIFTED_AIRBORNE {
+            return Regime::Lifted;
+        }
+        if b.airborne_fraction >= HOP_AIRBORNE
+            && b.cycles > 0.0
+            && b.airborne_spells as f64 * HOP_CYCLES >= b.cycles
+        {
+            return Regime::Hopping;
+        }
+    }
+    let mut duty: Vec<f64> = legs
+        .iter()
+        .filter(|l| l.switching)
+        .map(|l| l.duty_factor)
+        .collect();
+    if legs.is_empty() || 2 * duty.len() < legs.len() {
+        return Regime::Parked;
+    }
+    duty.sort_by(f64::total_cmp);
+    let n = duty.len();
+    let median = if n % 2 == 1 {
+        duty[n / 2]
+    } else {
+        0.5 * (duty[n / 2 - 1] + duty[n / 2])
+    };
+    if median < TOUCH_DUTY {
+        Regime::Vibrating
+    } else if median > 1.0 - TOUCH_DUTY {
+        Regime::Dragging
+    } else {
+        Regime::Stepping
+    }
+}
