@@ -1,6 +1,8 @@
 //! The command line: clap definitions and the subcommands, which call the library and print.
 //! `main.rs` only maps the result to an exit code.
 
+mod gait_cmd;
+
 use std::path::PathBuf;
 
 use anyhow::Context as _;
@@ -9,8 +11,8 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::actuator::m3s_to_lpm;
 use crate::run::{Progress, RunOptions, default_out_dir, run_to_dir};
-use crate::scene::{Engine, Overrides, Scene};
-use crate::sweep::{FlowRange, SweepSpec, read_measured};
+use crate::scene::{Engine, Overrides, Scene, SetField};
+use crate::sweep::{FlowRange, SweepSpec, Vary, read_measured};
 
 /// jetflex: simulate and render pneumatic jet-switching soft actuators.
 #[derive(Debug, Parser)]
@@ -49,6 +51,10 @@ pub enum Command {
         /// Largest GIF allowed, in KiB: the frame rate, then the size, are lowered to fit.
         #[arg(long)]
         max_kib: Option<usize>,
+        /// Override a scene field: FIELD=VALUE, e.g. ground.friction=0.4 or
+        /// actuator[*].flow_lpm=90 (repeatable).
+        #[arg(long = "set", value_name = "FIELD=VALUE", value_parser = parse_set)]
+        set: Vec<SetField>,
     },
     /// Render a still: `--strobe K` composites K poses across one oscillation period.
     Render {
@@ -66,6 +72,10 @@ pub enum Command {
         /// Air flow per actuator in L/min (overrides the scene).
         #[arg(long)]
         flow: Option<f64>,
+        /// Override a scene field: FIELD=VALUE, e.g. ground.friction=0.4 or
+        /// actuator[*].flow_lpm=90 (repeatable).
+        #[arg(long = "set", value_name = "FIELD=VALUE", value_parser = parse_set)]
+        set: Vec<SetField>,
     },
     /// Run many (scene, engine, segments, flow) cases without rendering; write sweep.csv and
     /// frequency_vs_flow.png/.svg.
@@ -75,7 +85,16 @@ pub enum Command {
         scenes: Vec<PathBuf>,
         /// Flows in L/min: lo:hi:step (inclusive), or one flow.
         #[arg(long, value_parser = parse_flow_range, allow_hyphen_values = true)]
-        flow: FlowRange,
+        flow: Option<FlowRange>,
+        /// Vary any scene field instead: FIELD=LO:HI:STEP (repeatable; one scene). Writes
+        /// sweep.csv with the rig's numbers and regime, and with two fields gait_map.png/.svg.
+        #[arg(long, value_name = "FIELD=LO:HI:STEP", value_parser = parse_vary, allow_hyphen_values = true)]
+        vary: Vec<Vary>,
+        /// Override a scene field: FIELD=VALUE applied to every case, e.g. ground.friction=0.4 or
+        /// actuator[*].flow_lpm=90 (repeatable).
+        #[arg(long = "set", value_name = "FIELD=VALUE", value_parser = parse_set)]
+        set: Vec<SetField>,
+
         /// Engine(s) to run.
         #[arg(long, value_enum, default_value = "rod")]
         engine: SweepEngine,
@@ -110,10 +129,14 @@ pub enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
-    /// Validate a scene file and print what it describes.
+    /// Validate a scene file and print what it describes, with each jet's load capacity.
     Check {
         /// The scene file (TOML).
         scene: PathBuf,
+        /// Override a scene field: FIELD=VALUE, e.g. ground.friction=0.4 or
+        /// actuator[*].flow_lpm=90 (repeatable).
+        #[arg(long = "set", value_name = "FIELD=VALUE", value_parser = parse_set)]
+        set: Vec<SetField>,
     },
 }
 
@@ -150,7 +173,15 @@ fn parse_flow_range(s: &str) -> Result<FlowRange, String> {
     FlowRange::parse(s)
 }
 
-fn progress_bar(prefix: &'static str) -> ProgressBar {
+fn parse_set(s: &str) -> Result<SetField, String> {
+    SetField::parse(s)
+}
+
+fn parse_vary(s: &str) -> Result<Vary, String> {
+    Vary::parse(s)
+}
+
+pub(crate) fn progress_bar(prefix: &'static str) -> ProgressBar {
     let bar = ProgressBar::new(1);
     bar.set_style(
         ProgressStyle::with_template("{prefix:>10} [{bar:40}] {pos}/{len} {msg}")
@@ -167,12 +198,18 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Sweep {
             scenes,
             flow,
+            vary,
+            set,
             engine,
             segments,
             jobs,
             measured,
             out,
         } => {
+            if !vary.is_empty() || flow.is_none() {
+                return gait_cmd::vary(&scenes, flow, &vary, &set, jobs, &out);
+            }
+            let flow = flow.expect("checked above");
             let engines = match engine {
                 SweepEngine::Rod => vec![Engine::Rod],
                 SweepEngine::Rapier => vec![Engine::Rapier],
@@ -298,13 +335,14 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             out,
             engine,
             flow,
+            set,
         } => {
             let ov = Overrides {
                 flow_lpm: flow,
                 engine: engine.map(Engine::from),
                 ..Default::default()
             };
-            let s = Scene::load(&scene, &ov)?;
+            let s = Scene::load_with_sets(&scene, &ov, &set)?;
             let period = crate::strobe::render_strobe(&s, strobe, &out)?;
             println!(
                 "{} → {} ({strobe} poses over one period, T = {period:.4} s)",
@@ -321,8 +359,8 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             }
             Ok(())
         }
-        Command::Check { scene } => {
-            let s = Scene::load(&scene, &Overrides::default())?;
+        Command::Check { scene, set } => {
+            let s = Scene::load_with_sets(&scene, &Overrides::default(), &set)?;
             println!(
                 "{}: ok — {} actuator(s), {} s at dt = {} s",
                 scene.display(),
@@ -341,6 +379,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                     a.params.natural_frequency()
                 );
             }
+            gait_cmd::print_load(&s);
             Ok(())
         }
         Command::Run {
@@ -352,6 +391,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             engine,
             no_render,
             max_kib,
+            set,
         } => {
             if max_kib == Some(0) {
                 return Err(crate::Error::BadArgument {
@@ -366,7 +406,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                 duration,
                 engine: engine.map(Engine::from),
             };
-            let s = Scene::load(&scene, &ov)?;
+            let s = Scene::load_with_sets(&scene, &ov, &set)?;
             let out = out.unwrap_or_else(|| default_out_dir(&s));
             let bar = progress_bar("simulate");
             let result = run_to_dir(

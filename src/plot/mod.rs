@@ -7,10 +7,12 @@
 
 mod figures;
 mod gait;
+mod gait_map;
 mod run_dir;
 
 pub use figures::{FrequencyVsFlow, HysteresisLoop, Series, Waveform, ZeroCrossingsPlot};
 pub use gait::{GaitDiagram, Trajectory};
+pub use gait_map::GaitMap;
 pub use run_dir::plot_run_dir;
 
 use std::path::Path;

@@ -3,8 +3,10 @@
 //! points overlaid.
 
 mod measured;
+pub mod vary;
 
 pub use measured::{Measured, read_measured};
+pub use vary::Vary;
 
 use std::fmt::Write as _;
 use std::path::Path;

@@ -1,0 +1,324 @@
+//! `jetflex sweep SCENE --vary FIELD=LO:HI:STEP [--vary …]`: any scene field over a grid, every
+//! case run without rendering, in parallel, read into the rig's numbers and its regime; then
+//! `sweep.csv` and, with two fields, the gait map (forward speed over the two fields, the regime
+//! in each cell).
+//!
+//! Each case is the scene's text with `--set` overrides written in ([`crate::scene::SetField`]),
+//! so a case is validated exactly as a file would be. Every case is validated before any runs:
+//! a bad path, type or value is one error, not a sweep of failures. A case whose simulation
+//! blows up is a row with regime `diverged` and no numbers, not the end of the sweep.
+
+use std::fmt::Write as _;
+use std::path::Path;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use rayon::prelude::*;
+
+use crate::error::{Error, Result};
+use crate::output::{StagedDir, write_atomic};
+use crate::plot::GaitMap;
+use crate::scene::{Overrides, Scene, SetField};
+
+/// One `--vary FIELD=LO:HI:STEP`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Vary {
+    /// The field path (as for `--set`).
+    pub path: String,
+    /// The values, in order.
+    pub values: Vec<f64>,
+}
+
+impl Vary {
+    /// Parses `FIELD=LO:HI:STEP` (inclusive of HI when the steps land on it) or `FIELD=V`.
+    pub fn parse(s: &str) -> std::result::Result<Self, String> {
+        let (path, range) = s.split_once('=').ok_or_else(|| {
+            format!("`{s}` is not FIELD=LO:HI:STEP, e.g. ground.friction=0.3:0.7:0.1")
+        })?;
+        let path = path.trim();
+        if path.is_empty() {
+            return Err(format!("`{s}` names no field"));
+        }
+        let num = |p: &str| -> std::result::Result<f64, String> {
+            p.trim()
+                .parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| format!("`{p}` in `{s}` is not a number; use FIELD=LO:HI:STEP"))
+        };
+        let parts: Vec<&str> = range.split(':').collect();
+        let values = match parts.as_slice() {
+            [v] => vec![num(v)?],
+            [lo, hi, step] => {
+                let (lo, hi, step) = (num(lo)?, num(hi)?, num(step)?);
+                if step <= 0.0 {
+                    return Err(format!("the step in `{s}` must be positive"));
+                }
+                if hi < lo {
+                    return Err(format!("HI is below LO in `{s}`"));
+                }
+                let n = ((hi - lo) / step + 1e-9).floor();
+                if n > 1000.0 {
+                    return Err(format!(
+                        "`{s}` has more than 1000 values: use a larger step"
+                    ));
+                }
+                (0..=n as usize).map(|i| lo + i as f64 * step).collect()
+            }
+            _ => return Err(format!("`{s}` is not FIELD=LO:HI:STEP")),
+        };
+        Ok(Self {
+            path: path.to_string(),
+            values,
+        })
+    }
+}
+
+/// A number as a TOML value: integers without a decimal point (so integer fields take them).
+fn toml_number(v: f64) -> String {
+    if v.fract() == 0.0 && v.abs() < 1e15 {
+        format!("{}", v as i64)
+    } else {
+        format!("{v}")
+    }
+}
+
+/// What one case measured.
+#[derive(Clone, Debug, PartialEq)]
+pub struct VaryResult {
+    /// The rig's numbers (`None` for a scene that is not a rig).
+    pub rig: Option<crate::rig::RigReport>,
+    /// Per actuator: the oscillation.
+    pub oscillations: Vec<crate::analysis::Oscillation>,
+}
+
+/// One row: the values of the varied fields and what the case did.
+#[derive(Clone, Debug)]
+pub struct VaryRow {
+    /// One value per varied field.
+    pub values: Vec<f64>,
+    /// The result, or the simulation's error.
+    pub result: std::result::Result<VaryResult, String>,
+}
+
+impl VaryRow {
+    /// The regime word: the rig's, `parked`/`vibrating` for actuators on fixed bases, or
+    /// `diverged`.
+    pub fn regime(&self) -> &'static str {
+        match &self.result {
+            Ok(r) => match &r.rig {
+                Some(rig) => rig.regime.name(),
+                None if r.oscillations.iter().filter(|o| o.sustained).count() * 2
+                    >= r.oscillations.len() =>
+                {
+                    "vibrating"
+                }
+                None => "parked",
+            },
+            Err(_) => "diverged",
+        }
+    }
+
+    /// Forward speed of the first body (mm/s), if any.
+    pub fn speed_mm_s(&self) -> Option<f64> {
+        let r = self.result.as_ref().ok()?.rig.as_ref()?;
+        r.solids.first()?.mean_speed_mm_s
+    }
+}
+
+/// The scene of every case: `base` sets, then one set per varied field. Fails on the first case
+/// that does not validate.
+pub fn cases(
+    path: &Path,
+    src: &str,
+    base: &[SetField],
+    vary: &[Vary],
+) -> Result<Vec<(Vec<f64>, Scene)>> {
+    let mut grid: Vec<Vec<f64>> = vec![Vec::new()];
+    for v in vary {
+        grid = grid
+            .into_iter()
+            .flat_map(|g| {
+                v.values.iter().map(move |&x| {
+                    let mut g = g.clone();
+                    g.push(x);
+                    g
+                })
+            })
+            .collect();
+    }
+    grid.into_iter()
+        .map(|values| {
+            let mut sets = base.to_vec();
+            sets.extend(vary.iter().zip(&values).map(|(v, &x)| SetField {
+                path: v.path.clone(),
+                value: toml_number(x),
+            }));
+            let scene = Scene::parse_with_sets(path, src, &Overrides::default(), &sets)?;
+            Ok((values, scene))
+        })
+        .collect()
+}
+
+/// Runs one case.
+pub fn run_case(scene: &Scene) -> std::result::Result<VaryResult, String> {
+    let run = crate::run::simulate(scene, false, &mut |_, _| {}).map_err(|e| e.to_string())?;
+    Ok(VaryResult {
+        rig: scene
+            .is_rig()
+            .then(|| crate::rig::report(scene, &run.trace)),
+        oscillations: run.oscillations,
+    })
+}
+
+/// Runs every case on `jobs` threads; `progress(done, total)` after each.
+pub fn run(
+    cases: Vec<(Vec<f64>, Scene)>,
+    jobs: usize,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Vec<VaryRow>> {
+    let total = cases.len();
+    let done = AtomicUsize::new(0);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs.max(1))
+        .build()
+        .map_err(|e| Error::BadArgument {
+            arg: "--jobs",
+            message: e.to_string(),
+        })?;
+    Ok(pool.install(|| {
+        cases
+            .into_par_iter()
+            .map(|(values, scene)| {
+                let result = run_case(&scene);
+                progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
+                VaryRow { values, result }
+            })
+            .collect()
+    }))
+}
+
+fn opt(v: Option<f64>) -> String {
+    v.map_or(String::new(), |v| format!("{v:.4}"))
+}
+
+/// `sweep.csv`: one column per varied field, then `regime`, the first body's
+/// `mean_speed_mm_s,net_displacement_mm,heading_drift_deg,path_angle_deg,cost_of_transport,airborne_fraction`,
+/// then per actuator `<name>_frequency_hz,<name>_sustained,<name>_duty_factor,<name>_stride_hz`
+/// (empty where not defined: no rig, no frequency, a diverged case).
+pub fn to_csv(scene: &Scene, vary: &[Vary], rows: &[VaryRow]) -> String {
+    let mut out = String::new();
+    for v in vary {
+        let _ = write!(out, "{},", v.path);
+    }
+    out.push_str("regime,mean_speed_mm_s,net_displacement_mm,heading_drift_deg,path_angle_deg,cost_of_transport,airborne_fraction");
+    for a in &scene.actuators {
+        let n = &a.name;
+        let _ = write!(
+            out,
+            ",{n}_frequency_hz,{n}_sustained,{n}_duty_factor,{n}_stride_hz"
+        );
+    }
+    out.push('\n');
+    for r in rows {
+        for v in &r.values {
+            let _ = write!(out, "{v},");
+        }
+        out.push_str(r.regime());
+        let res = r.result.as_ref().ok();
+        let body = res
+            .and_then(|x| x.rig.as_ref())
+            .and_then(|g| g.solids.first());
+        for v in [
+            body.and_then(|b| b.mean_speed_mm_s),
+            body.and_then(|b| b.net_displacement_mm),
+            body.and_then(|b| b.heading_drift_deg),
+            body.and_then(|b| b.path_angle_deg),
+            body.and_then(|b| b.cost_of_transport),
+            body.and_then(|b| b.airborne_fraction),
+        ] {
+            let _ = write!(out, ",{}", opt(v));
+        }
+        for i in 0..scene.actuators.len() {
+            let osc = res.and_then(|x| x.oscillations.get(i));
+            let leg = res
+                .and_then(|x| x.rig.as_ref())
+                .and_then(|g| g.actuators.get(i));
+            let _ = write!(
+                out,
+                ",{},{},{},{}",
+                opt(osc.and_then(|o| o.frequency_hz)),
+                osc.map_or(String::new(), |o| o.sustained.to_string()),
+                opt(leg.map(|l| l.leg.gait.duty_factor)),
+                opt(leg.and_then(|l| l.leg.gait.stride_frequency_hz)),
+            );
+        }
+        out.push('\n');
+    }
+    out
+}
+
+/// The gait map of a two-field sweep.
+pub fn gait_map(vary: &[Vary], rows: &[VaryRow]) -> GaitMap {
+    GaitMap {
+        x_label: vary[0].path.clone(),
+        y_label: vary[1].path.clone(),
+        xs: vary[0].values.clone(),
+        ys: vary[1].values.clone(),
+        cells: rows
+            .iter()
+            .map(|r| (r.values[0], r.values[1], r.speed_mm_s(), r.regime()))
+            .collect(),
+    }
+}
+
+/// Validates every case, runs them, and writes `sweep.csv` (and with two fields
+/// `gait_map.png/.svg`) into `out`, all or nothing.
+pub fn run_to_dir(
+    path: &Path,
+    base: &[SetField],
+    vary: &[Vary],
+    jobs: usize,
+    out: &Path,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Vec<VaryRow>> {
+    let src = std::fs::read_to_string(path).map_err(|source| Error::Io {
+        path: path.to_path_buf(),
+        action: crate::error::READ_SCENE,
+        source,
+    })?;
+    let cases = cases(path, &src, base, vary)?;
+    let scene = cases
+        .first()
+        .map(|c| c.1.clone())
+        .expect("a grid has at least one case");
+    let rows = run(cases, jobs, progress)?;
+    let stage = StagedDir::new(out)?;
+    write_atomic(
+        &stage.path().join("sweep.csv"),
+        to_csv(&scene, vary, &rows).as_bytes(),
+    )?;
+    if vary.len() == 2 {
+        crate::plot::save(&gait_map(vary, &rows), stage.path(), "gait_map")?;
+    }
+    stage.commit()?;
+    Ok(rows)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ranges_and_numbers() {
+        let v = Vary::parse("ground.friction=0.3:0.7:0.2").unwrap();
+        assert_eq!(v.path, "ground.friction");
+        assert_eq!(v.values.len(), 3);
+        assert!((v.values[2] - 0.7).abs() < 1e-12);
+        assert_eq!(Vary::parse("a=5").unwrap().values, vec![5.0]);
+        for bad in ["x", "=1:2:1", "a=1:2", "a=2:1:1", "a=1:2:0", "a=q:2:1"] {
+            assert!(Vary::parse(bad).is_err(), "{bad}");
+        }
+        assert_eq!(toml_number(4.0), "4");
+        assert_eq!(toml_number(0.25), "0.25");
+    }
+}
