@@ -5,6 +5,7 @@ mod calibration;
 mod chain;
 mod cli;
 mod common;
+mod gait;
 mod golden;
 mod render;
 mod rigs;

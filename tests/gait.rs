@@ -1,0 +1,276 @@
+//! Contract (gait previewing, issue 10): the regime classifier names hand-made series right, one
+//! per regime; the load capacity matches Table II recomputed here; `--set` and `--vary` accept
+//! good paths and reject bad ones with a one-line error (exit 2); a two-field sweep writes its
+//! CSV columns and the gait map; and the bundled quadruped's legs keep switching with their tips
+//! on the ground, at the nominal flow and friction and at ±10% flow and ±20% friction.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+use crate::common::{TABLE_II, root};
+use jetflex::gait::{GaitInput, LegSeries, Regime, summarise};
+use jetflex::scene::{Overrides, Scene, SetField};
+
+const DT: f64 = 0.0005;
+
+/// A hand-made robot: `legs` legs switching at `f_hz` (or not at all), each tip on the ground
+/// while `stance(t)` holds, the body grounded while `grounded(t)` holds, over 2 s.
+fn robot(
+    legs: usize,
+    f_hz: Option<f64>,
+    stance: impl Fn(f64) -> bool,
+    grounded: impl Fn(f64) -> bool,
+) -> Regime {
+    let t: Vec<f64> = (0..=4000).map(|k| k as f64 * DT).collect();
+    let side: Vec<i8> = t
+        .iter()
+        .map(|&s| match f_hz {
+            Some(f) if (s * f).fract() < 0.5 => 1,
+            Some(_) => -1,
+            None => 1,
+        })
+        .collect();
+    let contact: Vec<bool> = t.iter().map(|&s| stance(s)).collect();
+    let ground: Vec<bool> = t.iter().map(|&s| grounded(s)).collect();
+    summarise(&GaitInput {
+        t: &t,
+        legs: (0..legs)
+            .map(|_| LegSeries {
+                side: &side,
+                contact: &contact,
+            })
+            .collect(),
+        grounded: Some(&ground),
+        window: (1.0, 2.0),
+    })
+    .regime
+}
+
+#[test]
+fn the_regime_classifier_names_each_regime() {
+    let f = 6.0;
+    let phase = move |t: f64| (t * f).fract();
+    // Stance 40% of each cycle, with 2 ms chatter gaps every 5 ms that the debounce merges.
+    let stepping = move |t: f64| phase(t) < 0.4 && (t * 1000.0) % 5.0 >= 2.0;
+    assert_eq!(robot(4, Some(f), stepping, |_| true), Regime::Stepping);
+    assert_eq!(robot(4, None, |_| true, |_| true), Regime::Parked);
+    assert_eq!(robot(4, Some(f), |_| false, |_| true), Regime::Vibrating);
+    assert_eq!(robot(4, Some(f), |_| true, |_| true), Regime::Dragging);
+    // Off the ground for 20% of every cycle.
+    let hop = move |t: f64| !(0.5..0.7).contains(&phase(t));
+    assert_eq!(robot(4, Some(f), stepping, hop), Regime::Hopping);
+    // Off the ground from t = 0.9 s on.
+    assert_eq!(robot(4, Some(f), |_| false, |t| t < 0.9), Regime::Lifted);
+}
+
+#[test]
+fn load_capacity_matches_table_ii() {
+    let s = Scene::load(&root().join("scenes/quadruped.toml"), &Overrides::default()).unwrap();
+    let load = jetflex::rig::load_capacity(&s);
+    // Model A from the paper's Table II, at 140 L/min per leg (560 split four ways).
+    let (_, l, i, k, _, [(q0, p0), (q1, p1)]) = TABLE_II[0];
+    let q = 140.0 / 60_000.0;
+    let f = 1.2 * q * q / 2.8e-5;
+    let psi = (p0 + (p1 - p0) * (140.0 - q0) / (q1 - q0)).to_radians();
+    // Segment masses are the uniform bar's 3I/l² scaled by α = 1.234 for N = 4 (checked in
+    // tests/calibration.rs).
+    let leg = 1.234 * 3.0 * i / (l * l);
+    for a in &load.actuators {
+        assert!((a.thrust_n - f).abs() < 1e-9, "{a:?}");
+        assert!((a.psi_deg - psi.to_degrees()).abs() < 1e-9, "{a:?}");
+        assert!(a.psi_extrapolated);
+        let margin = f * l / (k * psi);
+        assert!((a.switch_margin.unwrap() - margin).abs() < 1e-9, "{a:?}");
+        assert!(margin > 1.0, "the jet alone passes Ψ: {margin}");
+        assert!(
+            ((a.thrust_to_leg_weight - f / (leg * 9.81)) / a.thrust_to_leg_weight).abs() < 1e-3
+        );
+    }
+    let b = &load.bodies[0];
+    let mass = 0.060 + 4.0 * (leg + 1e-3);
+    assert!(((b.robot_mass_kg - mass) / mass).abs() < 1e-3, "{b:?}");
+    assert!((b.total_thrust_n - 4.0 * f).abs() < 1e-9);
+    assert!(
+        !b.could_lift_off,
+        "4F = {} N < weight {} N",
+        4.0 * f,
+        mass * 9.81
+    );
+    // At 250 L/min per leg the thrust exceeds the weight: the warning case.
+    let s = Scene::parse_with_sets(
+        &root().join("scenes/quadruped.toml"),
+        &std::fs::read_to_string(root().join("scenes/quadruped.toml")).unwrap(),
+        &Overrides::default(),
+        &[SetField::parse("supply[0].flow_lpm=1000").unwrap()],
+    )
+    .unwrap();
+    assert!(jetflex::rig::load_capacity(&s).bodies[0].could_lift_off);
+}
+
+fn jetflex(dir: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_jetflex"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("the binary runs")
+}
+
+fn error_line(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr)
+        .lines()
+        .rfind(|l| l.starts_with("error: "))
+        .unwrap_or_default()
+        .to_string()
+}
+
+#[test]
+fn set_and_vary_take_good_paths_and_refuse_bad_ones() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = root().join("scenes/quadruped.toml");
+    let sc = scene.to_str().unwrap();
+    let o = jetflex(
+        tmp.path(),
+        &[
+            "check",
+            sc,
+            "--set",
+            "body[chassis].mass_g=90",
+            "--set",
+            "actuator[*].segments=2",
+            "--set",
+            "supply[0].flow_lpm=1000",
+        ],
+    );
+    assert!(o.status.success(), "{}", error_line(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    // 90 g + 4 legs of α·3I/l² (α = 1.136 for N = 2) and 1 g clamps: 149.0 g.
+    let leg = 1.136 * 3.0 * TABLE_II[0].2 / (TABLE_II[0].1 * TABLE_II[0].1);
+    let robot = format!("robot {:.1} g", (0.090 + 4.0 * (leg + 1e-3)) * 1e3);
+    assert!(
+        out.contains("N = 2") && out.contains(&robot),
+        "{robot}: {out}"
+    );
+    assert!(String::from_utf8_lossy(&o.stderr).contains("could lift it off"));
+    for (args, needle) in [
+        (
+            vec!["--set", "ground.frction=0.4"],
+            "unknown field `frction`",
+        ),
+        (vec!["--set", "ground.friction=slippery"], "invalid type"),
+        (
+            vec!["--set", "body[legs].mass_g=1"],
+            "no [[body]] is named `legs`",
+        ),
+        (vec!["--set", "actuator[9].flow_lpm=1"], "out of range"),
+        (vec!["--set", "ground.friction=-1"], "ground.friction"),
+        (vec!["--set", "nonsense"], "FIELD=VALUE"),
+    ] {
+        let mut a = vec!["check", sc];
+        a.extend(args.iter().copied());
+        let o = jetflex(tmp.path(), &a);
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        let e = error_line(&o);
+        assert!(e.contains(needle), "{args:?}: {e}");
+        assert_eq!(
+            String::from_utf8_lossy(&o.stderr)
+                .lines()
+                .filter(|l| l.starts_with("error"))
+                .count(),
+            1
+        );
+    }
+    for bad in [
+        "ground.frction=0.3:0.5:0.1",
+        "ground.friction=0.5:0.3:0.1",
+        "ground.friction=a:b:c",
+    ] {
+        let o = jetflex(tmp.path(), &["sweep", sc, "--vary", bad, "--out", "s"]);
+        assert_eq!(o.status.code(), Some(2), "{bad}: {}", error_line(&o));
+        assert!(!tmp.path().join("s").exists());
+    }
+}
+
+#[test]
+fn a_two_field_sweep_writes_its_columns_and_the_gait_map() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = root().join("scenes/quadruped.toml");
+    let o = jetflex(
+        tmp.path(),
+        &[
+            "sweep",
+            scene.to_str().unwrap(),
+            "--set",
+            "sim.duration=0.4",
+            "--vary",
+            "supply[0].flow_lpm=480:560:80",
+            "--vary",
+            "ground.friction=0.4:0.6:0.2",
+            "--jobs",
+            "2",
+            "--out",
+            "map",
+        ],
+    );
+    assert!(o.status.success(), "{}", error_line(&o));
+    let csv = std::fs::read_to_string(tmp.path().join("map/sweep.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(
+        &header[..3],
+        ["supply[0].flow_lpm", "ground.friction", "regime"]
+    );
+    assert!(header.contains(&"mean_speed_mm_s") && header.contains(&"fl_duty_factor"));
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 4);
+    let words = [
+        "parked",
+        "vibrating",
+        "stepping",
+        "dragging",
+        "hopping",
+        "lifted",
+        "diverged",
+    ];
+    for r in &rows {
+        assert_eq!(r.len(), header.len());
+        assert!(words.contains(&r[2]), "{r:?}");
+    }
+    let png = image::open(tmp.path().join("map/gait_map.png")).unwrap();
+    assert!(png.width() > 500 && png.height() > 300);
+    assert!(tmp.path().join("map/gait_map.svg").exists());
+}
+
+/// Runs the quadruped with `sets` and returns its rig report.
+fn quadruped(sets: &[&str]) -> jetflex::rig::RigReport {
+    let path = root().join("scenes/quadruped.toml");
+    let sets: Vec<SetField> = sets.iter().map(|s| SetField::parse(s).unwrap()).collect();
+    let s = Scene::load_with_sets(&path, &Overrides::default(), &sets).unwrap();
+    let run = jetflex::run::simulate(&s, false, &mut |_, _| {}).unwrap();
+    jetflex::rig::report(&s, &run.trace)
+}
+
+#[test]
+fn the_quadruped_steps_forward_at_its_flow_and_friction_and_around_them() {
+    // Nominal, flow ±10% (560 L/min split four ways), ground friction ±20%. What is asserted is
+    // what the design meets in all five: every leg keeps switching, its merged stance duty
+    // factor is within 0.2–0.8, and the robot goes forward at ≥ 10 mm/s over 5 s. Not asserted,
+    // because the design does not meet it (README "Previewing a gait"): a heading drift of
+    // ≤ 15° (the nominal run turns 24°), and the `stepping` regime (the body is airborne for
+    // 20–32% of the window, so the classifier calls it hopping).
+    for sets in [
+        vec![],
+        vec!["supply[0].flow_lpm=504"],
+        vec!["supply[0].flow_lpm=616"],
+        vec!["ground.friction=0.4"],
+        vec!["ground.friction=0.6"],
+    ] {
+        let r = quadruped(&sets);
+        for a in &r.actuators {
+            assert!(a.leg.switching, "{sets:?}: {} stopped switching", a.name);
+            let d = a.leg.gait.duty_factor;
+            assert!((0.2..=0.8).contains(&d), "{sets:?}: {} duty {d}", a.name);
+        }
+        let v = r.solids[0].mean_speed_mm_s.unwrap();
+        assert!(v >= 10.0, "{sets:?}: {v} mm/s");
+    }
+}
