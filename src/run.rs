@@ -248,6 +248,7 @@ fn simulate_rapier(
         sim.step()?;
         trace.record(&sim, rig);
         if k % 500 == 0 {
+            crate::interrupt::check()?;
             progress(k, steps);
         }
     }
@@ -461,15 +462,20 @@ pub fn run_to_dir(
 ) -> Result<RunResult> {
     let want_frames = opts.render && scene.render.frames;
     let want_gif = opts.render && scene.render.gif;
+    if want_frames || want_gif {
+        // Counted, not iterated: an absurd fps must not hang the check.
+        scene.check_render_limits((scene.sim.duration * scene.render.fps).floor() as usize + 1)?;
+    }
     let mut renderer = if want_frames || want_gif {
         Some(Renderer::new(scene.render.settings())?)
     } else {
         None
     };
+    // Refuses an output path jetflex did not write before any work is done.
+    let stage = StagedDir::new(&opts.out, &format!("jetflex run {}", scene.path.display()))?;
     let result = simulate(scene, renderer.is_some(), &mut |done, total| {
         progress(Progress::Simulating { done, total })
     })?;
-    let stage = StagedDir::new(&opts.out)?;
     let dir = stage.path().to_path_buf();
     write_atomic(
         &dir.join("summary.json"),
@@ -491,6 +497,7 @@ pub fn run_to_dir(
         let mut images = Vec::with_capacity(result.frames.len());
         let start = result.frames.first().map(rig_centre);
         for (k, f) in result.frames.iter().enumerate() {
+            crate::interrupt::check()?;
             let camera = match (scene.render.follow, start) {
                 (true, Some(c0)) => follow(&scene.render.camera, rig_centre(f) - c0),
                 _ => scene.render.camera,

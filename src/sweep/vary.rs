@@ -107,7 +107,12 @@ impl VaryRow {
         match &self.result {
             Ok(r) => match &r.rig {
                 Some(rig) => rig.regime.name(),
-                None if r.oscillations.iter().filter(|o| o.sustained).count() * 2
+                None if r
+                    .oscillations
+                    .iter()
+                    .filter(|o| o.sustained.is_yes())
+                    .count()
+                    * 2
                     >= r.oscillations.len() =>
                 {
                     "vibrating"
@@ -247,7 +252,7 @@ pub fn to_csv(scene: &Scene, vary: &[Vary], rows: &[VaryRow]) -> String {
                 out,
                 ",{},{},{},{}",
                 opt(osc.and_then(|o| o.frequency_hz)),
-                osc.map_or(String::new(), |o| o.sustained.to_string()),
+                osc.map_or(String::new(), |o| o.sustained.word().to_string()),
                 opt(leg.map(|l| l.leg.gait.duty_factor)),
                 opt(leg.and_then(|l| l.leg.gait.stride_frequency_hz)),
             );
@@ -292,7 +297,7 @@ pub fn run_to_dir(
         .map(|c| c.1.clone())
         .expect("a grid has at least one case");
     let rows = run(cases, jobs, progress)?;
-    let stage = StagedDir::new(out)?;
+    let stage = StagedDir::new(out, "jetflex sweep --vary")?;
     write_atomic(
         &stage.path().join("sweep.csv"),
         to_csv(&scene, vary, &rows).as_bytes(),
