@@ -6,6 +6,7 @@ mod chain;
 mod cli;
 mod common;
 mod fuzz;
+mod gait;
 mod golden;
 mod render;
 mod rigs;
