@@ -167,8 +167,10 @@ mod tests {
         let g0 = leg_gait(&b0, w, &r);
         let g1 = leg_gait(&b1, w, &r);
         assert!((g0.duty_factor - 0.4).abs() < 0.02, "{g0:?}");
+        // Onsets fall on the 1 ms sample grid (rounding can move one by a sample): over the
+        // ~1.4 s of footfalls that is at most 10 Hz · 1 ms / 1.4 s = 0.007 Hz.
         assert!(
-            (g0.stride_frequency_hz.unwrap() - 10.0).abs() < 1e-6,
+            (g0.stride_frequency_hz.unwrap() - 10.0).abs() < 0.01,
             "{g0:?}"
         );
         assert!(g0.footfall_phase_deg.unwrap().abs() < 1.0, "{g0:?}");
