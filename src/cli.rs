@@ -107,9 +107,26 @@ pub enum Command {
         /// Measured points to overlay: CSV with columns scene,flow_lpm,frequency_hz.
         #[arg(long)]
         measured: Option<PathBuf>,
-        /// Output directory; replaced if it exists.
+        /// Run only shard K of N of the case list (every N-th case, from case K−1), appending to
+        /// OUT/shards/K-of-N.csv; `auto` takes K and N from a Slurm job array. Merge the shards
+        /// with `jetflex merge OUT`.
+        #[arg(long, value_name = "K/N|auto")]
+        shard: Option<String>,
+        /// With --shard: keep the cases already in the shard file and run only the others.
+        #[arg(long)]
+        resume: bool,
+        /// Output directory; replaced if it exists and jetflex wrote it.
         #[arg(long)]
         out: PathBuf,
+    },
+    /// Merge the shards of a sharded sweep (OUT/shards/*.csv) into OUT/sweep.csv and its figure,
+    /// exactly as the unsharded sweep writes them.
+    Merge {
+        /// The --out directory of the shards.
+        dir: PathBuf,
+        /// Measured points to overlay (a flow sweep): CSV with columns scene,flow_lpm,frequency_hz.
+        #[arg(long)]
+        measured: Option<PathBuf>,
     },
     /// Write the paper's figures (waveform, hysteresis, zero crossings) for a run directory.
     Plot {
@@ -240,10 +257,32 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             segments,
             jobs,
             measured,
+            shard,
+            resume,
             out,
         } => {
+            let shard = shard
+                .as_deref()
+                .map(|s| crate::sweep::shard::Shard::parse(s, |k| std::env::var(k).ok()))
+                .transpose()?;
+            if resume && shard.is_none() {
+                return Err(crate::Error::BadArgument {
+                    arg: "--resume",
+                    message: "goes with --shard K/N (an unsharded sweep always runs every case)"
+                        .into(),
+                }
+                .into());
+            }
+            if shard.is_some() && measured.is_some() {
+                return Err(crate::Error::BadArgument {
+                    arg: "--measured",
+                    message: "goes with `jetflex merge`, which draws the figure of a sharded sweep"
+                        .into(),
+                }
+                .into());
+            }
             if !vary.is_empty() || flow.is_none() {
-                return gait_cmd::vary(&scenes, flow, &vary, &set, jobs, &out);
+                return gait_cmd::vary(&scenes, flow, &vary, &set, jobs, &out, shard, resume);
             }
             let flow = flow.expect("checked above");
             let engines = match engine {
@@ -300,6 +339,16 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                 jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
             let bar = progress_bar("sweep");
             let started = std::time::Instant::now();
+            if let Some(shard) = shard {
+                let o =
+                    crate::sweep::run_shard(&spec, shard, resume, jobs, &out, &|done, total| {
+                        bar.set_length(total as u64);
+                        bar.set_position(done as u64);
+                    })?;
+                bar.finish_and_clear();
+                print_shard(shard, o, started, &out);
+                return Ok(());
+            }
             let rows = crate::sweep::run_to_dir(&spec, jobs, &measured, &out, &|done, total| {
                 bar.set_length(total as u64);
                 bar.set_position(done as u64);
@@ -389,6 +438,18 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                 scene.display(),
                 out.display()
             );
+            Ok(())
+        }
+        Command::Merge { dir, measured } => {
+            let measured = match &measured {
+                Some(p) => read_measured(p)?,
+                None => Vec::new(),
+            };
+            let files = crate::sweep::merge_to_dir(&dir, &measured)?;
+            println!("{} → {} files", dir.display(), files.len());
+            for f in files {
+                println!("  {}", f.display());
+            }
             Ok(())
         }
         Command::Snapshot {
@@ -593,4 +654,23 @@ fn compare_images(
         }
         .into())
     }
+}
+
+/// The line a shard prints when it is done.
+pub(crate) fn print_shard(
+    shard: crate::sweep::shard::Shard,
+    o: crate::sweep::shard::ShardOutcome,
+    started: std::time::Instant,
+    out: &std::path::Path,
+) {
+    println!(
+        "shard {}/{}: {} cases ({} already done, {} run) in {:.2} s → {}",
+        shard.k,
+        shard.n,
+        o.owned,
+        o.resumed,
+        o.ran,
+        started.elapsed().as_secs_f64(),
+        out.join("shards").join(shard.file_name()).display()
+    );
 }

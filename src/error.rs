@@ -138,6 +138,15 @@ pub enum Error {
         /// Where the error map was written, if it was.
         diff: Option<PathBuf>,
     },
+    /// Sweep shards cannot be run or merged (missing or repeated cases, shards of another
+    /// sweep).
+    #[error("{}: {message}", path.display())]
+    Shards {
+        /// The shard file or directory.
+        path: PathBuf,
+        /// What is wrong and what to do.
+        message: String,
+    },
     /// An image or animation could not be encoded.
     #[error("{}: cannot encode {what}: {message}", path.display())]
     Encode {

@@ -14,4 +14,10 @@ mod rod_engine;
 mod rod_reference;
 mod safety;
 mod scenes;
+mod shard;
 mod sweep;
+
+/// The Slurm variables a test must not inherit from a CI that itself runs under Slurm.
+fn sweep_vars() -> [&'static str; 4] {
+    jetflex::sweep::shard::SLURM_VARS
+}

@@ -8,6 +8,10 @@ use crate::scene::{Scene, SetField};
 use crate::sweep::{FlowRange, Vary};
 
 /// `jetflex sweep SCENE --vary …`.
+#[expect(
+    clippy::too_many_arguments,
+    reason = "the sweep's arguments, as clap gives them"
+)]
 pub(super) fn vary(
     scenes: &[PathBuf],
     flow: Option<FlowRange>,
@@ -15,6 +19,8 @@ pub(super) fn vary(
     set: &[SetField],
     jobs: Option<usize>,
     out: &Path,
+    shard: Option<crate::sweep::shard::Shard>,
+    resume: bool,
 ) -> anyhow::Result<()> {
     let bad = |arg: &'static str, message: &str| -> anyhow::Result<()> {
         Err(Error::BadArgument {
@@ -44,6 +50,24 @@ pub(super) fn vary(
     let jobs = jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     let bar = super::progress_bar("sweep");
     let started = std::time::Instant::now();
+    if let Some(shard) = shard {
+        let o = crate::sweep::vary::run_shard(
+            scene,
+            set,
+            vary,
+            shard,
+            resume,
+            jobs,
+            out,
+            &|done, total| {
+                bar.set_length(total as u64);
+                bar.set_position(done as u64);
+            },
+        )?;
+        bar.finish_and_clear();
+        super::print_shard(shard, o, started, out);
+        return Ok(());
+    }
     let rows = crate::sweep::vary::run_to_dir(scene, set, vary, jobs, out, &|done, total| {
         bar.set_length(total as u64);
         bar.set_position(done as u64);

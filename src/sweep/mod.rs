@@ -3,6 +3,7 @@
 //! points overlaid.
 
 mod measured;
+pub mod shard;
 pub mod vary;
 
 pub use measured::{Measured, read_measured};
@@ -229,31 +230,133 @@ pub fn run(
     Ok(rows)
 }
 
-/// `sweep.csv`: `scene,actuator,engine,segments,flow_lpm,frequency_hz,amplitude_deg,sustained`
-/// (`frequency_hz` empty when no frequency was found).
+/// The header of `sweep.csv`.
+pub const CSV_HEADER: &str =
+    "scene,actuator,engine,segments,flow_lpm,frequency_hz,amplitude_deg,sustained";
+
+/// `sweep.csv`: [`CSV_HEADER`], then one line per row ([`row_line`]).
 pub fn to_csv(rows: &[Row]) -> String {
-    let mut out = String::from(
-        "scene,actuator,engine,segments,flow_lpm,frequency_hz,amplitude_deg,sustained\n",
-    );
+    let mut out = format!("{CSV_HEADER}\n");
     for r in rows {
-        let f = r
-            .oscillation
-            .frequency_hz
-            .map_or(String::new(), |f| format!("{f:.6}"));
-        let _ = writeln!(
-            out,
-            "{},{},{},{},{},{},{:.4},{}",
-            r.scene,
-            r.actuator,
-            r.case.engine.name(),
-            r.case.segments,
-            r.case.flow_lpm,
-            f,
-            r.oscillation.amplitude_deg,
-            r.oscillation.sustained
-        );
+        out.push_str(&row_line(r));
     }
     out
+}
+
+/// One line of `sweep.csv` (`frequency_hz` empty when no frequency was found), with its newline.
+pub fn row_line(r: &Row) -> String {
+    let f = r
+        .oscillation
+        .frequency_hz
+        .map_or(String::new(), |f| format!("{f:.6}"));
+    format!(
+        "{},{},{},{},{},{},{:.4},{}\n",
+        r.scene,
+        r.actuator,
+        r.case.engine.name(),
+        r.case.segments,
+        r.case.flow_lpm,
+        f,
+        r.oscillation.amplitude_deg,
+        r.oscillation.sustained
+    )
+}
+
+/// Rows read back from `sweep.csv` text (as [`to_csv`] writes it), for figures of merged shards.
+pub fn rows_from_csv(text: &str) -> std::result::Result<Vec<Row>, String> {
+    let mut scenes: Vec<String> = Vec::new();
+    text.lines()
+        .skip(1)
+        .enumerate()
+        .map(|(n, line)| {
+            let bad = || format!("line {} is not a sweep.csv row: `{line}`", n + 2);
+            let c: Vec<&str> = line.split(',').collect();
+            let [scene, actuator, engine, segments, flow, f, amp, sus] = c[..] else {
+                return Err(bad());
+            };
+            let idx = scenes.iter().position(|s| s == scene).unwrap_or_else(|| {
+                scenes.push(scene.to_string());
+                scenes.len() - 1
+            });
+            Ok(Row {
+                scene: scene.to_string(),
+                actuator: actuator.to_string(),
+                case: Case {
+                    scene: idx,
+                    engine: Engine::from_name(engine).ok_or_else(bad)?,
+                    segments: segments.parse().map_err(|_| bad())?,
+                    flow_lpm: flow.parse().map_err(|_| bad())?,
+                },
+                oscillation: Oscillation {
+                    frequency_hz: if f.is_empty() {
+                        None
+                    } else {
+                        Some(f.parse().map_err(|_| bad())?)
+                    },
+                    amplitude_deg: amp.parse().map_err(|_| bad())?,
+                    sustained: match sus {
+                        "true" => crate::analysis::Sustained::Yes,
+                        "false" => crate::analysis::Sustained::No,
+                        "unknown" => crate::analysis::Sustained::Unknown,
+                        _ => return Err(bad()),
+                    },
+                    cycles: 0,
+                },
+            })
+        })
+        .collect()
+}
+
+/// Runs shard `shard` of the sweep into `dir/shards/` (see [`shard`]).
+pub fn run_shard(
+    spec: &SweepSpec,
+    shard: shard::Shard,
+    resume: bool,
+    jobs: usize,
+    dir: &Path,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<shard::ShardOutcome> {
+    let cases = spec.cases();
+    let run = |i: usize| -> Result<String> {
+        let c = &cases[i];
+        let scene = &spec.scenes[c.scene];
+        Ok(scene
+            .actuators
+            .iter()
+            .zip(run_case(scene, c)?)
+            .map(|(a, o)| {
+                row_line(&Row {
+                    scene: scene.name.clone(),
+                    actuator: a.name.clone(),
+                    case: c.clone(),
+                    oscillation: o,
+                })
+            })
+            .collect())
+    };
+    let plan = shard::Plan {
+        kind: "flow",
+        header: CSV_HEADER.to_string(),
+        cases: cases
+            .iter()
+            .map(|c| {
+                format!(
+                    "{} {} N={} {} L/min",
+                    spec.scenes[c.scene].name,
+                    c.engine.name(),
+                    c.segments,
+                    c.flow_lpm
+                )
+            })
+            .collect(),
+        inputs: spec
+            .scenes
+            .iter()
+            .map(|s| std::fs::read_to_string(&s.path).unwrap_or_default())
+            .collect(),
+        run: &run,
+    };
+    shard::run_shard(&plan, shard, resume, jobs, dir, progress)
 }
 
 /// The Fig. 11 figure: one series per (scene, actuator, engine, segments), broken where the
@@ -372,6 +475,52 @@ pub fn run_to_dir(
     crate::plot::save(&figure(&rows, measured), stage.path(), "frequency_vs_flow")?;
     stage.commit()?;
     Ok(rows)
+}
+
+/// `jetflex merge DIR`: the shards in `DIR/shards/` merged into `DIR/sweep.csv` (byte-identical
+/// to an unsharded sweep's) and the same figures, with `measured` points overlaid on a flow
+/// sweep's figure. Returns the files written. Replaces only files jetflex wrote, and records
+/// everything in the directory's marker, so that a later sweep may replace the directory.
+pub fn merge_to_dir(dir: &Path, measured: &[Measured]) -> Result<Vec<std::path::PathBuf>> {
+    let (kind, csv) = shard::merge(dir)?;
+    let figure_stem = match kind.as_str() {
+        "flow" => Some("frequency_vs_flow"),
+        _ => vary::gait_map_from_csv(&csv).map(|_| "gait_map"),
+    };
+    let mut names = vec!["sweep.csv".to_string()];
+    if let Some(stem) = figure_stem {
+        names.extend(["png", "svg"].map(|e| format!("{stem}.{e}")));
+    }
+    let refs: Vec<&str> = names.iter().map(String::as_str).collect();
+    crate::output::may_replace_in(dir, &refs)?;
+    write_atomic(&dir.join("sweep.csv"), csv.as_bytes())?;
+    match kind.as_str() {
+        "flow" => {
+            let rows = rows_from_csv(&csv).map_err(|message| Error::Shards {
+                path: dir.join("sweep.csv"),
+                message,
+            })?;
+            crate::plot::save(&figure(&rows, measured), dir, "frequency_vs_flow")?;
+        }
+        _ => {
+            if let Some(map) = vary::gait_map_from_csv(&csv) {
+                crate::plot::save(&map, dir, "gait_map")?;
+            }
+        }
+    }
+    // Everything in the directory is now jetflex's: the shards, the case list and the results.
+    let mut recorded = names.clone();
+    if let Ok(entries) = std::fs::read_dir(dir.join("shards")) {
+        for e in entries.flatten() {
+            let n = e.file_name().to_string_lossy().into_owned();
+            if n.ends_with(".csv") && !n.starts_with('.') {
+                recorded.push(format!("shards/{n}"));
+            }
+        }
+    }
+    let refs: Vec<&str> = recorded.iter().map(String::as_str).collect();
+    crate::output::record_in(dir, &refs)?;
+    Ok(names.iter().map(|n| dir.join(n)).collect())
 }
 
 /// Flow of the first actuator of a scene (L/min), for reports.

@@ -211,6 +211,16 @@ fn opt(v: Option<f64>) -> String {
 /// then per actuator `<name>_frequency_hz,<name>_sustained,<name>_duty_factor,<name>_stride_hz`
 /// (empty where not defined: no rig, no frequency, a diverged case).
 pub fn to_csv(scene: &Scene, vary: &[Vary], rows: &[VaryRow]) -> String {
+    let mut out = csv_header(scene, vary);
+    out.push('\n');
+    for r in rows {
+        out.push_str(&row_line(scene, r));
+    }
+    out
+}
+
+/// The header of a `--vary` sweep's `sweep.csv` (no newline).
+pub fn csv_header(scene: &Scene, vary: &[Vary]) -> String {
     let mut out = String::new();
     for v in vary {
         let _ = write!(out, "{},", v.path);
@@ -223,8 +233,13 @@ pub fn to_csv(scene: &Scene, vary: &[Vary], rows: &[VaryRow]) -> String {
             ",{n}_frequency_hz,{n}_sustained,{n}_duty_factor,{n}_stride_hz"
         );
     }
-    out.push('\n');
-    for r in rows {
+    out
+}
+
+/// One row of a `--vary` sweep's `sweep.csv`, with its newline.
+pub fn row_line(scene: &Scene, r: &VaryRow) -> String {
+    let mut out = String::new();
+    {
         for v in &r.values {
             let _ = write!(out, "{v},");
         }
@@ -274,6 +289,104 @@ pub fn gait_map(vary: &[Vary], rows: &[VaryRow]) -> GaitMap {
             .map(|r| (r.values[0], r.values[1], r.speed_mm_s(), r.regime()))
             .collect(),
     }
+}
+
+/// The gait map of a two-field sweep read back from its `sweep.csv` text (for merged shards):
+/// `None` unless exactly two fields were varied.
+pub fn gait_map_from_csv(text: &str) -> Option<GaitMap> {
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next()?.split(',').collect();
+    let regime_col = header.iter().position(|h| *h == "regime")?;
+    if regime_col != 2 {
+        return None;
+    }
+    const WORDS: [&str; 7] = [
+        "parked",
+        "vibrating",
+        "stepping",
+        "hopping",
+        "lifted",
+        "dragging",
+        "diverged",
+    ];
+    let mut cells = Vec::new();
+    let (mut xs, mut ys): (Vec<f64>, Vec<f64>) = (Vec::new(), Vec::new());
+    for line in lines {
+        let c: Vec<&str> = line.split(',').collect();
+        let (x, y) = (
+            c.first()?.parse::<f64>().ok()?,
+            c.get(1)?.parse::<f64>().ok()?,
+        );
+        let word = c.get(2)?;
+        let regime = WORDS.iter().find(|w| *w == word).copied().unwrap_or("?");
+        let speed = c.get(3).and_then(|v| v.parse::<f64>().ok());
+        if !xs.contains(&x) {
+            xs.push(x);
+        }
+        if !ys.contains(&y) {
+            ys.push(y);
+        }
+        cells.push((x, y, speed, regime));
+    }
+    Some(GaitMap {
+        x_label: header[0].to_string(),
+        y_label: header[1].to_string(),
+        xs,
+        ys,
+        cells,
+    })
+}
+
+/// Validates every case and runs shard `shard` of them into `dir/shards/` (see
+/// [`super::shard`]).
+#[expect(
+    clippy::too_many_arguments,
+    reason = "the sweep's inputs, as the CLI gives them"
+)]
+pub fn run_shard(
+    path: &Path,
+    base: &[SetField],
+    vary: &[Vary],
+    shard: super::shard::Shard,
+    resume: bool,
+    jobs: usize,
+    dir: &Path,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<super::shard::ShardOutcome> {
+    let src = std::fs::read_to_string(path).map_err(|source| Error::Io {
+        path: path.to_path_buf(),
+        action: crate::error::READ_SCENE,
+        source,
+    })?;
+    let cases = cases(path, &src, base, vary)?;
+    let scene = &cases.first().expect("a grid has at least one case").1;
+    let run = |i: usize| -> Result<String> {
+        let (values, s) = &cases[i];
+        let row = VaryRow {
+            values: values.clone(),
+            result: run_case(s),
+        };
+        Ok(row_line(scene, &row))
+    };
+    let plan = super::shard::Plan {
+        kind: "vary",
+        header: csv_header(scene, vary),
+        cases: cases
+            .iter()
+            .map(|(values, _)| {
+                vary.iter()
+                    .zip(values)
+                    .map(|(v, x)| format!("{}={x}", v.path))
+                    .collect::<Vec<_>>()
+                    .join(" ")
+            })
+            .collect(),
+        inputs: std::iter::once(src.clone())
+            .chain(base.iter().map(|b| format!("{}={}", b.path, b.value)))
+            .collect(),
+        run: &run,
+    };
+    super::shard::run_shard(&plan, shard, resume, jobs, dir, progress)
 }
 
 /// Validates every case, runs them, and writes `sweep.csv` (and with two fields
