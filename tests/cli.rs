@@ -635,3 +635,22 @@ fn snapshot_is_the_run_s_frame_at_that_time() {
     assert_eq!(o.status.code(), Some(2));
     assert!(error_line(&o).contains("--at"), "{}", error_line(&o));
 }
+
+#[test]
+fn the_library_example_runs_without_stray_error_lines() {
+    // cargo builds examples for `cargo test`; the example sits beside the binary's directory.
+    let bin = std::path::Path::new(env!("CARGO_BIN_EXE_jetflex"));
+    let example = bin.parent().unwrap().join("examples/library");
+    let o = Command::new(&example)
+        .arg(root().join("scenes/model_d.toml"))
+        .env_remove("XDG_RUNTIME_DIR")
+        .output()
+        .unwrap_or_else(|e| panic!("{}: {e}", example.display()));
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("FLIP mean 0"));
+    assert!(
+        !stderr(&o).contains("error"),
+        "stray error lines: {}",
+        stderr(&o)
+    );
+}
