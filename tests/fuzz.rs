@@ -288,10 +288,8 @@ fn set(s: Slot, seg: &Seg, new: Value) {
         (
             Slot::Item(Item::Value(Value::Array(a))) | Slot::Value(Value::Array(a)),
             Seg::Index(i),
-        ) => {
-            if *i < a.len() {
-                a.replace(*i, new);
-            }
+        ) if *i < a.len() => {
+            a.replace(*i, new);
         }
         (
             Slot::Item(Item::Value(Value::InlineTable(t))) | Slot::Value(Value::InlineTable(t)),

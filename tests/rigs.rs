@@ -290,9 +290,7 @@ fn rig_mistakes_are_one_line_errors_naming_the_field() {
         "[[object]]\nsize_mm = [10.0, -1.0, 10.0]\nmass_g = 1.0\nposition_mm = [0.0, 0.0, 0.0]\n[[actuator]]\npreset = \"A\"\nflow_lpm = 60\nbase_mm = [0.0, 100.0, 0.0]\n",
     );
     assert!(e.contains("object[0].size_mm"), "{e}");
-    for e in [e] {
-        assert_eq!(e.lines().count(), 1, "{e}");
-    }
+    assert_eq!(e.lines().count(), 1, "{e}");
 }
 
 #[test]
