@@ -163,6 +163,9 @@ pub enum Command {
         /// Air flow per actuator in L/min (overrides the scene).
         #[arg(long)]
         flow: Option<f64>,
+        /// Override a scene field: FIELD=VALUE, e.g. ground.friction=0.4 (repeatable).
+        #[arg(long = "set", value_name = "FIELD=VALUE", value_parser = parse_set)]
+        set: Vec<SetField>,
     },
     /// Compare a new image with a reference (NVIDIA FLIP, as the golden tests do): print the mean
     /// and 99th percentile error; exit 0 within the bounds, 1 outside, 2 if unreadable or of
@@ -458,13 +461,14 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             out,
             engine,
             flow,
+            set,
         } => {
             let ov = Overrides {
                 flow_lpm: flow,
                 engine: engine.map(Engine::from),
                 ..Default::default()
             };
-            let s = Scene::load(&scene, &ov)?;
+            let s = Scene::load_with_sets(&scene, &ov, &set)?;
             crate::snapshot::snapshot(&s, at, &out)?;
             println!("{} at t = {at} s → {}", scene.display(), out.display());
             Ok(())

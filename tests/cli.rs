@@ -630,6 +630,23 @@ fn snapshot_is_the_run_s_frame_at_that_time() {
     assert!(o.status.success());
     let other = jetflex(tmp.path(), &["compare", "snap.png", "later.png"]);
     assert_eq!(other.status.code(), Some(1), "{}", stderr(&other));
+    // --set changes what is drawn: another flow, another pose.
+    let o = jetflex(
+        tmp.path(),
+        &[
+            "snapshot",
+            d,
+            "--at",
+            "0.3",
+            "--out",
+            "set.png",
+            "--set",
+            "actuator[0].flow_lpm=30",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let other = jetflex(tmp.path(), &["compare", "snap.png", "set.png"]);
+    assert_eq!(other.status.code(), Some(1), "{}", stderr(&other));
     // A bad time is bad input.
     let o = jetflex(tmp.path(), &["snapshot", d, "--at", "-1", "--out", "x.png"]);
     assert_eq!(o.status.code(), Some(2));
