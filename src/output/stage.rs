@@ -288,7 +288,8 @@ fn process_alive(pid: u32) -> bool {
 
 /// Removes the staging (`.NAME.partial-PID-…`) and replaced (`.NAME.old-PID-…`) directories that
 /// runs into `parent/NAME` left behind when they died: only those whose process is gone and that
-/// carry jetflex's marker. Returns how many were removed.
+/// carry jetflex's marker. A replaced directory whose target is missing (the run died between
+/// its two renames) is moved back into place instead. Returns how many were cleaned up.
 fn clean_stale(parent: &Path, name: &str) -> usize {
     let Ok(entries) = std::fs::read_dir(parent) else {
         return 0;
@@ -309,6 +310,15 @@ fn clean_stale(parent: &Path, name: &str) -> usize {
             || !std::fs::symlink_metadata(&path).is_ok_and(|m| m.is_dir())
             || Marker::read(&path).is_none()
         {
+            continue;
+        }
+        // A run that died between moving the old output aside and moving its own into place
+        // left the target missing: the old output goes back, it is not deleted.
+        let target = parent.join(name);
+        if file.contains(".old-") && std::fs::symlink_metadata(&target).is_err() {
+            if std::fs::rename(&path, &target).is_ok() {
+                removed += 1;
+            }
             continue;
         }
         if std::fs::remove_dir_all(&path).is_ok() {
@@ -591,5 +601,13 @@ mod tests {
         assert!(!dead_marked.exists());
         assert!(dead_unmarked.exists(), "no marker: not provably jetflex's");
         assert!(own.exists());
+
+        // Died between the renames: the old output is restored, not deleted.
+        let old = tmp.path().join(format!(".out.old-{dead}-2"));
+        std::fs::create_dir(&old).unwrap();
+        Marker::new("t").write(&old).unwrap();
+        std::fs::write(old.join("summary.json"), "{}").unwrap();
+        assert_eq!(clean_stale(tmp.path(), "out"), 1);
+        assert!(tmp.path().join("out/summary.json").exists());
     }
 }
