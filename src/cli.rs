@@ -1,6 +1,8 @@
 //! The command line: clap definitions and the subcommands, which call the library and print.
 //! `main.rs` only maps the result to an exit code.
 
+mod gait_cmd;
+
 use std::path::PathBuf;
 
 use anyhow::Context as _;
@@ -9,8 +11,8 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::actuator::m3s_to_lpm;
 use crate::run::{Progress, RunOptions, default_out_dir, run_to_dir};
-use crate::scene::{Engine, Overrides, Scene};
-use crate::sweep::{FlowRange, SweepSpec, read_measured};
+use crate::scene::{Engine, Overrides, Scene, SetField};
+use crate::sweep::{FlowRange, SweepSpec, Vary, read_measured};
 
 /// jetflex: simulate and render pneumatic jet-switching soft actuators.
 #[derive(Debug, Parser)]
@@ -49,6 +51,10 @@ pub enum Command {
         /// Largest GIF allowed, in KiB: the frame rate, then the size, are lowered to fit.
         #[arg(long)]
         max_kib: Option<usize>,
+        /// Override a scene field: FIELD=VALUE, e.g. ground.friction=0.4 or
+        /// actuator[*].flow_lpm=90 (repeatable).
+        #[arg(long = "set", value_name = "FIELD=VALUE", value_parser = parse_set)]
+        set: Vec<SetField>,
     },
     /// Render a still: `--strobe K` composites K poses across one oscillation period.
     Render {
@@ -66,6 +72,10 @@ pub enum Command {
         /// Air flow per actuator in L/min (overrides the scene).
         #[arg(long)]
         flow: Option<f64>,
+        /// Override a scene field: FIELD=VALUE, e.g. ground.friction=0.4 or
+        /// actuator[*].flow_lpm=90 (repeatable).
+        #[arg(long = "set", value_name = "FIELD=VALUE", value_parser = parse_set)]
+        set: Vec<SetField>,
     },
     /// Run many (scene, engine, segments, flow) cases without rendering; write sweep.csv and
     /// frequency_vs_flow.png/.svg.
@@ -75,7 +85,16 @@ pub enum Command {
         scenes: Vec<PathBuf>,
         /// Flows in L/min: lo:hi:step (inclusive), or one flow.
         #[arg(long, value_parser = parse_flow_range, allow_hyphen_values = true)]
-        flow: FlowRange,
+        flow: Option<FlowRange>,
+        /// Vary any scene field instead: FIELD=LO:HI:STEP (repeatable; one scene). Writes
+        /// sweep.csv with the rig's numbers and regime, and with two fields gait_map.png/.svg.
+        #[arg(long, value_name = "FIELD=LO:HI:STEP", value_parser = parse_vary, allow_hyphen_values = true)]
+        vary: Vec<Vary>,
+        /// Override a scene field: FIELD=VALUE applied to every case, e.g. ground.friction=0.4 or
+        /// actuator[*].flow_lpm=90 (repeatable).
+        #[arg(long = "set", value_name = "FIELD=VALUE", value_parser = parse_set)]
+        set: Vec<SetField>,
+
         /// Engine(s) to run.
         #[arg(long, value_enum, default_value = "rod")]
         engine: SweepEngine,
@@ -88,9 +107,26 @@ pub enum Command {
         /// Measured points to overlay: CSV with columns scene,flow_lpm,frequency_hz.
         #[arg(long)]
         measured: Option<PathBuf>,
-        /// Output directory; replaced if it exists.
+        /// Run only shard K of N of the case list (every N-th case, from case K−1), appending to
+        /// OUT/shards/K-of-N.csv; `auto` takes K and N from a Slurm job array. Merge the shards
+        /// with `jetflex merge OUT`.
+        #[arg(long, value_name = "K/N|auto")]
+        shard: Option<String>,
+        /// With --shard: keep the cases already in the shard file and run only the others.
+        #[arg(long)]
+        resume: bool,
+        /// Output directory; replaced if it exists and jetflex wrote it.
         #[arg(long)]
         out: PathBuf,
+    },
+    /// Merge the shards of a sharded sweep (OUT/shards/*.csv) into OUT/sweep.csv and its figure,
+    /// exactly as the unsharded sweep writes them.
+    Merge {
+        /// The --out directory of the shards.
+        dir: PathBuf,
+        /// Measured points to overlay (a flow sweep): CSV with columns scene,flow_lpm,frequency_hz.
+        #[arg(long)]
+        measured: Option<PathBuf>,
     },
     /// Write the paper's figures (waveform, hysteresis, zero crossings) for a run directory.
     Plot {
@@ -127,6 +163,9 @@ pub enum Command {
         /// Air flow per actuator in L/min (overrides the scene).
         #[arg(long)]
         flow: Option<f64>,
+        /// Override a scene field: FIELD=VALUE, e.g. ground.friction=0.4 (repeatable).
+        #[arg(long = "set", value_name = "FIELD=VALUE", value_parser = parse_set)]
+        set: Vec<SetField>,
     },
     /// Compare a new image with a reference (NVIDIA FLIP, as the golden tests do): print the mean
     /// and 99th percentile error; exit 0 within the bounds, 1 outside, 2 if unreadable or of
@@ -146,10 +185,14 @@ pub enum Command {
         #[arg(long)]
         diff: Option<PathBuf>,
     },
-    /// Validate a scene file and print what it describes.
+    /// Validate a scene file and print what it describes, with each jet's load capacity.
     Check {
         /// The scene file (TOML).
         scene: PathBuf,
+        /// Override a scene field: FIELD=VALUE, e.g. ground.friction=0.4 or
+        /// actuator[*].flow_lpm=90 (repeatable).
+        #[arg(long = "set", value_name = "FIELD=VALUE", value_parser = parse_set)]
+        set: Vec<SetField>,
     },
 }
 
@@ -186,7 +229,15 @@ fn parse_flow_range(s: &str) -> Result<FlowRange, String> {
     FlowRange::parse(s)
 }
 
-fn progress_bar(prefix: &'static str) -> ProgressBar {
+fn parse_set(s: &str) -> Result<SetField, String> {
+    SetField::parse(s)
+}
+
+fn parse_vary(s: &str) -> Result<Vary, String> {
+    Vary::parse(s)
+}
+
+pub(crate) fn progress_bar(prefix: &'static str) -> ProgressBar {
     let bar = ProgressBar::new(1);
     bar.set_style(
         ProgressStyle::with_template("{prefix:>10} [{bar:40}] {pos}/{len} {msg}")
@@ -203,12 +254,40 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Sweep {
             scenes,
             flow,
+            vary,
+            set,
             engine,
             segments,
             jobs,
             measured,
+            shard,
+            resume,
             out,
         } => {
+            let shard = shard
+                .as_deref()
+                .map(|s| crate::sweep::shard::Shard::parse(s, |k| std::env::var(k).ok()))
+                .transpose()?;
+            if resume && shard.is_none() {
+                return Err(crate::Error::BadArgument {
+                    arg: "--resume",
+                    message: "goes with --shard K/N (an unsharded sweep always runs every case)"
+                        .into(),
+                }
+                .into());
+            }
+            if shard.is_some() && measured.is_some() {
+                return Err(crate::Error::BadArgument {
+                    arg: "--measured",
+                    message: "goes with `jetflex merge`, which draws the figure of a sharded sweep"
+                        .into(),
+                }
+                .into());
+            }
+            if !vary.is_empty() || flow.is_none() {
+                return gait_cmd::vary(&scenes, flow, &vary, &set, jobs, &out, shard, resume);
+            }
+            let flow = flow.expect("checked above");
             let engines = match engine {
                 SweepEngine::Rod => vec![Engine::Rod],
                 SweepEngine::Rapier => vec![Engine::Rapier],
@@ -263,6 +342,16 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                 jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
             let bar = progress_bar("sweep");
             let started = std::time::Instant::now();
+            if let Some(shard) = shard {
+                let o =
+                    crate::sweep::run_shard(&spec, shard, resume, jobs, &out, &|done, total| {
+                        bar.set_length(total as u64);
+                        bar.set_position(done as u64);
+                    })?;
+                bar.finish_and_clear();
+                print_shard(shard, o, started, &out);
+                return Ok(());
+            }
             let rows = crate::sweep::run_to_dir(&spec, jobs, &measured, &out, &|done, total| {
                 bar.set_length(total as u64);
                 bar.set_position(done as u64);
@@ -338,13 +427,14 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             out,
             engine,
             flow,
+            set,
         } => {
             let ov = Overrides {
                 flow_lpm: flow,
                 engine: engine.map(Engine::from),
                 ..Default::default()
             };
-            let s = Scene::load(&scene, &ov)?;
+            let s = Scene::load_with_sets(&scene, &ov, &set)?;
             let period = crate::strobe::render_strobe(&s, strobe, &out)?;
             println!(
                 "{} → {} ({strobe} poses over one period, T = {period:.4} s)",
@@ -353,19 +443,32 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             );
             Ok(())
         }
+        Command::Merge { dir, measured } => {
+            let measured = match &measured {
+                Some(p) => read_measured(p)?,
+                None => Vec::new(),
+            };
+            let files = crate::sweep::merge_to_dir(&dir, &measured)?;
+            println!("{} → {} files", dir.display(), files.len());
+            for f in files {
+                println!("  {}", f.display());
+            }
+            Ok(())
+        }
         Command::Snapshot {
             scene,
             at,
             out,
             engine,
             flow,
+            set,
         } => {
             let ov = Overrides {
                 flow_lpm: flow,
                 engine: engine.map(Engine::from),
                 ..Default::default()
             };
-            let s = Scene::load(&scene, &ov)?;
+            let s = Scene::load_with_sets(&scene, &ov, &set)?;
             crate::snapshot::snapshot(&s, at, &out)?;
             println!("{} at t = {at} s → {}", scene.display(), out.display());
             Ok(())
@@ -385,8 +488,8 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             }
             Ok(())
         }
-        Command::Check { scene } => {
-            let s = Scene::load(&scene, &Overrides::default())?;
+        Command::Check { scene, set } => {
+            let s = Scene::load_with_sets(&scene, &Overrides::default(), &set)?;
             println!(
                 "{}: ok — {} actuator(s), {} s at dt = {} s",
                 scene.display(),
@@ -405,6 +508,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                     a.params.natural_frequency()
                 );
             }
+            gait_cmd::print_load(&s);
             Ok(())
         }
         Command::Run {
@@ -416,6 +520,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             engine,
             no_render,
             max_kib,
+            set,
         } => {
             if max_kib == Some(0) {
                 return Err(crate::Error::BadArgument {
@@ -430,7 +535,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                 duration,
                 engine: engine.map(Engine::from),
             };
-            let s = Scene::load(&scene, &ov)?;
+            let s = Scene::load_with_sets(&scene, &ov, &set)?;
             let out = out.unwrap_or_else(|| default_out_dir(&s));
             let bar = progress_bar("simulate");
             let result = run_to_dir(
@@ -553,4 +658,23 @@ fn compare_images(
         }
         .into())
     }
+}
+
+/// The line a shard prints when it is done.
+pub(crate) fn print_shard(
+    shard: crate::sweep::shard::Shard,
+    o: crate::sweep::shard::ShardOutcome,
+    started: std::time::Instant,
+    out: &std::path::Path,
+) {
+    println!(
+        "shard {}/{}: {} cases ({} already done, {} run) in {:.2} s → {}",
+        shard.k,
+        shard.n,
+        o.owned,
+        o.resumed,
+        o.ran,
+        started.elapsed().as_secs_f64(),
+        out.join("shards").join(shard.file_name()).display()
+    );
 }

@@ -634,8 +634,44 @@ fn snapshot_is_the_run_s_frame_at_that_time() {
     assert!(o.status.success());
     let other = jetflex(tmp.path(), &["compare", "snap.png", "later.png"]);
     assert_eq!(other.status.code(), Some(1), "{}", stderr(&other));
+    // --set changes what is drawn: another flow, another pose.
+    let o = jetflex(
+        tmp.path(),
+        &[
+            "snapshot",
+            d,
+            "--at",
+            "0.3",
+            "--out",
+            "set.png",
+            "--set",
+            "actuator[0].flow_lpm=30",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let other = jetflex(tmp.path(), &["compare", "snap.png", "set.png"]);
+    assert_eq!(other.status.code(), Some(1), "{}", stderr(&other));
     // A bad time is bad input.
     let o = jetflex(tmp.path(), &["snapshot", d, "--at", "-1", "--out", "x.png"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(error_line(&o).contains("--at"), "{}", error_line(&o));
+}
+
+#[test]
+fn the_library_example_runs_without_stray_error_lines() {
+    // cargo builds examples for `cargo test`; the example sits beside the binary's directory.
+    let bin = std::path::Path::new(env!("CARGO_BIN_EXE_jetflex"));
+    let example = bin.parent().unwrap().join("examples/library");
+    let o = Command::new(&example)
+        .arg(root().join("scenes/model_d.toml"))
+        .env_remove("XDG_RUNTIME_DIR")
+        .output()
+        .unwrap_or_else(|e| panic!("{}: {e}", example.display()));
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("FLIP mean 0"));
+    assert!(
+        !stderr(&o).contains("error"),
+        "stray error lines: {}",
+        stderr(&o)
+    );
 }

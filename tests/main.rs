@@ -6,6 +6,7 @@ mod chain;
 mod cli;
 mod common;
 mod fuzz;
+mod gait;
 mod golden;
 mod parallel;
 mod render;
@@ -14,4 +15,10 @@ mod rod_engine;
 mod rod_reference;
 mod safety;
 mod scenes;
+mod shard;
 mod sweep;
+
+/// The Slurm variables a test must not inherit from a CI that itself runs under Slurm.
+fn sweep_vars() -> [&'static str; 4] {
+    jetflex::sweep::shard::SLURM_VARS
+}

@@ -43,9 +43,15 @@ pub const CLAMP_MASS: f64 = 1.0e-3;
 pub const CLAMP_JOINT_HZ: f32 = 1000.0;
 
 /// Collider tag (user data) of solid `s` (`leg` false) and of the segments of an actuator
-/// mounted on it (`leg` true); untagged colliders carry 0. See [`super::sim::RigFilter`].
+/// mounted on it (`leg` true); untagged colliders carry 0. See [`super::world::RigFilter`].
 pub(crate) fn carrier_tag(solid: usize, leg: bool) -> u128 {
     ((solid as u128 + 1) << 1) | leg as u128
+}
+
+/// The solid a collider tag belongs to (the solid itself, or a leg mounted on it); `None` for
+/// untagged colliders.
+pub(crate) fn carrier_of(tag: u128) -> Option<usize> {
+    (tag != 0).then(|| (tag >> 1) as usize - 1)
 }
 
 /// Whether two collider tags are a leg and its own body (whose contacts are dropped).

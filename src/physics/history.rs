@@ -24,6 +24,8 @@ pub struct SolidHistory {
     pub position: Vec<DVec3>,
     /// Orientation.
     pub rotation: Vec<DQuat>,
+    /// Whether it, or a leg mounted on it, pressed on the ground (all false without a ground).
+    pub grounded: Vec<bool>,
 }
 
 /// Every recorded step of a whole simulation, in scene order.
@@ -53,6 +55,7 @@ impl SolidHistory {
         Self {
             position: Vec::with_capacity(n),
             rotation: Vec::with_capacity(n),
+            grounded: Vec::with_capacity(n),
         }
     }
 }

@@ -7,6 +7,7 @@
 
 mod capture;
 mod chain;
+mod feet;
 mod history;
 mod partition;
 mod sim;

@@ -113,6 +113,13 @@ impl Sim {
             .collect()
     }
 
+    /// For each solid: whether it, or a segment of an actuator mounted on it, pressed on the
+    /// ground in the last step (a contact pair with the ground carried a normal impulse). All
+    /// false without a ground.
+    pub fn grounded(&self) -> Vec<bool> {
+        self.worlds.iter().flat_map(|w| w.grounded()).collect()
+    }
+
     /// For each actuator: whether its tip segment pressed on anything (the ground, a body, an
     /// object, another actuator) in the last step, i.e. a contact pair of the tip carried a
     /// normal impulse.

@@ -94,6 +94,10 @@ pub(crate) struct World {
     contacts: bool,
     /// What this world recorded so far, when recording: per actuator, per solid.
     pub(crate) history: Option<(Vec<ActuatorHistory>, Vec<SolidHistory>)>,
+    /// The contact hooks: legs against their own body, ratchet feet.
+    hooks: super::feet::RigHooks,
+    /// The ground's collider, if this world has the ground.
+    ground: Option<ColliderHandle>,
 }
 
 impl World {
@@ -107,19 +111,22 @@ impl World {
         ip.length_unit = LENGTH_UNIT;
         ip.normalized_prediction_distance = PREDICTION_DISTANCE / LENGTH_UNIT;
         ip.normalized_max_linear_velocity = MAX_LINEAR_VELOCITY / LENGTH_UNIT;
+        let mut ground = None;
         if let (Some(g), true) = (scene.ground, part.ground) {
             // A 100 m slab whose top face is the ground plane.
-            let ground = world.insert_body(RigidBodyBuilder::fixed().translation(Vec3::new(
+            let slab = world.insert_body(RigidBodyBuilder::fixed().translation(Vec3::new(
                 0.0,
                 g.y as f32 - 0.5,
                 0.0,
             )));
-            world.insert_collider(
-                ColliderBuilder::cuboid(50.0, 0.5, 50.0)
-                    .friction(g.friction as f32)
-                    .friction_combine_rule(CoefficientCombineRule::Min)
-                    .restitution(g.restitution as f32),
-                Some(ground),
+            ground = Some(
+                world.insert_collider(
+                    ColliderBuilder::cuboid(50.0, 0.5, 50.0)
+                        .friction(g.friction as f32)
+                        .friction_combine_rule(CoefficientCombineRule::Min)
+                        .restitution(g.restitution as f32),
+                    Some(slab),
+                ),
             );
         }
         let solids: Vec<SolidBody> = if part.solids {
@@ -132,7 +139,7 @@ impl World {
         } else {
             Vec::new()
         };
-        let actuators = part
+        let actuators: Vec<ActuatorBody> = part
             .actuators
             .iter()
             .map(|&i| {
@@ -173,7 +180,10 @@ impl World {
                 (!members.is_empty()).then(|| (s.clone(), members))
             })
             .collect();
+        let hooks = super::feet::RigHooks::for_actuators(&mut world, &actuators, &solids);
         let mut w = Self {
+            hooks,
+            ground,
             world,
             actuators,
             solids,
@@ -221,6 +231,32 @@ impl World {
         })
     }
 
+    /// For each solid of this world: whether it, or a segment of an actuator mounted on it,
+    /// pressed on the ground in the last step (a contact pair with the ground carried a normal
+    /// impulse). All false without a ground.
+    pub(crate) fn grounded(&self) -> Vec<bool> {
+        let mut out = vec![false; self.solids.len()];
+        let Some(g) = self.ground else {
+            return out;
+        };
+        for p in self.world.narrow_phase.contact_pairs_with(g) {
+            if p.total_impulse().length() <= 0.0 {
+                continue;
+            }
+            let other = if p.collider1 == g {
+                p.collider2
+            } else {
+                p.collider1
+            };
+            if let Some(s) = super::chain::carrier_of(self.world.colliders[other].user_data)
+                && let Some(o) = out.get_mut(s)
+            {
+                *o = true;
+            }
+        }
+        out
+    }
+
     pub(crate) fn solid_state(&self, s: usize) -> SolidState {
         self.solids[s].state(&self.world.bodies)
     }
@@ -251,10 +287,16 @@ impl World {
                 h.contact.push(self.tip_contact(i));
             }
         }
+        let grounded = if sols.is_empty() {
+            Vec::new()
+        } else {
+            self.grounded()
+        };
         for (s, h) in sols.iter_mut().enumerate() {
             let st = self.solid_state(s);
             h.position.push(st.position);
             h.rotation.push(st.rotation);
+            h.grounded.push(grounded[s]);
         }
         self.history = Some((acts, sols));
     }
@@ -294,7 +336,7 @@ impl World {
             rb.reset_torques(false);
             rb.add_force_at_point(force, tip, true);
         }
-        self.world.step_with_events(&RigFilter, &());
+        self.world.step_with_events(&self.hooks, &());
         self.steps += 1;
         self.time = self.steps as f64 * self.dt;
         for s in &self.solids {
