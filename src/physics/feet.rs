@@ -54,9 +54,7 @@ impl RigHooks {
                 continue;
             }
             // A mounted actuator shares its body's world, which always has colliders.
-            let tip = a
-                .tip_collider
-                .expect("an actuator on a body has colliders");
+            let tip = a.tip_collider.expect("an actuator on a body has colliders");
             let co = &mut world.colliders[tip];
             co.set_active_hooks(co.active_hooks() | ActiveHooks::MODIFY_SOLVER_CONTACTS);
             feet.push(Foot {
