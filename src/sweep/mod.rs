@@ -188,6 +188,17 @@ pub fn run_case(scene: &Scene, case: &Case) -> Result<Vec<Oscillation>> {
     }
 }
 
+/// The worker pool of a sweep: `jobs` threads (at least one).
+fn pool(jobs: usize) -> Result<rayon::ThreadPool> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs.max(1))
+        .build()
+        .map_err(|e| Error::BadArgument {
+            arg: "--jobs",
+            message: e.to_string(),
+        })
+}
+
 /// Runs every case on `jobs` threads; `progress(done, total)` after each case.
 pub fn run(
     spec: &SweepSpec,
@@ -197,13 +208,7 @@ pub fn run(
     let cases = spec.cases();
     let total = cases.len();
     let done = AtomicUsize::new(0);
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(jobs.max(1))
-        .build()
-        .map_err(|e| Error::BadArgument {
-            arg: "--jobs",
-            message: e.to_string(),
-        })?;
+    let pool = pool(jobs)?;
     let results: Vec<Result<Vec<Oscillation>>> = pool.install(|| {
         cases
             .par_iter()

@@ -335,13 +335,7 @@ pub fn run_shard(
     let total = todo.len();
     let finished = AtomicUsize::new(0);
     let file = Mutex::new(done);
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(jobs.max(1))
-        .build()
-        .map_err(|e| Error::BadArgument {
-            arg: "--jobs",
-            message: e.to_string(),
-        })?;
+    let pool = super::pool(jobs)?;
     pool.install(|| {
         todo.par_iter().try_for_each(|&i| -> Result<()> {
             crate::interrupt::check()?;

@@ -164,6 +164,15 @@ pub fn cases(
         .collect()
 }
 
+/// The scene file's text.
+fn read_scene(path: &Path) -> Result<String> {
+    std::fs::read_to_string(path).map_err(|source| Error::Io {
+        path: path.to_path_buf(),
+        action: crate::error::READ_SCENE,
+        source,
+    })
+}
+
 /// Runs one case.
 pub fn run_case(scene: &Scene) -> std::result::Result<VaryResult, String> {
     let run = crate::run::simulate(scene, false, &mut |_, _| {}).map_err(|e| e.to_string())?;
@@ -183,13 +192,7 @@ pub fn run(
 ) -> Result<Vec<VaryRow>> {
     let total = cases.len();
     let done = AtomicUsize::new(0);
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(jobs.max(1))
-        .build()
-        .map_err(|e| Error::BadArgument {
-            arg: "--jobs",
-            message: e.to_string(),
-        })?;
+    let pool = super::pool(jobs)?;
     Ok(pool.install(|| {
         cases
             .into_par_iter()
@@ -353,11 +356,7 @@ pub fn run_shard(
     dir: &Path,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<super::shard::ShardOutcome> {
-    let src = std::fs::read_to_string(path).map_err(|source| Error::Io {
-        path: path.to_path_buf(),
-        action: crate::error::READ_SCENE,
-        source,
-    })?;
+    let src = read_scene(path)?;
     let cases = cases(path, &src, base, vary)?;
     let scene = &cases.first().expect("a grid has at least one case").1;
     let run = |i: usize| -> Result<String> {
@@ -399,11 +398,7 @@ pub fn run_to_dir(
     out: &Path,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Vec<VaryRow>> {
-    let src = std::fs::read_to_string(path).map_err(|source| Error::Io {
-        path: path.to_path_buf(),
-        action: crate::error::READ_SCENE,
-        source,
-    })?;
+    let src = read_scene(path)?;
     let cases = cases(path, &src, base, vary)?;
     let scene = cases
         .first()
