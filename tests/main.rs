@@ -12,6 +12,7 @@ mod render;
 mod rigs;
 mod rod_engine;
 mod rod_reference;
+mod rod_regimes;
 mod safety;
 mod scenes;
 mod shard;
