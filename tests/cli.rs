@@ -188,7 +188,19 @@ fn zero_segments_names_file_field_and_line() {
 #[test]
 fn unparseable_toml_names_file_and_line() {
     assert_bad("[sim\ndt = 0.001\n", &[], &["bad.toml:1:"]);
-    assert_bad(&format!("{GOOD}flow_lpm = \"lots\"\n"), &[], &["bad.toml:"]);
+    // A wrong type names the field and its line:column (not a duplicate key: GOOD has no
+    // flow_lpm of its own in this table).
+    let good_without_flow = GOOD.replace("flow_lpm = 60\n", "");
+    assert_bad(
+        &format!("{good_without_flow}flow_lpm = \"lots\"\n"),
+        &[],
+        &[
+            "bad.toml:7:12:",
+            "field `actuator[0].flow_lpm`",
+            "invalid type",
+            "expected f64",
+        ],
+    );
 }
 
 #[test]

@@ -35,7 +35,11 @@ fn every_damping_regime_matches_rk4() {
         let (p, reference) = rod(zeta);
         if zeta == 1.0 {
             let sigma = p.damping / (2.0 * p.inertia);
-            assert_eq!(p.stiffness / p.inertia - sigma * sigma, 0.0, "exactly critical");
+            assert_eq!(
+                p.stiffness / p.inertia - sigma * sigma,
+                0.0,
+                "exactly critical"
+            );
         }
         assert_eq!(
             p.damping_ratio() > 1.0,
@@ -59,7 +63,10 @@ fn every_damping_regime_matches_rk4() {
         );
         assert_eq!(sol.events.up.len(), rk4.ups.len(), "ζ = {zeta}");
         for (a, b) in sol.events.up.iter().zip(&rk4.ups) {
-            assert!((a - b).abs() < 1e-8, "ζ = {zeta}: crossing at {a} s, RK4 {b} s");
+            assert!(
+                (a - b).abs() < 1e-8,
+                "ζ = {zeta}: crossing at {a} s, RK4 {b} s"
+            );
         }
         eprintln!(
             "ζ = {zeta}: {} crossings, worst |Δθ| {worst:.1e} rad, period {:.5} s",

@@ -428,11 +428,7 @@ impl Scene {
 
     /// Parses and validates scene text; `path` names it in errors and gives the scene's name.
     pub fn parse(path: &Path, src: &str, overrides: &Overrides) -> Result<Self> {
-        let file: SceneFile = toml::from_str(src).map_err(|e| Error::SceneSyntax {
-            path: path.to_path_buf(),
-            location: e.span().map(|s| location_of(src, s.start)),
-            message: one_line(e.message()),
-        })?;
+        let file: SceneFile = toml::from_str(src).map_err(|e| syntax_error(path, src, &e))?;
         Self::validate(path, src, file)?.with_overrides(overrides)
     }
 
@@ -926,6 +922,26 @@ fn check_name(c: &Checker, field: &str, name: &str) -> Result<()> {
         return Err(c.err(field, format!("`{name}` must be non-empty ASCII letters, digits, `_` or `-` (it names CSV columns)")));
     }
     Ok(())
+}
+
+/// A parse error of scene text: with the field's name where the error points at a value or key
+/// (a wrong type, an unknown field), else the parser's message at its line and column.
+pub(crate) fn syntax_error(path: &Path, src: &str, e: &toml::de::Error) -> Error {
+    let location = e.span().map(|s| location_of(src, s.start));
+    let message = one_line(e.message());
+    match e.span().and_then(|s| super::locate::field_at(src, s.start)) {
+        Some(field) => Error::SceneField {
+            path: path.to_path_buf(),
+            field,
+            location,
+            message,
+        },
+        None => Error::SceneSyntax {
+            path: path.to_path_buf(),
+            location,
+            message,
+        },
+    }
 }
 
 fn check_arg(arg: &'static str, v: f64, lo: f64, hi: f64, why: &str) -> Result<f64> {
