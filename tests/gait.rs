@@ -1,8 +1,9 @@
 //! Contract (gait previewing, issue 10): the regime classifier names hand-made series right, one
 //! per regime; the load capacity matches Table II recomputed here; `--set` and `--vary` accept
 //! good paths and reject bad ones with a one-line error (exit 2); a two-field sweep writes its
-//! CSV columns and the gait map; and the bundled quadruped's legs keep switching with their tips
-//! on the ground, at the nominal flow and friction and at ±10% flow and ±20% friction.
+//! CSV columns and the gait map; and the bundled quadruped meets issue 10's item 1 (every leg
+//! switching, stance duty factor 0.2–0.8, regime `stepping`, ≥ 10 mm/s forward over 5 s with a
+//! heading drift ≤ 15°) at the nominal flow and friction and at ±10% flow and ±20% friction.
 
 use std::path::Path;
 use std::process::{Command, Output};
@@ -67,11 +68,11 @@ fn the_regime_classifier_names_each_regime() {
 fn load_capacity_matches_table_ii() {
     let s = Scene::load(&root().join("scenes/quadruped.toml"), &Overrides::default()).unwrap();
     let load = jetflex::rig::load_capacity(&s);
-    // Model A from the paper's Table II, at 140 L/min per leg (560 split four ways).
+    // Model A from the paper's Table II, at 180 L/min per leg (720 split four ways).
     let (_, l, i, k, _, [(q0, p0), (q1, p1)]) = TABLE_II[0];
-    let q = 140.0 / 60_000.0;
+    let q = 180.0 / 60_000.0;
     let f = 1.2 * q * q / 2.8e-5;
-    let psi = (p0 + (p1 - p0) * (140.0 - q0) / (q1 - q0)).to_radians();
+    let psi = (p0 + (p1 - p0) * (180.0 - q0) / (q1 - q0)).to_radians();
     // Segment masses are the uniform bar's 3I/l² scaled by α = 1.234 for N = 4 (checked in
     // tests/calibration.rs).
     let leg = 1.234 * 3.0 * i / (l * l);
@@ -87,7 +88,7 @@ fn load_capacity_matches_table_ii() {
         );
     }
     let b = &load.bodies[0];
-    let mass = 0.060 + 4.0 * (leg + 1e-3);
+    let mass = 0.150 + 4.0 * (leg + 1e-3);
     assert!(((b.robot_mass_kg - mass) / mass).abs() < 1e-3, "{b:?}");
     assert!((b.total_thrust_n - 4.0 * f).abs() < 1e-9);
     assert!(
@@ -96,7 +97,7 @@ fn load_capacity_matches_table_ii() {
         4.0 * f,
         mass * 9.81
     );
-    // At 250 L/min per leg the thrust exceeds the weight: the warning case.
+    // At 250 L/min per leg the thrust (2.98 N) exceeds the weight (2.10 N): the warning case.
     let s = Scene::parse_with_sets(
         &root().join("scenes/quadruped.toml"),
         &std::fs::read_to_string(root().join("scenes/quadruped.toml")).unwrap(),
@@ -250,27 +251,33 @@ fn quadruped(sets: &[&str]) -> jetflex::rig::RigReport {
 }
 
 #[test]
-fn the_quadruped_steps_forward_at_its_flow_and_friction_and_around_them() {
-    // Nominal, flow ±10% (560 L/min split four ways), ground friction ±20%. What is asserted is
-    // what the design meets in all five: every leg keeps switching, its merged stance duty
-    // factor is within 0.2–0.8, and the robot goes forward at ≥ 10 mm/s over 5 s. Not asserted,
-    // because the design does not meet it (README "Previewing a gait"): a heading drift of
-    // ≤ 15° (the nominal run turns 24°), and the `stepping` regime (the body is airborne for
-    // 20–32% of the window, so the classifier calls it hopping).
+fn the_quadruped_steps_straight_at_its_flow_and_friction_and_around_them() {
+    // Nominal (720 L/min split four ways, ground friction 0.5), flow ±10%, ground friction ±20%.
+    // The bounds are issue 10's item 1, not this design's measured numbers: every leg keeps
+    // switching, each leg's merged stance duty factor is within 0.2–0.8, the run's regime is
+    // `stepping`, and the robot goes forward at ≥ 10 mm/s over 5 s with a heading drift of at
+    // most 15°. "Walks the same way" across the variants: forward along its own +X in every
+    // one, its path within 15° of that axis.
     for sets in [
         vec![],
-        vec!["supply[0].flow_lpm=504"],
-        vec!["supply[0].flow_lpm=616"],
+        vec!["supply[0].flow_lpm=648"],
+        vec!["supply[0].flow_lpm=792"],
         vec!["ground.friction=0.4"],
         vec!["ground.friction=0.6"],
     ] {
         let r = quadruped(&sets);
+        assert_eq!(r.regime, Regime::Stepping, "{sets:?}");
         for a in &r.actuators {
             assert!(a.leg.switching, "{sets:?}: {} stopped switching", a.name);
             let d = a.leg.gait.duty_factor;
             assert!((0.2..=0.8).contains(&d), "{sets:?}: {} duty {d}", a.name);
         }
-        let v = r.solids[0].mean_speed_mm_s.unwrap();
+        let body = &r.solids[0];
+        let v = body.mean_speed_mm_s.unwrap();
         assert!(v >= 10.0, "{sets:?}: {v} mm/s");
+        let drift = body.heading_drift_deg.unwrap();
+        assert!(drift.abs() <= 15.0, "{sets:?}: heading drift {drift}°");
+        let path = body.path_angle_deg.unwrap();
+        assert!(path.abs() <= 15.0, "{sets:?}: path angle {path}°");
     }
 }
