@@ -215,6 +215,13 @@ fn stale_staging_of_a_dead_run_is_cleaned_and_a_live_one_kept() {
         }
         d
     };
+    // An earlier output is in place, so a dead run's replaced directory is garbage (with the
+    // target missing it would be moved back instead: the unit tests of `output::stage`).
+    assert!(
+        run_into(tmp.path(), &tmp.path().join("run"), "0.1")
+            .status
+            .success()
+    );
     let stale = mk(format!(".run.partial-{dead}-0"), true);
     let stale_old = mk(format!(".run.old-{dead}-3"), true);
     let alive = mk(format!(".run.partial-{live}-0"), true);
