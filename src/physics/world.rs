@@ -23,7 +23,9 @@ const LENGTH_UNIT: f32 = 0.01;
 /// Gap within which Rapier makes speculative contacts (m). Its default (2 cm at metre scale) is
 /// larger than the gaps between neighbouring actuators, and every pair inside it costs solver
 /// constraints each step, so the step cost grew faster than the number of actuators. 1 mm is
-/// still twice the distance a tip travels in one 0.5 ms step at 1 m/s.
+/// still twice the distance a tip travels in one 0.5 ms step (the rigs' default) at 1 m/s, and
+/// the distance at 1 ms (the chains' default, where actuators that can touch nothing have no
+/// colliders at all).
 pub(crate) const PREDICTION_DISTANCE: f32 = 0.001;
 /// Largest speed Rapier lets a body reach (m/s): its default; the divergence check catches runaways.
 const MAX_LINEAR_VELOCITY: f32 = 400.0;
