@@ -4,9 +4,10 @@
 //! 1/8 ms with 4 substeps for the rigs). Prints the tables the README quotes and the cheapest
 //! setting whose chain frequencies stay within 0.1% of converged.
 //!
-//! `cargo bench --bench convergence` (all, ~10 min of CPU on 2 cores);
-//! `JETFLEX_STUDY=chains` or `=rigs` runs one half. Cost is reported as Rapier substeps per
-//! simulated second (steps/s × substeps): the step cost is nearly proportional to it.
+//! `JETFLEX_STUDY=all cargo bench --bench convergence` (about 10 min of CPU on 2 cores);
+//! `JETFLEX_STUDY=chains` or `=rigs` runs one half; without `JETFLEX_STUDY` (a plain
+//! `cargo bench`) it only says how to run it. Cost is reported as Rapier substeps per simulated
+//! second (steps/s × substeps): the step cost is nearly proportional to it.
 
 use std::path::Path;
 
@@ -264,7 +265,14 @@ fn study(
 
 fn main() {
     let which = std::env::var("JETFLEX_STUDY").unwrap_or_default();
-    if which.is_empty() || which == "chains" {
+    if !matches!(which.as_str(), "all" | "chains" | "rigs") {
+        println!(
+            "convergence study skipped (about 10 min of CPU): run it with \
+             JETFLEX_STUDY=all|chains|rigs cargo bench --bench convergence"
+        );
+        return;
+    }
+    if which == "all" || which == "chains" {
         let cases: Vec<(String, Scene)> = CHAINS
             .iter()
             .map(|&(n, q)| {
@@ -294,7 +302,7 @@ fn main() {
             None => println!("\nno setting keeps the chain frequencies within 0.1%"),
         }
     }
-    if which.is_empty() || which == "rigs" {
+    if which == "all" || which == "rigs" {
         let cases: Vec<(String, Scene)> = RIGS
             .iter()
             .map(|&n| (n.to_string(), load(n, None)))

@@ -14,7 +14,7 @@ use crate::jet::AIR_DENSITY;
 use crate::render::{Camera, CameraPreset, Projection, RenderSettings, Theme};
 
 /// Default time step (s), chosen by measured accuracy (README, "Time step";
-/// `cargo bench --bench convergence`): with [`DEFAULT_SOLVER_ITERATIONS`] it is the cheapest
+/// `JETFLEX_STUDY=all cargo bench --bench convergence`): with [`DEFAULT_SOLVER_ITERATIONS`] it is the cheapest
 /// setting that keeps every Table II chain's frequency within 0.1% of a converged run (worst
 /// 0.085%, Model C at 60 L/min). Rapier's joint springs are implicit, so stability is not the
 /// limit, and the jet switches inside the step (`jet::Jet::update`), so the period does not lock
