@@ -92,8 +92,15 @@ impl FlowRange {
     /// The flows (L/min): lo, lo + step, … ≤ hi (with a tolerance of 1e-9 step).
     pub fn flows(&self) -> Vec<f64> {
         let n = ((self.hi - self.lo) / self.step + 1e-9).floor() as usize;
-        (0..=n).map(|i| self.lo + i as f64 * self.step).collect()
+        (0..=n).map(|i| grid_value(self.lo, self.step, i)).collect()
     }
+}
+
+/// The `i`-th value of a grid from `lo` in steps of `step`, rounded to 12 significant digits so
+/// that 0.3 + 3 × 0.1 is 0.6, not 0.6000000000000001 (in `sweep.csv` and in the scene).
+pub(crate) fn grid_value(lo: f64, step: f64, i: usize) -> f64 {
+    let v = lo + i as f64 * step;
+    format!("{v:.11e}").parse().unwrap_or(v)
 }
 
 /// One case of a sweep.

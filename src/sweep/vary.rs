@@ -62,7 +62,9 @@ impl Vary {
                         "`{s}` has more than 1000 values: use a larger step"
                     ));
                 }
-                (0..=n as usize).map(|i| lo + i as f64 * step).collect()
+                (0..=n as usize)
+                    .map(|i| super::grid_value(lo, step, i))
+                    .collect()
             }
             _ => return Err(format!("`{s}` is not FIELD=LO:HI:STEP")),
         };
@@ -206,7 +208,8 @@ pub fn run(
 }
 
 fn opt(v: Option<f64>) -> String {
-    v.map_or(String::new(), |v| format!("{v:.4}"))
+    // `+ 0.0` turns −0 into 0, so that no cell reads "-0.0000".
+    v.map_or(String::new(), |v| format!("{:.4}", v + 0.0))
 }
 
 /// `sweep.csv`: one column per varied field, then `regime`, the first body's
@@ -431,6 +434,11 @@ mod tests {
         for bad in ["x", "=1:2:1", "a=1:2", "a=2:1:1", "a=1:2:0", "a=q:2:1"] {
             assert!(Vary::parse(bad).is_err(), "{bad}");
         }
+        assert_eq!(
+            Vary::parse("f=0.3:0.7:0.1").unwrap().values,
+            [0.3, 0.4, 0.5, 0.6, 0.7],
+            "no 0.6000000000000001"
+        );
         assert_eq!(toml_number(4.0), "4");
         assert_eq!(toml_number(0.25), "0.25");
     }
