@@ -29,7 +29,7 @@ fn main() -> std::process::ExitCode {
     match jetflex::cli::run(cli) {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", elide_long_words(&one_line_chain(&e)));
             if let Some(&jetflex::Error::Interrupted { signal }) =
                 e.chain().find_map(|c| c.downcast_ref::<jetflex::Error>())
             {
@@ -42,4 +42,37 @@ fn main() -> std::process::ExitCode {
             std::process::ExitCode::from(if bad_input { 2 } else { 1 })
         }
     }
+}
+
+/// The message with every word longer than 120 characters (a pasted value, a 100 kB string from
+/// a broken scene) cut to its first 60 and last 20 characters, so that the error stays a line a
+/// person can read.
+fn elide_long_words(message: &str) -> String {
+    message
+        .split(' ')
+        .map(|w| {
+            let n = w.chars().count();
+            if n <= 120 {
+                return w.to_string();
+            }
+            let head: String = w.chars().take(60).collect();
+            let tail: String = w.chars().skip(n - 20).collect();
+            format!("{head}…({} characters)…{tail}", n - 80)
+        })
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+/// The error and its causes on one line, `: `-separated, each cause once: a cause whose text
+/// already ends the message (an I/O error that names its OS error itself) is not repeated.
+fn one_line_chain(e: &anyhow::Error) -> String {
+    let mut out = e.to_string();
+    for cause in e.chain().skip(1) {
+        let text = cause.to_string();
+        if !out.ends_with(&text) {
+            out.push_str(": ");
+            out.push_str(&text);
+        }
+    }
+    out
 }

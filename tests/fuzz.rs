@@ -11,7 +11,7 @@
 use std::path::Path;
 use std::process::{Command, Stdio};
 use std::sync::atomic::{AtomicUsize, Ordering};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed, TestCaseError, TestRunner};
@@ -344,22 +344,28 @@ fn check_in_process(dir: &Path, name: &str, bytes: &[u8]) -> Result<(), TestCase
 /// within a minute.
 fn check_binary(dir: &Path, name: &str, bytes: &[u8]) -> Result<(), TestCaseError> {
     std::fs::write(dir.join(name), bytes).unwrap();
-    let mut child = Command::new(env!("CARGO_BIN_EXE_jetflex"))
+    let child = Command::new(env!("CARGO_BIN_EXE_jetflex"))
         .args(["check", name])
         .current_dir(dir)
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    let t0 = Instant::now();
-    while child.try_wait().unwrap().is_none() {
-        if t0.elapsed() > Duration::from_secs(60) {
-            let _ = child.kill();
+    // Read stderr while waiting (a long message must not fill the pipe and stall the child),
+    // with a bound on the time.
+    let pid = child.id();
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let _ = tx.send(child.wait_with_output());
+    });
+    let o = match rx.recv_timeout(Duration::from_secs(60)) {
+        Ok(o) => o.unwrap(),
+        Err(_) => {
+            // SAFETY: signalling our own child, which has not been reaped (its waiter is blocked).
+            unsafe { libc::kill(pid as libc::pid_t, libc::SIGKILL) };
             return Err(TestCaseError::fail("`jetflex check` ran past 60 s"));
         }
-        std::thread::sleep(Duration::from_millis(5));
-    }
-    let o = child.wait_with_output().unwrap();
+    };
     let err = String::from_utf8_lossy(&o.stderr).into_owned();
     prop_assert!(!err.contains("panicked"), "{err}");
     match o.status.code() {
@@ -368,6 +374,11 @@ fn check_binary(dir: &Path, name: &str, bytes: &[u8]) -> Result<(), TestCaseErro
             let lines: Vec<&str> = err.lines().filter(|l| l.starts_with("error")).collect();
             prop_assert_eq!(lines.len(), 1, "{}", err);
             prop_assert!(lines[0].contains(name), "{}", lines[0]);
+            prop_assert!(
+                lines[0].chars().count() <= 2000,
+                "a readable line, not {} characters",
+                lines[0].chars().count()
+            );
         }
         other => prop_assert!(false, "exit {:?}: {}", other, err),
     }
@@ -385,6 +396,10 @@ fn runner(cases: u64) -> TestRunner {
     TestRunner::new(Config {
         cases: cases as u32,
         failure_persistence: None,
+        // A failing case is reported as found: shrinking a scene that runs for up to a minute
+        // through the binary would take hours.
+        max_shrink_iters: 32,
+        max_shrink_time: 60_000,
         rng_seed: RngSeed::Fixed(env_number("JETFLEX_FUZZ_SEED", 0x6a65_7466)),
         ..Config::default()
     })

@@ -70,7 +70,8 @@ pub fn fraction(bouts: &[(f64, f64)], window: (f64, f64)) -> f64 {
     if span <= 0.0 {
         return 0.0;
     }
-    bouts.iter().map(|(a, b)| b - a).sum::<f64>() / span
+    // `+ 0.0`: an empty sum is −0.0 in Rust, which would print as "-0.0".
+    (bouts.iter().map(|(a, b)| b - a).sum::<f64>() + 0.0) / span
 }
 
 /// A leg's gait over an analysis window, from its merged stance bouts.
