@@ -1,11 +1,15 @@
-//! Contract (first part of the multi-actuator rigs): a supply's manifold splits its flow by
-//! weights, the twelve-actuator array of Figs. 13–14 runs every actuator at the flow it was given
-//! and at the single actuator's frequency, a scheduled supply changes the flow over time, and bad
-//! supplies are clear errors.
+//! Contract (the multi-actuator rigs): a supply's manifold splits its flow by weights, the
+//! twelve-actuator array of Figs. 13–14 runs every chain at a single Model A chain's frequency
+//! (≤ 1e-6 relative), a scheduled supply changes the flow over time, and bad supplies are clear
+//! errors; and each bundled rig's README figures hold, read from the files the binary writes
+//! (`summary.json` → `rig`, `trace.csv`'s `_contact` and `_yaw_deg` columns): speeds,
+//! displacements and cost of transport within 10%, leg frequencies within 1%, phases within 10°,
+//! duty factors within 10% (or exactly 0 where the README says a tip never touches), with jet
+//! power Σ ½ρq³/A² and thrust ρq²/A recomputed here from Table II.
 
 use std::path::Path;
 
-use crate::common::{load, root};
+use crate::common::{AREA, RHO, TABLE_II, load, root};
 use jetflex::actuator::m3s_to_lpm;
 use jetflex::physics::Sim;
 use jetflex::run::simulate;
@@ -21,21 +25,31 @@ fn array12_runs_every_actuator_at_its_share_and_the_single_frequency() {
         "q_i sum to the supply: {total}"
     );
     let run = simulate(&s, false, &mut |_, _| {}).unwrap();
-    // The single-actuator reference: the array's first actuator alone, at its flow.
+    let freq = |s: &Scene| {
+        simulate(s, false, &mut |_, _| {}).unwrap().oscillations[0]
+            .frequency_hz
+            .unwrap()
+    };
     let q = m3s_to_lpm(s.actuators[0].flow);
-    let mut single = s
+    let alone = s
         .with_overrides(&Overrides {
             flow_lpm: Some(q),
             ..Default::default()
         })
         .unwrap();
-    single.actuators.truncate(1);
-    let f1 = simulate(&single, false, &mut |_, _| {})
-        .unwrap()
-        .oscillations[0]
-        .frequency_hz
-        .unwrap();
-    for (a, o) in s.actuators.iter().zip(&run.oscillations) {
+    // The README's reference: the bundled single Model A scene at N = 8, same step and duration.
+    let model_a = load(
+        &root().join("scenes/model_a.toml"),
+        Some(8),
+        Some(q),
+        Some(5.0),
+    );
+    assert_eq!(model_a.sim.dt, alone.sim.dt, "same step as the array");
+    assert_eq!(
+        model_a.actuators[0].initial_angle,
+        s.actuators[0].initial_angle
+    );
+    for (i, (a, o)) in s.actuators.iter().zip(&run.oscillations).enumerate() {
         assert!(
             (m3s_to_lpm(a.flow) - 60.0).abs() < 1e-9,
             "{}: equal weights give 60 L/min",
@@ -43,11 +57,24 @@ fn array12_runs_every_actuator_at_its_share_and_the_single_frequency() {
         );
         assert!(o.sustained.is_yes(), "{} does not sustain", a.name);
         let f = o.frequency_hz.unwrap();
-        assert!(
-            ((f - f1) / f1).abs() < 0.05,
-            "{}: {f} Hz vs single {f1} Hz",
-            a.name
-        );
+        // Twelve non-touching chains, each its own Rapier world: cross-talk of any size shows
+        // against the same chain alone (same base, same start).
+        let mut one = alone.clone();
+        one.actuators = vec![alone.actuators[i].clone()];
+        // And against model_a.toml's chain started with the same bend (the odd actuators start
+        // at −1 rad: a mirror image, whose f32 rounding differs, README).
+        let mut single = model_a.clone();
+        single.actuators[0].initial_angle = a.initial_angle;
+        for (reference, what) in [
+            (freq(&one), "its own chain alone"),
+            (freq(&single), "model_a.toml at N = 8, same start"),
+        ] {
+            assert!(
+                ((f - reference) / reference).abs() <= 1e-6,
+                "{}: {f} Hz vs {what} {reference} Hz",
+                a.name
+            );
+        }
     }
 }
 
@@ -298,4 +325,407 @@ fn the_rod_engine_refuses_free_bodies() {
     let s = scene(&format!("{BODY}[sim]\nengine = \"rod\"\n[[actuator]]\npreset = \"A\"\nflow_lpm = 60\nbase_mm = [0.0, 100.0, 0.0]\n")).unwrap();
     let e = simulate(&s, false, &mut |_, _| {}).unwrap_err().to_string();
     assert!(e.contains("sim.engine") && e.contains("rapier"), "{e}");
+}
+
+/// A bundled rig's outputs, as the binary writes them (`run --no-render`).
+struct RigRun {
+    summary: serde_json::Value,
+    header: Vec<String>,
+    rows: Vec<Vec<f64>>,
+    _dir: tempfile::TempDir,
+}
+
+impl RigRun {
+    fn new(scene: &str) -> RigRun {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("out");
+        let path = root().join("scenes").join(scene);
+        let o = crate::cli::jetflex(
+            dir.path(),
+            &[
+                "run",
+                path.to_str().unwrap(),
+                "--no-render",
+                "--out",
+                out.to_str().unwrap(),
+            ],
+        );
+        assert!(o.status.success(), "{}", crate::cli::stderr(&o));
+        let summary =
+            serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+        let trace = std::fs::read_to_string(out.join("trace.csv")).unwrap();
+        let mut lines = trace.lines();
+        let header = lines.next().unwrap().split(',').map(String::from).collect();
+        let rows = lines
+            .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+            .collect();
+        RigRun {
+            summary,
+            header,
+            rows,
+            _dir: dir,
+        }
+    }
+
+    fn column(&self, name: &str) -> Vec<f64> {
+        let i = self
+            .header
+            .iter()
+            .position(|h| h == name)
+            .unwrap_or_else(|| panic!("trace.csv has no column `{name}`: {:?}", self.header));
+        self.rows.iter().map(|r| r[i]).collect()
+    }
+
+    /// The fraction of the analysis window's rows in which `actuator`'s tip touched (`_contact`).
+    fn contact_fraction(&self, actuator: &str) -> f64 {
+        let w = &self.summary["rig"]["window_s"];
+        let (t0, t1) = (w[0].as_f64().unwrap(), w[1].as_f64().unwrap());
+        let t = self.column("t_s");
+        let c = self.column(&format!("{actuator}_contact"));
+        let inside: Vec<f64> = t
+            .iter()
+            .zip(&c)
+            .filter(|(t, _)| (t0..=t1).contains(*t))
+            .map(|(_, &c)| {
+                assert!(c == 0.0 || c == 1.0, "{actuator}_contact is 0/1: {c}");
+                c
+            })
+            .collect();
+        inside.iter().sum::<f64>() / inside.len() as f64
+    }
+
+    fn solid(&self, i: usize) -> &serde_json::Value {
+        &self.summary["rig"]["solids"][i]
+    }
+
+    /// `rig.actuators[]` entry and top-level `actuators[]` entry of `name`.
+    fn actuator(&self, name: &str) -> (&serde_json::Value, &serde_json::Value) {
+        let find = |v: &'static str| -> &serde_json::Value {
+            let list = if v == "rig" {
+                &self.summary["rig"]["actuators"]
+            } else {
+                &self.summary["actuators"]
+            };
+            list.as_array()
+                .unwrap()
+                .iter()
+                .find(|a| a["name"] == name)
+                .unwrap_or_else(|| panic!("no actuator `{name}`"))
+        };
+        (find("rig"), find("top"))
+    }
+
+    /// Checks the solid's motion against the trace: its net displacement (along world +x, the
+    /// bundled rigs' initial forward axis) and its heading drift (the `_yaw_deg` column).
+    fn check_solid_against_trace(&self, i: usize) {
+        let s = self.solid(i);
+        let name = s["name"].as_str().unwrap();
+        let x = self.column(&format!("{name}_x_mm"));
+        let dx = x[x.len() - 1] - x[0];
+        let net = s["net_displacement_mm"].as_f64().unwrap();
+        assert!(
+            (dx - net).abs() < 0.01,
+            "{name}: trace Δx {dx} vs summary {net}"
+        );
+        let duration = self.summary["duration_s"].as_f64().unwrap();
+        let v = s["mean_speed_mm_s"].as_f64().unwrap();
+        assert!(
+            (v - net / duration).abs() < 1e-6 * v.abs().max(1.0),
+            "{name}: {v} mm/s"
+        );
+        let yaw = self.column(&format!("{name}_yaw_deg"));
+        let drift = s["heading_drift_deg"].as_f64().unwrap();
+        let turned = yaw[yaw.len() - 1] - yaw[0];
+        let wrapped = (turned - drift + 180.0).rem_euclid(360.0) - 180.0;
+        assert!(
+            wrapped.abs() < 0.01,
+            "{name}: trace yaw turned {turned}° vs heading drift {drift}°"
+        );
+    }
+}
+
+/// `x` within `rel` of `want`.
+fn near(x: f64, want: f64, rel: f64, what: &str) {
+    assert!(
+        ((x - want) / want).abs() <= rel,
+        "{what}: {x} vs README {want} (±{}%)",
+        rel * 100.0
+    );
+}
+
+/// Phase `x` (degrees) within `tol` of `want` on the circle.
+fn near_phase(x: f64, want: f64, tol: f64, what: &str) {
+    let d = (x - want + 180.0).rem_euclid(360.0) - 180.0;
+    assert!(
+        d.abs() <= tol,
+        "{what}: phase {x}° vs README {want}° (±{tol}°)"
+    );
+}
+
+/// Table II's Model A or B (l, I, k) and the jet's power and thrust at `q_lpm`, from the paper
+/// (tests/common), not from the library's presets: P = ½ρq³/A², F = ρq²/A.
+fn jet_power_and_thrust(q_lpm: f64) -> (f64, f64) {
+    let q = q_lpm / 60_000.0;
+    (0.5 * RHO * q.powi(3) / (AREA * AREA), RHO * q * q / AREA)
+}
+
+/// Jet power, thrust, switch margin and cost of transport of a body whose legs are the Table II
+/// models `legs` (0..4 = A..D), each at `q_lpm`, each with N = 4 segments.
+fn check_power_and_load(r: &RigRun, legs: &[usize], q_lpm: f64) {
+    let (p, f) = jet_power_and_thrust(q_lpm);
+    let body = r.solid(0);
+    let power = body["jet_power_w"].as_f64().unwrap();
+    let want = legs.len() as f64 * p;
+    assert!(
+        ((power - want) / want).abs() < 1e-9,
+        "jet power {power} W vs Σ ½ρq³/A² = {want} W"
+    );
+    let load = &r.summary["rig"]["load"];
+    for (a, &m) in load["actuators"].as_array().unwrap().iter().zip(legs) {
+        let (_, l, i, k, _, [(q0, p0), (q1, p1)]) = TABLE_II[m];
+        assert!((a["thrust_n"].as_f64().unwrap() - f).abs() < 1e-12, "{a}");
+        let psi = (p0 + (p1 - p0) * (q_lpm - q0) / (q1 - q0)).to_radians();
+        let margin = a["switch_margin"].as_f64().unwrap();
+        assert!(((margin - f * l / (k * psi)) / margin).abs() < 1e-9, "{a}");
+        // Leg mass: the uniform bar's 3I/l² × α(N = 4) = 1.234 (tests/calibration.rs).
+        let leg = a["leg_mass_kg"].as_f64().unwrap();
+        assert!(
+            ((leg - 1.234 * 3.0 * i / (l * l)) / leg).abs() < 1e-3,
+            "{a}"
+        );
+    }
+    let total = load["bodies"][0]["total_thrust_n"].as_f64().unwrap();
+    assert!((total - legs.len() as f64 * f).abs() < 1e-12);
+    // Cost of transport P/(m g v), with the body's mass, its legs and their 1 g clamps.
+    let leg_mass: f64 = load["actuators"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|a| a["leg_mass_kg"].as_f64().unwrap() + 1e-3)
+        .sum();
+    let m = body["mass_kg"].as_f64().unwrap() + leg_mass;
+    let v = body["mean_speed_mm_s"].as_f64().unwrap() * 1e-3;
+    let cot = body["cost_of_transport"].as_f64().unwrap();
+    assert!(
+        ((cot - want / (m * 9.81 * v)) / cot).abs() < 1e-3,
+        "cost of transport {cot} vs P/(m g v) = {}",
+        want / (m * 9.81 * v)
+    );
+}
+
+// The rig rows below are one sample of chaotic contact dynamics (README, "Rigs" and "Time step"):
+// any change to the physics or the step moves them, and then these tests fail until the README
+// rows are rerun with the change. That is their job.
+
+#[test]
+fn walker4_matches_its_readme_row() {
+    // README: +223.8 mm in 5 s (44.8 mm/s), heading drift −46°, legs at 7.25–7.34 Hz, not in
+    // phase (0°, −79°, 147°, 63°), the front right leg's jet parked from 2.4 s on, 7.10 Hz on
+    // fixed bases; cost of transport 56.4; gait diagram empty (no leg touches the ground).
+    let r = RigRun::new("walker4.toml");
+    let body = r.solid(0);
+    near(
+        body["net_displacement_mm"].as_f64().unwrap(),
+        223.8,
+        0.1,
+        "displacement",
+    );
+    near(
+        body["mean_speed_mm_s"].as_f64().unwrap(),
+        44.8,
+        0.1,
+        "speed",
+    );
+    near(
+        body["heading_drift_deg"].as_f64().unwrap(),
+        -46.0,
+        0.1,
+        "heading drift",
+    );
+    near(
+        body["cost_of_transport"].as_f64().unwrap(),
+        56.4,
+        0.1,
+        "cost of transport",
+    );
+    r.check_solid_against_trace(0);
+    check_power_and_load(&r, &[0; 4], 60.0);
+    for (name, phase) in [("fl", 0.0), ("fr", -79.0), ("rl", 147.0), ("rr", 63.0)] {
+        let (rig, top) = r.actuator(name);
+        // 1% of the quoted range: 10% would take in the fixed-base 7.10 Hz the row contrasts.
+        let f = top["frequency_hz"].as_f64().unwrap();
+        assert!((7.25 * 0.99..=7.34 * 1.01).contains(&f), "{name}: {f} Hz");
+        assert_eq!(top["sustained"], true, "{name}");
+        near_phase(rig["phase_deg"].as_f64().unwrap(), phase, 10.0, name);
+        assert_eq!(
+            rig["duty_factor"].as_f64().unwrap(),
+            0.0,
+            "{name} never touches"
+        );
+        assert_eq!(r.contact_fraction(name), 0.0, "{name}: trace _contact");
+        // Parked: its jet stops switching and it rings inside ±Ψ (10° at 60 L/min).
+        let parked = name == "fr";
+        assert_eq!(rig["switching"], !parked, "{name}");
+        if parked {
+            let amplitude = top["amplitude_deg"].as_f64().unwrap();
+            assert!(amplitude < 10.0, "fr rings inside Ψ: {amplitude}°");
+            let s = r.column("fr_s");
+            let t = r.column("t_s");
+            let last = (1..s.len()).rev().find(|&i| s[i] != s[i - 1]).unwrap();
+            assert!(
+                (2.3..2.5).contains(&t[last]),
+                "fr's last switch at {} s",
+                t[last]
+            );
+        }
+    }
+}
+
+#[test]
+fn walker6_matches_its_readme_row() {
+    // README: +79.5 mm in 5 s (15.9 mm/s); A legs 7.34–7.68 Hz, B legs 4.52 Hz (phase coherence
+    // 0.02: they drift); B tips brush the ground (duty 0.032–0.034); cost of transport 137.
+    let r = RigRun::new("walker6.toml");
+    let body = r.solid(0);
+    near(
+        body["net_displacement_mm"].as_f64().unwrap(),
+        79.5,
+        0.1,
+        "displacement",
+    );
+    near(
+        body["mean_speed_mm_s"].as_f64().unwrap(),
+        15.9,
+        0.1,
+        "speed",
+    );
+    near(
+        body["cost_of_transport"].as_f64().unwrap(),
+        137.0,
+        0.1,
+        "cost of transport",
+    );
+    r.check_solid_against_trace(0);
+    check_power_and_load(&r, &[0, 0, 1, 1, 0, 0], 60.0);
+    for name in ["fl", "fr", "rl", "rr"] {
+        let (rig, top) = r.actuator(name);
+        let f = top["frequency_hz"].as_f64().unwrap();
+        assert!(
+            (7.34 * 0.99..=7.68 * 1.01).contains(&f),
+            "A leg {name}: {f} Hz"
+        );
+        assert_eq!(
+            rig["duty_factor"].as_f64().unwrap(),
+            0.0,
+            "{name} never touches"
+        );
+        assert_eq!(r.contact_fraction(name), 0.0, "{name}: trace _contact");
+    }
+    for name in ["ml", "mr"] {
+        let (rig, top) = r.actuator(name);
+        near(top["frequency_hz"].as_f64().unwrap(), 4.52, 0.01, name);
+        // "They drift": coherence at the README's 0.02, to the precision it is printed at.
+        let coherence = rig["phase_coherence"].as_f64().unwrap();
+        assert!(
+            (0.015..0.025).contains(&coherence),
+            "{name}: coherence {coherence}"
+        );
+        let duty = rig["duty_factor"].as_f64().unwrap();
+        assert!(
+            (0.032 * 0.9..=0.034 * 1.1).contains(&duty),
+            "{name}: duty {duty}"
+        );
+        // The trace's unmerged contact column agrees with the summary's contact fraction.
+        let c = r.contact_fraction(name);
+        let summary = rig["contact_fraction"].as_f64().unwrap();
+        assert!((c - summary).abs() < 1e-3, "{name}: trace {c} vs {summary}");
+        assert!(
+            c > 0.0 && c <= duty + 1e-9,
+            "{name}: contact {c}, duty {duty}"
+        );
+    }
+}
+
+#[test]
+fn the_conveyor_matches_its_readme_row() {
+    // README: box +306 mm in 1.2 s (255 mm/s), tip duty factors 0–0.28.
+    let r = RigRun::new("conveyor.toml");
+    assert_eq!(r.summary["duration_s"], 1.2);
+    let the_box = r.solid(0);
+    assert_eq!(the_box["name"], "box");
+    near(
+        the_box["net_displacement_mm"].as_f64().unwrap(),
+        306.0,
+        0.1,
+        "box displacement",
+    );
+    near(
+        the_box["mean_speed_mm_s"].as_f64().unwrap(),
+        255.0,
+        0.1,
+        "box speed",
+    );
+    assert!(the_box["jet_power_w"].is_null(), "a loose box has no jets");
+    r.check_solid_against_trace(0);
+    let duties: Vec<f64> = r.summary["rig"]["actuators"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|a| a["duty_factor"].as_f64().unwrap())
+        .collect();
+    assert_eq!(duties.len(), 24);
+    let min = duties.iter().cloned().fold(f64::INFINITY, f64::min);
+    let max = duties.iter().cloned().fold(0.0, f64::max);
+    assert_eq!(min, 0.0, "some tips never touch the box");
+    near(max, 0.28, 0.1, "largest tip duty factor");
+    assert_eq!(r.contact_fraction("c00"), 0.0, "c00's tip never touches");
+}
+
+#[test]
+fn the_quadruped_matches_its_readme_row() {
+    // README, "Previewing a gait", nominal row: 177 mm/s, heading +0.1°, duty 0.25 / 0.24 /
+    // 0.37 / 0.36, stride 15.1 / 15.1 / 10.3 / 10.3 Hz (jet 9.5 Hz), footfall phase to fl
+    // −1 (0.98) / −35 (0.86) / −36 (0.86).
+    let r = RigRun::new("quadruped.toml");
+    let body = r.solid(0);
+    near(
+        body["mean_speed_mm_s"].as_f64().unwrap(),
+        177.0,
+        0.1,
+        "speed",
+    );
+    // A knife-edge (it rests on the robot's mirror symmetry): held at the precision printed.
+    let drift = body["heading_drift_deg"].as_f64().unwrap();
+    assert!(
+        (0.05..0.15).contains(&drift),
+        "heading drift {drift}° vs README +0.1°"
+    );
+    assert_eq!(body["regime"], "stepping");
+    r.check_solid_against_trace(0);
+    check_power_and_load(&r, &[0; 4], 180.0);
+    for (name, duty, stride, phase, coherence) in [
+        ("fl", 0.25, 15.1, None, None),
+        ("fr", 0.24, 15.1, Some(-1.0), Some(0.98)),
+        ("rl", 0.37, 10.3, Some(-35.0), Some(0.86)),
+        ("rr", 0.36, 10.3, Some(-36.0), Some(0.86)),
+    ] {
+        let (rig, top) = r.actuator(name);
+        near(rig["duty_factor"].as_f64().unwrap(), duty, 0.1, name);
+        near(
+            rig["stride_frequency_hz"].as_f64().unwrap(),
+            stride,
+            0.1,
+            name,
+        );
+        near(top["frequency_hz"].as_f64().unwrap(), 9.5, 0.1, name);
+        let c = r.contact_fraction(name);
+        assert!(
+            c > 0.0 && c <= rig["duty_factor"].as_f64().unwrap() + 1e-9,
+            "{name}: {c}"
+        );
+        if let (Some(p), Some(k)) = (phase, coherence) {
+            near_phase(rig["footfall_phase_deg"].as_f64().unwrap(), p, 10.0, name);
+            near(rig["footfall_coherence"].as_f64().unwrap(), k, 0.1, name);
+        }
+    }
 }
