@@ -1,6 +1,8 @@
 //! Contract: the real `jetflex` binary — a good run writes summary.json, trace.csv, PNG frames
-//! and a GIF that decodes with the expected frame count, size and delays; bad input exits 2 with
-//! a one-line error naming the file, the field and the line, and writes no output directory.
+//! and a GIF that decodes with the expected frame count, size and delays; bad input to `run`,
+//! `check`, `sweep`, `plot`, `render` and `design` exits 2 with a one-line error naming the file,
+//! the field and the line (every rig and render field error as `file:line:col:`, pointing at the
+//! field's key), and writes no output directory; an unwritable output exits 1 with one line.
 
 use std::path::Path;
 use std::process::{Command, Output};
@@ -686,4 +688,290 @@ fn the_library_example_runs_without_stray_error_lines() {
         "stray error lines: {}",
         stderr(&o)
     );
+}
+
+const RIG: &str = "[ground]\n[[body]]\nname = \"chassis\"\nsize_mm = [100.0, 20.0, 40.0]\nmass_g = 30.0\nposition_mm = [0.0, 10.0, 0.0]\n";
+const ONE: &str = "[[actuator]]\npreset = \"A\"\nflow_lpm = 60\n";
+const LEG: &str = "[[actuator]]\nname = \"l\"\npreset = \"A\"\nflow_lpm = 60\nbody = \"chassis\"\n";
+
+/// Asserts `o` failed with exit 2 and exactly one stderr line, `error: FILE:LINE:COL: field
+/// `FIELD`: …`, whose LINE:COL points into `src` at the field's key (or, for a missing field,
+/// at its table's header).
+fn assert_located(o: &Output, file: &str, src: &str, field: &str) {
+    assert_eq!(o.status.code(), Some(2), "{field}: {}", stderr(o));
+    let err = stderr(o);
+    let lines: Vec<&str> = err.lines().filter(|l| !l.trim().is_empty()).collect();
+    assert_eq!(lines.len(), 1, "one line: {err}");
+    let rest = lines[0]
+        .strip_prefix(&format!("error: {file}:"))
+        .unwrap_or_else(|| panic!("`error: {file}:` prefix: {}", lines[0]));
+    let mut parts = rest.splitn(3, ':');
+    let line: usize = parts.next().unwrap().parse().expect("a line number");
+    let col: usize = parts.next().unwrap().parse().expect("a column number");
+    let message = parts.next().unwrap();
+    assert!(
+        message.starts_with(&format!(" field `{field}`")),
+        "names `{field}`: {}",
+        lines[0]
+    );
+    let text: String = src
+        .lines()
+        .nth(line - 1)
+        .unwrap()
+        .chars()
+        .skip(col - 1)
+        .collect();
+    let key = field.rsplit('.').next().unwrap();
+    assert!(
+        text.starts_with(key) || (message.contains("is missing") && text.starts_with("[[")),
+        "{}: line {line} col {col} is `{text}`, not `{key}`",
+        lines[0]
+    );
+}
+
+#[test]
+fn every_rig_and_render_error_is_one_line_with_file_line_col() {
+    let cases: Vec<(String, &str)> = vec![
+        (
+            format!(
+                "{RIG}{}base_mm = [0.0, 0.0, 20.0]\naxis = [0.0, 0.0, 1.0]\n",
+                LEG.replace("chassis", "chasis")
+            ),
+            "actuator[0].body",
+        ),
+        (
+            format!(
+                "{RIG}[[object]]\nname = \"box\"\nsize_mm = [10.0, 10.0, 10.0]\nmass_g = 5.0\nposition_mm = [20.0, 12.0, 0.0]\n{LEG}base_mm = [0.0, 0.0, 20.0]\naxis = [0.0, 0.0, 1.0]\n"
+            ),
+            "object[0].position_mm",
+        ),
+        (
+            format!(
+                "{RIG}{LEG}base_mm = [0.0, -10.0, 0.0]\naxis = [0.0, -1.0, 0.0]\nbend_normal = [0.0, 0.0, 1.0]\n"
+            ),
+            "actuator[0].base_mm",
+        ),
+        (
+            format!(
+                "{RIG}{LEG}base_mm = [0.0, 0.0, 20.0]\naxis = [0.0, 0.0, 1.0]\nfoot_ratchet = -1.0\n"
+            ),
+            "actuator[0].foot_ratchet",
+        ),
+        (
+            format!(
+                "{ONE}[[actuator]]\nname = \"b\"\npreset = \"A\"\nflow_lpm = 60\nbase_mm = [0.0, 0.0, 5.0]\n"
+            ),
+            "actuator[1].base_mm",
+        ),
+        (
+            format!(
+                "[[body]]\nshape = \"sphere\"\nradius_mm = 5.0\nmass_g = 1.0\nposition_mm = [0.0, 0.0, 0.0]\n{ONE}base_mm = [0.0, 100.0, 0.0]\n"
+            ),
+            "body[0].shape",
+        ),
+        (
+            format!(
+                "[[object]]\nsize_mm = [10.0, 10.0, 10.0]\nposition_mm = [0.0, 0.0, 0.0]\n{ONE}base_mm = [0.0, 100.0, 0.0]\n"
+            ),
+            "object[0].mass_g",
+        ),
+        (
+            format!(
+                "[[object]]\nsize_mm = [10.0, -1.0, 10.0]\nmass_g = 1.0\nposition_mm = [0.0, 0.0, 0.0]\n{ONE}base_mm = [0.0, 100.0, 0.0]\n"
+            ),
+            "object[0].size_mm",
+        ),
+        (format!("{ONE}[render]\nwidth = 5\n"), "render.width"),
+        (format!("{ONE}[render]\nfps = 0\n"), "render.fps"),
+        (format!("{ONE}[render]\nmsaa = 2\n"), "render.msaa"),
+        (format!("{ONE}[render]\ntheme = \"blue\"\n"), "render.theme"),
+        (format!("{ONE}[render]\ntrail_s = -1.0\n"), "render.trail_s"),
+        (
+            format!("{ONE}[render]\ncamera = {{ preset = \"fisheye\" }}\n"),
+            "render.camera.preset",
+        ),
+        (
+            format!("{ONE}[render]\ncamera = {{ preset = \"top\", projection = \"fish\" }}\n"),
+            "render.camera.projection",
+        ),
+        (
+            format!(
+                "{ONE}[render]\ncamera = {{ position_mm = [0.0, 0.0, 0.0], target_mm = [0.0, 0.0, 0.0] }}\n"
+            ),
+            "render.camera.position_mm",
+        ),
+    ];
+    let tmp = tempfile::tempdir().unwrap();
+    for (src, field) in &cases {
+        std::fs::write(tmp.path().join("bad.toml"), src).unwrap();
+        // `check` validates only; `run` must refuse the same way, before any work.
+        assert_located(
+            &jetflex(tmp.path(), &["check", "bad.toml"]),
+            "bad.toml",
+            src,
+            field,
+        );
+        let o = jetflex(tmp.path(), &["run", "bad.toml", "--no-render"]);
+        assert_eq!(o.status.code(), Some(2), "run, {field}: {}", stderr(&o));
+        let err = stderr(&o);
+        let lines: Vec<&str> = err.lines().filter(|l| !l.trim().is_empty()).collect();
+        assert_eq!(lines.len(), 1, "run, {field}: {err}");
+        assert!(
+            lines[0].contains("bad.toml:") && lines[0].contains(&format!("field `{field}`")),
+            "run: {}",
+            lines[0]
+        );
+        assert_eq!(entries(tmp.path()), 1, "{field}: nothing written");
+    }
+}
+
+#[test]
+fn check_sweep_and_plot_on_bad_input_exit_2_with_one_line() {
+    let bad = "[[actuator]]\npreset = \"A\"\nflow_lpm = 60\nstiffness = -0.01\n";
+    // check: a missing file, a bad field, a bad --set.
+    assert_arg_error(
+        &["check", "missing.toml"],
+        &[],
+        &["missing.toml", "check the path"],
+    );
+    assert_arg_error(
+        &["check", "bad.toml"],
+        &[("bad.toml", bad)],
+        &["bad.toml:4:1", "actuator[0].stiffness"],
+    );
+    assert_arg_error(
+        &["check", "s.toml", "--set", "actuator[0].stifness=1"],
+        &[("s.toml", "[[actuator]]\npreset = \"A\"\nflow_lpm = 60\n")],
+        &["actuator[0].stifness"],
+    );
+    // sweep: a bad scene (flow and vary sweeps) and a bad --vary field.
+    assert_arg_error(
+        &["sweep", "bad.toml", "--flow", "50:60:10", "--out", "o"],
+        &[("bad.toml", bad)],
+        &["bad.toml:4:1", "actuator[0].stiffness"],
+    );
+    assert_arg_error(
+        &[
+            "sweep",
+            "bad.toml",
+            "--vary",
+            "actuator[0].flow_lpm=50:60:10",
+            "--out",
+            "o",
+        ],
+        &[("bad.toml", bad)],
+        &["bad.toml:4:1", "actuator[0].stiffness"],
+    );
+    let walker = root().join("scenes/walker4.toml");
+    assert_arg_error(
+        &[
+            "sweep",
+            walker.to_str().unwrap(),
+            "--vary",
+            "ground.frction=0.1:0.2:0.1",
+            "--out",
+            "o",
+        ],
+        &[],
+        &["ground.frction"],
+    );
+    // plot: no such directory, a directory without a run, a summary that is not JSON.
+    assert_arg_error(&["plot", "nowhere"], &[], &["nowhere/summary.json"]);
+    let tmp = tempfile::tempdir().unwrap();
+    std::fs::create_dir(tmp.path().join("empty")).unwrap();
+    let o = jetflex(tmp.path(), &["plot", "empty"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert_eq!(stderr(&o).lines().count(), 1, "{}", stderr(&o));
+    assert!(
+        error_line(&o).contains("empty/summary.json"),
+        "{}",
+        stderr(&o)
+    );
+    assert_eq!(
+        entries(&tmp.path().join("empty")),
+        0,
+        "plot wrote into empty/"
+    );
+    std::fs::create_dir(tmp.path().join("broken")).unwrap();
+    std::fs::write(tmp.path().join("broken/summary.json"), "{\n").unwrap();
+    let o = jetflex(tmp.path(), &["plot", "broken"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert_eq!(stderr(&o).lines().count(), 1, "{}", stderr(&o));
+    assert!(
+        error_line(&o).contains("broken/summary.json:2:"),
+        "{}",
+        stderr(&o)
+    );
+    assert_eq!(
+        entries(&tmp.path().join("broken")),
+        1,
+        "plot wrote into broken/"
+    );
+}
+
+#[test]
+fn an_unwritable_output_exits_1_with_one_line() {
+    // Tests run as root, so a read-only directory would not stop them: put the output under a
+    // regular file instead, which no user can create a directory in.
+    let tmp = tempfile::tempdir().unwrap();
+    std::fs::write(tmp.path().join("afile"), "mine").unwrap();
+    let a = root().join("scenes/model_a.toml");
+    let a = a.to_str().unwrap();
+    for args in [
+        vec![
+            "run",
+            a,
+            "--duration",
+            "0.2",
+            "--no-render",
+            "--out",
+            "afile/sub/out",
+        ],
+        vec![
+            "sweep",
+            a,
+            "--flow",
+            "50:60:10",
+            "--engine",
+            "rod",
+            "--out",
+            "afile/sub",
+        ],
+        vec![
+            "render",
+            a,
+            "--strobe",
+            "4",
+            "--engine",
+            "rod",
+            "--out",
+            "afile/x.png",
+        ],
+        vec![
+            "design",
+            "--target-hz",
+            "5",
+            "--flow",
+            "60",
+            "--out",
+            "afile/x.toml",
+        ],
+    ] {
+        let o = jetflex(tmp.path(), &args);
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {}", stderr(&o));
+        let err = stderr(&o);
+        let lines: Vec<&str> = err.lines().filter(|l| l.starts_with("error")).collect();
+        assert_eq!(lines.len(), 1, "{args:?}: {err}");
+        assert!(
+            lines[0].contains("afile/"),
+            "{args:?}: names the path: {}",
+            lines[0]
+        );
+        assert_eq!(
+            std::fs::read_to_string(tmp.path().join("afile")).unwrap(),
+            "mine",
+            "{args:?} left the file alone"
+        );
+        assert_eq!(entries(tmp.path()), 1, "{args:?} left nothing behind");
+    }
 }

@@ -1,20 +1,32 @@
 //! Contract: the rod sweep reproduces the paper's qualitative claims — frequency almost
 //! independent of flow (max/min < 1.25 over 30–80 L/min outside the stall band), higher for
 //! shorter actuators (mean strictly increasing from D to A), no sustained operation inside the
-//! 40–50 L/min stall band and sustained just outside it; and inverse design round-trips.
+//! 40–50 L/min stall band and sustained just outside it, on the rod and on the Rapier engine
+//! (every model); the binary's sweep of a rig writes byte-identical files with `--jobs 1` and
+//! `--jobs 2`; and inverse design round-trips.
 
 use crate::common::{SCENES, load, scene};
 use jetflex::scene::Engine;
 use jetflex::sweep::{FlowRange, SweepSpec, run};
 
 fn rod_sweep(files: &[&str], flows: &str) -> Vec<jetflex::sweep::Row> {
+    sweep(files, Engine::Rod, 1, None, flows)
+}
+
+fn sweep(
+    files: &[&str],
+    engine: Engine,
+    segments: usize,
+    duration: Option<f64>,
+    flows: &str,
+) -> Vec<jetflex::sweep::Row> {
     let spec = SweepSpec {
         scenes: files
             .iter()
-            .map(|f| load(&scene(f), None, None, None))
+            .map(|f| load(&scene(f), None, None, duration))
             .collect(),
-        engines: vec![Engine::Rod],
-        segments: vec![1],
+        engines: vec![engine],
+        segments: vec![segments],
         flows: FlowRange::parse(flows).unwrap().flows(),
     };
     run(&spec, 2, &|_, _| {}).unwrap()
@@ -68,6 +80,85 @@ fn stall_band_stops_model_c_inside_and_not_outside() {
     assert!(at(35.0), "35 L/min sustains");
     assert!(!at(45.0), "45 L/min is inside the 40–50 L/min band");
     assert!(at(55.0), "55 L/min sustains");
+}
+
+#[test]
+fn stall_band_stops_the_rapier_chains_inside_and_not_outside() {
+    // The default engine, N = 4 as in the README's frequency-vs-flow figure, 4 s each (the
+    // first half is transient; a stalled chain released from its 1 rad bend rings down with
+    // ζ ≈ 0.1 in well under the 2 s tail). Just outside the 40–50 L/min band it sustains.
+    let rows = sweep(&SCENES, Engine::Rapier, 4, Some(4.0), "38:52:7");
+    assert_eq!(rows.len(), 12);
+    for r in &rows {
+        let o = &r.oscillation;
+        let inside = (40.0..=50.0).contains(&r.case.flow_lpm);
+        let what = format!("{} Rapier N = 4 at {} L/min", r.scene, r.case.flow_lpm);
+        if inside {
+            assert!(
+                matches!(o.sustained, jetflex::analysis::Sustained::No),
+                "{what}: inside the band, got {:?}",
+                o.sustained
+            );
+        } else {
+            assert!(o.sustained.is_yes(), "{what}: {:?}", o.sustained);
+            assert!(o.frequency_hz.is_some(), "{what}");
+        }
+    }
+}
+
+/// The files a `sweep --vary` of a rig writes, with `jobs` threads.
+fn rig_sweep_files(jobs: &str) -> Vec<(String, Vec<u8>)> {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out");
+    let walker = scene("walker4.toml");
+    let o = crate::cli::jetflex(
+        tmp.path(),
+        &[
+            "sweep",
+            walker.to_str().unwrap(),
+            "--vary",
+            "ground.friction=0.1:0.2:0.1",
+            "--vary",
+            "body[chassis].mass_g=60:90:30",
+            "--set",
+            "sim.duration=1.0",
+            "--jobs",
+            jobs,
+            "--out",
+            out.to_str().unwrap(),
+        ],
+    );
+    assert!(o.status.success(), "{}", crate::cli::stderr(&o));
+    let mut files: Vec<(String, Vec<u8>)> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| {
+            let e = e.unwrap();
+            let name = e.file_name().to_string_lossy().into_owned();
+            (name, std::fs::read(e.path()).unwrap())
+        })
+        .filter(|(name, _)| name != ".jetflex")
+        .collect();
+    files.sort();
+    files
+}
+
+#[test]
+fn a_rig_sweep_writes_the_same_bytes_with_one_job_or_two() {
+    let one = rig_sweep_files("1");
+    let two = rig_sweep_files("2");
+    let names: Vec<&str> = one.iter().map(|(n, _)| n.as_str()).collect();
+    assert!(
+        names.contains(&"sweep.csv") && names.contains(&"gait_map.png"),
+        "{names:?}"
+    );
+    let csv = String::from_utf8_lossy(&one.iter().find(|(n, _)| n == "sweep.csv").unwrap().1)
+        .into_owned();
+    assert_eq!(csv.lines().count(), 5, "header and 4 cases: {csv}");
+    assert_eq!(one.len(), two.len());
+    for ((n1, b1), (n2, b2)) in one.iter().zip(&two) {
+        assert_eq!(n1, n2);
+        assert!(b1 == b2, "{n1} differs between --jobs 1 and --jobs 2");
+    }
 }
 
 #[test]
