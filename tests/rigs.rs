@@ -550,6 +550,20 @@ fn walker4_matches_its_readme_row() {
     );
     r.check_solid_against_trace(0);
     check_power_and_load(&r, &[0; 4], 60.0);
+    // The row's contrast: the same leg (Model A, N = 4, 60 L/min) on a fixed base, at the
+    // README's printed precision.
+    let fixed = load(
+        &root().join("scenes/model_a.toml"),
+        Some(4),
+        Some(60.0),
+        Some(5.0),
+    );
+    let f_fixed = simulate(&fixed, false, &mut |_, _| {})
+        .unwrap()
+        .oscillations[0]
+        .frequency_hz
+        .unwrap();
+    assert!((f_fixed - 7.10).abs() < 0.005, "fixed base: {f_fixed} Hz");
     for (name, phase) in [("fl", 0.0), ("fr", -79.0), ("rl", 147.0), ("rr", 63.0)] {
         let (rig, top) = r.actuator(name);
         // 1% of the quoted range: 10% would take in the fixed-base 7.10 Hz the row contrasts.
