@@ -66,16 +66,9 @@ pub enum Command {
         /// Output PNG.
         #[arg(long)]
         out: PathBuf,
-        /// Engine (overrides the scene's `sim.engine`).
-        #[arg(long, value_enum)]
-        engine: Option<EngineArg>,
-        /// Air flow per actuator in L/min (overrides the scene).
-        #[arg(long)]
-        flow: Option<f64>,
-        /// Override a scene field: FIELD=VALUE, e.g. ground.friction=0.4 or
-        /// actuator[*].flow_lpm=90 (repeatable).
-        #[arg(long = "set", value_name = "FIELD=VALUE", value_parser = parse_set)]
-        set: Vec<SetField>,
+        /// Engine, flow and field overrides.
+        #[command(flatten)]
+        tweaks: StillTweaks,
     },
     /// Run many (scene, engine, segments, flow) cases without rendering; write sweep.csv and
     /// frequency_vs_flow.png/.svg.
@@ -157,15 +150,9 @@ pub enum Command {
         /// Output PNG.
         #[arg(long)]
         out: PathBuf,
-        /// Engine (overrides the scene's `sim.engine`).
-        #[arg(long, value_enum)]
-        engine: Option<EngineArg>,
-        /// Air flow per actuator in L/min (overrides the scene).
-        #[arg(long)]
-        flow: Option<f64>,
-        /// Override a scene field: FIELD=VALUE, e.g. ground.friction=0.4 (repeatable).
-        #[arg(long = "set", value_name = "FIELD=VALUE", value_parser = parse_set)]
-        set: Vec<SetField>,
+        /// Engine, flow and field overrides.
+        #[command(flatten)]
+        tweaks: StillTweaks,
     },
     /// Compare a new image with a reference (NVIDIA FLIP, as the golden tests do): print the mean
     /// and 99th percentile error; exit 0 within the bounds, 1 outside, 2 if unreadable or of
@@ -194,6 +181,33 @@ pub enum Command {
         #[arg(long = "set", value_name = "FIELD=VALUE", value_parser = parse_set)]
         set: Vec<SetField>,
     },
+}
+
+/// The overrides of the still-image commands (`render`, `snapshot`).
+#[derive(Debug, clap::Args)]
+pub struct StillTweaks {
+    /// Engine (overrides the scene's `sim.engine`).
+    #[arg(long, value_enum)]
+    engine: Option<EngineArg>,
+    /// Air flow per actuator in L/min (overrides the scene).
+    #[arg(long)]
+    flow: Option<f64>,
+    /// Override a scene field: FIELD=VALUE, e.g. ground.friction=0.4 or
+    /// actuator[*].flow_lpm=90 (repeatable).
+    #[arg(long = "set", value_name = "FIELD=VALUE", value_parser = parse_set)]
+    set: Vec<SetField>,
+}
+
+impl StillTweaks {
+    /// Loads `scene` with these overrides.
+    fn load(&self, scene: &std::path::Path) -> crate::Result<Scene> {
+        let ov = Overrides {
+            flow_lpm: self.flow,
+            engine: self.engine.map(Engine::from),
+            ..Default::default()
+        };
+        Scene::load_with_sets(scene, &ov, &self.set)
+    }
 }
 
 /// `--engine` for `run`.
@@ -425,16 +439,9 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             scene,
             strobe,
             out,
-            engine,
-            flow,
-            set,
+            tweaks,
         } => {
-            let ov = Overrides {
-                flow_lpm: flow,
-                engine: engine.map(Engine::from),
-                ..Default::default()
-            };
-            let s = Scene::load_with_sets(&scene, &ov, &set)?;
+            let s = tweaks.load(&scene)?;
             let period = crate::strobe::render_strobe(&s, strobe, &out)?;
             println!(
                 "{} → {} ({strobe} poses over one period, T = {period:.4} s)",
@@ -459,16 +466,9 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             scene,
             at,
             out,
-            engine,
-            flow,
-            set,
+            tweaks,
         } => {
-            let ov = Overrides {
-                flow_lpm: flow,
-                engine: engine.map(Engine::from),
-                ..Default::default()
-            };
-            let s = Scene::load_with_sets(&scene, &ov, &set)?;
+            let s = tweaks.load(&scene)?;
             crate::snapshot::snapshot(&s, at, &out)?;
             println!("{} at t = {at} s → {}", scene.display(), out.display());
             Ok(())
