@@ -504,3 +504,60 @@ fn resource_bounds_refuse_with_the_numbers() {
     );
     assert!(!tmp.path().join("o").exists());
 }
+
+#[test]
+fn a_fixed_chain_keeps_its_frequency_far_from_the_origin() {
+    // What the ±10 m limit rests on (README, Limits): a fixed-base chain is computed in reduced
+    // coordinates, so f32 positions barely matter to it; shifted past the limit (bypassing the
+    // check, through the library) it keeps its frequency.
+    let s = crate::common::load(&root().join("scenes/model_d.toml"), None, None, None);
+    let f = |shift: f64| {
+        let mut s = s.clone();
+        for a in &mut s.actuators {
+            a.base += glam::DVec3::splat(shift);
+        }
+        let run = jetflex::run::simulate(&s, false, &mut |_, _| {}).unwrap();
+        run.oscillations[0].frequency_hz.unwrap()
+    };
+    let near = f(0.0);
+    // README: 7·10⁻⁸ at 10 m, 6·10⁻⁷ at 100 m (bounds about 3× those).
+    for (d, bound) in [(10.0, 3e-7), (100.0, 2e-6)] {
+        let far = f(d);
+        let rel = (far - near) / near;
+        eprintln!("Model D N = 8: {near:.9} Hz at the origin, {far:.9} Hz at {d} m: {rel:.1e}");
+        assert!(rel.abs() < bound, "at {d} m: {rel:e}");
+    }
+}
+
+#[test]
+fn a_body_rests_at_the_same_height_at_the_edge_of_the_range() {
+    // README, Limits: a box resting on the ground sits at the same height to 0.1 µm at the
+    // origin and 9.9 m away (bound 0.3 µm).
+    let tmp = tempfile::tempdir().unwrap();
+    let rest = |d_mm: f64| {
+        let scene = format!(
+            "# rest\n[sim]\nduration = 1.0\n[ground]\nfriction = 0.8\n[[body]]\nname = \"box\"\nshape = \"box\"\nsize_mm = [80.0, 20.0, 50.0]\nmass_g = 50.0\nposition_mm = [{d_mm}, 10.0, {d_mm}]\n[[actuator]]\npreset = \"A\"\nflow_lpm = 0.0\ninitial_angle_deg = 0.0\nbody = \"box\"\nbase_mm = [0.0, 10.0, 0.0]\naxis = [0.0, 1.0, 0.0]\nbend_normal = [0.0, 0.0, 1.0]\n"
+        );
+        std::fs::write(tmp.path().join("rest.toml"), scene).unwrap();
+        let o = jetflex(
+            tmp.path(),
+            &["run", "rest.toml", "--no-render", "--out", "o"],
+        );
+        assert!(o.status.success(), "{}", stderr(&o));
+        let trace = std::fs::read_to_string(tmp.path().join("o/trace.csv")).unwrap();
+        let mut lines = trace.lines();
+        let col = lines
+            .next()
+            .unwrap()
+            .split(',')
+            .position(|c| c == "box_y_mm")
+            .unwrap();
+        let ys: Vec<f64> = lines
+            .map(|l| l.split(',').nth(col).unwrap().parse().unwrap())
+            .collect();
+        ys[ys.len() / 2..].iter().sum::<f64>() / (ys.len() - ys.len() / 2) as f64
+    };
+    let (near, far) = (rest(0.0), rest(9_900.0));
+    eprintln!("box rests at y = {near:.6} mm at the origin, {far:.6} mm 9.9 m away");
+    assert!((near - far).abs() < 3e-4, "{near} vs {far} mm");
+}

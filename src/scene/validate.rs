@@ -39,9 +39,9 @@ pub const MAX_SEGMENTS: usize = 64;
 
 /// Largest coordinate of any position in a scene (mm): 10 m. Rapier computes in f32, whose
 /// resolution at 10 m is 0.95 µm, 0.1% of the 1 mm contact distance and 0.5% of a body's resting
-/// contact depth (0.2 mm). Measured: a box rests at the same height to 0.1 µm out to 48 m and a
-/// fixed-base chain's frequency holds to 10⁻⁷ out to 1 km, but walker4 walks backwards 100 m out
-/// and its legs stop sustaining 1 km out.
+/// contact depth (0.2 mm). Measured (README, Limits; `tests/safety.rs`): a resting box moves
+/// 0.02 µm between the origin and 9.9 m, a fixed-base chain's frequency 7·10⁻⁸ at 10 m but
+/// 3.5·10⁻⁵ at 1 km, and walker4 walked backwards 100 m out.
 pub const MAX_COORDINATE_MM: f64 = 10_000.0;
 
 /// Resource bounds: a scene within them runs (perhaps for long); one beyond them is refused
