@@ -50,8 +50,9 @@ pub const MAX_COORDINATE_MM: f64 = 10_000.0;
 pub mod limits {
     /// Actuators in one scene (the bundled conveyor has 24).
     pub const MAX_ACTUATORS: usize = 256;
-    /// Segments of all actuators together: 4096 segments step in about 30 ms (measured step
-    /// cost ≈ 7.5 µs per segment), so 10 simulated seconds at dt = 0.5 ms take about 10 min.
+    /// Segments of all actuators together: about 2 µs per segment and step at the chains'
+    /// 1 ms × 1 (7.5 µs at the rigs' 0.5 ms × 4), so 10 simulated seconds of 4096 segments take
+    /// about 80 s as chains and 10 min as a rig.
     pub const MAX_TOTAL_SEGMENTS: usize = 4096;
     /// Free bodies and objects together.
     pub const MAX_SOLIDS: usize = 256;
