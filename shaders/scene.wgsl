@@ -126,22 +126,18 @@ fn sun_visibility(world: vec3<f32>, n: vec3<f32>) -> f32 {
     return sum / 12.0;
 }
 
-// `sun_visibility` for free bodies and objects. The PCF taps reach `r` (the filter radius,
-// world) from the looked-up point; on a convex surface, or a face the light grazes, they would
-// find the surface itself nearer the light (self-shadowing: blotches on a sphere, mottled
-// faces) unless the point stands at least `r` off it along the normal, so it does (plus the
-// bilinear footprint).
-fn sun_visibility_free(world: vec3<f32>, n: vec3<f32>) -> f32 {
-    if (g.shadow.x < 0.5) {
-        return 1.0;
-    }
+// How far a free body's or object's shadow lookup stands off its surface (m). The PCF taps
+// reach `r` (the filter radius, world) from the looked-up point; on a convex surface, or a
+// face the light grazes, they would find the surface itself nearer the light (self-shadowing:
+// blotches on a sphere, mottled faces) unless the point stands at least `r` off it along the
+// normal, so it does (plus the bilinear footprint). Lifted this far, the usual (small) normal
+// offset of `sun_visibility` is moot.
+fn free_lift() -> f32 {
     let m = g.light_view_proj;
     // Shadow-map uv per metre (the light's projection is orthographic and uniform in x, y).
     let uv_per_m = 0.5 * length(vec3<f32>(m[0].x, m[1].x, m[2].x));
     let filter_m = g.shadow.z / max(uv_per_m, 1e-12);
-    let lifted = world + n * (filter_m + g.shadow.w);
-    // Lifted this far, the usual (small) normal offset of `sun_visibility` is moot.
-    return sun_visibility(lifted, n);
+    return filter_m + g.shadow.w;
 }
 
 fn shade(base: vec3<f32>, n: vec3<f32>, v: vec3<f32>, spec_strength: f32, sun: f32) -> vec3<f32> {
@@ -179,74 +175,94 @@ fn view_vector(world: vec3<f32>) -> vec3<f32> {
     return to_eye / max(length(to_eye), 1e-9);
 }
 
+// One fragment entry point per pass (solids, ground, trail, plumes), each drawn with its own
+// pipeline: lavapipe runs a shader's branches under a lane mask, so one shader branching on
+// the vertex kind paid for every kind's shading (four shadow lookups) at every pixel.
+
+// Bases, free bodies and objects, actuator bodies (kinds 0, 3, 5): opaque, lit, shadowed.
 @fragment
-fn fs_main(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
-    // Derivative-based work first, in uniform control flow.
-    let minor = grid_lines(in.world.xz, g.ground.x, 1.0);
-    let major = grid_lines(in.world.xz, g.ground.y, 1.6);
+fn fs_solid(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
+    // Derivatives first, in uniform control flow.
     let u = in.extra.y;
     let du = max(fwidth(u), 1e-6);
-    let across = in.extra.z;
-    let d_across = max(fwidth(across), 1e-6);
-
     let n0 = normalize(in.normal);
     let n = select(-n0, n0, front);
     let v = view_vector(in.world);
     let kind = i32(round(in.extra.x));
-
-    if (kind == 1) {
-        // Ground: flat colour with a subtle grid, fading into the background with distance.
-        var base = in.color.rgb;
-        base = mix(base, g.grid_color.rgb, minor * 0.3);
-        base = mix(base, g.grid_color.rgb, major * 0.55);
-        let up = vec3<f32>(0.0, 1.0, 0.0);
-        let sun = sun_visibility(in.world, up);
-        let lit = shade(base, up, v, 0.0, sun);
-        let fog = ground_fog(in.world);
-        if (g.background.a < 0.5) {
-            // Transparent background: fade out instead of into a colour (premultiplied).
-            let a = 1.0 - fog;
-            return vec4<f32>(lit * a, a);
-        }
-        return vec4<f32>(mix(lit, g.background.rgb, fog), 1.0);
-    }
-    if (kind == 2) {
-        // Jet plume: bright blue, mostly self-lit, dense at the nozzle, fading towards the
-        // open end and at the silhouette (a soft volume rather than a hard cone).
-        let lit = shade(in.color.rgb, n, v, 0.25, 1.0);
-        let rgb = mix(lit, in.color.rgb * 1.15, 0.55);
-        let along = clamp(u, 0.0, 1.0);
-        let facing = abs(dot(n0, v));
-        let edge = smoothstep(0.0, 0.55, facing);
-        let fade = pow(1.0 - along, 1.4);
-        let a = clamp(in.color.a * fade * (0.25 + 0.75 * edge), 0.0, 1.0);
-        return vec4<f32>(rgb * a, a);
-    }
-    if (kind == 4) {
-        // Trail: lit and shadowed like the ground under it, the grid showing through, clear at
-        // its oldest end, anti-aliased at its edges, fading with the ground into the distance.
-        var base = in.color.rgb;
-        base = mix(base, g.grid_color.rgb, minor * 0.15);
-        base = mix(base, g.grid_color.rgb, major * 0.3);
-        let up = vec3<f32>(0.0, 1.0, 0.0);
-        let sun = sun_visibility(in.world, up);
-        let lit = shade(base, up, v, 0.0, sun);
-        let edge = clamp((1.0 - abs(across)) / d_across + 0.5, 0.0, 1.0);
-        let a = clamp(in.color.a, 0.0, 1.0) * edge * (1.0 - ground_fog(in.world));
-        return vec4<f32>(lit * a, a);
-    }
-    if (kind == 5) {
-        let sun = sun_visibility_free(in.world, n);
-        return vec4<f32>(shade(in.color.rgb, n, v, 0.22, sun), 1.0);
-    }
     var base = in.color.rgb;
+    var p = in.world;
     if (kind == 3) {
         // Faint groove at each joint between segments (not at the base or the tip).
         let joint = round(u);
         let d = abs(u - joint) / du;
         let groove = (1.0 - clamp(d - 0.4, 0.0, 1.0)) * step(0.5, joint) * step(joint, in.extra.z - 0.5);
         base = base * (1.0 - g.grid_color.w * groove);
+    } else if (kind == 5 && g.shadow.x > 0.5) {
+        p = p + n * free_lift();
     }
-    let sun = sun_visibility(in.world, n);
+    let sun = sun_visibility(p, n);
     return vec4<f32>(shade(base, n, v, 0.22, sun), 1.0);
+}
+
+// Ground (kind 1): flat colour with a subtle grid, fading into the background with distance.
+@fragment
+fn fs_ground(in: VsOut) -> @location(0) vec4<f32> {
+    let minor = grid_lines(in.world.xz, g.ground.x, 1.0);
+    let major = grid_lines(in.world.xz, g.ground.y, 1.6);
+    let fog = ground_fog(in.world);
+    let transparent = g.background.a < 0.5;
+    if (fog >= 1.0) {
+        // Fully faded: the background, without the shadow lookup.
+        return select(vec4<f32>(g.background.rgb, 1.0), vec4<f32>(0.0), transparent);
+    }
+    var base = in.color.rgb;
+    base = mix(base, g.grid_color.rgb, minor * 0.3);
+    base = mix(base, g.grid_color.rgb, major * 0.55);
+    let up = vec3<f32>(0.0, 1.0, 0.0);
+    let v = view_vector(in.world);
+    let sun = sun_visibility(in.world, up);
+    let lit = shade(base, up, v, 0.0, sun);
+    if (transparent) {
+        // Transparent background: fade out instead of into a colour (premultiplied).
+        let a = 1.0 - fog;
+        return vec4<f32>(lit * a, a);
+    }
+    return vec4<f32>(mix(lit, g.background.rgb, fog), 1.0);
+}
+
+// Trail (kind 4): lit and shadowed like the ground under it, the grid showing through, clear
+// at its oldest end, anti-aliased at its edges, fading with the ground into the distance.
+@fragment
+fn fs_trail(in: VsOut) -> @location(0) vec4<f32> {
+    let minor = grid_lines(in.world.xz, g.ground.x, 1.0);
+    let major = grid_lines(in.world.xz, g.ground.y, 1.6);
+    let across = in.extra.z;
+    let d_across = max(fwidth(across), 1e-6);
+    var base = in.color.rgb;
+    base = mix(base, g.grid_color.rgb, minor * 0.15);
+    base = mix(base, g.grid_color.rgb, major * 0.3);
+    let up = vec3<f32>(0.0, 1.0, 0.0);
+    let v = view_vector(in.world);
+    let sun = sun_visibility(in.world, up);
+    let lit = shade(base, up, v, 0.0, sun);
+    let edge = clamp((1.0 - abs(across)) / d_across + 0.5, 0.0, 1.0);
+    let a = clamp(in.color.a, 0.0, 1.0) * edge * (1.0 - ground_fog(in.world));
+    return vec4<f32>(lit * a, a);
+}
+
+// Jet plume (kind 2): bright blue, mostly self-lit, dense at the nozzle, fading towards the
+// open end and at the silhouette (a soft volume rather than a hard cone).
+@fragment
+fn fs_jet(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
+    let n0 = normalize(in.normal);
+    let n = select(-n0, n0, front);
+    let v = view_vector(in.world);
+    let lit = shade(in.color.rgb, n, v, 0.25, 1.0);
+    let rgb = mix(lit, in.color.rgb * 1.15, 0.55);
+    let along = clamp(in.extra.y, 0.0, 1.0);
+    let facing = abs(dot(n0, v));
+    let edge = smoothstep(0.0, 0.55, facing);
+    let fade = pow(1.0 - along, 1.4);
+    let a = clamp(in.color.a * fade * (0.25 + 0.75 * edge), 0.0, 1.0);
+    return vec4<f32>(rgb * a, a);
 }

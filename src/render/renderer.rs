@@ -365,7 +365,7 @@ impl DynamicBuffer {
 
 /// An off-screen renderer for [`Frame`]s.
 ///
-/// Owns the wgpu instance, adapter, device and queue, the pipelines (shadow, opaque, jet),
+/// Owns the wgpu instance, adapter, device and queue, the pipelines (shadow; solids, ground, trail, jets),
 /// the shadow map, a multisampled colour target with a matching depth target, the
 /// single-sample resolve target, the readback buffer and the dynamic vertex and index
 /// buffers that hold each frame's meshes (built on the CPU). It knows nothing about physics:
@@ -378,8 +378,7 @@ pub struct Renderer {
     targets: Targets,
     shadow_view: wgpu::TextureView,
     shadow_size: u32,
-    main_pipeline: wgpu::RenderPipeline,
-    jet_pipeline: wgpu::RenderPipeline,
+    pipelines: ScenePipelines,
     shadow_pipeline: wgpu::RenderPipeline,
     globals: wgpu::Buffer,
     bind_group: wgpu::BindGroup,
@@ -417,15 +416,46 @@ fn check_size(width: u32, height: u32, max: u32) -> Result<(), RenderError> {
     }
 }
 
+/// The scene pass's pipelines, one per kind of geometry, in draw order.
+struct ScenePipelines {
+    /// Bases, free bodies and objects, actuator bodies (opaque).
+    solid: wgpu::RenderPipeline,
+    /// The ground plane (opaque).
+    ground: wgpu::RenderPipeline,
+    /// The trail on the ground (translucent).
+    trail: wgpu::RenderPipeline,
+    /// The jet plumes (translucent).
+    jet: wgpu::RenderPipeline,
+}
+
 /// What one frame's mesh holds, as index ranges in draw order.
 struct MeshRanges {
     /// Shadow casters (bases, free bodies and objects, actuator bodies): indices
     /// `0..casters`.
     casters: u32,
-    /// Opaque geometry (casters, then the ground): `0..opaque`.
-    opaque: u32,
-    /// Everything (opaque, then the trail and the jets, translucent): `0..total`.
+    /// The ground: `casters..ground`.
+    ground: u32,
+    /// The trail (translucent): `ground..trail`.
+    trail: u32,
+    /// The jet plumes (translucent): `trail..total`.
     total: u32,
+}
+
+impl MeshRanges {
+    /// Each pass's pipeline with its index range, in draw order, empty ones left out.
+    fn passes<'a>(
+        &self,
+        p: &'a ScenePipelines,
+    ) -> impl Iterator<Item = (&'a wgpu::RenderPipeline, std::ops::Range<u32>)> {
+        [
+            (&p.solid, 0..self.casters),
+            (&p.ground, self.casters..self.ground),
+            (&p.trail, self.ground..self.trail),
+            (&p.jet, self.trail..self.total),
+        ]
+        .into_iter()
+        .filter(|(_, r)| !r.is_empty())
+    }
 }
 
 impl Renderer {
@@ -648,7 +678,8 @@ impl Renderer {
             step_mode: wgpu::VertexStepMode::Vertex,
             attributes: &vertex_attributes,
         })];
-        let make_pipeline = |label: &str, jet: bool| {
+        // One pipeline per pass, each with its own fragment entry point (see the shader).
+        let make_pipeline = |label: &str, fragment: &str, translucent: bool| {
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some(label),
                 layout: Some(&main_pipeline_layout),
@@ -662,12 +693,16 @@ impl Renderer {
                     topology: wgpu::PrimitiveTopology::TriangleList,
                     front_face: wgpu::FrontFace::Ccw,
                     // The plume is an open cone, seen from inside and out.
-                    cull_mode: if jet { None } else { Some(wgpu::Face::Back) },
+                    cull_mode: if translucent {
+                        None
+                    } else {
+                        Some(wgpu::Face::Back)
+                    },
                     ..Default::default()
                 },
                 depth_stencil: Some(wgpu::DepthStencilState {
                     format: DEPTH_FORMAT,
-                    depth_write_enabled: Some(!jet),
+                    depth_write_enabled: Some(!translucent),
                     depth_compare: Some(wgpu::CompareFunction::LessEqual),
                     stencil: Default::default(),
                     bias: Default::default(),
@@ -679,11 +714,11 @@ impl Renderer {
                 },
                 fragment: Some(wgpu::FragmentState {
                     module: &shader,
-                    entry_point: Some("fs_main"),
+                    entry_point: Some(fragment),
                     compilation_options: Default::default(),
                     targets: &[Some(wgpu::ColorTargetState {
                         format: COLOR_FORMAT,
-                        blend: Some(if jet {
+                        blend: Some(if translucent {
                             wgpu::BlendState::PREMULTIPLIED_ALPHA_BLENDING
                         } else {
                             wgpu::BlendState::REPLACE
@@ -695,8 +730,12 @@ impl Renderer {
                 cache: None,
             })
         };
-        let main_pipeline = make_pipeline("opaque", false);
-        let jet_pipeline = make_pipeline("jet", true);
+        let pipelines = ScenePipelines {
+            solid: make_pipeline("solid", "fs_solid", false),
+            ground: make_pipeline("ground", "fs_ground", false),
+            trail: make_pipeline("trail", "fs_trail", true),
+            jet: make_pipeline("jet", "fs_jet", true),
+        };
         let shadow_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some("shadow"),
             layout: Some(&shadow_pipeline_layout),
@@ -749,8 +788,7 @@ impl Renderer {
             targets,
             shadow_view,
             shadow_size,
-            main_pipeline,
-            jet_pipeline,
+            pipelines,
             shadow_pipeline,
             globals,
             bind_group,
@@ -977,13 +1015,9 @@ impl Renderer {
                 pass.set_bind_group(0, &self.bind_group, &[]);
                 pass.set_vertex_buffer(0, self.vertices.buffer.slice(..));
                 pass.set_index_buffer(self.indices.buffer.slice(..), wgpu::IndexFormat::Uint32);
-                if ranges.opaque > 0 {
-                    pass.set_pipeline(&self.main_pipeline);
-                    pass.draw_indexed(0..ranges.opaque, 0, 0..1);
-                }
-                if ranges.total > ranges.opaque {
-                    pass.set_pipeline(&self.jet_pipeline);
-                    pass.draw_indexed(ranges.opaque..ranges.total, 0, 0..1);
+                for (pipeline, range) in ranges.passes(&self.pipelines) {
+                    pass.set_pipeline(pipeline);
+                    pass.draw_indexed(range, 0, 0..1);
                 }
             }
         }
@@ -1479,7 +1513,7 @@ fn build_mesh(
             [g[0], g[1], g[2], 1.0],
         );
     }
-    let opaque = mesh.indices.len() as u32;
+    let ground = mesh.indices.len() as u32;
     if let Some(y) = frame.ground_y.filter(|_| frame.trail.len() >= 2) {
         let width = TRAIL_WIDTH.max(TRAIL_WIDTH_SHARE * view_scale);
         mesh::push_trail(
@@ -1492,6 +1526,7 @@ fn build_mesh(
             TRAIL_OPACITY,
         );
     }
+    let trail = mesh.indices.len() as u32;
     let jet = linear3(JET_SRGB);
     for &(origin, dir, length, radius) in jets.iter().flatten() {
         mesh::push_plume(
@@ -1505,7 +1540,8 @@ fn build_mesh(
     }
     Ok(MeshRanges {
         casters,
-        opaque,
+        ground,
+        trail,
         total: mesh.indices.len() as u32,
     })
 }
