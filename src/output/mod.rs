@@ -41,8 +41,11 @@ pub(crate) fn encode_png(
         let mut enc = png::Encoder::new(&mut out, width, height);
         enc.set_color(color);
         enc.set_depth(png::BitDepth::Eight);
-        // What `image` uses by default: zlib level 6 with adaptive filtering.
-        enc.set_compression(png::Compression::Balanced);
+        // zlib level 3 with adaptive filtering: on a 360x270 run frame, 2.4x faster than
+        // level 6 (`image`'s default; 4.5 against 11 ms, the largest share of a `run` job's CPU
+        // time once the shaders were split) for files 7% larger. fdeflate's ultra-fast mode took
+        // 0.9 ms but made them 55% larger.
+        enc.set_deflate_compression(png::DeflateCompression::Level(3));
         enc.set_filter(png::Filter::Adaptive);
         enc.add_text_chunk(
             "Software".into(),
