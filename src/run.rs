@@ -541,23 +541,8 @@ pub fn run_to_dir(
                 source,
             })?;
         }
-        let mut images = Vec::with_capacity(result.frames.len());
-        let start = result.frames.first().map(rig_centre);
-        for (k, f) in result.frames.iter().enumerate() {
-            crate::interrupt::check()?;
-            let (f, camera) = as_drawn(scene, &result.trace, start, f);
-            let img = r.render(&f, &camera)?;
-            if want_frames {
-                write_png(&img, &frames_dir.join(frame_name(k)))?;
-            }
-            if want_gif {
-                images.push(img);
-            }
-            progress(Progress::Rendering {
-                done: k + 1,
-                total: result.frames.len(),
-            });
-        }
+        let frames_dir = want_frames.then_some(frames_dir.as_path());
+        let images = render_frames(scene, &result, r, frames_dir, want_gif, progress)?;
         if want_gif {
             progress(Progress::Encoding);
             let gif = dir.join(format!("{}.gif", scene.name));
@@ -571,6 +556,67 @@ pub fn run_to_dir(
     }
     stage.commit()?;
     Ok(result)
+}
+
+/// Frames the PNG writer may hold at once: enough to ride out a slow write, few enough to
+/// keep memory flat (a 640x480 frame is 1.2 MB).
+const PNG_QUEUE: usize = 4;
+
+/// Renders `result`'s frames in order and returns the images when `keep` (for the GIF). With
+/// `frames_dir`, each frame is also encoded and written there as a PNG on a second thread
+/// while the next ones render, through a bounded channel; each PNG depends only on its own
+/// image, so the bytes are the same whatever the timing.
+fn render_frames(
+    scene: &Scene,
+    result: &RunResult,
+    renderer: &mut Renderer,
+    frames_dir: Option<&Path>,
+    keep: bool,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<Vec<image::RgbaImage>> {
+    let mut images = Vec::with_capacity(if keep { result.frames.len() } else { 0 });
+    let start = result.frames.first().map(rig_centre);
+    std::thread::scope(|s| {
+        let (tx, rx) = std::sync::mpsc::sync_channel::<(usize, image::RgbaImage)>(PNG_QUEUE);
+        let writer = frames_dir.map(|dir| {
+            s.spawn(move || -> Result<()> {
+                for (k, img) in rx {
+                    write_png(&img, &dir.join(frame_name(k)))?;
+                }
+                Ok(())
+            })
+        });
+        let rendered = (|| -> Result<()> {
+            for (k, f) in result.frames.iter().enumerate() {
+                crate::interrupt::check()?;
+                let (f, camera) = as_drawn(scene, &result.trace, start, f);
+                let mut img = Some(renderer.render(&f, &camera)?);
+                if writer.is_some() {
+                    let png = if keep { img.clone() } else { img.take() };
+                    let png = png.expect("the frame was just rendered");
+                    if tx.send((k, png)).is_err() {
+                        // The writer stopped on an error, returned below.
+                        return Ok(());
+                    }
+                }
+                if let Some(img) = img.filter(|_| keep) {
+                    images.push(img);
+                }
+                progress(Progress::Rendering {
+                    done: k + 1,
+                    total: result.frames.len(),
+                });
+            }
+            Ok(())
+        })();
+        drop(tx);
+        let written = writer.map_or(Ok(()), |w| {
+            w.join()
+                .unwrap_or_else(|panic| std::panic::resume_unwind(panic))
+        });
+        rendered.and(written)
+    })?;
+    Ok(images)
 }
 
 /// A captured frame as the scene draws it: with its trail and overlay, and the camera (moved
