@@ -145,14 +145,12 @@ fn encode_gif(path: &Path, frames: &[image::RgbaImage], fps: f64) -> Result<Vec<
     let delays = gif_delays_cs(frames.len(), fps);
     let (wu, hu) = (w as usize, h as usize);
 
-    let mut bytes = Vec::new();
-    {
-        let mut enc = gif::Encoder::new(&mut bytes, w as u16, h as u16, &pal)
-            .map_err(|e| encode_err(e.to_string()))?;
-        enc.set_repeat(gif::Repeat::Infinite)
-            .map_err(|e| encode_err(e.to_string()))?;
-        for (i, idx) in indexed.iter().enumerate() {
-            crate::interrupt::check()?;
+    // Each frame's changed rectangle and LZW stream depend only on it and the one before, so
+    // they are built in parallel; the encoder then writes them in order.
+    let lzw: Vec<gif::Frame<'static>> = (0..indexed.len())
+        .into_par_iter()
+        .map(|i| {
+            let idx = &indexed[i];
             // The changed rectangle (the whole frame for the first one).
             let (mut x0, mut y0, mut x1, mut y1) = (0, 0, wu, hu);
             if i > 0 {
@@ -178,7 +176,7 @@ fn encode_gif(path: &Path, frames: &[image::RgbaImage], fps: f64) -> Result<Vec<
                     buf.push(if same { TRANSPARENT } else { v });
                 }
             }
-            let frame = gif::Frame {
+            let mut frame = gif::Frame {
                 delay: delays[i],
                 dispose: gif::DisposalMethod::Keep,
                 transparent: (i > 0).then_some(TRANSPARENT),
@@ -189,7 +187,20 @@ fn encode_gif(path: &Path, frames: &[image::RgbaImage], fps: f64) -> Result<Vec<
                 buffer: buf.into(),
                 ..gif::Frame::default()
             };
-            enc.write_frame(&frame)
+            frame.make_lzw_pre_encoded();
+            frame
+        })
+        .collect();
+
+    let mut bytes = Vec::new();
+    {
+        let mut enc = gif::Encoder::new(&mut bytes, w as u16, h as u16, &pal)
+            .map_err(|e| encode_err(e.to_string()))?;
+        enc.set_repeat(gif::Repeat::Infinite)
+            .map_err(|e| encode_err(e.to_string()))?;
+        for frame in &lzw {
+            crate::interrupt::check()?;
+            enc.write_lzw_pre_encoded_frame(frame)
                 .map_err(|e| encode_err(e.to_string()))?;
         }
     }
