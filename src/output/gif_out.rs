@@ -47,6 +47,31 @@ fn palette(frames: &[image::RgbaImage]) -> NeuQuant {
     NeuQuant::new(10, 255, &sample)
 }
 
+/// Slots of [`index_frame`]'s colour cache (a power of two).
+const CACHE_SLOTS: usize = 4096;
+
+/// Each pixel's palette index. NeuQuant's search is the costly part and a rendered frame
+/// repeats few colours, so the answers are kept in a small direct-mapped cache keyed by
+/// colour: the same indices as searching every pixel, several times faster.
+fn index_frame(nq: &NeuQuant, f: &image::RgbaImage) -> Vec<u8> {
+    // (rgb + 1, index); 0 marks an empty slot.
+    let mut cache = vec![(0u32, 0u8); CACHE_SLOTS];
+    f.as_raw()
+        .chunks_exact(4)
+        .map(|p| {
+            let rgb = u32::from_le_bytes([p[0], p[1], p[2], 0]);
+            let slot = (rgb.wrapping_mul(0x9E37_79B1) >> 20) as usize % CACHE_SLOTS;
+            let (key, index) = cache[slot];
+            if key == rgb + 1 {
+                return index;
+            }
+            let index = nq.index_of(&[p[0], p[1], p[2], 255]) as u8;
+            cache[slot] = (rgb + 1, index);
+            index
+        })
+        .collect()
+}
+
 /// Writes `frames` (all the same size) as an animated GIF at `fps`, looping forever, atomically.
 pub fn write_gif(path: &Path, frames: &[image::RgbaImage], fps: f64) -> Result<()> {
     write_atomic(path, &encode_gif(path, frames, fps)?)
@@ -133,15 +158,7 @@ fn encode_gif(path: &Path, frames: &[image::RgbaImage], fps: f64) -> Result<Vec<
     let nq = palette(frames);
     let mut pal = nq.color_map_rgb();
     pal.extend_from_slice(&[0, 0, 0]); // index 255: transparent
-    let indexed: Vec<Vec<u8>> = frames
-        .par_iter()
-        .map(|f| {
-            f.as_raw()
-                .chunks_exact(4)
-                .map(|p| nq.index_of(&[p[0], p[1], p[2], 255]) as u8)
-                .collect()
-        })
-        .collect();
+    let indexed: Vec<Vec<u8>> = frames.par_iter().map(|f| index_frame(&nq, f)).collect();
     let delays = gif_delays_cs(frames.len(), fps);
     let (wu, hu) = (w as usize, h as usize);
 
@@ -210,6 +227,26 @@ fn encode_gif(path: &Path, frames: &[image::RgbaImage], fps: f64) -> Result<Vec<
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn cached_indices_equal_a_search_of_every_pixel() {
+        // Many colours (more than the cache holds, so slots collide) and flat runs.
+        let f = image::RgbaImage::from_fn(160, 120, |x, y| {
+            let v = if y < 40 {
+                200
+            } else {
+                ((x * 7919 + y * 104_729) % 251) as u8
+            };
+            image::Rgba([v, v.wrapping_mul(3), (x as u8).wrapping_add(v), 255])
+        });
+        let nq = palette(std::slice::from_ref(&f));
+        let searched: Vec<u8> = f
+            .as_raw()
+            .chunks_exact(4)
+            .map(|p| nq.index_of(&[p[0], p[1], p[2], 255]) as u8)
+            .collect();
+        assert_eq!(index_frame(&nq, &f), searched);
+    }
 
     #[test]
     fn delays_are_exact_on_average() {
