@@ -21,6 +21,21 @@ use crate::common::{load, root};
 const MAX_MEAN_FLIP: f32 = jetflex::compare::DEFAULT_MAX_MEAN;
 const MAX_P99_FLIP: f32 = jetflex::compare::DEFAULT_MAX_P99;
 
+/// Near-exact bounds on Mesa lavapipe, where the references were made: a re-render there scores
+/// exactly 0, so anything above a mean of 10⁻⁴ or a p99 of 0.01 is a change. Other adapters get
+/// the wider defaults above (rasterisation and filtering differ between adapters).
+const LAVAPIPE_MAX_MEAN: f32 = 1e-4;
+const LAVAPIPE_MAX_P99: f32 = 0.01;
+
+/// The bounds for the adapter `info` describes.
+fn bounds(info: &str) -> (f32, f32) {
+    if info.contains("llvmpipe") {
+        (LAVAPIPE_MAX_MEAN, LAVAPIPE_MAX_P99)
+    } else {
+        (MAX_MEAN_FLIP, MAX_P99_FLIP)
+    }
+}
+
 const W: u32 = 200;
 const H: u32 = 150;
 
@@ -146,13 +161,14 @@ fn check(name: &str, settings: RenderSettings, frame: &Frame, camera: &Camera) {
         "{name}: FLIP mean {mean:.5}, p99 {p99:.5} on {}",
         r.adapter_info()
     );
-    if mean > MAX_MEAN_FLIP || p99 > MAX_P99_FLIP {
+    let (max_mean, max_p99) = bounds(&r.adapter_info());
+    if mean > max_mean || p99 > max_p99 {
         let actual = dir.join(format!("{name}.actual.png"));
         let diff = dir.join(format!("{name}.diff.png"));
         img.save(&actual).unwrap();
         error.save(&diff).unwrap();
         panic!(
-            "{name}: FLIP mean {mean:.4} (max {MAX_MEAN_FLIP}), p99 {p99:.4} (max {MAX_P99_FLIP}); see {} and {}",
+            "{name}: FLIP mean {mean:.4} (max {max_mean}), p99 {p99:.4} (max {max_p99}); see {} and {}",
             actual.display(),
             diff.display()
         );
@@ -349,4 +365,67 @@ fn golden_compare_command_exits_by_the_same_bounds() {
     let (code, _, err) = compare("missing.png", &[]);
     assert_eq!(code, Some(2));
     assert!(err.contains("missing.png"), "{err}");
+}
+
+#[test]
+fn golden_lavapipe_bounds_catch_small_defects() {
+    // Each plausible defect, rendered beside the intact frame, must exceed the near-exact
+    // lavapipe bounds (defects of well under 1% of the pixels: the old bounds let them pass).
+    let mut r = Renderer::new(settings()).expect("a graphics adapter");
+    if !r.adapter_info().contains("llvmpipe") {
+        eprintln!(
+            "skipped: the near-exact bounds are lavapipe's ({})",
+            r.adapter_info()
+        );
+        return;
+    }
+    let camera = three_quarter();
+    let mut intact = frame(0.6, Some(1.0), true);
+    intact.overlay = vec!["t = 0.30 s".into()];
+    let reference = r.render(&intact, &camera).unwrap();
+    let mut defects: Vec<(&str, image::RgbaImage)> = Vec::new();
+    let mut f = intact.clone();
+    f.overlay.clear();
+    defects.push(("overlay text missing", r.render(&f, &camera).unwrap()));
+    let mut f = intact.clone();
+    if let Some(j) = f.actuators[0].jet.as_mut() {
+        j.length *= 0.5;
+    }
+    defects.push(("half a jet", r.render(&f, &camera).unwrap()));
+    let mut f = intact.clone();
+    f.actuators[0].segments.remove(3);
+    defects.push(("a segment missing", r.render(&f, &camera).unwrap()));
+    for (name, s) in [
+        (
+            "MSAA off",
+            RenderSettings {
+                msaa: 1,
+                ..settings()
+            },
+        ),
+        (
+            "channel tint changed",
+            RenderSettings {
+                channel_tint: !settings().channel_tint,
+                ..settings()
+            },
+        ),
+    ] {
+        let mut other = Renderer::new(s).unwrap();
+        defects.push((name, other.render(&intact, &camera).unwrap()));
+    }
+    let (same_mean, same_p99, _) = flip(&reference, &r.render(&intact, &camera).unwrap());
+    assert_eq!(
+        (same_mean, same_p99),
+        (0.0, 0.0),
+        "a re-render is exact on lavapipe"
+    );
+    for (name, img) in &defects {
+        let (mean, p99, _) = flip(&reference, img);
+        eprintln!("{name}: FLIP mean {mean:.6}, p99 {p99:.5}");
+        assert!(
+            mean > LAVAPIPE_MAX_MEAN || p99 > LAVAPIPE_MAX_P99,
+            "{name} passed: mean {mean}, p99 {p99}"
+        );
+    }
 }
