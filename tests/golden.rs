@@ -429,3 +429,59 @@ fn golden_lavapipe_bounds_catch_small_defects() {
         );
     }
 }
+
+#[test]
+fn golden_transparent_tint_and_rig() {
+    // The paths the other references leave out: a transparent background (alpha compared: the
+    // comparison composites over black and over white), the channel tint, and a rig frame with
+    // a body, a loose object and a fading trail.
+    let f = frame(0.6, Some(1.0), false);
+    check(
+        "transparent",
+        RenderSettings {
+            transparent: true,
+            ..settings()
+        },
+        &f,
+        &three_quarter(),
+    );
+    check(
+        "channel_tint",
+        RenderSettings {
+            channel_tint: true,
+            ..settings()
+        },
+        &frame(0.6, Some(1.0), true),
+        &three_quarter(),
+    );
+    let mut rig = frame(0.6, Some(1.0), true);
+    rig.solids = vec![
+        jetflex::render::SolidView {
+            center: Vec3::new(-0.03, 0.012, 0.0),
+            rotation: Quat::IDENTITY,
+            shape: jetflex::render::SolidShape::Box {
+                half_extents: Vec3::new(0.02, 0.012, 0.03),
+            },
+            role: jetflex::render::SolidRole::Body,
+        },
+        jetflex::render::SolidView {
+            center: Vec3::new(0.09, 0.008, 0.06),
+            rotation: Quat::IDENTITY,
+            shape: jetflex::render::SolidShape::Capsule {
+                radius: 0.008,
+                half_length: 0.0,
+            },
+            role: jetflex::render::SolidRole::Object,
+        },
+    ];
+    rig.trail = (0..40)
+        .map(|i| {
+            Vec3::new(
+                -0.12 + 0.0022 * i as f32,
+                0.0,
+                0.02 * (i as f32 * 0.2).sin(),
+            )
+        })
+        .collect();
+    check("rig_trail", settings(), &rig, &three_quarter());
+}
