@@ -279,3 +279,25 @@ fn a_vary_sweep_shards_and_merges_too() {
     );
     assert!(tmp.path().join("s/gait_map.png").exists());
 }
+
+#[test]
+fn shards_started_at_once_into_a_new_directory_all_run() {
+    // As a Slurm array starts them: every shard creates the directory, its marker and the case
+    // list at the same moment; none may take another's files for a user's.
+    for round in 0..20 {
+        let tmp = tempfile::tempdir().unwrap();
+        let outs: Vec<Output> = std::thread::scope(|s| {
+            let handles: Vec<_> = (1..=4)
+                .map(|k| {
+                    let dir = tmp.path();
+                    s.spawn(move || sweep(dir, rod_args("s"), &["--shard", &format!("{k}/4")]))
+                })
+                .collect();
+            handles.into_iter().map(|h| h.join().unwrap()).collect()
+        });
+        for o in &outs {
+            assert!(o.status.success(), "round {round}: {}", stderr(o));
+        }
+        ok(&jetflex_env(tmp.path(), &["merge", "s"], &[]));
+    }
+}

@@ -254,7 +254,7 @@ fn shard_text(plan: &Plan, fp: &str, shard: Shard, done: &BTreeMap<usize, String
 /// or jetflex's; refuses anything else, touching nothing.
 fn open_dir(dir: &Path) -> Result<PathBuf> {
     let marked = dir.join(MARKER).is_file();
-    if !marked {
+    if !marked && !only_shard_files(dir) {
         // Empty or absent, or a refusal naming what is there.
         may_replace_dir(dir)?;
     }
@@ -271,6 +271,43 @@ fn open_dir(dir: &Path) -> Result<PathBuf> {
         write_atomic(&dir.join(MARKER), format!("{marker:#}\n").as_bytes())?;
     }
     Ok(shards)
+}
+
+/// Whether `dir` holds nothing but what shards write before the marker lands: the shards of an
+/// array start at the same moment, so one may find the directory another has just created,
+/// with its `shards/` folder and temporary files, before that one's marker is in place. Only
+/// jetflex's own names count (`shards/K-of-N.csv`, `shards/cases.csv`, temporary `.…tmp-PID-N`
+/// files), and the case list must be jetflex's by its first line.
+fn only_shard_files(dir: &Path) -> bool {
+    let temp = |n: &str| n.starts_with('.') && n.contains(".tmp-");
+    let Ok(top) = std::fs::read_dir(dir) else {
+        return false;
+    };
+    for e in top.flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        if temp(&name) {
+            continue;
+        }
+        if name != "shards" || !e.path().is_dir() {
+            return false;
+        }
+        let Ok(inner) = std::fs::read_dir(e.path()) else {
+            return false;
+        };
+        for f in inner.flatten() {
+            let n = f.file_name().to_string_lossy().into_owned();
+            let ok = temp(&n)
+                || (n == "cases.csv"
+                    && std::fs::read_to_string(f.path()).is_ok_and(|t| t.starts_with(CASES_HEAD)))
+                || (n.contains("-of-")
+                    && n.ends_with(".csv")
+                    && std::fs::read_to_string(f.path()).is_ok_and(|t| t.starts_with(SHARD_HEAD)));
+            if !ok {
+                return false;
+            }
+        }
+    }
+    true
 }
 
 /// What [`run_shard`] did.
@@ -324,7 +361,16 @@ pub fn run_shard(
     for (i, c) in plan.cases.iter().enumerate() {
         let _ = writeln!(cases, "{i},{c}");
     }
-    write_atomic(&shards.join("cases.csv"), cases.as_bytes())?;
+    let cases_path = shards.join("cases.csv");
+    if cases_path.exists()
+        && !std::fs::read_to_string(&cases_path).is_ok_and(|t| t.starts_with(CASES_HEAD))
+    {
+        return Err(Error::NotOurs {
+            path: cases_path,
+            reason: "exists and is not a case list jetflex wrote".into(),
+        });
+    }
+    write_atomic(&cases_path, cases.as_bytes())?;
     write_atomic(&path, shard_text(plan, &fp, shard, &done).as_bytes())?;
 
     let todo: Vec<usize> = (0..plan.cases.len())
