@@ -204,6 +204,16 @@ fn fs_solid(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<
     return vec4<f32>(shade(base, n, v, 0.22, sun), 1.0);
 }
 
+// A horizontal surface at `world` (the ground, a trail on it): `color` with the minor and major
+// grid lines mixed in by the given weights, lit from above and shadowed.
+fn lit_floor(world: vec3<f32>, color: vec3<f32>, minor_w: f32, major_w: f32) -> vec3<f32> {
+    var base = color;
+    base = mix(base, g.grid_color.rgb, minor_w);
+    base = mix(base, g.grid_color.rgb, major_w);
+    let up = vec3<f32>(0.0, 1.0, 0.0);
+    return shade(base, up, view_vector(world), 0.0, sun_visibility(world, up));
+}
+
 // Ground (kind 1): flat colour with a subtle grid, fading into the background with distance.
 @fragment
 fn fs_ground(in: VsOut) -> @location(0) vec4<f32> {
@@ -215,13 +225,7 @@ fn fs_ground(in: VsOut) -> @location(0) vec4<f32> {
         // Fully faded: the background, without the shadow lookup.
         return select(vec4<f32>(g.background.rgb, 1.0), vec4<f32>(0.0), transparent);
     }
-    var base = in.color.rgb;
-    base = mix(base, g.grid_color.rgb, minor * 0.3);
-    base = mix(base, g.grid_color.rgb, major * 0.55);
-    let up = vec3<f32>(0.0, 1.0, 0.0);
-    let v = view_vector(in.world);
-    let sun = sun_visibility(in.world, up);
-    let lit = shade(base, up, v, 0.0, sun);
+    let lit = lit_floor(in.world, in.color.rgb, minor * 0.3, major * 0.55);
     if (transparent) {
         // Transparent background: fade out instead of into a colour (premultiplied).
         let a = 1.0 - fog;
@@ -238,13 +242,7 @@ fn fs_trail(in: VsOut) -> @location(0) vec4<f32> {
     let major = grid_lines(in.world.xz, g.ground.y, 1.6);
     let across = in.extra.z;
     let d_across = max(fwidth(across), 1e-6);
-    var base = in.color.rgb;
-    base = mix(base, g.grid_color.rgb, minor * 0.15);
-    base = mix(base, g.grid_color.rgb, major * 0.3);
-    let up = vec3<f32>(0.0, 1.0, 0.0);
-    let v = view_vector(in.world);
-    let sun = sun_visibility(in.world, up);
-    let lit = shade(base, up, v, 0.0, sun);
+    let lit = lit_floor(in.world, in.color.rgb, minor * 0.15, major * 0.3);
     let edge = clamp((1.0 - abs(across)) / d_across + 0.5, 0.0, 1.0);
     let a = clamp(in.color.a, 0.0, 1.0) * edge * (1.0 - ground_fog(in.world));
     return vec4<f32>(lit * a, a);

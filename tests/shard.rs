@@ -32,6 +32,11 @@ fn jetflex_env(dir: &Path, args: &[&str], env: &[(&str, &str)]) -> Output {
     c.output().unwrap()
 }
 
+/// Owned arguments.
+fn strings(args: &[&str]) -> Vec<String> {
+    args.iter().map(|s| s.to_string()).collect()
+}
+
 fn ok(o: &Output) -> String {
     assert!(o.status.success(), "{}", stderr(o));
     String::from_utf8_lossy(&o.stdout).into_owned()
@@ -39,17 +44,14 @@ fn ok(o: &Output) -> String {
 
 /// The rod sweep of Models A and D over 20–80 L/min in 5s: 26 cases.
 fn rod_args(out: &str) -> Vec<String> {
-    [
+    strings(&[
         &scene("model_a.toml"),
         &scene("model_d.toml"),
         "--flow",
         "20:80:5",
         "--out",
         out,
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect()
+    ])
 }
 
 fn sweep(dir: &Path, mut args: Vec<String>, extra: &[&str]) -> Output {
@@ -105,7 +107,7 @@ fn a_killed_shard_resumes_with_every_case_exactly_once() {
     let tmp = tempfile::tempdir().unwrap();
     // Model A, Rapier N = 4, 8 flows, one thread: a few tenths of a second a case.
     let args = |out: &str| -> Vec<String> {
-        [
+        strings(&[
             &scene("model_a.toml"),
             "--flow",
             "30:100:10",
@@ -117,10 +119,7 @@ fn a_killed_shard_resumes_with_every_case_exactly_once() {
             "1",
             "--out",
             out,
-        ]
-        .iter()
-        .map(|s| s.to_string())
-        .collect()
+        ])
     };
     ok(&sweep(tmp.path(), args("full"), &[]));
     let mut a = args("sharded");
@@ -249,7 +248,7 @@ fn shard_auto_follows_the_slurm_array_variables() {
 fn a_vary_sweep_shards_and_merges_too() {
     let tmp = tempfile::tempdir().unwrap();
     let args = |out: &str| -> Vec<String> {
-        [
+        strings(&[
             &scene("walker4.toml"),
             "--set",
             "sim.duration=0.3",
@@ -259,10 +258,7 @@ fn a_vary_sweep_shards_and_merges_too() {
             "body[0].mass_g=60:80:20",
             "--out",
             out,
-        ]
-        .iter()
-        .map(|s| s.to_string())
-        .collect()
+        ])
     };
     ok(&sweep(tmp.path(), args("full"), &[]));
     for k in 1..=3 {
