@@ -253,14 +253,16 @@ fn shard_text(plan: &Plan, fp: &str, shard: Shard, done: &BTreeMap<usize, String
 /// Prepares `dir` for shards: creates it (with jetflex's marker) or accepts it when it is empty
 /// or jetflex's; refuses anything else, touching nothing.
 fn open_dir(dir: &Path) -> Result<PathBuf> {
-    let marked = dir.join(MARKER).is_file();
-    if !marked && !only_shard_files(dir) {
+    let marked = || dir.join(MARKER).is_file();
+    // The marker is checked again after the scan: another shard's may land while this one
+    // reads the directory (found by CI: the scan met `.jetflex` half-way through).
+    if !marked() && !only_shard_files(dir) && !marked() {
         // Empty or absent, or a refusal naming what is there.
         may_replace_dir(dir)?;
     }
     let shards = dir.join("shards");
     std::fs::create_dir_all(&shards).map_err(io(&shards, "cannot create shard directory"))?;
-    if !marked {
+    if !marked() {
         let marker = serde_json::json!({
             "tool": "jetflex",
             "version": env!("CARGO_PKG_VERSION"),
