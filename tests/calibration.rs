@@ -9,7 +9,7 @@
     reason = "index loops mirror the matrix formulas"
 )]
 
-use crate::common::TABLE_II;
+use crate::common::{NO_JET, TABLE_II, hold_readme};
 use jetflex::actuator::ChainCalibration;
 use jetflex::analysis::{Signal, analyse};
 use jetflex::run::simulate;
@@ -170,7 +170,8 @@ fn calibration_meets_a_b_c_on_an_independent_linearisation() {
                 a_err, b_err, c_err, cal.mass_scale
             );
             assert!(
-                a_err.abs() < 1e-6 && b_err.abs() < 1e-6 && c_err.abs() < 1e-6,
+                // The README: "errors below 10⁻¹²".
+                a_err.abs() < 1e-12 && b_err.abs() < 1e-12 && c_err.abs() < 1e-12,
                 "model {name} N={n}: {a_err} {b_err} {c_err}"
             );
         }
@@ -204,7 +205,9 @@ fn explicit_scene(
 fn rapier_chain_static_chord_angle_is_f_l_over_k() {
     // A constant thrust (Ψ = 80° is never reached, so s stays +1) at 12 L/min: F·l/k ≈ 1°,
     // small enough for linear theory. After 5 s (≈ 8 decay times) the chain is at rest.
-    for m in [0, 3] {
+    let mut failures = Vec::new();
+    for m in 0..4 {
+        let mut worst: f64 = 0.0;
         let (name, l, _, k, _, _) = TABLE_II[m];
         let q = 12.0 / 60_000.0;
         let expected = 1.2 * q * q / 2.8e-5 * l / k;
@@ -227,15 +230,30 @@ fn rapier_chain_static_chord_angle_is_f_l_over_k() {
                 err.abs() < 0.01,
                 "model {name} N={n}: {theta} vs {expected}"
             );
+            if err.abs() > worst.abs() {
+                worst = err;
+            }
         }
+        failures.extend(
+            hold_readme(
+                NO_JET,
+                "N = 1 … 16: static chord angle",
+                m + 1,
+                100.0 * worst,
+            )
+            .err(),
+        );
     }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
 #[test]
 fn rapier_chain_free_decay_has_the_rod_frequency_and_damping() {
     // No flow: free decay from 5° (linear regime). Frequency from zero crossings against the
     // rod's damped frequency; damping ratio from the decay of successive maxima.
-    for m in [0, 3] {
+    let mut failures = Vec::new();
+    for m in 0..4 {
+        let (mut worst_f, mut worst_z): (f64, f64) = (0.0, 0.0);
         let (name, _, i, k, c, _) = TABLE_II[m];
         let zeta_rod = c / (2.0 * (k * i).sqrt());
         let fd = (k / i).sqrt() * (1.0 - zeta_rod * zeta_rod).sqrt() / std::f64::consts::TAU;
@@ -257,7 +275,7 @@ fn rapier_chain_free_decay_has_the_rod_frequency_and_damping() {
             let zeta = delta / (std::f64::consts::TAU.powi(2) + delta * delta).sqrt();
             let (f_err, z_err) = ((f - fd) / fd, (zeta - zeta_rod) / zeta_rod);
             eprintln!(
-                "model {name} N={n:>2}: f {f:.4} Hz vs {fd:.4} ({:+.2}%), ζ {zeta:.4} vs {zeta_rod:.4} ({:+.1}%)",
+                "model {name} N={n:>2}: f {f:.4} Hz vs {fd:.4} ({:+.3}%), ζ {zeta:.4} vs {zeta_rod:.4} ({:+.2}%)",
                 100.0 * f_err,
                 100.0 * z_err
             );
@@ -266,6 +284,31 @@ fn rapier_chain_free_decay_has_the_rod_frequency_and_damping() {
                 z_err.abs() < 0.05,
                 "model {name} N={n}: ζ {zeta} vs {zeta_rod}"
             );
+            if f_err.abs() > worst_f.abs() {
+                worst_f = f_err;
+            }
+            if z_err.abs() > worst_z.abs() {
+                worst_z = z_err;
+            }
         }
+        failures.extend(
+            hold_readme(
+                NO_JET,
+                "N = 1 … 16: free-decay frequency",
+                m + 1,
+                100.0 * worst_f,
+            )
+            .err(),
+        );
+        failures.extend(
+            hold_readme(
+                NO_JET,
+                "N = 1 … 16: free-decay damping ratio",
+                m + 1,
+                100.0 * worst_z,
+            )
+            .err(),
+        );
     }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
 }

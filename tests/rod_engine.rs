@@ -32,11 +32,11 @@ fn rod_engine_matches_an_independent_rk4_integrator() {
             if let (Some(f), Some(r)) = (o.frequency_hz, reference.frequency(5.0)) {
                 let err = (f - r) / r;
                 eprintln!(
-                    "model {} {q} L/min: rod engine {f:.6} Hz, RK4 {r:.6} Hz, {:+.4}%",
-                    TABLE_II[m].0,
-                    100.0 * err
+                    "model {} {q} L/min: rod engine {f:.6} Hz, RK4 {r:.6} Hz, {err:+.1e}",
+                    TABLE_II[m].0
                 );
-                assert!(err.abs() < 0.001, "model {} {q}: {f} vs {r}", TABLE_II[m].0);
+                // The README: "agrees with an independent RK4 integrator to better than 10⁻¹⁰".
+                assert!(err.abs() < 1e-10, "model {} {q}: {f} vs {r}", TABLE_II[m].0);
             } else {
                 eprintln!("model {} {q} L/min: both stop", TABLE_II[m].0);
                 assert!(!o.sustained.is_yes());

@@ -3,12 +3,13 @@
 //! of an independent RK4 integrator of I θ'' + c θ' + k θ = s·F·l (switching located by
 //! bisection), not at a number the code printed before.
 
-use crate::common::{Rod, SCENES, TABLE_II, load, scene};
+use crate::common::{NO_JET, Rod, SCENES, TABLE_II, hold_readme, load, scene};
 use jetflex::analysis::{Signal, analyse};
 use jetflex::run::simulate;
 
 #[test]
 fn one_segment_free_vibration_matches_the_damped_natural_frequency() {
+    let mut failures = Vec::new();
     for (m, file) in SCENES.iter().enumerate() {
         let (name, _, i, k, c, _) = TABLE_II[m];
         let expected = (k / i - (c / (2.0 * i)).powi(2)).sqrt() / std::f64::consts::TAU;
@@ -31,11 +32,22 @@ fn one_segment_free_vibration_matches_the_damped_natural_frequency() {
             100.0 * err
         );
         assert!(err.abs() < 0.005, "model {name}: {f} Hz vs {expected} Hz");
+        failures.extend(
+            hold_readme(
+                NO_JET,
+                "one segment: free-vibration frequency",
+                m + 1,
+                100.0 * err,
+            )
+            .err(),
+        );
     }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
 #[test]
 fn one_segment_free_decay_matches_the_damping_ratio() {
+    let mut failures = Vec::new();
     // Peak-to-peak decay of a linear damped oscillator: successive maxima shrink by
     // exp(−2πζ/sqrt(1−ζ²)). Rapier's implicit spring would add κ·dt of damping; the chain
     // compensates it, and this checks that the discrete rod decays like the analytic one.
@@ -62,7 +74,10 @@ fn one_segment_free_decay_matches_the_damping_ratio() {
             err.abs() < 0.03,
             "model {name}: ζ {zeta_measured} vs {zeta}"
         );
+        failures
+            .extend(hold_readme(NO_JET, "one segment: damping ratio", m + 1, 100.0 * err).err());
     }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
 #[test]

@@ -223,3 +223,75 @@ pub fn load(
     )
     .expect("bundled scene loads")
 }
+
+impl RodRun {
+    /// Half the peak-to-peak angle (degrees) over the samples at t ≥ `from`.
+    pub fn amplitude_deg(&self, from: f64) -> f64 {
+        let tail = self.samples.iter().filter(|s| s.0 >= from).map(|s| s.1);
+        let (lo, hi) = tail.fold((f64::MAX, f64::MIN), |(lo, hi), y| (lo.min(y), hi.max(y)));
+        0.5 * (hi - lo).to_degrees()
+    }
+}
+
+/// The rows of the README table whose header line starts with `header`: each row's cells,
+/// trimmed, without the header and the `| --- |` line. Panics (a test failure) when the README
+/// has no such table: a test that holds the README must find what it holds.
+pub fn readme_table(header: &str) -> Vec<Vec<String>> {
+    let text = std::fs::read_to_string(root().join("README.md")).unwrap();
+    let mut lines = text.lines().skip_while(|l| !l.starts_with(header));
+    assert!(
+        lines.next().is_some(),
+        "README.md has no table starting `{header}`"
+    );
+    lines
+        .skip(1)
+        .take_while(|l| l.starts_with('|'))
+        .map(|l| {
+            l.trim_matches('|')
+                .split('|')
+                .map(|c| c.trim().to_string())
+                .collect()
+        })
+        .collect()
+}
+
+/// A number as the README prints it (`+0.35%`, `−0.06%`, `6.4717 Hz`, `15.43°`): its value and
+/// its stated precision, one unit of its last digit.
+pub fn readme_figure(cell: &str) -> Option<(f64, f64)> {
+    let s = cell.replace('−', "-");
+    let num: String = s
+        .trim()
+        .chars()
+        .take_while(|c| c.is_ascii_digit() || matches!(c, '+' | '-' | '.'))
+        .collect();
+    let value: f64 = num.parse().ok()?;
+    let decimals = num.split_once('.').map_or(0, |(_, d)| d.len());
+    Some((value, 10f64.powi(-(decimals as i32))))
+}
+
+/// The README's table of the checks without the jet.
+pub const NO_JET: &str = "| check (no jet; Rapier, 1 ms × 1)";
+
+/// Holds `measured` against the README cell in the table starting `header`, row `label`
+/// (its first cell starts with it), column `col` (0 = the first after the label), at 3× the
+/// precision the cell is printed to. `Err` names the cell and both numbers.
+pub fn hold_readme(header: &str, label: &str, col: usize, measured: f64) -> Result<(), String> {
+    let rows = readme_table(header);
+    let row = rows
+        .iter()
+        .find(|r| r[0].starts_with(label))
+        .ok_or_else(|| format!("README `{header}` has no row `{label}`"))?;
+    let cell = row
+        .get(col + 1)
+        .ok_or_else(|| format!("README `{header}` row `{label}` has no column {col}"))?;
+    let (value, unit) =
+        readme_figure(cell).ok_or_else(|| format!("README `{label}`: `{cell}` is not a figure"))?;
+    if (measured - value).abs() <= 3.0 * unit {
+        Ok(())
+    } else {
+        Err(format!(
+            "README `{label}` column {col}: `{cell}`, measured {measured:+.4} (held at ±{:.4})",
+            3.0 * unit
+        ))
+    }
+}
