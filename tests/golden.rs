@@ -136,6 +136,12 @@ fn check(name: &str, settings: RenderSettings, frame: &Frame, camera: &Camera) {
     let mut r =
         Renderer::new(settings).expect("a graphics adapter (run scripts/setup for lavapipe)");
     let img = r.render(frame, camera).expect("renders");
+    hold(name, &img, &r.adapter_info());
+}
+
+/// Compares `img`, rendered on the adapter `info` describes, with `screenshots/golden/<name>.png`
+/// (or rewrites the reference under `JETFLEX_UPDATE_GOLDEN`).
+fn hold(name: &str, img: &image::RgbaImage, info: &str) {
     let dir = golden_dir();
     let reference = dir.join(format!("{name}.png"));
     if std::env::var_os("JETFLEX_UPDATE_GOLDEN").is_some() {
@@ -156,12 +162,9 @@ fn check(name: &str, settings: RenderSettings, frame: &Frame, camera: &Camera) {
         img.dimensions(),
         "{name}: reference size differs"
     );
-    let (mean, p99, error) = flip(&expected, &img);
-    eprintln!(
-        "{name}: FLIP mean {mean:.5}, p99 {p99:.5} on {}",
-        r.adapter_info()
-    );
-    let (max_mean, max_p99) = bounds(&r.adapter_info());
+    let (mean, p99, error) = flip(&expected, img);
+    eprintln!("{name}: FLIP mean {mean:.5}, p99 {p99:.5} on {info}");
+    let (max_mean, max_p99) = bounds(info);
     if mean > max_mean || p99 > max_p99 {
         let actual = dir.join(format!("{name}.actual.png"));
         let diff = dir.join(format!("{name}.diff.png"));
@@ -484,4 +487,21 @@ fn golden_transparent_tint_and_rig() {
         })
         .collect();
     check("rig_trail", settings(), &rig, &three_quarter());
+}
+
+#[test]
+fn golden_strobe() {
+    // `render --strobe`: six poses of Model D over one period, composited over the background
+    // (older poses fainter), through the library call the CLI makes. 3 s of physics: the period
+    // comes from the last two upward crossings.
+    let mut s = load(&root().join("scenes/model_d.toml"), None, None, Some(3.0));
+    s.render.width = W;
+    s.render.height = H;
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("strobe.png");
+    let period = jetflex::strobe::render_strobe(&s, 6, &out).expect("strobes");
+    assert!((0.3..0.45).contains(&period), "period {period} s");
+    let img = image::open(&out).unwrap().to_rgba8();
+    let info = Renderer::new(settings()).unwrap().adapter_info();
+    hold("strobe", &img, &info);
 }
