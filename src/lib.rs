@@ -22,6 +22,7 @@ pub mod cli;
 pub mod compare;
 pub mod design;
 pub mod error;
+pub mod frame;
 pub mod gait;
 pub mod interrupt;
 pub mod jet;
@@ -36,6 +37,5 @@ pub mod scene;
 pub mod snapshot;
 pub mod strobe;
 pub mod sweep;
-pub mod view;
 
 pub use error::{Error, Result};

@@ -11,15 +11,14 @@ use glam::{Quat, Vec3};
 use crate::actuator::m3s_to_lpm;
 use crate::analysis::{Oscillation, Signal, analyse, analyse_events};
 use crate::error::{Error, Result};
+use crate::frame::{self, ActuatorView, Cuboid, Frame};
 use crate::jet::Jet;
 use crate::output::{StagedDir, write_atomic, write_gif, write_gif_within, write_png};
 use crate::physics::{History, Sim};
-use crate::render::{ActuatorView, Cuboid};
-use crate::render::{Frame, Renderer};
+use crate::render::Renderer;
 use crate::rod::{self, RodSolution};
 use crate::scene::Scene;
 use crate::scene::{ActuatorSpec, Engine};
-use crate::view;
 
 /// Fraction of the run treated as transient by the analysis: the first half.
 pub const TRANSIENT_FRACTION: f64 = 0.5;
@@ -383,7 +382,7 @@ fn rod_frame(scene: &Scene, sols: &[RodSolution], t: f64) -> Frame {
     for (a, sol) in scene.actuators.iter().zip(sols) {
         let (theta, _, side) = sol.state_at(t);
         let rotation =
-            Quat::from_axis_angle(a.normal.as_vec3(), theta as f32) * view::actuator_frame(a);
+            Quat::from_axis_angle(a.normal.as_vec3(), theta as f32) * frame::actuator_frame(a);
         let l = a.params.length as f32;
         let dir = rotation * Vec3::X;
         let lateral = rotation * Vec3::Y;
@@ -394,7 +393,7 @@ fn rod_frame(scene: &Scene, sols: &[RodSolution], t: f64) -> Frame {
             half_extents: Vec3::new(0.5 * l, 0.5 * a.thickness as f32, 0.5 * a.width as f32),
         };
         let jet = jet_of(scene, a);
-        let jet = view::jet_view(
+        let jet = frame::jet_view(
             a,
             a.flow,
             jet.stalled,
@@ -403,7 +402,7 @@ fn rod_frame(scene: &Scene, sols: &[RodSolution], t: f64) -> Frame {
             dir,
             lateral,
         );
-        frame.bases.push(view::base_cuboid(a));
+        frame.bases.push(frame::base_cuboid(a));
         frame.actuators.push(ActuatorView {
             segments: vec![rod],
             jet,
@@ -626,7 +625,7 @@ pub(crate) fn as_drawn(
     trace: &Trace,
     start: Option<Vec3>,
     f: &Frame,
-) -> (Frame, crate::render::Camera) {
+) -> (Frame, crate::frame::Camera) {
     let camera = match (scene.render.follow, start) {
         (true, Some(c0)) => follow(&scene.render.camera, rig_centre(f) - c0),
         _ => scene.render.camera,
@@ -732,8 +731,8 @@ fn actuators_centre(f: &Frame) -> Vec3 {
 }
 
 /// The camera moved by `shift` (eye and target together).
-pub(crate) fn follow(camera: &crate::render::Camera, shift: Vec3) -> crate::render::Camera {
-    crate::render::Camera {
+pub(crate) fn follow(camera: &crate::frame::Camera, shift: Vec3) -> crate::frame::Camera {
+    crate::frame::Camera {
         position: camera.position + shift,
         target: camera.target + shift,
         ..*camera

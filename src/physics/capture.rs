@@ -3,9 +3,11 @@
 use glam::Vec3;
 
 use super::sim::Sim;
-use crate::render::{ActuatorView, Cuboid, Frame, SolidRole, SolidShape, SolidView};
+use crate::frame::{
+    ActuatorView, Cuboid, Frame, SolidRole, SolidShape, SolidView, actuator_frame, base_cuboid,
+    jet_view,
+};
 use crate::scene::{Role, Shape};
-use crate::view::{actuator_frame, base_cuboid, jet_view};
 use rapier3d::prelude::Pose;
 
 impl Sim {

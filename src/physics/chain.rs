@@ -105,13 +105,13 @@ impl ActuatorBody {
         colliders: bool,
     ) -> Self {
         let cal = ChainCalibration::for_params(&spec.params, spec.segments);
-        let frame = crate::view::actuator_frame(spec);
+        let frame = crate::frame::actuator_frame(spec);
         let pivot = spec.base.as_vec3();
         let h = cal.segment_length as f32;
         let (t, w) = (spec.thickness as f32, spec.width as f32);
 
         let mount_pose0 = Pose::from_parts(pivot, frame);
-        let block = crate::view::base_cuboid(spec);
+        let block = crate::frame::base_cuboid(spec);
         let base = match mount {
             Mount::World => {
                 // The base block (the same box the renderer draws), fixed at the pivot.

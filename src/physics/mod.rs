@@ -1,6 +1,6 @@
 //! The Rapier worlds: one fixed base and one multibody chain per actuator, the jet thrust applied
 //! every step, parts that cannot touch in worlds of their own stepped in parallel, and the
-//! plain-data history and snapshots ([`ActuatorState`], [`Frame`](crate::render::Frame))
+//! plain-data history and snapshots ([`ActuatorState`], [`Frame`](crate::frame::Frame))
 //! that the rest of jetflex reads.
 //!
 //! Owns every Rapier type in jetflex; nothing outside this module touches them.

@@ -15,8 +15,8 @@
 
 use glam::DVec3;
 
+use crate::frame::base_cuboid;
 use crate::scene::{ActuatorSpec, Scene};
-use crate::view::base_cuboid;
 
 /// Gap (m) below which two parts are taken as able to touch: twice the speculative-contact
 /// distance of the Rapier worlds ([`super::sim`]), within which Rapier starts making contacts.

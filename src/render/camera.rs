@@ -2,8 +2,8 @@
 
 use glam::{Mat4, Vec3};
 
-use super::frame::{Camera, Projection};
 use super::renderer::RenderError;
+use crate::frame::{Camera, Projection};
 
 /// Standard views for [`Camera::preset`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

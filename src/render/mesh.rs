@@ -7,7 +7,7 @@
 use bytemuck::{Pod, Zeroable};
 use glam::{Quat, Vec2, Vec3};
 
-use super::frame::Cuboid;
+use crate::frame::Cuboid;
 
 /// Lit solid (bases), flat shaded.
 pub(crate) const KIND_SOLID: f32 = 0.0;

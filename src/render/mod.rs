@@ -9,19 +9,18 @@
 //! any Vulkan or GL adapter, including Mesa's lavapipe software driver on machines with no
 //! GPU.
 //!
-//! It must not touch physics: it reads only the plain data of [`Frame`], [`ActuatorView`],
-//! [`JetView`], [`Cuboid`] and [`SolidView`] (no Rapier types), so tests can build a [`Frame`]
-//! by hand and render it.
+//! It must not touch physics: it reads only the plain data of [`crate::frame`] ([`Frame`],
+//! [`ActuatorView`], [`JetView`], [`Cuboid`], [`SolidView`], [`Camera`]; re-exported here), so
+//! tests can build a [`Frame`] by hand and render it.
 
 mod camera;
-mod frame;
 mod mesh;
 mod overlay;
 mod renderer;
 mod runtime_dir;
 
-pub use camera::CameraPreset;
-pub use frame::{
+pub use crate::frame::{
     ActuatorView, Camera, Cuboid, Frame, JetView, Projection, SolidRole, SolidShape, SolidView,
 };
+pub use camera::CameraPreset;
 pub use renderer::{MAX_SIDE, RenderError, RenderSettings, Renderer, Theme};

@@ -5,9 +5,9 @@ use std::sync::{Arc, Mutex, mpsc};
 use bytemuck::{Pod, Zeroable};
 use glam::{Mat4, Quat, Vec3};
 
-use super::frame::{Camera, Cuboid, Frame, Projection, SolidRole, SolidShape, SolidView};
 use super::mesh::{self, BodyLook, BodyScratch, MeshData, Vertex};
 use super::overlay::{self, OverlayLook};
+use crate::frame::{Camera, Cuboid, Frame, Projection, SolidRole, SolidShape, SolidView};
 
 /// Largest image side accepted, whatever the device allows.
 pub const MAX_SIDE: u32 = 8192;
@@ -1376,7 +1376,7 @@ fn unit_rotation(q: Quat) -> Quat {
 type CheckedJet = Option<(Vec3, Vec3, f32, f32)>;
 
 /// Checks actuator `a`'s jet; `None` when there is nothing to see.
-fn check_jet(a: usize, jet: Option<&super::frame::JetView>) -> Result<CheckedJet, RenderError> {
+fn check_jet(a: usize, jet: Option<&crate::frame::JetView>) -> Result<CheckedJet, RenderError> {
     let Some(jet) = jet else { return Ok(None) };
     let finite = jet.origin.is_finite()
         && jet.direction.is_finite()

@@ -49,7 +49,7 @@ fn initial_segments(a: &ActuatorSpec) -> Vec<(DVec3, DQuat)> {
     let cal = ChainCalibration::for_params(&a.params, a.segments);
     let h = cal.segment_length;
     // The straight actuator's frame: x = axis, y = lateral, z = bending normal.
-    let q0 = crate::view::actuator_frame(a).as_dquat();
+    let q0 = crate::frame::actuator_frame(a).as_dquat();
     let mut start = a.base;
     let mut phi = 0.0;
     cal.initial_joint_angles(a.initial_angle)
@@ -169,7 +169,7 @@ pub(crate) fn check_start(
             items.push(box_item(Owner::Segment(i), centre, rot, half));
         }
         if a.mount.is_none() {
-            let b = crate::view::base_cuboid(a);
+            let b = crate::frame::base_cuboid(a);
             items.push(box_item(
                 Owner::Base(i),
                 b.center.as_dvec3(),

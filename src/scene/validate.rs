@@ -10,8 +10,9 @@ use super::solid::{Role, Shape, SolidSpec, rotation_from_deg};
 use super::supply::{Feed, GroundSpec, SupplySpec};
 use crate::actuator::{ActuatorParams, Hysteresis, PRESET_NAMES, Preset, lpm_to_m3s, m3s_to_lpm};
 use crate::error::{Error, READ_SCENE, Result};
+use crate::frame::{Camera, Projection};
 use crate::jet::AIR_DENSITY;
-use crate::render::{Camera, CameraPreset, Projection, RenderSettings, Theme};
+use crate::render::{CameraPreset, RenderSettings, Theme};
 
 /// Default time step (s), chosen by measured accuracy (README, "Time step";
 /// `JETFLEX_STUDY=all cargo bench --bench convergence`): with [`DEFAULT_SOLVER_ITERATIONS`] it is the cheapest

@@ -275,15 +275,20 @@ fn open_dir(dir: &Path) -> Result<PathBuf> {
     Ok(shards)
 }
 
-/// Whether `dir` holds nothing but what shards write before the marker lands: the shards of an
-/// array start at the same moment, so one may find the directory another has just created,
-/// with its `shards/` folder and temporary files, before that one's marker is in place. Only
+/// Whether `dir` is absent or holds nothing but what shards write before the marker lands: the
+/// shards of an array start at the same moment, so one may find the directory another has just
+/// created, with its `shards/` folder and temporary files, before that one's marker is in place. Only
 /// jetflex's own names count (`shards/K-of-N.csv`, `shards/cases.csv`, temporary `.…tmp-PID-N`
 /// files), and the case list must be jetflex's by its first line.
 fn only_shard_files(dir: &Path) -> bool {
     let temp = |n: &str| n.starts_with('.') && n.contains(".tmp-");
-    let Ok(top) = std::fs::read_dir(dir) else {
-        return false;
+    let top = match std::fs::read_dir(dir) {
+        Ok(top) => top,
+        // Not there (yet): nothing of a user's to protect. Deciding on this same look matters:
+        // another shard may create the directory a moment later, with its `shards/` and no
+        // marker yet (found by CI: the refusal then read the directory another shard had just
+        // made).
+        Err(e) => return e.kind() == std::io::ErrorKind::NotFound,
     };
     for e in top.flatten() {
         let name = e.file_name().to_string_lossy().into_owned();

@@ -1,9 +1,9 @@
-//! Builds the renderer's plain [`Frame`] pieces from plain actuator states, for both engines:
-//! the base block, a segment box, and the jet cone. No Rapier types, no GPU.
+//! Builds the plain [`Frame`](super::Frame) pieces from plain actuator states, for both engines:
+//! the actuator's orientation, the base block and the jet cone. No Rapier types, no GPU.
 
 use glam::{Mat3, Quat, Vec3};
 
-use crate::render::{Cuboid, JetView};
+use super::{Cuboid, JetView};
 use crate::scene::ActuatorSpec;
 
 /// Flow at which the drawn jet has its reference length (m³/s): 60 L/min.

@@ -1,7 +1,14 @@
-//! The plain data the renderer reads: poses, sizes and jet states at one instant.
+//! The plain data one instant of a scene is drawn from: poses, sizes, jet states and the camera.
 //!
-//! A [`Frame`] carries no Rapier types and no references into the simulation, so golden tests
-//! can build one by hand and render it without any physics.
+//! Both sides depend on this module and on nothing of each other: the physics (`physics`, the rod
+//! engine in `run`) produces [`Frame`]s, the renderer (`render`) reads them. A [`Frame`] carries no
+//! Rapier types and no references into the simulation, so golden tests can build one by hand and
+//! render it without any physics. [`build`] makes the pieces both engines share from an
+//! actuator's spec and state.
+
+pub mod build;
+
+pub use build::{actuator_frame, base_cuboid, jet_view};
 
 use glam::{Quat, Vec3};
 
