@@ -95,8 +95,6 @@ pub struct Events {
     pub zeros: Vec<f64>,
     /// Local extrema `(t (s), θ (rad))`, in time order.
     pub extrema: Vec<(f64, f64)>,
-    /// θ at the start (rad).
-    pub start: f64,
     /// Time (s) and θ (rad) at the end of the run.
     pub end: (f64, f64),
 }
@@ -105,7 +103,6 @@ impl Events {
     /// Empty events of a history starting at θ₀ at t = 0.
     pub fn starting(theta0: f64) -> Self {
         Self {
-            start: theta0,
             end: (0.0, theta0),
             ..Default::default()
         }

@@ -230,4 +230,24 @@ mod tests {
         assert_eq!(j.update(-1.0), 0.0);
         assert_eq!(j.step_thrust(), 0.0);
     }
+
+    #[test]
+    fn a_new_flow_sets_the_thrust_psi_and_stall_and_keeps_the_side() {
+        // Model D: Ψ = 21° at 30 L/min, 35° at 60 L/min (Table II), A = 2.80e-5 m².
+        let p = Preset::D.params();
+        let band = Some((lpm_to_m3s(40.0), lpm_to_m3s(50.0)));
+        let mut j = Jet::new(&p, 1.2, lpm_to_m3s(60.0), band, 1.0);
+        assert_eq!(j.switch.side(), JetSide::Negative);
+        j.set_flow(&p, 1.2, lpm_to_m3s(30.0), band);
+        // 1.2 · (0.5e-3)² / 2.8e-5
+        assert!((j.thrust - 1.2 * 0.25e-6 / 2.8e-5).abs() < 1e-15, "{}", j.thrust);
+        assert!((j.switch.psi() - 21f64.to_radians()).abs() < 1e-12);
+        assert_eq!(j.flow, lpm_to_m3s(30.0));
+        assert!(!j.stalled);
+        assert_eq!(j.switch.side(), JetSide::Negative, "the side is kept");
+        j.set_flow(&p, 1.2, lpm_to_m3s(45.0), band);
+        assert!(j.stalled && j.thrust == 0.0, "inside the stall band");
+        j.set_flow(&p, 1.2, lpm_to_m3s(55.0), band);
+        assert!(!j.stalled && j.thrust > 0.0, "out of it again");
+    }
 }

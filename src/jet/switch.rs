@@ -143,4 +143,16 @@ mod tests {
     fn negative_psi_is_clamped() {
         assert_eq!(JetSwitch::new(-0.5, 0.0).psi(), 0.0);
     }
+
+    #[test]
+    fn a_new_psi_moves_the_threshold_and_keeps_the_side() {
+        let mut s = JetSwitch::new(0.2, 0.0);
+        s.set_psi(0.4);
+        assert_eq!(s.psi(), 0.4);
+        assert_eq!(s.update(0.3), JetSide::Positive, "0.3 < the new Ψ");
+        assert_eq!(s.update(0.4), JetSide::Negative, "θ = the new Ψ flips");
+        s.set_psi(-0.1);
+        assert_eq!(s.psi(), 0.0, "Ψ is clamped at 0");
+        assert_eq!(s.side(), JetSide::Negative, "the side is kept");
+    }
 }
