@@ -266,4 +266,84 @@ mod tests {
             Sustained::Unknown
         );
     }
+
+    #[test]
+    fn crossings_are_interpolated_between_samples() {
+        // θ from −1 to 3 over [0, 1] crosses zero at 0.25; from 2 to −2 over [1, 2] at 1.5.
+        let ev = Events::from_signal(Signal {
+            t: &[0.0, 1.0, 1.0 + 1e-9, 2.0],
+            y: &[-1.0, 3.0, 2.0, -2.0],
+        });
+        assert_eq!(ev.up, vec![0.25]);
+        assert_eq!(ev.zeros.len(), 2);
+        assert!((ev.zeros[0] - 0.25).abs() < 1e-12 && (ev.zeros[1] - 1.5).abs() < 1e-8);
+        assert_eq!(ev.end, (2.0, -2.0));
+        // A sample exactly at zero is one crossing, at that sample.
+        let ev = Events::from_signal(Signal {
+            t: &[0.0, 1.0, 2.0],
+            y: &[-1.0, 0.0, 1.0],
+        });
+        assert_eq!((ev.up.clone(), ev.zeros.clone()), (vec![1.0], vec![1.0]));
+        let ev = Events::from_signal(Signal {
+            t: &[0.0, 1.0, 2.0],
+            y: &[1.0, 0.0, -1.0],
+        });
+        assert_eq!((ev.up.len(), ev.zeros.clone()), (0, vec![1.0]));
+    }
+
+    #[test]
+    fn extrema_are_the_peaks_and_troughs_once_each() {
+        // 2 Hz over 2 s, sampled off the peaks: 4 maxima at t = 1/8 + k/2, 4 minima at 3/8 + k/2.
+        let (t, y) = sampled(|t| (std::f64::consts::TAU * 2.0 * t).sin(), 0.003, 2.0);
+        let ev = Events::from_signal(Signal { t: &t, y: &y });
+        assert_eq!(ev.extrema.len(), 8, "{:?}", ev.extrema);
+        for (k, &(te, ye)) in ev.extrema.iter().enumerate() {
+            let expected = 0.125 + 0.25 * k as f64;
+            let sign = if k % 2 == 0 { 1.0 } else { -1.0 };
+            assert!(
+                (te - expected).abs() <= 0.0015 + 1e-12,
+                "extremum {k} at {te}"
+            );
+            assert!((ye - sign).abs() < 1e-3, "extremum {k} = {ye}");
+        }
+        // A flat top or bottom of two equal samples is one extremum, at its first sample.
+        for (y, e) in [
+            ([0.0, 1.0, 1.0, 0.0], (1.0, 1.0)),
+            ([0.0, -1.0, -1.0, 0.0], (1.0, -1.0)),
+        ] {
+            let ev = Events::from_signal(Signal {
+                t: &[0.0, 1.0, 2.0, 3.0],
+                y: &y,
+            });
+            assert_eq!(ev.extrema, vec![e], "{y:?}");
+        }
+    }
+
+    #[test]
+    fn no_samples_or_one_is_unknown_and_does_not_panic() {
+        let ev = Events::from_signal(Signal { t: &[], y: &[] });
+        assert_eq!(ev, Events::starting(0.0));
+        let o = analyse(Signal { t: &[], y: &[] }, 0.0);
+        assert_eq!((o.frequency_hz, o.sustained), (None, Sustained::Unknown));
+        let ev = Events::from_signal(Signal {
+            t: &[0.5],
+            y: &[0.3],
+        });
+        assert_eq!(ev.end, (0.5, 0.3));
+        assert!(ev.up.is_empty() && ev.extrema.is_empty());
+    }
+
+    #[test]
+    fn a_downward_crossing_alone_keeps_a_slow_oscillation_alive() {
+        // Period 2 s, 10° amplitude, 9.3 s: the last second [8.3, 9.3] holds the peak at 8.5
+        // and the downward crossing at 9, and no upward one (those are at 8 and 10).
+        let (t, y) = sampled(
+            |t| 10f64.to_radians() * (std::f64::consts::TAU * t / 2.0).sin(),
+            1e-3,
+            9.3,
+        );
+        let o = analyse(Signal { t: &t, y: &y }, 0.0);
+        assert_eq!(o.sustained, Sustained::Yes, "{o:?}");
+        assert!((o.frequency_hz.unwrap() - 0.5).abs() < 1e-6);
+    }
 }

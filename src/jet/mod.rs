@@ -240,7 +240,11 @@ mod tests {
         assert_eq!(j.switch.side(), JetSide::Negative);
         j.set_flow(&p, 1.2, lpm_to_m3s(30.0), band);
         // 1.2 · (0.5e-3)² / 2.8e-5
-        assert!((j.thrust - 1.2 * 0.25e-6 / 2.8e-5).abs() < 1e-15, "{}", j.thrust);
+        assert!(
+            (j.thrust - 1.2 * 0.25e-6 / 2.8e-5).abs() < 1e-15,
+            "{}",
+            j.thrust
+        );
         assert!((j.switch.psi() - 21f64.to_radians()).abs() < 1e-12);
         assert_eq!(j.flow, lpm_to_m3s(30.0));
         assert!(!j.stalled);
