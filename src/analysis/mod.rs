@@ -346,4 +346,23 @@ mod tests {
         assert_eq!(o.sustained, Sustained::Yes, "{o:?}");
         assert!((o.frequency_hz.unwrap() - 0.5).abs() < 1e-6);
     }
+
+    #[test]
+    fn a_vibration_about_a_bend_that_no_longer_crosses_zero_is_not_sustained() {
+        // Crosses zero once, at 1 s, then vibrates by ±0.1 rad (5.7°) about 0.3 rad: the jet no
+        // longer switches sides, so the oscillation it drives is gone.
+        let (t, y) = sampled(
+            |t| {
+                if t < 1.0 {
+                    -0.5
+                } else {
+                    0.3 + 0.1 * (20.0 * t).sin()
+                }
+            },
+            1e-3,
+            6.0,
+        );
+        let o = analyse(Signal { t: &t, y: &y }, 0.0);
+        assert_eq!(o.sustained, Sustained::No, "{o:?}");
+    }
 }
