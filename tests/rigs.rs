@@ -743,3 +743,18 @@ fn the_quadruped_matches_its_readme_row() {
         }
     }
 }
+
+#[test]
+fn a_free_body_that_runs_away_is_a_clear_error_naming_it() {
+    // 900 L/min through a 0.01 mm² channel on a 5 g body with no ground: 27 kN of thrust, so
+    // the body passes the 100 m/s runaway speed within the first steps, before its actuator's
+    // chord angle gives out.
+    let src = "[sim]\nduration = 0.5\n[[body]]\nname = \"chassis\"\nsize_mm = [100.0, 20.0, 40.0]\nmass_g = 5.0\nposition_mm = [0.0, 100.0, 0.0]\n[[actuator]]\nname = \"a\"\npreset = \"A\"\nflow_lpm = 900\nchannel_area = 1e-8\nbody = \"chassis\"\nbase_mm = [50.0, 0.0, 0.0]\n";
+    let e = simulate(&scene(src).unwrap(), false, &mut |_, _| {})
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("rig.toml") && e.contains("`chassis`") && e.contains("m/s"),
+        "{e}"
+    );
+}
