@@ -9,7 +9,7 @@
     reason = "index loops mirror the matrix formulas"
 )]
 
-use crate::common::{NO_JET, TABLE_II, hold_readme};
+use crate::common::{NO_JET, TABLE_II, hold_readme, worse};
 use jetflex::actuator::ChainCalibration;
 use jetflex::analysis::{Signal, analyse};
 use jetflex::run::simulate;
@@ -230,9 +230,7 @@ fn rapier_chain_static_chord_angle_is_f_l_over_k() {
                 err.abs() < 0.01,
                 "model {name} N={n}: {theta} vs {expected}"
             );
-            if err.abs() > worst.abs() {
-                worst = err;
-            }
+            worst = worse(worst, err);
         }
         failures.extend(
             hold_readme(
@@ -284,12 +282,8 @@ fn rapier_chain_free_decay_has_the_rod_frequency_and_damping() {
                 z_err.abs() < 0.05,
                 "model {name} N={n}: ζ {zeta} vs {zeta_rod}"
             );
-            if f_err.abs() > worst_f.abs() {
-                worst_f = f_err;
-            }
-            if z_err.abs() > worst_z.abs() {
-                worst_z = z_err;
-            }
+            worst_f = worse(worst_f, f_err);
+            worst_z = worse(worst_z, z_err);
         }
         failures.extend(
             hold_readme(

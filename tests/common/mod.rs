@@ -269,6 +269,11 @@ pub fn readme_figure(cell: &str) -> Option<(f64, f64)> {
     Some((value, 10f64.powi(-(decimals as i32))))
 }
 
+/// Of two signed errors, the one larger in size (the README quotes the signed worst).
+pub fn worse(a: f64, b: f64) -> f64 {
+    if b.abs() > a.abs() { b } else { a }
+}
+
 /// The README's table of the checks without the jet.
 pub const NO_JET: &str = "| check (no jet; Rapier, 1 ms × 1)";
 
