@@ -37,6 +37,16 @@ fn rod_engine_matches_an_independent_rk4_integrator() {
                 );
                 // The README: "agrees with an independent RK4 integrator to better than 10⁻¹⁰".
                 assert!(err.abs() < 1e-10, "model {} {q}: {f} vs {r}", TABLE_II[m].0);
+                // Amplitudes: the engine's are exact extrema; the reference's, its largest
+                // samples 10 µs apart, low by at most (ω·10 µs)²/2 ≈ 10⁻⁷.
+                let (a, ar) = (o.amplitude_deg, reference.amplitude_deg(5.0));
+                let a_err = (a - ar) / ar;
+                eprintln!("  amplitude {a:.6}°, RK4 {ar:.6}°, {a_err:+.1e}");
+                assert!(
+                    (-1e-10..1e-7).contains(&a_err),
+                    "model {} {q}: amplitude {a} vs {ar}",
+                    TABLE_II[m].0
+                );
             } else {
                 eprintln!("model {} {q} L/min: both stop", TABLE_II[m].0);
                 assert!(!o.sustained.is_yes());
