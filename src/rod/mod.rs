@@ -173,10 +173,8 @@ pub fn solve(
     duration: f64,
 ) -> RodSolution {
     let model = RodModel::new(p, force);
+    // The initial side opposes the bend, so feeding θ₀ to the switch could never flip it.
     let mut switch = JetSwitch::new(psi, theta0);
-    if !frozen {
-        switch.update(theta0);
-    }
     let mut sol = RodSolution {
         switches: Vec::new(),
         events: Events::starting(theta0),
