@@ -96,3 +96,60 @@ fn rapier_one_segment_matches_the_rod_engine() {
         assert!(err.abs() < 0.005);
     }
 }
+
+#[test]
+fn rod_engine_events_are_the_rk4_crossings_and_extrema() {
+    // Every zero crossing, either way, and every extremum of the engine's exact solution, against
+    // the RK4 reference's crossings (bisected) and its samples 10 µs apart.
+    for (m, file) in SCENES.iter().enumerate() {
+        for q in table_flows(m) {
+            let reference = Rod::table(m, q).run(1.0, 10.0, 1e-5);
+            let s = rod_scene(file, q, 10.0, None);
+            let ev = jetflex::run::solve_actuator(&s, &s.actuators[0]).events;
+            let mut zeros: Vec<f64> = reference
+                .ups
+                .iter()
+                .chain(&reference.downs)
+                .copied()
+                .collect();
+            zeros.sort_by(f64::total_cmp);
+            let label = format!("model {} {q} L/min", TABLE_II[m].0);
+            assert_eq!(ev.zeros.len(), zeros.len(), "{label}: zero crossings");
+            assert_eq!(
+                ev.up.len(),
+                reference.ups.len(),
+                "{label}: upward crossings"
+            );
+            let worst = ev
+                .zeros
+                .iter()
+                .zip(&zeros)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max);
+            eprintln!("{label}: {} crossings, worst {worst:.1e} s", zeros.len());
+            assert!(worst < 3e-8, "{label}: crossings {worst} s apart");
+            // Extrema: at a local extremum of the samples, the engine has one within a sample
+            // step, its value within the sampling's (ω·h)²/2 ≈ 10⁻⁷ of it plus the reference's
+            // own error (10⁻⁹ rad after 10 s).
+            let y = &reference.samples;
+            let sampled: Vec<(f64, f64)> = (1..y.len() - 1)
+                .filter(|&j| {
+                    (y[j].1 > y[j - 1].1 && y[j].1 >= y[j + 1].1)
+                        || (y[j].1 < y[j - 1].1 && y[j].1 <= y[j + 1].1)
+                })
+                .map(|j| y[j])
+                .collect();
+            assert_eq!(ev.extrema.len(), sampled.len(), "{label}: extrema");
+            for (&(te, ye), &(ts, ys)) in ev.extrema.iter().zip(&sampled) {
+                assert!(
+                    (te - ts).abs() <= 1e-5,
+                    "{label}: extremum at {te} vs {ts} s"
+                );
+                assert!(
+                    (ye - ys).abs() <= 1e-6 * ye.abs() + 1e-8,
+                    "{label}: extremum {ye} vs {ys}"
+                );
+            }
+        }
+    }
+}

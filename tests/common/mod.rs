@@ -117,6 +117,7 @@ impl Rod {
         let mut s = if theta0 > 0.0 { -1.0 } else { 1.0 };
         let (mut t, mut th, mut om) = (0.0, theta0, 0.0);
         let mut ups = Vec::new();
+        let mut downs = Vec::new();
         let mut samples = vec![(t, th)];
         let crosses = |s: f64, th: f64| (s > 0.0 && th >= self.psi) || (s < 0.0 && th <= -self.psi);
         while t < duration {
@@ -135,6 +136,8 @@ impl Rod {
                 let (st, so) = self.rk4(th, om, s, hi);
                 if th < 0.0 && st >= 0.0 {
                     ups.push(t + self.bisect_zero(th, om, s, hi));
+                } else if th >= 0.0 && st < 0.0 {
+                    downs.push(t + self.bisect_zero(th, om, s, hi));
                 }
                 t += hi;
                 th = st;
@@ -143,6 +146,8 @@ impl Rod {
             } else {
                 if th < 0.0 && nt >= 0.0 {
                     ups.push(t + self.bisect_zero(th, om, s, h));
+                } else if th >= 0.0 && nt < 0.0 {
+                    downs.push(t + self.bisect_zero(th, om, s, h));
                 }
                 t += h;
                 th = nt;
@@ -150,14 +155,21 @@ impl Rod {
             }
             samples.push((t, th));
         }
-        RodRun { ups, samples }
+        RodRun {
+            ups,
+            downs,
+            samples,
+        }
     }
 
+    /// Where θ passes zero within the step of length `h` from (θ, ω), by bisection, in either
+    /// direction.
     fn bisect_zero(&self, th: f64, om: f64, s: f64, h: f64) -> f64 {
+        let rising = th < 0.0;
         let (mut lo, mut hi) = (0.0, h);
         for _ in 0..60 {
             let mid = 0.5 * (lo + hi);
-            if self.rk4(th, om, s, mid).0 >= 0.0 {
+            if (self.rk4(th, om, s, mid).0 >= 0.0) == rising {
                 hi = mid
             } else {
                 lo = mid
@@ -168,7 +180,10 @@ impl Rod {
 }
 
 pub struct RodRun {
+    /// Upward zero crossings (s).
     pub ups: Vec<f64>,
+    /// Downward zero crossings (s).
+    pub downs: Vec<f64>,
     pub samples: Vec<(f64, f64)>,
 }
 
