@@ -321,6 +321,8 @@ mod tests {
 
     #[test]
     fn no_samples_or_one_is_unknown_and_does_not_panic() {
+        // An unfinished history ends where it starts, at t = 0.
+        assert_eq!(Events::starting(0.3).end, (0.0, 0.3));
         let ev = Events::from_signal(Signal { t: &[], y: &[] });
         assert_eq!(ev, Events::starting(0.0));
         let o = analyse(Signal { t: &[], y: &[] }, 0.0);
