@@ -3,7 +3,7 @@
 //! at their Table II flows, its frequency does not depend on the output sample rate, and the
 //! Rapier engine with one segment agrees with it to 0.5%.
 
-use crate::common::{Rod, SCENES, TABLE_II, load, scene, table_flows};
+use crate::common::{Rod, SCENES, TABLE_II, assert_extrema_match, load, scene, table_flows};
 use jetflex::run::simulate;
 use jetflex::scene::Engine;
 
@@ -128,28 +128,7 @@ fn rod_engine_events_are_the_rk4_crossings_and_extrema() {
                 .fold(0.0, f64::max);
             eprintln!("{label}: {} crossings, worst {worst:.1e} s", zeros.len());
             assert!(worst < 3e-8, "{label}: crossings {worst} s apart");
-            // Extrema: at a local extremum of the samples, the engine has one within a sample
-            // step, its value within the sampling's (ω·h)²/2 ≈ 10⁻⁷ of it plus the reference's
-            // own error (10⁻⁹ rad after 10 s).
-            let y = &reference.samples;
-            let sampled: Vec<(f64, f64)> = (1..y.len() - 1)
-                .filter(|&j| {
-                    (y[j].1 > y[j - 1].1 && y[j].1 >= y[j + 1].1)
-                        || (y[j].1 < y[j - 1].1 && y[j].1 <= y[j + 1].1)
-                })
-                .map(|j| y[j])
-                .collect();
-            assert_eq!(ev.extrema.len(), sampled.len(), "{label}: extrema");
-            for (&(te, ye), &(ts, ys)) in ev.extrema.iter().zip(&sampled) {
-                assert!(
-                    (te - ts).abs() <= 1e-5,
-                    "{label}: extremum at {te} vs {ts} s"
-                );
-                assert!(
-                    (ye - ys).abs() <= 1e-6 * ye.abs() + 1e-8,
-                    "{label}: extremum {ye} vs {ys}"
-                );
-            }
+            assert_extrema_match(&label, &ev.extrema, &reference.samples);
         }
     }
 }

@@ -6,7 +6,7 @@
 
 use jetflex::actuator::{ActuatorParams, Hysteresis};
 
-use crate::common::Rod;
+use crate::common::{Rod, assert_extrema_match};
 
 /// A rod with damping ratio `zeta`, and a thrust whose static bend F·l/k is three times
 /// Ψ = 35°, so that even a heavily damped rod reaches the switch (a relay with hysteresis on a
@@ -62,6 +62,7 @@ fn every_damping_regime_matches_rk4() {
             rk4.ups.len()
         );
         assert_eq!(sol.events.up.len(), rk4.ups.len(), "ζ = {zeta}");
+        assert_extrema_match(&format!("ζ = {zeta}"), &sol.events.extrema, &rk4.samples);
         for (a, b) in sol.events.up.iter().zip(&rk4.ups) {
             assert!(
                 (a - b).abs() < 1e-8,

@@ -99,7 +99,9 @@ impl RodModel {
             // Bisection for the single sign change of v, if any, on [0, horizon].
             let v_at = |t: f64| self.eval(x0, v0, t).1;
             let (mut lo, mut hi) = (0.0, horizon);
-            let (vl, vh) = (v_at(lo), v_at(hi));
+            // v(0) is v₀ exactly; the closed form evaluated at τ = 0 can round it to ±10⁻¹⁷ when
+            // v₀ = 0, and a rod starting at rest would get a spurious extremum at τ ≈ 10⁻¹⁶.
+            let (vl, vh) = (v0, v_at(hi));
             if vl == 0.0 || vl.signum() == vh.signum() {
                 return;
             }

@@ -315,3 +315,41 @@ pub fn hold_readme(header: &str, label: &str, col: usize, measured: f64) -> Resu
         ))
     }
 }
+
+/// Fails unless `extrema` (an engine's exact extrema, `(t, θ)`) are the local extrema of the
+/// reference `samples` (10 µs apart): as many, each within a sample step, its value within the
+/// sampling's (ω·h)²/2 ≈ 10⁻⁷ of it plus the reference's own error (10⁻⁹ rad after 10 s).
+pub fn assert_extrema_match(label: &str, extrema: &[(f64, f64)], samples: &[(f64, f64)]) {
+    let y = samples;
+    let sampled: Vec<(f64, f64)> = (1..y.len() - 1)
+        .filter(|&j| {
+            (y[j].1 > y[j - 1].1 && y[j].1 >= y[j + 1].1)
+                || (y[j].1 < y[j - 1].1 && y[j].1 <= y[j + 1].1)
+        })
+        .map(|j| y[j])
+        .collect();
+    if extrema.len() != sampled.len() {
+        let k = extrema
+            .iter()
+            .zip(&sampled)
+            .position(|(a, b)| (a.0 - b.0).abs() > 1e-5)
+            .unwrap_or(extrema.len().min(sampled.len()));
+        panic!(
+            "{label}: {} extrema, the reference {}; first difference at #{k}: {:?} vs {:?}",
+            extrema.len(),
+            sampled.len(),
+            extrema.get(k),
+            sampled.get(k)
+        );
+    }
+    for (&(te, ye), &(ts, ys)) in extrema.iter().zip(&sampled) {
+        assert!(
+            (te - ts).abs() <= 1e-5,
+            "{label}: extremum at {te} vs {ts} s"
+        );
+        assert!(
+            (ye - ys).abs() <= 1e-6 * ye.abs() + 1e-8,
+            "{label}: extremum {ye} vs {ys}"
+        );
+    }
+}
