@@ -17,6 +17,8 @@ enum Cell {
     Percent(f64),
     /// Does not sustain.
     Dies,
+    /// The chain sustains where the rod does not: no difference to print.
+    Sustains,
 }
 
 /// For Models A–D at their Table II flows (10 s from 1 rad, over the last 5 s): the RK4 rod's
@@ -47,7 +49,7 @@ fn measured_tables() -> Vec<(String, [Cell; 4], [Cell; 4])> {
                 // A chain that dies where the rod sustains (or the reverse) fails below: the
                 // README's cell says which.
                 f[j + 1] = if o.sustained.is_yes() {
-                    Cell::Value(f64::NAN)
+                    Cell::Sustains
                 } else {
                     Cell::Dies
                 };
@@ -74,6 +76,7 @@ fn print_cell(c: Cell, unit: &str) -> String {
         Cell::Value(v) => format!("{v:.3}°"),
         Cell::Percent(p) => format!("{p:+.2}%").replace('-', "−"),
         Cell::Dies => "dies".into(),
+        Cell::Sustains => "sustains".into(),
     }
 }
 

@@ -878,35 +878,23 @@ fn check_sweep_and_plot_on_bad_input_exit_2_with_one_line() {
     // plot: no such directory, a directory without a run, a summary that is not JSON.
     assert_arg_error(&["plot", "nowhere"], &[], &["nowhere/summary.json"]);
     let tmp = tempfile::tempdir().unwrap();
+    // `plot DIR` refuses with exit 2 and one line naming `names`, and leaves DIR's `kept` entries.
+    let refuses = |dir: &str, names: &str, kept: usize| {
+        let o = jetflex(tmp.path(), &["plot", dir]);
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        assert_eq!(stderr(&o).lines().count(), 1, "{}", stderr(&o));
+        assert!(error_line(&o).contains(names), "{}", stderr(&o));
+        assert_eq!(
+            entries(&tmp.path().join(dir)),
+            kept,
+            "plot wrote into {dir}/"
+        );
+    };
     std::fs::create_dir(tmp.path().join("empty")).unwrap();
-    let o = jetflex(tmp.path(), &["plot", "empty"]);
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-    assert_eq!(stderr(&o).lines().count(), 1, "{}", stderr(&o));
-    assert!(
-        error_line(&o).contains("empty/summary.json"),
-        "{}",
-        stderr(&o)
-    );
-    assert_eq!(
-        entries(&tmp.path().join("empty")),
-        0,
-        "plot wrote into empty/"
-    );
+    refuses("empty", "empty/summary.json", 0);
     std::fs::create_dir(tmp.path().join("broken")).unwrap();
     std::fs::write(tmp.path().join("broken/summary.json"), "{\n").unwrap();
-    let o = jetflex(tmp.path(), &["plot", "broken"]);
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-    assert_eq!(stderr(&o).lines().count(), 1, "{}", stderr(&o));
-    assert!(
-        error_line(&o).contains("broken/summary.json:2:"),
-        "{}",
-        stderr(&o)
-    );
-    assert_eq!(
-        entries(&tmp.path().join("broken")),
-        1,
-        "plot wrote into broken/"
-    );
+    refuses("broken", "broken/summary.json:2:", 1);
 }
 
 #[test]

@@ -453,6 +453,13 @@ fn near(x: f64, want: f64, rel: f64, what: &str) {
     );
 }
 
+/// [`near`] for each `(field, README value, what)` of the JSON object `obj`, within 10%.
+fn near_fields(obj: &serde_json::Value, rows: &[(&str, f64, &str)]) {
+    for &(field, want, what) in rows {
+        near(obj[field].as_f64().unwrap(), want, 0.1, what);
+    }
+}
+
 /// Phase `x` (degrees) within `tol` of `want` on the circle.
 fn near_phase(x: f64, want: f64, tol: f64, what: &str) {
     let d = (x - want + 180.0).rem_euclid(360.0) - 180.0;
@@ -524,29 +531,14 @@ fn walker4_matches_its_readme_row() {
     // fixed bases; cost of transport 56.4; gait diagram empty (no leg touches the ground).
     let r = RigRun::new("walker4.toml");
     let body = r.solid(0);
-    near(
-        body["net_displacement_mm"].as_f64().unwrap(),
-        223.8,
-        0.1,
-        "displacement",
-    );
-    near(
-        body["mean_speed_mm_s"].as_f64().unwrap(),
-        44.8,
-        0.1,
-        "speed",
-    );
-    near(
-        body["heading_drift_deg"].as_f64().unwrap(),
-        -46.0,
-        0.1,
-        "heading drift",
-    );
-    near(
-        body["cost_of_transport"].as_f64().unwrap(),
-        56.4,
-        0.1,
-        "cost of transport",
+    near_fields(
+        body,
+        &[
+            ("net_displacement_mm", 223.8, "displacement"),
+            ("mean_speed_mm_s", 44.8, "speed"),
+            ("heading_drift_deg", -46.0, "heading drift"),
+            ("cost_of_transport", 56.4, "cost of transport"),
+        ],
     );
     r.check_solid_against_trace(0);
     check_power_and_load(&r, &[0; 4], 60.0);
@@ -601,23 +593,13 @@ fn walker6_matches_its_readme_row() {
     // 0.02: they drift); B tips brush the ground (duty 0.032–0.034); cost of transport 137.
     let r = RigRun::new("walker6.toml");
     let body = r.solid(0);
-    near(
-        body["net_displacement_mm"].as_f64().unwrap(),
-        79.5,
-        0.1,
-        "displacement",
-    );
-    near(
-        body["mean_speed_mm_s"].as_f64().unwrap(),
-        15.9,
-        0.1,
-        "speed",
-    );
-    near(
-        body["cost_of_transport"].as_f64().unwrap(),
-        137.0,
-        0.1,
-        "cost of transport",
+    near_fields(
+        body,
+        &[
+            ("net_displacement_mm", 79.5, "displacement"),
+            ("mean_speed_mm_s", 15.9, "speed"),
+            ("cost_of_transport", 137.0, "cost of transport"),
+        ],
     );
     r.check_solid_against_trace(0);
     check_power_and_load(&r, &[0, 0, 1, 1, 0, 0], 60.0);
@@ -667,17 +649,12 @@ fn the_conveyor_matches_its_readme_row() {
     assert_eq!(r.summary["duration_s"], 1.2);
     let the_box = r.solid(0);
     assert_eq!(the_box["name"], "box");
-    near(
-        the_box["net_displacement_mm"].as_f64().unwrap(),
-        306.0,
-        0.1,
-        "box displacement",
-    );
-    near(
-        the_box["mean_speed_mm_s"].as_f64().unwrap(),
-        255.0,
-        0.1,
-        "box speed",
+    near_fields(
+        the_box,
+        &[
+            ("net_displacement_mm", 306.0, "box displacement"),
+            ("mean_speed_mm_s", 255.0, "box speed"),
+        ],
     );
     assert!(the_box["jet_power_w"].is_null(), "a loose box has no jets");
     r.check_solid_against_trace(0);
@@ -702,12 +679,7 @@ fn the_quadruped_matches_its_readme_row() {
     // −1 (0.98) / −35 (0.86) / −36 (0.86).
     let r = RigRun::new("quadruped.toml");
     let body = r.solid(0);
-    near(
-        body["mean_speed_mm_s"].as_f64().unwrap(),
-        177.0,
-        0.1,
-        "speed",
-    );
+    near_fields(body, &[("mean_speed_mm_s", 177.0, "speed")]);
     // A knife-edge (it rests on the robot's mirror symmetry): held at the precision printed.
     let drift = body["heading_drift_deg"].as_f64().unwrap();
     assert!(

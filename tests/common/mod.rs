@@ -252,7 +252,9 @@ impl RodRun {
 /// trimmed, without the header and the `| --- |` line. Panics (a test failure) when the README
 /// has no such table: a test that holds the README must find what it holds.
 pub fn readme_table(header: &str) -> Vec<Vec<String>> {
-    let text = std::fs::read_to_string(root().join("README.md")).unwrap();
+    // Read once for the whole test binary: every held figure comes from the same file.
+    static README: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+    let text = README.get_or_init(|| std::fs::read_to_string(root().join("README.md")).unwrap());
     let mut lines = text.lines().skip_while(|l| !l.starts_with(header));
     assert!(
         lines.next().is_some(),
