@@ -9,21 +9,11 @@ use jetflex::physics::Sim;
 use jetflex::render::{RenderSettings, Renderer};
 use jetflex::scene::{Overrides, Scene};
 
-/// Twelve Model D actuators in a row, 30 mm apart, each bending in its own vertical plane (so
-/// neighbours never touch; gravity off, as the paper's model has none), started at different
-/// bends.
+/// Twelve Model D actuators × 8 segments in a row (`benches/scenes/array12_figure.toml`, the
+/// scene of `examples/figure_job.rs` and `benches/mujoco_compare.py figure`).
 fn array12() -> Scene {
-    let mut src = String::from("[sim]\nduration = 4.0\ngravity = [0.0, 0.0, 0.0]\n");
-    for i in 0..12 {
-        src += &format!(
-            "[[actuator]]\nname = \"a{i}\"\npreset = \"D\"\nflow_lpm = 60\nsegments = 8\ninitial_angle_deg = {}\n\
-             base_mm = [0.0, 150.0, {}]\naxis = [1.0, 0.0, 0.0]\nbend_normal = [0.0, 0.0, 1.0]\n",
-            10.0 + 5.0 * i as f64,
-            30.0 * i as f64
-        );
-    }
-    src += "[render]\nwidth = 640\nheight = 480\nplane_y_mm = 0.0\ncamera = { preset = \"three_quarter\" }\n";
-    Scene::parse(Path::new("array12.toml"), &src, &Overrides::default()).expect("valid scene")
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("benches/scenes/array12_figure.toml");
+    Scene::load(&path, &Overrides::default()).expect("valid scene")
 }
 
 fn figure(c: &mut Criterion) {

@@ -3,7 +3,7 @@
 
     pip install mujoco==4.0.1 pillow numpy
     cargo build --release
-    python3 benches/mujoco_compare.py [--reps 5] [--jobs physics,run]
+    python3 benches/mujoco_compare.py [--reps 5] [--jobs physics,run,figure]
 
 Jobs (both sides do the same work):
   physics  12 Model D actuators of 10 segments, 10 s simulated at dt = 1 ms, the jet's
@@ -17,6 +17,16 @@ Jobs (both sides do the same work):
            360x270 and 20 fps: PNGs, GIF, trace, summary) against the same in MuJoCo: one chain
            of 8 segments, a frame every 50 ms from mujoco.Renderer (default quality: shadows,
            4x MSAA) written as PNG, the GIF from Pillow, the trace as CSV.
+  figure   One 640x480 figure frame of 12 Model D actuators x 8 segments, shadows, 4x MSAA,
+           render + readback, and the GIF of 100 such frames: timed in-process on both sides
+           (the issue's "frame" and "GIF" rows). jetflex: `examples/figure_job.rs` on
+           benches/scenes/array12_figure.toml (2 s simulated, a frame every 20 steps, one
+           untimed warm-up frame, the median of the 100 render calls, then `write_gif`).
+           MuJoCo: the same chains as `physics` with 8 segments, mujoco.Renderer at 640x480
+           (default quality: shadows with a 2048 map, 4x MSAA) from a camera that frames the whole
+           row three-quarter on, as jetflex's does, update_scene + render of each
+           of 100 frames (one warm-up first), the median, then Pillow's GIF of the 100 frames.
+           Needs `cargo build --release --example figure_job`.
 
 Each repetition runs jetflex, then MuJoCo, so drifts of the machine's speed hit both; the table
 gives the medians and the ratio of medians. This script's own MuJoCo side runs in a child
@@ -72,6 +82,7 @@ def chain_mjcf(n_chains, n_seg, width, height):
     <light pos="0 0 1.2" dir="0 0 -1"/>
     <geom type="plane" size="1 1 0.01" material="grid" pos="0 0 -0.02"/>
     <camera name="cam" pos="0.05 -0.4 0.12" xyaxes="1 0 0 0 0.3 0.95"/>
+    <camera name="fig" pos="0.30 -0.42 0.28" xyaxes="0.8137 0.5812 0 -0.2279 0.3191 0.9199"/>
 """]
     for c in range(n_chains):
         y = (c - 0.5 * (n_chains - 1)) * 0.03
@@ -158,6 +169,38 @@ def mujoco_run(out):
                    duration=50, loop=0)
 
 
+def mujoco_figure(out):
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    import mujoco
+    from PIL import Image
+
+    sim = Chains(12, 8, 640, 480)
+    renderer = mujoco.Renderer(sim.m, height=480, width=640)
+    renderer.update_scene(sim.d, camera="fig")
+    renderer.render()
+    ms, frames = [], []
+    for k in range(2000):
+        sim.step()
+        if k % 20 == 0:
+            t = time.perf_counter()
+            renderer.update_scene(sim.d, camera="fig")
+            pixels = renderer.render()
+            ms.append((time.perf_counter() - t) * 1e3)
+            frames.append(Image.fromarray(pixels))
+    t = time.perf_counter()
+    frames[0].save(os.path.join(out, "figure.gif"), save_all=True, append_images=frames[1:],
+                   duration=40, loop=0)
+    gif_s = time.perf_counter() - t
+    print(f"frame_ms {statistics.median(ms):.2f} gif_s {gif_s:.3f}")
+
+
+def in_process(cmd):
+    """The `frame_ms X gif_s Y` line a figure job prints, as (ms per frame, s for the GIF)."""
+    words = subprocess.run(cmd, check=True, capture_output=True, text=True,
+                           cwd=ROOT).stdout.split()
+    return float(words[words.index("frame_ms") + 1]), float(words[words.index("gif_s") + 1])
+
+
 def timed(cmd):
     """Wall time (s) and CPU time (user + system, s) of one whole process."""
     r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -169,8 +212,10 @@ def timed(cmd):
 
 
 def main():
-    if len(sys.argv) == 3 and sys.argv[1] in ("mujoco-physics", "mujoco-run"):
-        (mujoco_physics if sys.argv[1] == "mujoco-physics" else mujoco_run)(sys.argv[2])
+    sides = {"mujoco-physics": mujoco_physics, "mujoco-run": mujoco_run,
+             "mujoco-figure": mujoco_figure}
+    if len(sys.argv) == 3 and sys.argv[1] in sides:
+        sides[sys.argv[1]](sys.argv[2])
         return
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--reps", type=int, default=5)
@@ -178,10 +223,19 @@ def main():
     ap.add_argument("--jetflex", default=os.path.join(ROOT, "target/release/jetflex"))
     args = ap.parse_args()
     me = os.path.abspath(__file__)
-    rows = []
+    rows, figure = [], []
     with tempfile.TemporaryDirectory() as tmp:
         for job in args.jobs.split(","):
             out = os.path.join(tmp, job)
+            if job == "figure":
+                ours = [os.path.join(os.path.dirname(args.jetflex), "examples/figure_job"), tmp]
+                theirs = [sys.executable, me, "mujoco-figure", tmp]
+                for _ in range(args.reps):
+                    figure.append((in_process(ours), in_process(theirs)))
+                    (fa, ga), (fb, gb) = figure[-1]
+                    print(f"figure: jetflex {fa:.1f} ms a frame, GIF {ga:.2f} s; "
+                          f"MuJoCo {fb:.1f} ms, Pillow GIF {gb:.2f} s", file=sys.stderr)
+                continue
             if job == "physics":
                 ours = [args.jetflex, "run", "benches/scenes/chains_12x10.toml", "--no-render",
                         "--out", out + "_jetflex"]
@@ -200,11 +254,20 @@ def main():
             rows.append((what, med(a, 0), med(b, 0), med(a, 1), med(b, 1)))
     print(f"\n{os.cpu_count()} CPUs, load {os.getloadavg()[0]:.1f}, {args.reps} alternated "
           "repetitions, medians (CPU = user + system of the whole process)\n")
-    print("| job | jetflex wall | MuJoCo wall | ratio | jetflex CPU | MuJoCo CPU | CPU ratio |")
-    print("| --- | --- | --- | --- | --- | --- | --- |")
+    if rows:
+        print("| job | jetflex wall | MuJoCo wall | ratio | jetflex CPU | MuJoCo CPU | CPU ratio |")
+        print("| --- | --- | --- | --- | --- | --- | --- |")
     for what, wa, wb, ca, cb in rows:
         print(f"| {what} | {wa:.2f} s | {wb:.2f} s | **{wa / wb:.2f}** | {ca:.2f} s | {cb:.2f} s | "
               f"{ca / cb:.2f} |")
+    if figure:
+        med = lambda i, j: statistics.median(x[i][j] for x in figure)  # noqa: E731
+        print("\n| figure job (in-process, medians) | jetflex | MuJoCo / Pillow | ratio |")
+        print("| --- | --- | --- | --- |")
+        print(f"| one 640×480 frame, 12 × 8 segments, shadows, 4× MSAA | {med(0, 0):.1f} ms | "
+              f"{med(1, 0):.1f} ms | **{med(0, 0) / med(1, 0):.2f}** |")
+        print(f"| GIF of 100 such frames | {med(0, 1):.2f} s | {med(1, 1):.2f} s | "
+              f"**{med(0, 1) / med(1, 1):.2f}** |")
 
 
 if __name__ == "__main__":
