@@ -30,19 +30,21 @@ pub fn gif_delays_cs(n: usize, fps: f64) -> Vec<u16> {
         .collect()
 }
 
-/// Builds the global palette: 255 colours from up to ~1 M pixels sampled evenly from all frames.
+/// Builds the global palette: 255 colours from up to ~1 M pixels sampled evenly from all frames
+/// (every `stride`-th pixel of the frames laid end to end).
 fn palette(frames: &[image::RgbaImage]) -> NeuQuant {
     let total: usize = frames.iter().map(|f| f.as_raw().len() / 4).sum();
     let stride = (total / 1_000_000).max(1);
-    let mut sample = Vec::with_capacity(4 * total / stride + 4);
-    let mut k = 0usize;
+    let mut sample = Vec::with_capacity(4 * (total / stride + 1));
+    // Index, in the whole run, of each frame's first pixel.
+    let mut first = 0usize;
     for f in frames {
-        for px in f.as_raw().chunks_exact(4) {
-            if k.is_multiple_of(stride) {
-                sample.extend_from_slice(&[px[0], px[1], px[2], 255]);
-            }
-            k += 1;
+        let pixels = f.as_raw().len() / 4;
+        let skip = (stride - first % stride) % stride;
+        for px in f.as_raw().chunks_exact(4).skip(skip).step_by(stride) {
+            sample.extend_from_slice(&[px[0], px[1], px[2], 255]);
         }
+        first += pixels;
     }
     NeuQuant::new(10, 255, &sample)
 }
@@ -50,26 +52,82 @@ fn palette(frames: &[image::RgbaImage]) -> NeuQuant {
 /// Slots of [`index_frame`]'s colour cache (a power of two).
 const CACHE_SLOTS: usize = 4096;
 
-/// Each pixel's palette index. NeuQuant's search is the costly part and a rendered frame
-/// repeats few colours, so the answers are kept in a small direct-mapped cache keyed by
-/// colour: the same indices as searching every pixel, several times faster.
-fn index_frame(nq: &NeuQuant, f: &image::RgbaImage) -> Vec<u8> {
+/// Each pixel's palette index, or [`TRANSPARENT`] where its colour equals `prev`'s pixel there
+/// (the caller copies that pixel's index from the previous frame). NeuQuant's search is the
+/// costly part and a rendered frame repeats few colours, so the answers are kept in a small
+/// direct-mapped cache keyed by colour: the same indices as searching every pixel, several
+/// times faster.
+fn index_frame(nq: &NeuQuant, f: &image::RgbaImage, prev: Option<&image::RgbaImage>) -> Vec<u8> {
     // (rgb + 1, index); 0 marks an empty slot.
     let mut cache = vec![(0u32, 0u8); CACHE_SLOTS];
-    f.as_raw()
-        .chunks_exact(4)
-        .map(|p| {
-            let rgb = u32::from_le_bytes([p[0], p[1], p[2], 0]);
-            let slot = (rgb.wrapping_mul(0x9E37_79B1) >> 20) as usize % CACHE_SLOTS;
-            let (key, index) = cache[slot];
-            if key == rgb + 1 {
-                return index;
+    let mut index = |p: &[u8]| {
+        let rgb = u32::from_le_bytes([p[0], p[1], p[2], 0]);
+        let slot = (rgb.wrapping_mul(0x9E37_79B1) >> 20) as usize % CACHE_SLOTS;
+        let (key, index) = cache[slot];
+        if key == rgb + 1 {
+            return index;
+        }
+        let index = nq.index_of(&[p[0], p[1], p[2], 255]) as u8;
+        cache[slot] = (rgb + 1, index);
+        index
+    };
+    match prev {
+        None => f.as_raw().chunks_exact(4).map(index).collect(),
+        Some(prev) => f
+            .as_raw()
+            .chunks_exact(4)
+            .zip(prev.as_raw().chunks_exact(4))
+            .map(|(p, q)| {
+                if p[..3] == q[..3] {
+                    TRANSPARENT
+                } else {
+                    index(p)
+                }
+            })
+            .collect(),
+    }
+}
+
+/// Each frame's palette indices: frame i's pixels of the same colour as in frame i − 1 take
+/// that pixel's index (the palette maps a colour to one index), the rest are searched, the
+/// frames in parallel.
+fn index_frames(nq: &NeuQuant, frames: &[image::RgbaImage]) -> Vec<Vec<u8>> {
+    let mut indexed: Vec<Vec<u8>> = frames
+        .par_iter()
+        .enumerate()
+        .map(|(i, f)| index_frame(nq, f, i.checked_sub(1).map(|j| &frames[j])))
+        .collect();
+    for i in 1..indexed.len() {
+        let (done, rest) = indexed.split_at_mut(i);
+        for (v, &p) in rest[0].iter_mut().zip(&done[i - 1]) {
+            if *v == TRANSPARENT {
+                *v = p;
             }
-            let index = nq.index_of(&[p[0], p[1], p[2], 255]) as u8;
-            cache[slot] = (rgb + 1, index);
-            index
-        })
-        .collect()
+        }
+    }
+    indexed
+}
+
+/// The smallest rectangle `(x0, y0, x1, y1)` (ends exclusive) holding every pixel where `a` and
+/// `b` (`w` pixels a row) differ; `None` where they are equal.
+fn changed_rect(a: &[u8], b: &[u8], w: usize) -> Option<(usize, usize, usize, usize)> {
+    let (mut x0, mut x1) = (w, 0);
+    let (mut y0, mut y1) = (None, 0);
+    for (y, (ra, rb)) in a.chunks_exact(w).zip(b.chunks_exact(w)).enumerate() {
+        let Some(first) = ra.iter().zip(rb).position(|(p, q)| p != q) else {
+            continue;
+        };
+        let last = ra
+            .iter()
+            .zip(rb)
+            .rposition(|(p, q)| p != q)
+            .unwrap_or(first);
+        x0 = x0.min(first);
+        x1 = x1.max(last + 1);
+        y0.get_or_insert(y);
+        y1 = y + 1;
+    }
+    y0.map(|y0| (x0, y0, x1, y1))
 }
 
 /// Writes `frames` (all the same size) as an animated GIF at `fps`, looping forever, atomically.
@@ -158,7 +216,7 @@ fn encode_gif(path: &Path, frames: &[image::RgbaImage], fps: f64) -> Result<Vec<
     let nq = palette(frames);
     let mut pal = nq.color_map_rgb();
     pal.extend_from_slice(&[0, 0, 0]); // index 255: transparent
-    let indexed: Vec<Vec<u8>> = frames.par_iter().map(|f| index_frame(&nq, f)).collect();
+    let indexed = index_frames(&nq, frames);
     let delays = gif_delays_cs(frames.len(), fps);
     let (wu, hu) = (w as usize, h as usize);
 
@@ -168,29 +226,23 @@ fn encode_gif(path: &Path, frames: &[image::RgbaImage], fps: f64) -> Result<Vec<
         .into_par_iter()
         .map(|i| {
             let idx = &indexed[i];
-            // The changed rectangle (the whole frame for the first one).
-            let (mut x0, mut y0, mut x1, mut y1) = (0, 0, wu, hu);
-            if i > 0 {
-                let prev = &indexed[i - 1];
-                let (mut a, mut b, mut c, mut d) = (wu, hu, 0, 0);
-                for y in 0..hu {
-                    for x in 0..wu {
-                        if idx[y * wu + x] != prev[y * wu + x] {
-                            a = a.min(x);
-                            b = b.min(y);
-                            c = c.max(x + 1);
-                            d = d.max(y + 1);
-                        }
-                    }
-                }
-                (x0, y0, x1, y1) = if c == 0 { (0, 0, 1, 1) } else { (a, b, c, d) };
-            }
+            // The changed rectangle (the whole frame for the first one, one pixel for a
+            // frame like the one before), unchanged pixels transparent.
+            let (x0, y0, x1, y1) = match i.checked_sub(1).map(|j| &indexed[j]) {
+                None => (0, 0, wu, hu),
+                Some(prev) => changed_rect(idx, prev, wu).unwrap_or((0, 0, 1, 1)),
+            };
             let mut buf = Vec::with_capacity((x1 - x0) * (y1 - y0));
             for y in y0..y1 {
-                for x in x0..x1 {
-                    let v = idx[y * wu + x];
-                    let same = i > 0 && indexed[i - 1][y * wu + x] == v;
-                    buf.push(if same { TRANSPARENT } else { v });
+                let row = y * wu + x0..y * wu + x1;
+                match i.checked_sub(1).map(|j| &indexed[j][row.clone()]) {
+                    None => buf.extend_from_slice(&idx[row]),
+                    Some(prev) => buf.extend(
+                        idx[row]
+                            .iter()
+                            .zip(prev)
+                            .map(|(&v, &p)| if v == p { TRANSPARENT } else { v }),
+                    ),
                 }
             }
             let mut frame = gif::Frame {
@@ -245,7 +297,89 @@ mod tests {
             .chunks_exact(4)
             .map(|p| nq.index_of(&[p[0], p[1], p[2], 255]) as u8)
             .collect();
-        assert_eq!(index_frame(&nq, &f), searched);
+        assert_eq!(index_frame(&nq, &f, None), searched);
+    }
+
+    /// Three 90×70 frames: many colours, the second a copy of the first with a block changed,
+    /// the third a copy of the second with a few scattered pixels changed.
+    fn changing_frames() -> Vec<image::RgbaImage> {
+        let a = image::RgbaImage::from_fn(90, 70, |x, y| {
+            let v = ((x * 7919 + y * 104_729) % 251) as u8;
+            image::Rgba([v, 255 - v, (x + y) as u8, 255])
+        });
+        let mut b = a.clone();
+        for (x, y) in (20..50).flat_map(|x| (10..30).map(move |y| (x, y))) {
+            b.put_pixel(x, y, image::Rgba([(x * y) as u8, 7, 9, 255]));
+        }
+        let mut c = b.clone();
+        for (x, y) in [(3, 60), (88, 2), (45, 45)] {
+            c.put_pixel(x, y, image::Rgba([1, 2, 3, 255]));
+        }
+        vec![a, b, c]
+    }
+
+    #[test]
+    fn indices_from_the_previous_frame_equal_a_search_of_every_frame() {
+        let frames = changing_frames();
+        let nq = palette(&frames);
+        let alone: Vec<Vec<u8>> = frames.iter().map(|f| index_frame(&nq, f, None)).collect();
+        assert_eq!(index_frames(&nq, &frames), alone);
+    }
+
+    #[test]
+    fn changed_rect_bounds_every_difference_and_nothing_more() {
+        let frames = changing_frames();
+        let nq = palette(&frames);
+        let idx = index_frames(&nq, &frames);
+        let brute = |a: &[u8], b: &[u8]| {
+            let diff: Vec<(usize, usize)> = (0..a.len())
+                .filter(|&k| a[k] != b[k])
+                .map(|k| (k % 90, k / 90))
+                .collect();
+            (!diff.is_empty()).then(|| {
+                let xs = diff.iter().map(|d| d.0);
+                let ys = diff.iter().map(|d| d.1);
+                (
+                    xs.clone().min().unwrap(),
+                    ys.clone().min().unwrap(),
+                    xs.max().unwrap() + 1,
+                    ys.max().unwrap() + 1,
+                )
+            })
+        };
+        for (a, b) in [(0, 1), (1, 2), (0, 2), (1, 1)] {
+            assert_eq!(
+                changed_rect(&idx[b], &idx[a], 90),
+                brute(&idx[b], &idx[a]),
+                "{a}→{b}"
+            );
+        }
+        assert_eq!(changed_rect(&idx[2], &idx[1], 90), Some((3, 2, 89, 61)));
+        assert_eq!(changed_rect(&idx[1], &idx[1], 90), None);
+    }
+
+    #[test]
+    fn the_palette_samples_every_stride_th_pixel_of_the_run() {
+        // 3 frames of 800×500 = 1.2 M pixels: stride 1, so every pixel; 5 frames: stride 2,
+        // and the odd-sized frames make the sampled phase alternate between frames.
+        for n in [3usize, 5] {
+            let frames: Vec<image::RgbaImage> = (0..n)
+                .map(|k| {
+                    image::RgbaImage::from_fn(801, 499, |x, y| {
+                        image::Rgba([(x % 256) as u8, (y % 256) as u8, (k * 40) as u8, 255])
+                    })
+                })
+                .collect();
+            let all: Vec<u8> = frames
+                .iter()
+                .flat_map(|f| f.as_raw().chunks_exact(4))
+                .enumerate()
+                .filter(|(k, _)| k % (n * 801 * 499 / 1_000_000).max(1) == 0)
+                .flat_map(|(_, p)| [p[0], p[1], p[2], 255])
+                .collect();
+            let expected = NeuQuant::new(10, 255, &all).color_map_rgb();
+            assert_eq!(palette(&frames).color_map_rgb(), expected, "{n} frames");
+        }
     }
 
     #[test]
