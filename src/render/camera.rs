@@ -2,7 +2,7 @@
 
 use glam::{Mat4, Vec3};
 
-use super::renderer::RenderError;
+use super::error::RenderError;
 use crate::frame::{Camera, Projection};
 
 /// Standard views for [`Camera::preset`].

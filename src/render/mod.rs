@@ -14,13 +14,26 @@
 //! tests can build a [`Frame`] by hand and render it.
 
 mod camera;
+mod error;
+mod gpu;
+mod look;
 mod mesh;
 mod overlay;
+mod pipelines;
+mod readback;
 mod renderer;
 mod runtime_dir;
+mod scene_mesh;
+mod settings;
+mod shadow;
+#[cfg(test)]
+mod tests;
 
 pub use crate::frame::{
     ActuatorView, Camera, Cuboid, Frame, JetView, Projection, SolidRole, SolidShape, SolidView,
 };
 pub use camera::CameraPreset;
-pub use renderer::{MAX_SIDE, RenderError, RenderSettings, Renderer, Theme};
+pub use error::RenderError;
+pub use look::Theme;
+pub use renderer::Renderer;
+pub use settings::{MAX_SIDE, RenderSettings};
