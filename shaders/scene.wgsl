@@ -33,7 +33,17 @@ struct Globals {
     // x: 1 shadows on, 0 off; y: direct light left in full shadow; z: PCF radius (shadow-map
     // uv); w: normal offset of the lookup (m)
     shadow: vec4<f32>,
+    // x: 1 where solids and plumes are drawn apart from the ground (the multisampled pass of a
+    // split frame) and the ground, seen from above, would hide what lies below it; y: the
+    // ground's height (m)
+    clip: vec4<f32>,
 };
+
+// In the multisampled pass of a split frame the ground is not in the depth buffer: drop what
+// it would have hidden (a foot pressed a little into it, a plume blowing into it).
+fn below_ground(world: vec3<f32>) -> bool {
+    return g.clip.x > 0.5 && world.y < g.clip.y;
+}
 
 @group(0) @binding(0) var<uniform> g: Globals;
 @group(0) @binding(1) var shadow_map: texture_depth_2d;
@@ -189,6 +199,9 @@ fn fs_solid(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<
     let n = select(-n0, n0, front);
     let v = view_vector(in.world);
     let kind = i32(round(in.extra.x));
+    if (below_ground(in.world)) {
+        discard;
+    }
     var base = in.color.rgb;
     var p = in.world;
     if (kind == 3) {
@@ -252,6 +265,9 @@ fn fs_trail(in: VsOut) -> @location(0) vec4<f32> {
 // open end and at the silhouette (a soft volume rather than a hard cone).
 @fragment
 fn fs_jet(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
+    if (below_ground(in.world)) {
+        discard;
+    }
     let n0 = normalize(in.normal);
     let n = select(-n0, n0, front);
     let v = view_vector(in.world);

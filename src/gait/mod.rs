@@ -216,5 +216,22 @@ mod tests {
         assert_eq!(duty_factor(&[], 0), 0.0);
         assert_eq!(cost_of_transport(1.0, 1.0, 10.0, 0.0), None);
         assert_eq!(cost_of_transport(1.0, 1.0, 10.0, -0.1), Some(1.0));
+        // P / (m·g·|v|) = 2 W / (0.5 kg · 9.81 m/s² · 0.2 m/s).
+        let cot = cost_of_transport(2.0, 0.5, 9.81, 0.2).unwrap();
+        assert!((cot - 2.0 / 0.981).abs() < 1e-12, "{cot}");
+    }
+
+    #[test]
+    fn speed_is_over_the_time_covered_not_the_time_since_zero() {
+        // 30 mm in 1.5 s, sampled from t = 2 s to t = 3.5 s.
+        let t: Vec<f64> = (0..=15).map(|k| 2.0 + k as f64 * 0.1).collect();
+        let pos: Vec<DVec3> = t
+            .iter()
+            .map(|&t| DVec3::new(0.02 * (t - 2.0), 0.0, 0.0))
+            .collect();
+        let rot = vec![DQuat::IDENTITY; t.len()];
+        let m = motion(&t, &pos, &rot, DVec3::X).unwrap();
+        assert!((m.net_displacement_mm - 30.0).abs() < 1e-9, "{m:?}");
+        assert!((m.mean_speed_mm_s - 20.0).abs() < 1e-9, "{m:?}");
     }
 }

@@ -20,6 +20,9 @@ pub(super) struct Globals {
     pub(super) ground: [f32; 4],
     pub(super) grid_color: [f32; 4],
     pub(super) shadow: [f32; 4],
+    /// x: 1 to drop solids and plumes below the ground (the multisampled pass of a split
+    /// frame, ground seen from above), else 0; y: the ground's height (m).
+    pub(super) clip: [f32; 4],
 }
 
 /// The scene pass's pipelines, one per kind of geometry, in draw order.
@@ -34,12 +37,45 @@ pub(super) struct ScenePipelines {
     pub(super) jet: wgpu::RenderPipeline,
 }
 
+/// A split frame's own pipelines (multisampled renderers only): the ground drawn
+/// single-sampled (its grid lines are anti-aliased in the shader, so multisampling it, most of
+/// the frame's pixels, bought nothing), and the composite of the multisampled solids, trail
+/// and plumes over it.
+pub(super) struct SplitPipelines {
+    /// The ground plane, single-sampled, no depth.
+    pub(super) ground: wgpu::RenderPipeline,
+    /// The resolved solids, trail and plumes over the ground pass (`shaders/composite.wgsl`).
+    pub(super) composite: wgpu::RenderPipeline,
+    /// Its bind group's layout: the resolved overlay texture.
+    pub(super) composite_layout: wgpu::BindGroupLayout,
+}
+
+impl SplitPipelines {
+    /// The composite pass's bind group, reading `overlay`.
+    pub(super) fn composite_bind_group(
+        &self,
+        device: &wgpu::Device,
+        overlay: &wgpu::TextureView,
+    ) -> wgpu::BindGroup {
+        device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("composite"),
+            layout: &self.composite_layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: wgpu::BindingResource::TextureView(overlay),
+            }],
+        })
+    }
+}
+
 /// Everything the scene is drawn with apart from the meshes and the targets: built once, for
 /// one sample count and one shadow-map size.
 pub(super) struct Pipelines {
     /// The shadow map, written by the shadow pass and sampled by the scene pass.
     pub(super) shadow_view: wgpu::TextureView,
     pub(super) scene: ScenePipelines,
+    /// The split frame's pipelines, where the scene pass is multisampled.
+    pub(super) split: Option<SplitPipelines>,
     pub(super) shadow: wgpu::RenderPipeline,
     /// The [`Globals`] uniform buffer.
     pub(super) globals: wgpu::Buffer,
@@ -172,63 +208,121 @@ impl Pipelines {
             attributes: &vertex_attributes,
         })];
         // One pipeline per pass, each with its own fragment entry point (see the shader).
-        let make_pipeline = |label: &str, fragment: &str, translucent: bool| {
-            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some(label),
-                layout: Some(&main_pipeline_layout),
-                vertex: wgpu::VertexState {
-                    module: &shader,
-                    entry_point: Some("vs_main"),
-                    compilation_options: Default::default(),
-                    buffers: &buffers,
-                },
-                primitive: wgpu::PrimitiveState {
-                    topology: wgpu::PrimitiveTopology::TriangleList,
-                    front_face: wgpu::FrontFace::Ccw,
-                    // The plume is an open cone, seen from inside and out.
-                    cull_mode: if translucent {
-                        None
-                    } else {
-                        Some(wgpu::Face::Back)
+        let make_pipeline =
+            |label: &str, fragment: &str, translucent: bool, sample_count: u32, depth: bool| {
+                device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                    label: Some(label),
+                    layout: Some(&main_pipeline_layout),
+                    vertex: wgpu::VertexState {
+                        module: &shader,
+                        entry_point: Some("vs_main"),
+                        compilation_options: Default::default(),
+                        buffers: &buffers,
                     },
-                    ..Default::default()
+                    primitive: wgpu::PrimitiveState {
+                        topology: wgpu::PrimitiveTopology::TriangleList,
+                        front_face: wgpu::FrontFace::Ccw,
+                        // The plume is an open cone, seen from inside and out.
+                        cull_mode: if translucent {
+                            None
+                        } else {
+                            Some(wgpu::Face::Back)
+                        },
+                        ..Default::default()
+                    },
+                    depth_stencil: depth.then(|| wgpu::DepthStencilState {
+                        format: DEPTH_FORMAT,
+                        depth_write_enabled: Some(!translucent),
+                        depth_compare: Some(wgpu::CompareFunction::LessEqual),
+                        stencil: Default::default(),
+                        bias: Default::default(),
+                    }),
+                    multisample: wgpu::MultisampleState {
+                        count: sample_count,
+                        mask: !0,
+                        alpha_to_coverage_enabled: false,
+                    },
+                    fragment: Some(wgpu::FragmentState {
+                        module: &shader,
+                        entry_point: Some(fragment),
+                        compilation_options: Default::default(),
+                        targets: &[Some(wgpu::ColorTargetState {
+                            format: COLOR_FORMAT,
+                            blend: Some(if translucent {
+                                wgpu::BlendState::PREMULTIPLIED_ALPHA_BLENDING
+                            } else {
+                                wgpu::BlendState::REPLACE
+                            }),
+                            write_mask: wgpu::ColorWrites::ALL,
+                        })],
+                    }),
+                    multiview_mask: None,
+                    cache: None,
+                })
+            };
+        let pipelines = ScenePipelines {
+            solid: make_pipeline("solid", "fs_solid", false, sample_count, true),
+            ground: make_pipeline("ground", "fs_ground", false, sample_count, true),
+            trail: make_pipeline("trail", "fs_trail", true, sample_count, true),
+            jet: make_pipeline("jet", "fs_jet", true, sample_count, true),
+        };
+        let split = (sample_count > 1).then(|| {
+            let composite_layout =
+                device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                    label: Some("composite"),
+                    entries: &[wgpu::BindGroupLayoutEntry {
+                        binding: 0,
+                        visibility: wgpu::ShaderStages::FRAGMENT,
+                        ty: wgpu::BindingType::Texture {
+                            sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                            view_dimension: wgpu::TextureViewDimension::D2,
+                            multisampled: false,
+                        },
+                        count: None,
+                    }],
+                });
+            let composite_shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some("composite.wgsl"),
+                source: wgpu::ShaderSource::Wgsl(
+                    include_str!("../../shaders/composite.wgsl").into(),
+                ),
+            });
+            let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some("composite"),
+                bind_group_layouts: &[Some(&composite_layout)],
+                immediate_size: 0,
+            });
+            let composite = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some("composite"),
+                layout: Some(&layout),
+                vertex: wgpu::VertexState {
+                    module: &composite_shader,
+                    entry_point: Some("vs_fullscreen"),
+                    compilation_options: Default::default(),
+                    buffers: &[],
                 },
-                depth_stencil: Some(wgpu::DepthStencilState {
-                    format: DEPTH_FORMAT,
-                    depth_write_enabled: Some(!translucent),
-                    depth_compare: Some(wgpu::CompareFunction::LessEqual),
-                    stencil: Default::default(),
-                    bias: Default::default(),
-                }),
-                multisample: wgpu::MultisampleState {
-                    count: sample_count,
-                    mask: !0,
-                    alpha_to_coverage_enabled: false,
-                },
+                primitive: Default::default(),
+                depth_stencil: None,
+                multisample: Default::default(),
                 fragment: Some(wgpu::FragmentState {
-                    module: &shader,
-                    entry_point: Some(fragment),
+                    module: &composite_shader,
+                    entry_point: Some("fs_composite"),
                     compilation_options: Default::default(),
                     targets: &[Some(wgpu::ColorTargetState {
                         format: COLOR_FORMAT,
-                        blend: Some(if translucent {
-                            wgpu::BlendState::PREMULTIPLIED_ALPHA_BLENDING
-                        } else {
-                            wgpu::BlendState::REPLACE
-                        }),
+                        blend: Some(wgpu::BlendState::PREMULTIPLIED_ALPHA_BLENDING),
                         write_mask: wgpu::ColorWrites::ALL,
                     })],
                 }),
                 multiview_mask: None,
                 cache: None,
-            })
-        };
-        let pipelines = ScenePipelines {
-            solid: make_pipeline("solid", "fs_solid", false),
-            ground: make_pipeline("ground", "fs_ground", false),
-            trail: make_pipeline("trail", "fs_trail", true),
-            jet: make_pipeline("jet", "fs_jet", true),
-        };
+            });
+            SplitPipelines {
+                ground: make_pipeline("ground (single-sampled)", "fs_ground", false, 1, false),
+                composite,
+                composite_layout,
+            }
+        });
         let shadow_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some("shadow"),
             layout: Some(&shadow_pipeline_layout),
@@ -264,6 +358,7 @@ impl Pipelines {
         Pipelines {
             shadow_view,
             scene: pipelines,
+            split,
             shadow: shadow_pipeline,
             globals,
             bind_group,

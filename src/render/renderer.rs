@@ -11,7 +11,7 @@ use super::look::{
 };
 use super::mesh::{BodyScratch, MeshData, Vertex};
 use super::overlay;
-use super::pipelines::{Globals, Pipelines};
+use super::pipelines::{Globals, Pipelines, SplitPipelines};
 use super::readback;
 use super::scene_mesh::{MeshRanges, build_mesh};
 use super::settings::{MAX_SIDE, RenderSettings, check_size};
@@ -31,6 +31,11 @@ use crate::frame::{Camera, Frame, Projection};
 pub struct Renderer {
     // Field order is drop order: resources first, the device after (in `gpu`, which drops the
     // instance last).
+    /// The composite pass's bind group (reads `targets.overlay_view`), where multisampled.
+    composite_bind_group: Option<wgpu::BindGroup>,
+    /// Whether a multisampled frame with a ground is split (see `record_split_passes`);
+    /// tests turn it off to compare with one multisampled pass.
+    pub(super) split_frames: bool,
     targets: Targets,
     pipelines: Pipelines,
     shadow_size: u32,
@@ -103,9 +108,16 @@ impl Renderer {
             INITIAL_INDICES * 4,
         );
         let targets = create_targets(device, width, height, sample_count);
+        let composite_bind_group = pipelines
+            .split
+            .as_ref()
+            .zip(targets.overlay_view.as_ref())
+            .map(|(split, overlay)| split.composite_bind_group(device, overlay));
         scopes.pop("creating the renderer's pipelines and targets", &gpu.errors)?;
 
         Ok(Renderer {
+            composite_bind_group,
+            split_frames: true,
             targets,
             pipelines,
             shadow_size,
@@ -208,6 +220,22 @@ impl Renderer {
         let grid = linear3(look.grid);
         let transparent = self.settings.transparent;
         let (light_view_proj, shadow) = shadow::uniforms(shadow_fit.as_ref());
+        // Multisampled with a ground: the ground single-sampled, the rest
+        // multisampled on its own and laid over them (see `record_split_passes`).
+        let split = self
+            .composite_bind_group
+            .as_ref()
+            .filter(|_| self.split_frames && ranges.ground > ranges.casters);
+        let clip = match (split, frame.ground_y) {
+            (Some(_), Some(gy)) => {
+                let from_above = match camera.projection {
+                    Projection::Perspective => camera.position.y > gy,
+                    Projection::Orthographic { .. } => forward.y < 0.0,
+                };
+                [if from_above { 1.0 } else { 0.0 }, gy, 0.0, 0.0]
+            }
+            _ => [0.0; 4],
+        };
         let globals = Globals {
             view_proj: view_proj.to_cols_array_2d(),
             light_view_proj: light_view_proj.to_cols_array_2d(),
@@ -226,6 +254,7 @@ impl Renderer {
             ],
             grid_color: [grid[0], grid[1], grid[2], GROOVE],
             shadow,
+            clip,
         };
 
         let limits = self.gpu.device.limits();
@@ -276,15 +305,23 @@ impl Renderer {
                 a: 1.0,
             }
         };
-        record_scene_pass(
-            &mut encoder,
-            &self.targets,
-            &self.pipelines,
-            &ranges,
-            &self.vertices.buffer,
-            &self.indices.buffer,
-            clear,
-        );
+        let meshes = Meshes {
+            vertices: &self.vertices.buffer,
+            indices: &self.indices.buffer,
+            ranges: &ranges,
+        };
+        match (split, &self.pipelines.split) {
+            (Some(composite), Some(split)) => record_split_passes(
+                &mut encoder,
+                &self.targets,
+                &self.pipelines,
+                split,
+                composite,
+                &meshes,
+                clear,
+            ),
+            _ => record_scene_pass(&mut encoder, &self.targets, &self.pipelines, &meshes, clear),
+        }
         readback::record_copy(&mut encoder, &self.targets, width, height);
         self.gpu.queue.submit(Some(encoder.finish()));
         if let Err(e) = scopes.pop("rendering a frame", &self.gpu.errors) {
@@ -308,35 +345,36 @@ impl Renderer {
     }
 }
 
-/// Records the scene pass into `encoder`: clears the targets to `clear` and draws each of
-/// `ranges`' passes with its pipeline, resolving into the single-sample target where
-/// multisampled.
-fn record_scene_pass(
-    encoder: &mut wgpu::CommandEncoder,
-    t: &Targets,
-    pipelines: &Pipelines,
-    ranges: &MeshRanges,
-    vertices: &wgpu::Buffer,
-    indices: &wgpu::Buffer,
-    clear: wgpu::Color,
-) {
-    let (view, resolve_target) = match &t.msaa_view {
-        Some(msaa) => (msaa, Some(&t.resolve_view)),
-        None => (&t.resolve_view, None),
-    };
-    let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-        label: Some("scene"),
+/// A frame's uploaded meshes and what their index ranges hold.
+struct Meshes<'a> {
+    vertices: &'a wgpu::Buffer,
+    indices: &'a wgpu::Buffer,
+    ranges: &'a MeshRanges,
+}
+
+/// Begins a render pass on `view` (resolving into `resolve` where given), loading or
+/// clearing it, with the scene's depth target cleared where `depth`.
+fn begin_pass<'e>(
+    encoder: &'e mut wgpu::CommandEncoder,
+    label: &str,
+    view: &wgpu::TextureView,
+    resolve: Option<&wgpu::TextureView>,
+    load: wgpu::LoadOp<wgpu::Color>,
+    depth: Option<&wgpu::TextureView>,
+) -> wgpu::RenderPass<'e> {
+    encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+        label: Some(label),
         color_attachments: &[Some(wgpu::RenderPassColorAttachment {
             view,
             depth_slice: None,
-            resolve_target,
+            resolve_target: resolve,
             ops: wgpu::Operations {
-                load: wgpu::LoadOp::Clear(clear),
+                load,
                 store: wgpu::StoreOp::Store,
             },
         })],
-        depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-            view: &t.depth_view,
+        depth_stencil_attachment: depth.map(|view| wgpu::RenderPassDepthStencilAttachment {
+            view,
             depth_ops: Some(wgpu::Operations {
                 load: wgpu::LoadOp::Clear(1.0),
                 store: wgpu::StoreOp::Discard,
@@ -346,14 +384,115 @@ fn record_scene_pass(
         timestamp_writes: None,
         occlusion_query_set: None,
         multiview_mask: None,
-    });
-    if ranges.total > 0 {
-        pass.set_bind_group(0, &pipelines.bind_group, &[]);
-        pass.set_vertex_buffer(0, vertices.slice(..));
-        pass.set_index_buffer(indices.slice(..), wgpu::IndexFormat::Uint32);
-        for (pipeline, range) in ranges.passes(&pipelines.scene) {
-            pass.set_pipeline(pipeline);
-            pass.draw_indexed(range, 0, 0..1);
-        }
+    })
+}
+
+/// Draws `ranges` of the frame's meshes in `pass`, each with its pipeline.
+fn draw<'p>(
+    pass: &mut wgpu::RenderPass<'_>,
+    bind_group: &wgpu::BindGroup,
+    meshes: &Meshes<'_>,
+    draws: impl Iterator<Item = (&'p wgpu::RenderPipeline, std::ops::Range<u32>)>,
+) {
+    pass.set_bind_group(0, bind_group, &[]);
+    pass.set_vertex_buffer(0, meshes.vertices.slice(..));
+    pass.set_index_buffer(meshes.indices.slice(..), wgpu::IndexFormat::Uint32);
+    for (pipeline, range) in draws {
+        pass.set_pipeline(pipeline);
+        pass.draw_indexed(range, 0, 0..1);
+    }
+}
+
+/// Records a split frame into `encoder`: the ground single-sampled into the resolve target
+/// (cleared to `clear`); the solids, the trail and the plumes multisampled over a transparent
+/// clear, resolved into the overlay (below-ground parts dropped in the shader, as the ground's
+/// depth would have hidden them); then the overlay composited over the ground. The same
+/// pixels as one multisampled pass up to rounding at edges (a pixel's ground is shaded once
+/// either way, so coverage-weighted averaging and premultiplied compositing agree), with the
+/// ground, most of the frame, at a quarter of the samples.
+fn record_split_passes(
+    encoder: &mut wgpu::CommandEncoder,
+    t: &Targets,
+    pipelines: &Pipelines,
+    split: &SplitPipelines,
+    composite: &wgpu::BindGroup,
+    meshes: &Meshes<'_>,
+    clear: wgpu::Color,
+) {
+    let (Some(msaa), Some(overlay)) = (&t.msaa_view, &t.overlay_view) else {
+        return record_scene_pass(encoder, t, pipelines, meshes, clear);
+    };
+    let r = meshes.ranges;
+    {
+        let mut pass = begin_pass(
+            encoder,
+            "ground",
+            &t.resolve_view,
+            None,
+            wgpu::LoadOp::Clear(clear),
+            None,
+        );
+        let draws = std::iter::once((&split.ground, r.casters..r.ground));
+        draw(&mut pass, &pipelines.bind_group, meshes, draws);
+    }
+    let scene = &pipelines.scene;
+    let overlaid = [
+        (&scene.solid, 0..r.casters),
+        (&scene.trail, r.ground..r.trail),
+        (&scene.jet, r.trail..r.total),
+    ];
+    if overlaid.iter().all(|(_, range)| range.is_empty()) {
+        return;
+    }
+    {
+        let mut pass = begin_pass(
+            encoder,
+            "solids and plumes",
+            msaa,
+            Some(overlay),
+            wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
+            Some(&t.depth_view),
+        );
+        let draws = overlaid.into_iter().filter(|(_, range)| !range.is_empty());
+        draw(&mut pass, &pipelines.bind_group, meshes, draws);
+    }
+    let mut pass = begin_pass(
+        encoder,
+        "composite",
+        &t.resolve_view,
+        None,
+        wgpu::LoadOp::Load,
+        None,
+    );
+    pass.set_pipeline(&split.composite);
+    pass.set_bind_group(0, composite, &[]);
+    pass.draw(0..3, 0..1);
+}
+
+/// Records the scene pass into `encoder`: clears the targets to `clear` and draws each of
+/// `meshes`' passes with its pipeline, resolving into the single-sample target where
+/// multisampled.
+fn record_scene_pass(
+    encoder: &mut wgpu::CommandEncoder,
+    t: &Targets,
+    pipelines: &Pipelines,
+    meshes: &Meshes<'_>,
+    clear: wgpu::Color,
+) {
+    let (view, resolve_target) = match &t.msaa_view {
+        Some(msaa) => (msaa, Some(&t.resolve_view)),
+        None => (&t.resolve_view, None),
+    };
+    let mut pass = begin_pass(
+        encoder,
+        "scene",
+        view,
+        resolve_target,
+        wgpu::LoadOp::Clear(clear),
+        Some(&t.depth_view),
+    );
+    if meshes.ranges.total > 0 {
+        let draws = meshes.ranges.passes(&pipelines.scene);
+        draw(&mut pass, &pipelines.bind_group, meshes, draws);
     }
 }

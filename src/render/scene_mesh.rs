@@ -19,9 +19,9 @@ pub(super) struct MeshRanges {
     /// `0..casters`.
     pub(super) casters: u32,
     /// The ground: `casters..ground`.
-    ground: u32,
+    pub(super) ground: u32,
     /// The trail (translucent): `ground..trail`.
-    trail: u32,
+    pub(super) trail: u32,
     /// The jet plumes (translucent): `trail..total`.
     pub(super) total: u32,
 }

@@ -22,9 +22,13 @@ pub(super) fn shadow_size(settings: &RenderSettings, max_texture: u32) -> u32 {
     // The map is fitted to the shadow casters, which cover at most the frame: about one
     // texel per output pixel along the longer side is as sharp as the frame can show (the
     // soft PCF edge is sized in world units, not texels). On lavapipe the 2048² map of a
-    // 360×270 frame was a quarter of the frame's cost.
+    // 360×270 frame was a quarter of the frame's cost, and at 640×480 a 2048² map (two texels
+    // a pixel) cost 13 ms a frame more than 1024² (12 actuators; shadow edges moved by up to
+    // a pixel).
     if settings.shadows {
-        (2 * settings.width.max(settings.height))
+        settings
+            .width
+            .max(settings.height)
             .next_power_of_two()
             .clamp(SHADOW_MIN_SIZE, SHADOW_SIZE)
             .min(max_texture)

@@ -939,6 +939,75 @@ fn bad_solids_and_trails_are_errors() {
     r.render(&f, &camera()).expect("usable solids");
 }
 
+/// The largest difference of any channel of any pixel, and how many pixels differ by more
+/// than `by`.
+fn max_diff(a: &image::RgbaImage, b: &image::RgbaImage, by: i32) -> (i32, usize) {
+    let mut worst = 0;
+    let mut over = 0;
+    for (p, q) in a.pixels().zip(b.pixels()) {
+        let d = (0..4)
+            .map(|k| (p[k] as i32 - q[k] as i32).abs())
+            .max()
+            .unwrap();
+        worst = worst.max(d);
+        over += usize::from(d > by);
+    }
+    (worst, over)
+}
+
+#[test]
+fn a_split_frame_matches_one_multisampled_pass() {
+    // The single-sampled ground and trail, with the multisampled solids and plumes laid over
+    // them, against everything in one multisampled pass: a bent actuator with its jet, a free
+    // box and a sphere pressed half into the ground (the ground's depth hides their lower
+    // halves in one pass; the split pass drops them in the shader), and a trail, seen from
+    // above, opaque and transparent.
+    let mut f = frame_with(40.0, Some(1.0));
+    f.solids = vec![
+        solid(
+            SOLID_AT + Vec3::new(0.0, -0.008, 0.02),
+            SolidShape::Sphere { radius: 0.006 },
+            SolidRole::Object,
+        ),
+        solid(
+            SOLID_AT + Vec3::new(0.02, -0.01, 0.0),
+            SolidShape::Box {
+                half_extents: Vec3::splat(0.004),
+            },
+            SolidRole::Body,
+        ),
+    ];
+    f.trail = arc(40);
+    for transparent in [false, true] {
+        let mut r = renderer_with(RenderSettings {
+            transparent,
+            ..settings(W, H)
+        });
+        let split = r.render(&f, &camera()).unwrap();
+        r.split_frames = false;
+        let one = r.render(&f, &camera()).unwrap();
+        // Rounding only: the overlay is stored 8-bit sRGB before it is composited, so an edge
+        // or plume pixel can move by a few levels; and where a solid meets the ground, the
+        // split frame cuts it per pixel instead of per sample (a handful of pixels).
+        let (_, over1) = max_diff(&split, &one, 1);
+        let (worst, over6) = max_diff(&split, &one, 6);
+        assert!(
+            over1 <= W as usize * H as usize / 100 && over6 <= 12,
+            "transparent {transparent}: {over1} pixels differ by more than 1, {over6} by more than 6 (worst {worst})"
+        );
+        // The ground alone is shaded once a pixel either way: the same bytes but for the
+        // resolve's rounding (a level, at a few pixels).
+        let bare = r.render(&ground_frame(), &camera()).unwrap();
+        r.split_frames = true;
+        let bare_split = r.render(&ground_frame(), &camera()).unwrap();
+        let (worst, over0) = max_diff(&bare, &bare_split, 0);
+        assert!(
+            worst <= 1 && over0 <= 20,
+            "transparent {transparent}: {over0} pixels differ, by up to {worst}"
+        );
+    }
+}
+
 #[test]
 fn renderer_is_send_and_sync() {
     fn check<T: Send + Sync>() {}

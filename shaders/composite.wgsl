@@ -1,0 +1,18 @@
+// jetflex composite shader: lays the multisampled pass's resolved image (solids, trail, plumes,
+// premultiplied, over a transparent clear) over the single-sampled ground pass's image, one
+// texel per pixel, with premultiplied-alpha blending. A full-screen triangle, no vertex buffer.
+
+@group(0) @binding(0) var overlay: texture_2d<f32>;
+
+@vertex
+fn vs_fullscreen(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
+    // (-1, -1), (3, -1), (-1, 3): covers the whole target.
+    let x = f32((i << 1u) & 2u) * 2.0 - 1.0;
+    let y = f32(i & 2u) * 2.0 - 1.0;
+    return vec4<f32>(x, y, 0.0, 1.0);
+}
+
+@fragment
+fn fs_composite(@builtin(position) p: vec4<f32>) -> @location(0) vec4<f32> {
+    return textureLoad(overlay, vec2<i32>(floor(p.xy)), 0);
+}
