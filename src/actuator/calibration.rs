@@ -267,5 +267,39 @@ mod tests {
             assert!((q[0] / q[7] - 8.0).abs() < 1e-9);
         }
         assert!(c.initial_joint_angles(0.0).iter().all(|&x| x == 0.0));
+        // Beyond 90° the bend is held at 90° (the bracket's end), either way.
+        for target in [2.0, -3.0] {
+            let q = c.initial_joint_angles(target);
+            let expected = 0.5 * std::f64::consts::PI * f64::signum(target);
+            assert!((chord_angle_of(&q) - expected).abs() < 1e-12, "{target}");
+        }
+    }
+
+    #[test]
+    fn lowest_eigenvalue_is_kappa_over_the_largest_of_the_mass_matrix() {
+        // [[2, −1], [−1, 2]] has eigenvalues 3 and 1, its top eigenvector (1, −1) of mixed
+        // sign; diag(1e100, 1) would overflow an iteration that does not normalise.
+        assert!((lowest_eigenvalue(&[2.0, -1.0, -1.0, 2.0], 2, 6.0) - 2.0).abs() < 1e-12);
+        let w2 = lowest_eigenvalue(&[1e100, 0.0, 0.0, 1.0], 2, 3.0);
+        assert!((w2 * 1e100 - 3.0).abs() < 1e-12, "{w2}");
+    }
+
+    #[test]
+    fn chord_weights_give_the_rods_static_chord_angle() {
+        // Condition (a) from the matrices: θ = F·l·gᵀK⁻¹g must be the rod's F·l/k, with
+        // g_j = (N − j)/N.
+        for n in [1usize, 2, 5, 16] {
+            let c = ChainCalibration::new(0.14, 7.9e-5, 0.0163, 2.57e-4, n);
+            let m = c.matrices();
+            let g: Vec<f64> = (0..n).map(|j| (n - j) as f64 / n as f64).collect();
+            assert_eq!(m.chord, g, "N = {n}");
+            let gkg: f64 = m
+                .chord
+                .iter()
+                .zip(&m.stiffness)
+                .map(|(g, k)| g * g / k)
+                .sum();
+            assert!((gkg * 0.0163 - 1.0).abs() < 1e-12, "N = {n}: {gkg}");
+        }
     }
 }

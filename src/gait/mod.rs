@@ -210,6 +210,36 @@ mod tests {
     }
 
     #[test]
+    fn upward_crossings_are_interpolated_and_counted_once() {
+        let t = [0.0, 1.0, 2.0, 3.0, 4.0, 5.0];
+        // Up through zero a quarter of the way from t = 0 to 1; a sample exactly at zero
+        // (t = 4) is one crossing, not two.
+        let y = [-1.0, 3.0, -2.0, -2.0, 0.0, 1.0];
+        assert_eq!(upward_crossings(&t, &y, 0.0), vec![0.25, 4.0]);
+        let y = [-1.0, 3.0, -2.0, 2.0, -1.0, 1.0];
+        assert_eq!(upward_crossings(&t, &y, 0.0), vec![0.25, 2.5, 4.5]);
+        assert_eq!(upward_crossings(&t, &y, 2.0), vec![2.5, 4.5]);
+        assert_eq!(upward_crossings(&t, &y, 2.5), vec![4.5]);
+    }
+
+    #[test]
+    fn phase_needs_a_reference_period_and_a_crossing() {
+        assert_eq!(phase(&[1.0], &[1.5]), None);
+        assert_eq!(phase(&[0.0, 1.0], &[]), None);
+        // A crossing outside every reference period has no phase.
+        assert_eq!(phase(&[0.0, 1.0], &[1.5]), None);
+        // A quarter period after the reference, twice, in periods of different lengths.
+        let p = phase(&[0.0, 1.0, 3.0], &[0.25, 1.5]).unwrap();
+        assert!((p.phase_deg - 90.0).abs() < 1e-9, "{p:?}");
+        assert!((p.coherence - 1.0).abs() < 1e-12, "{p:?}");
+        // Twice in phase and once half a period off: of the three unit vectors (0°, 0°,
+        // 180°) one remains, a mean of length 1/3 at 0°.
+        let p = phase(&[0.0, 1.0, 2.0, 3.0], &[0.0, 1.0, 2.5]).unwrap();
+        assert!(p.phase_deg.abs() < 1e-9, "{p:?}");
+        assert!((p.coherence - 1.0 / 3.0).abs() < 1e-12, "{p:?}");
+    }
+
+    #[test]
     fn duty_factor_and_cost() {
         assert_eq!(duty_factor(&[true, false, true, true], 0), 0.75);
         assert_eq!(duty_factor(&[true, false, true, true], 2), 1.0);

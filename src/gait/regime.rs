@@ -126,3 +126,64 @@ pub fn classify(legs: &[LegState], body: Option<BodyAir>) -> Regime {
         Regime::Stepping
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn legs(duty: &[f64], parked: usize) -> Vec<LegState> {
+        let switching = duty.iter().map(|&duty_factor| LegState {
+            switching: true,
+            duty_factor,
+        });
+        let stopped = (0..parked).map(|_| LegState {
+            switching: false,
+            duty_factor: 0.5,
+        });
+        switching.chain(stopped).collect()
+    }
+
+    fn air(airborne_fraction: f64, airborne_spells: usize, cycles: f64) -> Option<BodyAir> {
+        Some(BodyAir {
+            airborne_fraction,
+            airborne_spells,
+            cycles,
+        })
+    }
+
+    #[test]
+    fn the_body_decides_first_lifted_then_hopping() {
+        let stepping = legs(&[0.5, 0.5], 0);
+        assert_eq!(classify(&stepping, air(0.5, 0, 10.0)), Regime::Lifted);
+        // Three spells in six cycles: one every two cycles, just often enough.
+        assert_eq!(classify(&stepping, air(0.1, 3, 6.0)), Regime::Hopping);
+        assert_eq!(classify(&stepping, air(0.1, 2, 6.0)), Regime::Stepping);
+        // Recurring spells but too little time in the air, or no cycles to count against.
+        assert_eq!(classify(&stepping, air(0.04, 10, 10.0)), Regime::Stepping);
+        assert_eq!(classify(&stepping, air(0.1, 0, 0.0)), Regime::Stepping);
+        assert_eq!(classify(&stepping, None), Regime::Stepping);
+    }
+
+    #[test]
+    fn half_the_legs_switching_is_enough_not_to_park() {
+        assert_eq!(classify(&legs(&[0.5; 3], 3), None), Regime::Stepping);
+        assert_eq!(classify(&legs(&[0.5; 2], 3), None), Regime::Parked);
+        assert_eq!(classify(&[], None), Regime::Parked);
+    }
+
+    #[test]
+    fn the_median_duty_factor_names_the_rest() {
+        // Odd counts take the middle value, even counts the mean of the two middle ones.
+        for (duty, regime) in [
+            (&[0.0, 0.09][..], Regime::Vibrating),
+            (&[0.0, 0.06, 0.06], Regime::Stepping),
+            (&[0.0, 0.0, 0.09, 0.5], Regime::Vibrating),
+            (&[0.0, 0.0, 0.06, 0.06, 0.06], Regime::Stepping),
+            (&[0.96, 0.97, 1.0], Regime::Dragging),
+            (&[0.9, 0.96, 1.0], Regime::Dragging),
+            (&[0.9, 0.94, 1.0], Regime::Stepping),
+        ] {
+            assert_eq!(classify(&legs(duty, 0), None), regime, "{duty:?}");
+        }
+    }
+}
