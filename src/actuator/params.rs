@@ -130,6 +130,7 @@ mod tests {
     #[test]
     fn psi_interpolates_between_points() {
         let h = table();
+        assert_eq!(h.points(), &[(1.0, 0.2), (2.0, 0.4), (4.0, 0.5)]);
         assert!((h.psi(1.0) - 0.2).abs() < 1e-15);
         assert!((h.psi(1.5) - 0.3).abs() < 1e-15);
         assert!((h.psi(3.0) - 0.45).abs() < 1e-15);
