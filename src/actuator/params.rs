@@ -131,6 +131,8 @@ mod tests {
     fn psi_interpolates_between_points() {
         let h = table();
         assert_eq!(h.points(), &[(1.0, 0.2), (2.0, 0.4), (4.0, 0.5)]);
+        assert!(!h.extrapolates(1.0) && !h.extrapolates(3.0) && !h.extrapolates(4.0));
+        assert!(h.extrapolates(0.5) && h.extrapolates(4.5));
         assert!((h.psi(1.0) - 0.2).abs() < 1e-15);
         assert!((h.psi(1.5) - 0.3).abs() < 1e-15);
         assert!((h.psi(3.0) - 0.45).abs() < 1e-15);

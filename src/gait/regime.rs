@@ -182,6 +182,9 @@ mod tests {
             (&[0.96, 0.97, 1.0], Regime::Dragging),
             (&[0.9, 0.96, 1.0], Regime::Dragging),
             (&[0.9, 0.94, 1.0], Regime::Stepping),
+            // The bounds themselves step.
+            (&[TOUCH_DUTY], Regime::Stepping),
+            (&[1.0 - TOUCH_DUTY], Regime::Stepping),
         ] {
             assert_eq!(classify(&legs(duty, 0), None), regime, "{duty:?}");
         }
