@@ -126,6 +126,25 @@ mod tests {
     }
 
     #[test]
+    fn a_sample_at_the_windows_end_counts_and_later_ones_do_not() {
+        let t = [0.0, 1.0, 2.0, 3.0];
+        // On from t = 2, the window's end: a bout of no length there, nothing after.
+        assert_eq!(
+            bouts(&t, &[false, false, true, true], (0.0, 2.0), 0.0),
+            vec![(2.0, 2.0)]
+        );
+        // A bout still open at a sample past the window is closed at the window's end.
+        assert_eq!(
+            bouts(&t, &[false, true, true, true], (0.0, 2.5), 0.0),
+            vec![(1.0, 2.5)]
+        );
+        assert_eq!(
+            bouts(&t, &[true, true, false, true], (1.0, 3.0), 0.0),
+            vec![(1.0, 2.0), (3.0, 3.0)]
+        );
+    }
+
+    #[test]
     fn chatter_is_merged_and_real_gaps_are_kept() {
         // 1 ms samples: a 2 ms gap (chatter) inside a stance, then a 20 ms swing.
         let p = format!(
