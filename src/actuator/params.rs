@@ -128,6 +128,18 @@ mod tests {
     }
 
     #[test]
+    fn rod_frequencies_and_damping_ratio() {
+        // Model D (Table II): sqrt(k/I)/2π with k = 0.0163 N·m/rad, I = 7.90e-5 kg·m².
+        let p = super::super::Preset::D.params();
+        let wn = (0.0163f64 / 7.90e-5).sqrt();
+        assert!((p.natural_frequency() - wn / std::f64::consts::TAU).abs() < 1e-12);
+        let zeta = 2.57e-4 / (2.0 * (0.0163f64 * 7.90e-5).sqrt());
+        assert!((p.damping_ratio() - zeta).abs() < 1e-12);
+        let wd = wn * (1.0 - zeta * zeta).sqrt();
+        assert!((p.damped_frequency() - wd / std::f64::consts::TAU).abs() < 1e-12);
+    }
+
+    #[test]
     fn psi_interpolates_between_points() {
         let h = table();
         assert_eq!(h.points(), &[(1.0, 0.2), (2.0, 0.4), (4.0, 0.5)]);

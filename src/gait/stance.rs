@@ -145,6 +145,31 @@ mod tests {
     }
 
     #[test]
+    fn a_gap_of_exactly_the_limit_is_kept() {
+        let t = [0.0, 1.0, 2.0, 3.0];
+        assert_eq!(
+            bouts(&t, &[true, false, true, false], (0.0, 3.0), 1.0),
+            vec![(0.0, 1.0), (2.0, 3.0)]
+        );
+        assert_eq!(
+            bouts(&t, &[true, false, true, false], (0.0, 3.0), 1.5),
+            vec![(0.0, 3.0)]
+        );
+    }
+
+    #[test]
+    fn gaps_lie_between_bouts_from_the_windows_start() {
+        // Before, between and after the bouts, each at least `min` long (0.5 s exactly
+        // counts); with 0.9 s only the 2 s and 1 s spells remain.
+        let b = [(2.5, 3.0), (5.0, 5.2), (6.0, 8.0)];
+        assert_eq!(
+            gaps(&b, (2.0, 9.0), 0.5),
+            vec![(2.0, 2.5), (3.0, 5.0), (5.2, 6.0), (8.0, 9.0)]
+        );
+        assert_eq!(gaps(&b, (2.0, 9.0), 0.9), vec![(3.0, 5.0), (8.0, 9.0)]);
+    }
+
+    #[test]
     fn chatter_is_merged_and_real_gaps_are_kept() {
         // 1 ms samples: a 2 ms gap (chatter) inside a stance, then a 20 ms swing.
         let p = format!(
