@@ -158,6 +158,15 @@ mod tests {
     }
 
     #[test]
+    fn no_stance_is_a_duty_factor_of_plus_zero() {
+        // Written to CSV and JSON: "0", never "-0".
+        let f = fraction(&[], (0.0, 2.0));
+        assert!(f == 0.0 && f.is_sign_positive(), "{f}");
+        assert_eq!(fraction(&[(0.5, 1.0), (1.5, 2.0)], (0.0, 2.0)), 0.5);
+        assert_eq!(fraction(&[(0.5, 1.0)], (1.0, 1.0)), 0.0);
+    }
+
+    #[test]
     fn gaps_lie_between_bouts_from_the_windows_start() {
         // Before, between and after the bouts, each at least `min` long (0.5 s exactly
         // counts); with 0.9 s only the 2 s and 1 s spells remain.
