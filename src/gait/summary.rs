@@ -130,3 +130,36 @@ pub fn summarise(input: &GaitInput) -> GaitSummary {
         regime,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn switch_frequency_counts_the_switches_inside_the_window() {
+        // 3 s at 1 ms; the jet switches every 0.1 s (a 5 Hz oscillation), the first time
+        // exactly at t = 0.1 s, so one switch falls exactly on the window's start (t = 1 s:
+        // left out, the window is (t0, t1]) and one on its end (t = 3 s: counted).
+        let t: Vec<f64> = (0..=3000).map(|k| k as f64 * 1e-3).collect();
+        let side: Vec<i8> = (0..=3000)
+            .map(|k| if (k / 100) % 2 == 0 { 1 } else { -1 })
+            .collect();
+        let contact = vec![false; t.len()];
+        let input = GaitInput {
+            t: &t,
+            legs: vec![LegSeries {
+                side: &side,
+                contact: &contact,
+            }],
+            grounded: None,
+            window: (1.0, 3.0),
+        };
+        let s = summarise(&input);
+        // 20 switches in (1, 3]: 0.5 × 20 / 2 s.
+        assert_eq!(s.legs[0].switch_frequency_hz, 5.0);
+        assert!(s.legs[0].switching);
+        assert_eq!(s.regime, Regime::Vibrating);
+        assert_eq!(switches(&t, &side, 1.0, 3.0), 20);
+        assert_eq!(switches(&t, &side, 0.95, 3.0), 21);
+    }
+}
