@@ -88,3 +88,26 @@ impl Preset {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_round_trip_and_the_table_flows_are_those_of_the_psi_points() {
+        for (p, name) in Preset::ALL.into_iter().zip(["A", "B", "C", "D"]) {
+            assert_eq!(p.name(), name);
+            assert_eq!(Preset::from_name(&name.to_ascii_lowercase()), Some(p));
+            // The flows typed for the sweep's measured points and those of the Ψ table.
+            let psi_flows: Vec<f64> = p
+                .params()
+                .hysteresis
+                .points()
+                .iter()
+                .map(|&(q, _)| (super::super::m3s_to_lpm(q) * 1e9).round() / 1e9)
+                .collect();
+            assert_eq!(p.table_flows_lpm().to_vec(), psi_flows, "Model {name}");
+        }
+        assert_eq!(Preset::from_name("E"), None);
+    }
+}
