@@ -161,5 +161,52 @@ mod tests {
         assert_eq!(s.regime, Regime::Vibrating);
         assert_eq!(switches(&t, &side, 1.0, 3.0), 20);
         assert_eq!(switches(&t, &side, 0.95, 3.0), 21);
+        // A window of no length has no frequency.
+        let s = summarise(&GaitInput {
+            window: (2.0, 2.0),
+            ..input
+        });
+        assert_eq!(s.legs[0].switch_frequency_hz, 0.0);
+    }
+
+    #[test]
+    fn hops_are_counted_against_the_median_legs_cycles() {
+        // Legs at 2 and 5 Hz: the median of two is the upper one, so the 2 s window holds 10
+        // cycles. Four 50 ms airborne spells (10% of the window) are one every 2.5 cycles:
+        // not often enough to hop. Counted against 2 Hz (4 cycles) they would be.
+        let t: Vec<f64> = (0..=3000).map(|k| k as f64 * 1e-3).collect();
+        let every = |period_ms: usize| -> Vec<i8> {
+            (0..=3000)
+                .map(|k| if (k / period_ms) % 2 == 0 { 1 } else { -1 })
+                .collect()
+        };
+        let (slow, fast) = (every(250), every(100));
+        let contact = vec![false; t.len()];
+        let grounded: Vec<bool> = (0..=3000)
+            .map(|k| {
+                ![1200, 1600, 2000, 2400]
+                    .iter()
+                    .any(|&s| (s..s + 50).contains(&k))
+            })
+            .collect();
+        let input = GaitInput {
+            t: &t,
+            legs: vec![
+                LegSeries {
+                    side: &slow,
+                    contact: &contact,
+                },
+                LegSeries {
+                    side: &fast,
+                    contact: &contact,
+                },
+            ],
+            grounded: Some(&grounded),
+            window: (1.0, 3.0),
+        };
+        let s = summarise(&input);
+        assert_eq!(s.airborne_spells, 4);
+        assert!((s.airborne_fraction.unwrap() - 0.1).abs() < 1e-9, "{s:?}");
+        assert_eq!(s.regime, Regime::Vibrating, "{s:?}");
     }
 }
