@@ -255,13 +255,25 @@ mod tests {
     fn speed_is_over_the_time_covered_not_the_time_since_zero() {
         // 30 mm in 1.5 s, sampled from t = 2 s to t = 3.5 s.
         let t: Vec<f64> = (0..=15).map(|k| 2.0 + k as f64 * 0.1).collect();
+        // From (0.5 m, 0.01 m, −0.2 m), not the origin.
         let pos: Vec<DVec3> = t
             .iter()
-            .map(|&t| DVec3::new(0.02 * (t - 2.0), 0.0, 0.0))
+            .map(|&t| DVec3::new(0.5 + 0.02 * (t - 2.0), 0.01, -0.2))
             .collect();
         let rot = vec![DQuat::IDENTITY; t.len()];
         let m = motion(&t, &pos, &rot, DVec3::X).unwrap();
         assert!((m.net_displacement_mm - 30.0).abs() < 1e-9, "{m:?}");
         assert!((m.mean_speed_mm_s - 20.0).abs() < 1e-9, "{m:?}");
+        assert!(m.path_angle_deg.abs() < 1e-9, "{m:?}");
+        // Out and back: no net displacement, a path angle of 0 (not NaN), the path both ways.
+        let back: Vec<DVec3> = t
+            .iter()
+            .map(|&t| DVec3::new(0.5 + 0.02 * (0.75 - (t - 2.75).abs()), 0.01, -0.2))
+            .collect();
+        let m = motion(&t, &back, &rot, DVec3::X).unwrap();
+        assert!(m.net_displacement_mm.abs() < 1e-9, "{m:?}");
+        assert_eq!(m.path_angle_deg, 0.0, "{m:?}");
+        // 14 mm out to t = 2.7 s, level to 2.8 s (the turn falls between samples), 14 mm back.
+        assert!((m.path_length_mm - 28.0).abs() < 1e-9, "{m:?}");
     }
 }
