@@ -275,5 +275,8 @@ mod tests {
         assert_eq!(m.path_angle_deg, 0.0, "{m:?}");
         // 14 mm out to t = 2.7 s, level to 2.8 s (the turn falls between samples), 14 mm back.
         assert!((m.path_length_mm - 28.0).abs() < 1e-9, "{m:?}");
+        // Two samples at one instant: a displacement but no time, so no speed (not ±inf).
+        let m = motion(&[1.0, 1.0], &pos[..2], &rot[..2], DVec3::X).unwrap();
+        assert!(m.net_displacement_mm > 0.0 && m.mean_speed_mm_s == 0.0, "{m:?}");
     }
 }
