@@ -226,6 +226,9 @@ mod tests {
     fn phase_needs_a_reference_period_and_a_crossing() {
         assert_eq!(phase(&[1.0], &[1.5]), None);
         assert_eq!(phase(&[0.0, 1.0], &[]), None);
+        // Two reference crossings are one period, enough.
+        let p = phase(&[0.0, 1.0], &[0.25]).unwrap();
+        assert!((p.phase_deg - 90.0).abs() < 1e-9, "{p:?}");
         // A crossing outside every reference period has no phase.
         assert_eq!(phase(&[0.0, 1.0], &[1.5]), None);
         // A quarter period after the reference, twice, in periods of different lengths.
@@ -277,6 +280,9 @@ mod tests {
         assert!((m.path_length_mm - 28.0).abs() < 1e-9, "{m:?}");
         // Two samples at one instant: a displacement but no time, so no speed (not ±inf).
         let m = motion(&[1.0, 1.0], &pos[..2], &rot[..2], DVec3::X).unwrap();
-        assert!(m.net_displacement_mm > 0.0 && m.mean_speed_mm_s == 0.0, "{m:?}");
+        assert!(
+            m.net_displacement_mm > 0.0 && m.mean_speed_mm_s == 0.0,
+            "{m:?}"
+        );
     }
 }

@@ -176,6 +176,7 @@ mod tests {
         // Odd counts take the middle value, even counts the mean of the two middle ones.
         for (duty, regime) in [
             (&[0.0, 0.09][..], Regime::Vibrating),
+            (&[0.0, 0.2], Regime::Stepping),
             (&[0.0, 0.06, 0.06], Regime::Stepping),
             (&[0.0, 0.0, 0.09, 0.5], Regime::Vibrating),
             (&[0.0, 0.0, 0.06, 0.06, 0.06], Regime::Stepping),

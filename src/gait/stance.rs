@@ -158,6 +158,16 @@ mod tests {
     }
 
     #[test]
+    fn a_bout_from_the_windows_start_is_no_footfall() {
+        // It may have begun before the window: only bouts that begin inside it are footfalls.
+        assert_eq!(footfalls(&[(1.0, 1.5), (2.0, 2.5)], (1.0, 3.0)), vec![2.0]);
+        assert_eq!(
+            footfalls(&[(1.01, 1.5), (2.0, 2.5)], (1.0, 3.0)),
+            vec![1.01, 2.0]
+        );
+    }
+
+    #[test]
     fn no_stance_is_a_duty_factor_of_plus_zero() {
         // Written to CSV and JSON: "0", never "-0".
         let f = fraction(&[], (0.0, 2.0));
