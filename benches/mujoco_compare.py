@@ -228,7 +228,7 @@ def main():
         for job in args.jobs.split(","):
             out = os.path.join(tmp, job)
             if job == "figure":
-                ours = [os.path.join(os.path.dirname(args.jetflex), "examples/figure_job"), tmp]
+                ours = [os.path.join(os.path.dirname(args.jetflex), "examples/figure_job")]
                 theirs = [sys.executable, me, "mujoco-figure", tmp]
                 for _ in range(args.reps):
                     figure.append((in_process(ours), in_process(theirs)))

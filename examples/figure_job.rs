@@ -4,9 +4,10 @@
 //! read back (one warm-up frame first, untimed), then the GIF of the 100 frames encoded and
 //! written.
 //!
-//!     cargo run --release --example figure_job [OUT_DIR]
+//!     cargo run --release --example figure_job
 //!
-//! Prints one line: `frame_ms <median ms per frame> gif_s <s for the GIF>`.
+//! Prints one line: `frame_ms <median ms per frame> gif_s <s for the GIF>`. The GIF is written
+//! into a fresh temporary directory, removed afterwards, so no file of the user's is touched.
 
 use std::path::Path;
 use std::time::Instant;
@@ -18,9 +19,7 @@ use jetflex::scene::{Overrides, Scene};
 fn main() -> anyhow::Result<()> {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("benches/scenes/array12_figure.toml");
     let scene = Scene::load(&path, &Overrides::default())?;
-    let out = std::env::args_os()
-        .nth(1)
-        .map_or_else(std::env::temp_dir, Into::into);
+    let out = tempfile::tempdir()?;
     let mut sim = Sim::new(&scene);
     let mut frames = Vec::new();
     for k in 0..2000 {
@@ -46,7 +45,7 @@ fn main() -> anyhow::Result<()> {
     }
     ms.sort_by(f64::total_cmp);
     let t = Instant::now();
-    jetflex::output::write_gif(&out.join("figure_job.gif"), &images, 25.0)?;
+    jetflex::output::write_gif(&out.path().join("figure_job.gif"), &images, 25.0)?;
     let gif_s = t.elapsed().as_secs_f64();
     println!("frame_ms {:.2} gif_s {:.3}", ms[ms.len() / 2], gif_s);
     Ok(())

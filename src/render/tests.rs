@@ -1233,24 +1233,11 @@ fn save_figures() {
         .expect("row")
         .save("/tmp/render_row.png")
         .expect("save");
-    let top = Camera::preset(
-        CameraPreset::Top,
-        Vec3::new(0.045, HEIGHT, -0.01),
-        0.07,
-        Vec3::Y,
-    );
-    r.render(&f, &top)
-        .expect("top")
-        .save("/tmp/render_top.png")
-        .expect("save");
-    let side = Camera::preset(
-        CameraPreset::Side,
-        Vec3::new(0.045, HEIGHT, -0.01),
-        0.07,
-        Vec3::Y,
-    );
-    r.render(&f, &side)
-        .expect("side")
-        .save("/tmp/render_side.png")
-        .expect("save");
+    for (preset, name) in [(CameraPreset::Top, "top"), (CameraPreset::Side, "side")] {
+        let cam = Camera::preset(preset, Vec3::new(0.045, HEIGHT, -0.01), 0.07, Vec3::Y);
+        r.render(&f, &cam)
+            .expect(name)
+            .save(format!("/tmp/render_{name}.png"))
+            .expect("save");
+    }
 }
