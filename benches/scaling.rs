@@ -9,8 +9,9 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use jetflex::physics::Sim;
 use jetflex::scene::{Overrides, Scene};
 
-/// `n` Model D actuators stacked 20 mm apart, each bending in its own horizontal plane (so
-/// each is a Rapier world of its own, stepped in parallel), at the default step.
+/// `n` Model D actuators stacked 20 mm apart, each bending in its own horizontal plane (so none
+/// can touch another: they are packed into one Rapier world per thread, stepped in parallel), at
+/// the default step.
 fn stack(n: usize) -> Scene {
     let mut src = String::from("[sim]\nduration = 4.0\n");
     for i in 0..n {

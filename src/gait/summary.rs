@@ -177,7 +177,13 @@ mod tests {
         let t: Vec<f64> = (0..=3000).map(|k| k as f64 * 1e-3).collect();
         let every = |period_ms: usize| -> Vec<i8> {
             (0..=3000)
-                .map(|k| if (k / period_ms).is_multiple_of(2) { 1 } else { -1 })
+                .map(|k| {
+                    if (k / period_ms).is_multiple_of(2) {
+                        1
+                    } else {
+                        -1
+                    }
+                })
                 .collect()
         };
         let (slow, fast) = (every(250), every(100));

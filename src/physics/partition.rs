@@ -10,8 +10,14 @@
 //! with a margin of twice Rapier's speculative-contact distance. Free bodies and loose objects can
 //! go anywhere, so a scene with any puts everything into one world.
 //!
-//! A group is decided by the scene alone, never by the number of threads, so the output does not
-//! depend on how the groups are scheduled.
+//! Which parts can touch is decided by the scene alone. The groups that are a lone actuator
+//! with no colliders (it can reach nothing) are then packed, in scene order, into as many worlds
+//! as there are threads ([`pack`]): a Rapier world's per-step bookkeeping (islands, solver set-up,
+//! the pipeline's passes) is paid once for all its chains rather than once per chain (12% of the
+//! CPU time of twelve 10-segment chains). Rapier steps each multibody of a world from its own bodies
+//! only (no contacts without colliders, no joint between them), so an actuator's trajectory is
+//! the same bits whichever chains share its world, and the output does not depend on the number
+//! of threads (`tests/parallel.rs`).
 
 use glam::DVec3;
 
@@ -88,6 +94,39 @@ pub(crate) fn partition(scene: &Scene) -> Vec<WorldSpec> {
         w.colliders = w.ground || w.actuators.len() > 1;
     }
     worlds
+}
+
+/// Whether a world is a lone actuator that can touch nothing (no colliders, no ground, no
+/// solids): one that [`pack`] may put together with others of its kind.
+fn isolated(w: &WorldSpec) -> bool {
+    !w.colliders && !w.ground && !w.solids && w.actuators.len() == 1
+}
+
+/// Packs the isolated worlds of `worlds` (see [`isolated`]) into at most `bins` worlds, each a
+/// run of consecutive isolated actuators in scene order, of about equal cost (N² for N segments:
+/// Rapier's mass matrix of a chain has N² entries, each a sum over the links): an
+/// actuator goes to the bin its cost's midpoint falls in, of `bins` equal shares of the total.
+/// The other worlds are kept as they are. The result is in order of each world's first
+/// actuator, as [`partition`]'s is.
+pub(crate) fn pack(worlds: Vec<WorldSpec>, scene: &Scene, bins: usize) -> Vec<WorldSpec> {
+    let (lone, mut out): (Vec<WorldSpec>, Vec<WorldSpec>) = worlds.into_iter().partition(isolated);
+    let cost = |w: &WorldSpec| scene.actuators[w.actuators[0]].segments.max(1).pow(2);
+    let total: usize = lone.iter().map(cost).sum();
+    let bins = bins.max(1);
+    let mut done = 0;
+    let mut packed: Vec<(usize, WorldSpec)> = Vec::new();
+    for w in lone {
+        let c = cost(&w);
+        let bin = (2 * done + c) * bins / (2 * total);
+        done += c;
+        match packed.last_mut() {
+            Some((b, last)) if *b == bin => last.actuators.extend(w.actuators),
+            _ => packed.push((bin, w)),
+        }
+    }
+    out.extend(packed.into_iter().map(|(_, w)| w));
+    out.sort_by_key(|w| w.actuators[0]);
+    out
 }
 
 /// Where one actuator on a fixed base can be: its flat cylinder and its base block.
@@ -175,6 +214,61 @@ mod tests {
                 .enumerate()
                 .all(|(i, w)| w.actuators == [i] && !w.colliders && !w.ground)
         );
+    }
+
+    /// The worlds of `pack` as lists of actuators.
+    fn packed(worlds: Vec<WorldSpec>, scene: &Scene, bins: usize) -> Vec<Vec<usize>> {
+        pack(worlds, scene, bins)
+            .into_iter()
+            .map(|w| w.actuators)
+            .collect()
+    }
+
+    #[test]
+    fn lone_chains_pack_into_runs_of_equal_cost() {
+        let s = bundled("array12.toml"); // twelve 8-segment chains
+        let run = |a: usize, b: usize| (a..b).collect::<Vec<_>>();
+        assert_eq!(packed(partition(&s), &s, 1), [run(0, 12)]);
+        assert_eq!(packed(partition(&s), &s, 2), [run(0, 6), run(6, 12)]);
+        assert_eq!(
+            packed(partition(&s), &s, 5),
+            [run(0, 2), run(2, 5), run(5, 7), run(7, 10), run(10, 12)]
+        );
+        assert_eq!(packed(partition(&s), &s, 12).len(), 12);
+        assert_eq!(
+            packed(partition(&s), &s, 40).len(),
+            12,
+            "a bin per chain at most"
+        );
+        assert!(
+            pack(partition(&s), &s, 3)
+                .iter()
+                .all(|w| !w.colliders && !w.ground)
+        );
+        // The cost is N²: one 16-segment chain weighs as much as four of 8.
+        let mut s = s;
+        s.actuators[0].segments = 16;
+        assert_eq!(packed(partition(&s), &s, 2), [run(0, 4), run(4, 12)]);
+    }
+
+    #[test]
+    fn worlds_that_can_touch_are_not_packed() {
+        // Two facing actuators that can meet, then two lone ones; and a rig with solids.
+        let mut s = facing(150.0, false);
+        for y in [60.0, 100.0] {
+            let mut a = s.actuators[0].clone();
+            a.base.y = y * 1e-3;
+            s.actuators.push(a);
+        }
+        let w = partition(&s);
+        assert_eq!(w.len(), 3);
+        let p = pack(w.clone(), &s, 1);
+        assert_eq!(p.len(), 2);
+        assert_eq!(p[0], w[0], "the pair is kept as it was");
+        assert_eq!(p[1].actuators, [2, 3]);
+        assert!(!p[1].colliders);
+        let c = bundled("conveyor.toml");
+        assert_eq!(pack(partition(&c), &c, 1), partition(&c));
     }
 
     #[test]

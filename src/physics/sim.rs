@@ -1,14 +1,15 @@
 //! [`Sim`]: all simulation state in one struct: the scene's Rapier worlds (one, or one per group
-//! of parts that can touch each other, see [`super::partition`]), stepped side by side on rayon's
-//! thread pool. Each world steps and records on its own, so the result is the same whatever the
-//! number of threads.
+//! of parts that can touch each other, the lone chains that can touch nothing packed into one
+//! world per thread, see [`super::partition`]), stepped side by side on rayon's thread pool. Each
+//! world steps and records on its own, and a chain's steps do not depend on the chains sharing
+//! its world, so the result is the same whatever the number of threads.
 
 use rapier3d::prelude::*;
 use rayon::prelude::*;
 
 use super::chain::ActuatorBody;
 use super::history::History;
-use super::partition::partition;
+use super::partition::{pack, partition};
 use super::world::{ActuatorState, SolidBody, SolidState, World};
 use crate::error::Result;
 use crate::scene::Scene;
@@ -23,9 +24,10 @@ pub struct Sim {
 }
 
 impl Sim {
-    /// Builds the worlds for a validated scene, actuators bent to their initial angles.
+    /// Builds the worlds for a validated scene, actuators bent to their initial angles: the
+    /// groups that can touch, the lone chains packed into as many worlds as rayon has threads.
     pub fn new(scene: &Scene) -> Self {
-        let parts = partition(scene);
+        let parts = pack(partition(scene), scene, rayon::current_num_threads());
         let mut actuator_at = vec![(0, 0); scene.actuators.len()];
         for (w, p) in parts.iter().enumerate() {
             for (k, &i) in p.actuators.iter().enumerate() {
@@ -41,7 +43,8 @@ impl Sim {
         }
     }
 
-    /// Number of separate Rapier worlds the scene was split into.
+    /// Number of separate Rapier worlds the scene was split into (the lone chains that can touch
+    /// nothing packed into one per thread).
     pub fn world_count(&self) -> usize {
         self.worlds.len()
     }
@@ -194,13 +197,18 @@ impl Sim {
             .par_iter_mut()
             .map(|w| w.advance(steps))
             .collect();
-        // The earliest failure (then the first world's): the same whatever ran where.
-        let times: Vec<f64> = self.worlds.iter().map(|w| w.time).collect();
+        // The earliest failure, then the lowest actuator's: the same whatever shared a world
+        // and whatever ran where.
+        let keys: Vec<(f64, usize)> = self
+            .worlds
+            .iter()
+            .map(|w| (w.time, w.failed.unwrap_or(usize::MAX)))
+            .collect();
         results
             .into_iter()
-            .zip(times)
-            .filter_map(|(r, t)| r.err().map(|e| (t, e)))
-            .min_by(|a, b| a.0.total_cmp(&b.0))
+            .zip(keys)
+            .filter_map(|(r, k)| r.err().map(|e| (k, e)))
+            .min_by(|a, b| a.0.0.total_cmp(&b.0.0).then(a.0.1.cmp(&b.0.1)))
             .map_or(Ok(()), |(_, e)| Err(e))
     }
 }

@@ -98,6 +98,11 @@ pub(crate) struct World {
     pub(crate) history: Option<(Vec<ActuatorHistory>, Vec<SolidHistory>)>,
     /// The contact hooks: legs against their own body, ratchet feet.
     hooks: super::feet::RigHooks,
+    /// Each local actuator's index in the scene.
+    scene_index: Vec<usize>,
+    /// Scene index of the actuator whose divergence stopped this world (0 for a solid's: a
+    /// scene with solids is one world).
+    pub(crate) failed: Option<usize>,
     /// The ground's collider, if this world has the ground.
     ground: Option<ColliderHandle>,
 }
@@ -113,6 +118,11 @@ impl World {
         ip.length_unit = LENGTH_UNIT;
         ip.normalized_prediction_distance = PREDICTION_DISTANCE / LENGTH_UNIT;
         ip.normalized_max_linear_velocity = MAX_LINEAR_VELOCITY / LENGTH_UNIT;
+        if !part.colliders {
+            // Nothing to collide with: no continuous collision detection (Rapier would still
+            // check every body for fast motion each step).
+            ip.max_ccd_substeps = 0;
+        }
         let mut ground = None;
         if let (Some(g), true) = (scene.ground, part.ground) {
             // A 100 m slab whose top face is the ground plane.
@@ -185,6 +195,8 @@ impl World {
         let hooks = super::feet::RigHooks::for_actuators(&mut world, &actuators, &solids);
         let mut w = Self {
             hooks,
+            scene_index: part.actuators.clone(),
+            failed: None,
             ground,
             world,
             actuators,
@@ -346,6 +358,7 @@ impl World {
             if !(st.position.is_finite() && st.velocity.is_finite())
                 || st.velocity.length() > RUNAWAY_SPEED
             {
+                self.failed = Some(0);
                 return Err(Error::Diverged {
                     scene: self.scene_path.clone(),
                     time: self.time,
@@ -358,10 +371,11 @@ impl World {
                 });
             }
         }
-        for a in &mut self.actuators {
+        for (a, &i) in self.actuators.iter_mut().zip(&self.scene_index) {
             let (tip, _, _) = a.tip(&self.world.bodies);
             let theta = a.chord_angle(&self.world.bodies, tip);
             if !tip.is_finite() || !theta.is_finite() || theta.abs() > RUNAWAY_ANGLE {
+                self.failed = Some(i);
                 return Err(Error::Diverged {
                     scene: self.scene_path.clone(),
                     time: self.time,
