@@ -4,9 +4,8 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use glam::DVec3;
-
-use glam::{Quat, Vec3};
+use glam::{DVec3, Quat, Vec3};
+use rayon::prelude::*;
 
 use crate::actuator::m3s_to_lpm;
 use crate::analysis::{Oscillation, Signal, analyse, analyse_events};
@@ -101,15 +100,30 @@ impl Trace {
             let _ = write!(out, ",{n}_x_mm,{n}_y_mm,{n}_z_mm,{n}_yaw_deg");
         }
         out.push('\n');
+        // Rows in blocks formatted side by side on rayon's pool, then joined in order.
+        const BLOCK: usize = 2048;
+        let blocks: Vec<String> = (0..self.t.len().div_ceil(BLOCK))
+            .into_par_iter()
+            .map(|b| self.csv_rows(b * BLOCK..((b + 1) * BLOCK).min(self.t.len())))
+            .collect();
+        out.reserve(blocks.iter().map(String::len).sum());
+        for b in &blocks {
+            out.push_str(b);
+        }
+        out
+    }
+
+    /// The CSV rows of samples `rows` (see [`Self::to_csv`]).
+    fn csv_rows(&self, rows: std::ops::Range<usize>) -> String {
         let columns = 1 + 6 * self.names.len() + 4 * self.solid_names.len();
-        out.reserve(self.t.len() * columns * 11);
+        let mut out = String::with_capacity(rows.len() * columns * 11);
         let mut float = zmij::Buffer::new();
         let mut value = |out: &mut String, x: f64| {
             out.push(',');
             out.push_str(float.format(x as f32));
         };
         let mut int = itoa::Buffer::new();
-        for k in 0..self.t.len() {
+        for k in rows {
             push_fixed6(&mut out, self.t[k]);
             for i in 0..self.names.len() {
                 value(&mut out, self.theta[i][k].to_degrees());
@@ -302,7 +316,7 @@ fn simulate_rapier(
     let transient = TRANSIENT_FRACTION * scene.sim.duration;
     let oscillations = trace
         .theta
-        .iter()
+        .par_iter()
         .map(|y| analyse(Signal { t: &trace.t, y }, transient))
         .collect();
     Ok(RunResult {
