@@ -170,9 +170,6 @@ pub(super) struct Targets {
     pub(super) depth_view: wgpu::TextureView,
     pub(super) resolve: wgpu::Texture,
     pub(super) resolve_view: wgpu::TextureView,
-    /// Where a split frame's multisampled pass (solids, plumes) resolves to, read by the
-    /// composite pass; `None` when single-sampled.
-    pub(super) overlay_view: Option<wgpu::TextureView>,
     pub(super) readback: wgpu::Buffer,
     pub(super) padded_bytes_per_row: u32,
 }
@@ -272,15 +269,6 @@ pub(super) fn create_targets(
         wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
     );
     let resolve_view = resolve.create_view(&Default::default());
-    let overlay_view = (sample_count > 1).then(|| {
-        texture(
-            "solids and plumes (resolved)",
-            COLOR_FORMAT,
-            1,
-            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
-        )
-        .create_view(&Default::default())
-    });
     let align = wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
     let padded_bytes_per_row = (width * 4).div_ceil(align) * align;
     let readback = device.create_buffer(&wgpu::BufferDescriptor {
@@ -294,7 +282,6 @@ pub(super) fn create_targets(
         depth_view,
         resolve,
         resolve_view,
-        overlay_view,
         readback,
         padded_bytes_per_row,
     }

@@ -26,6 +26,7 @@ mod runtime_dir;
 mod scene_mesh;
 mod settings;
 mod shadow;
+mod split;
 #[cfg(test)]
 mod tests;
 

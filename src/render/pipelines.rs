@@ -46,12 +46,20 @@ pub(super) struct SplitPipelines {
     pub(super) ground: wgpu::RenderPipeline,
     /// The resolved solids, trail and plumes over the ground pass (`shaders/composite.wgsl`).
     pub(super) composite: wgpu::RenderPipeline,
-    /// Its bind group's layout: the resolved overlay texture.
+    /// Its bind group's layout: the resolved overlay texture and the region's corner.
     pub(super) composite_layout: wgpu::BindGroupLayout,
+    /// The region's corner in the frame (pixels; `vec4<i32>`, x and y used), read by the
+    /// composite.
+    pub(super) origin: wgpu::Buffer,
+    /// The [`Globals`] of the multisampled pass: the frame's, seen through the region's
+    /// sub-frustum (see [`super::split`]).
+    pub(super) region_globals: wgpu::Buffer,
+    /// The multisampled pass's bind group: `region_globals`, the shadow map and its sampler.
+    pub(super) region_bind_group: wgpu::BindGroup,
 }
 
 impl SplitPipelines {
-    /// The composite pass's bind group, reading `overlay`.
+    /// The composite pass's bind group, reading `overlay` at the corner in `origin`.
     pub(super) fn composite_bind_group(
         &self,
         device: &wgpu::Device,
@@ -60,10 +68,16 @@ impl SplitPipelines {
         device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("composite"),
             layout: &self.composite_layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: wgpu::BindingResource::TextureView(overlay),
-            }],
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: wgpu::BindingResource::TextureView(overlay),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: self.origin.as_entire_binding(),
+                },
+            ],
         })
     }
 }
@@ -161,24 +175,27 @@ impl Pipelines {
             compare: Some(wgpu::CompareFunction::LessEqual),
             ..Default::default()
         });
-        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("scene"),
-            layout: &main_layout,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: globals.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: wgpu::BindingResource::TextureView(&shadow_view),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 2,
-                    resource: wgpu::BindingResource::Sampler(&shadow_sampler),
-                },
-            ],
-        });
+        let scene_bind_group = |globals: &wgpu::Buffer| {
+            device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("scene"),
+                layout: &main_layout,
+                entries: &[
+                    wgpu::BindGroupEntry {
+                        binding: 0,
+                        resource: globals.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 1,
+                        resource: wgpu::BindingResource::TextureView(&shadow_view),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 2,
+                        resource: wgpu::BindingResource::Sampler(&shadow_sampler),
+                    },
+                ],
+            })
+        };
+        let bind_group = scene_bind_group(&globals);
         let shadow_bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("shadow"),
             layout: &shadow_layout,
@@ -270,16 +287,28 @@ impl Pipelines {
             let composite_layout =
                 device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
                     label: Some("composite"),
-                    entries: &[wgpu::BindGroupLayoutEntry {
-                        binding: 0,
-                        visibility: wgpu::ShaderStages::FRAGMENT,
-                        ty: wgpu::BindingType::Texture {
-                            sample_type: wgpu::TextureSampleType::Float { filterable: false },
-                            view_dimension: wgpu::TextureViewDimension::D2,
-                            multisampled: false,
+                    entries: &[
+                        wgpu::BindGroupLayoutEntry {
+                            binding: 0,
+                            visibility: wgpu::ShaderStages::FRAGMENT,
+                            ty: wgpu::BindingType::Texture {
+                                sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                                view_dimension: wgpu::TextureViewDimension::D2,
+                                multisampled: false,
+                            },
+                            count: None,
                         },
-                        count: None,
-                    }],
+                        wgpu::BindGroupLayoutEntry {
+                            binding: 1,
+                            visibility: wgpu::ShaderStages::FRAGMENT,
+                            ty: wgpu::BindingType::Buffer {
+                                ty: wgpu::BufferBindingType::Uniform,
+                                has_dynamic_offset: false,
+                                min_binding_size: wgpu::BufferSize::new(16),
+                            },
+                            count: None,
+                        },
+                    ],
                 });
             let composite_shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
                 label: Some("composite.wgsl"),
@@ -317,10 +346,26 @@ impl Pipelines {
                 multiview_mask: None,
                 cache: None,
             });
+            let origin = device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("region origin"),
+                size: 16,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+            let region_globals = device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("globals (region)"),
+                size: std::mem::size_of::<Globals>() as u64,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+            let region_bind_group = scene_bind_group(&region_globals);
             SplitPipelines {
                 ground: make_pipeline("ground (single-sampled)", "fs_ground", false, 1, false),
                 composite,
                 composite_layout,
+                origin,
+                region_globals,
+                region_bind_group,
             }
         });
         let shadow_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {

@@ -11,11 +11,12 @@ use super::look::{
 };
 use super::mesh::{BodyScratch, MeshData, Vertex};
 use super::overlay;
-use super::pipelines::{Globals, Pipelines, SplitPipelines};
+use super::pipelines::{Globals, Pipelines};
 use super::readback;
 use super::scene_mesh::{MeshRanges, build_mesh};
 use super::settings::{MAX_SIDE, RenderSettings, check_size};
 use super::shadow::{self, first_non_caster, fit_shadow};
+use super::split::{Region, RegionTargets, overlay_region, record_split_passes, region_view_proj};
 use crate::frame::{Camera, Frame, Projection};
 
 /// An off-screen renderer for [`Frame`]s.
@@ -31,10 +32,13 @@ use crate::frame::{Camera, Frame, Projection};
 pub struct Renderer {
     // Field order is drop order: resources first, the device after (in `gpu`, which drops the
     // instance last).
-    /// The composite pass's bind group (reads `targets.overlay_view`), where multisampled.
-    composite_bind_group: Option<wgpu::BindGroup>,
-    /// Whether a multisampled frame with a ground is split (see `record_split_passes`);
-    /// tests turn it off to compare with one multisampled pass.
+    /// A split frame's targets for its multisampled region (see [`super::split`]), kept from
+    /// frame to frame while they fit.
+    region_targets: Option<RegionTargets>,
+    /// The last split frame's region (`None`: not split, or nothing overlaid), for tests.
+    pub(super) last_region: Option<Region>,
+    /// Whether a multisampled frame with a ground is split (see [`super::split`]); tests turn
+    /// it off to compare with one multisampled pass.
     pub(super) split_frames: bool,
     targets: Targets,
     pipelines: Pipelines,
@@ -108,15 +112,11 @@ impl Renderer {
             INITIAL_INDICES * 4,
         );
         let targets = create_targets(device, width, height, sample_count);
-        let composite_bind_group = pipelines
-            .split
-            .as_ref()
-            .zip(targets.overlay_view.as_ref())
-            .map(|(split, overlay)| split.composite_bind_group(device, overlay));
         scopes.pop("creating the renderer's pipelines and targets", &gpu.errors)?;
 
         Ok(Renderer {
-            composite_bind_group,
+            region_targets: None,
+            last_region: None,
             split_frames: true,
             targets,
             pipelines,
@@ -223,7 +223,8 @@ impl Renderer {
         // Multisampled with a ground: the ground single-sampled, the rest
         // multisampled on its own and laid over them (see `record_split_passes`).
         let split = self
-            .composite_bind_group
+            .pipelines
+            .split
             .as_ref()
             .filter(|_| self.split_frames && ranges.ground > ranges.casters);
         let clip = match (split, frame.ground_y) {
@@ -272,6 +273,31 @@ impl Renderer {
         }
 
         let scopes = Scopes::push(&self.gpu.device);
+        // A split frame's region: its targets, its sub-frustum's globals, its corner.
+        let region = split.and_then(|split| {
+            let region = overlay_region(&self.mesh, &ranges, view_proj, width, height)?;
+            self.region_targets = Some(RegionTargets::fit(
+                self.region_targets.take(),
+                &self.gpu.device,
+                split,
+                self.sample_count,
+                region,
+            ));
+            let region_globals = Globals {
+                view_proj: region_view_proj(view_proj, region, width, height).to_cols_array_2d(),
+                ..globals
+            };
+            let queue = &self.gpu.queue;
+            queue.write_buffer(
+                &split.region_globals,
+                0,
+                bytemuck::bytes_of(&region_globals),
+            );
+            let origin = [region.x as i32, region.y as i32, 0, 0];
+            queue.write_buffer(&split.origin, 0, bytemuck::cast_slice(&origin));
+            Some(region)
+        });
+        self.last_region = region;
         self.vertices
             .write(&self.gpu.device, &self.gpu.queue, vertex_bytes, max_bytes);
         self.indices
@@ -310,17 +336,18 @@ impl Renderer {
             indices: &self.indices.buffer,
             ranges: &ranges,
         };
-        match (split, &self.pipelines.split) {
-            (Some(composite), Some(split)) => record_split_passes(
+        match split {
+            Some(split) => record_split_passes(
                 &mut encoder,
                 &self.targets,
                 &self.pipelines,
                 split,
-                composite,
+                self.region_targets.as_ref(),
+                region,
                 &meshes,
                 clear,
             ),
-            _ => record_scene_pass(&mut encoder, &self.targets, &self.pipelines, &meshes, clear),
+            None => record_scene_pass(&mut encoder, &self.targets, &self.pipelines, &meshes, clear),
         }
         readback::record_copy(&mut encoder, &self.targets, width, height);
         self.gpu.queue.submit(Some(encoder.finish()));
@@ -346,15 +373,15 @@ impl Renderer {
 }
 
 /// A frame's uploaded meshes and what their index ranges hold.
-struct Meshes<'a> {
-    vertices: &'a wgpu::Buffer,
-    indices: &'a wgpu::Buffer,
-    ranges: &'a MeshRanges,
+pub(super) struct Meshes<'a> {
+    pub(super) vertices: &'a wgpu::Buffer,
+    pub(super) indices: &'a wgpu::Buffer,
+    pub(super) ranges: &'a MeshRanges,
 }
 
 /// Begins a render pass on `view` (resolving into `resolve` where given), loading or
 /// clearing it, with the scene's depth target cleared where `depth`.
-fn begin_pass<'e>(
+pub(super) fn begin_pass<'e>(
     encoder: &'e mut wgpu::CommandEncoder,
     label: &str,
     view: &wgpu::TextureView,
@@ -388,7 +415,7 @@ fn begin_pass<'e>(
 }
 
 /// Draws `ranges` of the frame's meshes in `pass`, each with its pipeline.
-fn draw<'p>(
+pub(super) fn draw<'p>(
     pass: &mut wgpu::RenderPass<'_>,
     bind_group: &wgpu::BindGroup,
     meshes: &Meshes<'_>,
@@ -401,72 +428,6 @@ fn draw<'p>(
         pass.set_pipeline(pipeline);
         pass.draw_indexed(range, 0, 0..1);
     }
-}
-
-/// Records a split frame into `encoder`: the ground single-sampled into the resolve target
-/// (cleared to `clear`); the solids, the trail and the plumes multisampled over a transparent
-/// clear, resolved into the overlay (below-ground parts dropped in the shader, as the ground's
-/// depth would have hidden them); then the overlay composited over the ground. The same
-/// pixels as one multisampled pass up to rounding at edges (a pixel's ground is shaded once
-/// either way, so coverage-weighted averaging and premultiplied compositing agree), with the
-/// ground, most of the frame, at a quarter of the samples.
-fn record_split_passes(
-    encoder: &mut wgpu::CommandEncoder,
-    t: &Targets,
-    pipelines: &Pipelines,
-    split: &SplitPipelines,
-    composite: &wgpu::BindGroup,
-    meshes: &Meshes<'_>,
-    clear: wgpu::Color,
-) {
-    let (Some(msaa), Some(overlay)) = (&t.msaa_view, &t.overlay_view) else {
-        return record_scene_pass(encoder, t, pipelines, meshes, clear);
-    };
-    let r = meshes.ranges;
-    {
-        let mut pass = begin_pass(
-            encoder,
-            "ground",
-            &t.resolve_view,
-            None,
-            wgpu::LoadOp::Clear(clear),
-            None,
-        );
-        let draws = std::iter::once((&split.ground, r.casters..r.ground));
-        draw(&mut pass, &pipelines.bind_group, meshes, draws);
-    }
-    let scene = &pipelines.scene;
-    let overlaid = [
-        (&scene.solid, 0..r.casters),
-        (&scene.trail, r.ground..r.trail),
-        (&scene.jet, r.trail..r.total),
-    ];
-    if overlaid.iter().all(|(_, range)| range.is_empty()) {
-        return;
-    }
-    {
-        let mut pass = begin_pass(
-            encoder,
-            "solids and plumes",
-            msaa,
-            Some(overlay),
-            wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
-            Some(&t.depth_view),
-        );
-        let draws = overlaid.into_iter().filter(|(_, range)| !range.is_empty());
-        draw(&mut pass, &pipelines.bind_group, meshes, draws);
-    }
-    let mut pass = begin_pass(
-        encoder,
-        "composite",
-        &t.resolve_view,
-        None,
-        wgpu::LoadOp::Load,
-        None,
-    );
-    pass.set_pipeline(&split.composite);
-    pass.set_bind_group(0, composite, &[]);
-    pass.draw(0..3, 0..1);
 }
 
 /// Records the scene pass into `encoder`: clears the targets to `clear` and draws each of

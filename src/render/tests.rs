@@ -1009,6 +1009,43 @@ fn a_split_frame_matches_one_multisampled_pass() {
 }
 
 #[test]
+fn a_split_frame_draws_its_region_where_it_lies_in_the_frame() {
+    // 320×240, the actuator and its jet with the camera moved so that they sit in the middle
+    // (region 70..262 × 79..143), then against the right edge (its region ends at the frame's,
+    // 128..320), then across the left edge, the base partly out of the frame (0..192): the
+    // region's pass must land its pixels where one multisampled pass puts them.
+    let f = frame_with(40.0, Some(1.0));
+    let (w, h) = (320, 240);
+    let mut r = renderer(w, h);
+    for shift in [
+        Vec3::ZERO,
+        Vec3::new(-0.04, 0.0, 0.02),
+        Vec3::new(0.05, 0.03, -0.03),
+    ] {
+        let mut cam = camera();
+        cam.target += shift;
+        cam.position += shift;
+        r.split_frames = true;
+        let split = r.render(&f, &cam).unwrap();
+        let region = r.last_region.expect("the actuator is overlaid");
+        assert!(
+            region.w * region.h < w * h / 2,
+            "{shift}: region {region:?} is not much smaller than the frame"
+        );
+        assert!(region.x + region.w <= w && region.y + region.h <= h);
+        r.split_frames = false;
+        let one = r.render(&f, &cam).unwrap();
+        assert_eq!(r.last_region, None);
+        let (_, over1) = max_diff(&split, &one, 1);
+        let (worst, over6) = max_diff(&split, &one, 6);
+        assert!(
+            over1 <= (w * h / 100) as usize && over6 <= 12,
+            "{shift}: {over1} pixels differ by more than 1, {over6} by more than 6 (worst {worst})"
+        );
+    }
+}
+
+#[test]
 fn renderer_is_send_and_sync() {
     fn check<T: Send + Sync>() {}
     check::<Renderer>();
