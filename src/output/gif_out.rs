@@ -4,7 +4,8 @@
 //! The palette is quantised once (NeuQuant, from `color_quant`) over pixels sampled from every
 //! frame, so colours do not flicker between frames. Each frame after the first stores only the
 //! rectangle that changed, with unchanged pixels transparent over the previous frame: a mostly
-//! still background then costs almost nothing.
+//! still background then costs almost nothing. Only the pixels whose colour changed are looked
+//! up in the palette, through a cache that follows a thread's run of frames.
 
 use std::path::Path;
 
@@ -49,71 +50,114 @@ fn palette(frames: &[image::RgbaImage]) -> NeuQuant {
     NeuQuant::new(10, 255, &sample)
 }
 
-/// Slots of [`index_frame`]'s colour cache (a power of two).
-const CACHE_SLOTS: usize = 4096;
+/// Slots of [`ColourCache`] (a power of two: the top bits of a multiplicative hash).
+const CACHE_BITS: u32 = 16;
 
-/// Each pixel's palette index, or [`TRANSPARENT`] where its colour equals `prev`'s pixel there
-/// (the caller copies that pixel's index from the previous frame). NeuQuant's search is the
-/// costly part and a rendered frame repeats few colours, so the answers are kept in a small
-/// direct-mapped cache keyed by colour: the same indices as searching every pixel, several
-/// times faster.
-fn index_frame(nq: &NeuQuant, f: &image::RgbaImage, prev: Option<&image::RgbaImage>) -> Vec<u8> {
-    // (rgb + 1, index); 0 marks an empty slot.
-    let mut cache = vec![(0u32, 0u8); CACHE_SLOTS];
-    let mut index = |p: &[u8]| {
+/// NeuQuant's answers, kept in a direct-mapped cache keyed by colour: a rendered frame repeats
+/// few colours, and the next frame mostly the same ones, so one cache serves a thread's frames.
+struct ColourCache(Vec<(u32, u8)>);
+
+impl ColourCache {
+    fn new() -> Self {
+        // (rgb + 1, index); 0 marks an empty slot.
+        Self(vec![(0, 0); 1 << CACHE_BITS])
+    }
+
+    /// The palette index of colour `p` (RGB), searched on a miss.
+    fn index(&mut self, nq: &NeuQuant, p: &[u8]) -> u8 {
         let rgb = u32::from_le_bytes([p[0], p[1], p[2], 0]);
-        let slot = (rgb.wrapping_mul(0x9E37_79B1) >> 20) as usize % CACHE_SLOTS;
-        let (key, index) = cache[slot];
+        let slot = (rgb.wrapping_mul(0x9E37_79B1) >> (32 - CACHE_BITS)) as usize;
+        let (key, index) = self.0[slot];
         if key == rgb + 1 {
             return index;
         }
         let index = nq.index_of(&[p[0], p[1], p[2], 255]) as u8;
-        cache[slot] = (rgb + 1, index);
+        self.0[slot] = (rgb + 1, index);
         index
-    };
-    match prev {
-        None => f.as_raw().chunks_exact(4).map(index).collect(),
-        Some(prev) => f
+    }
+}
+
+/// Frame `i`'s part of the GIF: the smallest rectangle `(x0, y0, x1, y1)` holding every pixel
+/// whose palette index differs from frame i − 1's there (the whole frame for the first, one
+/// pixel for a frame like the one before), and its indices, [`TRANSPARENT`] where unchanged.
+/// Only pixels inside `colour_rect` (where the colours changed; `None`: nowhere) can differ, and
+/// only those are searched: both colours, the previous frame's through the same cache.
+fn patch(
+    nq: &NeuQuant,
+    cache: &mut ColourCache,
+    frames: &[image::RgbaImage],
+    i: usize,
+    colour_rect: Option<Rect>,
+) -> (Rect, Vec<u8>) {
+    let f = &frames[i];
+    let w = f.width() as usize;
+    let Some(prev) = i.checked_sub(1).map(|j| &frames[j]) else {
+        let all = f
             .as_raw()
             .chunks_exact(4)
-            .zip(prev.as_raw().chunks_exact(4))
-            .map(|(p, q)| {
-                if p[..3] == q[..3] {
+            .map(|p| cache.index(nq, p))
+            .collect();
+        return ((0, 0, w, f.height() as usize), all);
+    };
+    let unchanged = ((0, 0, 1, 1), vec![TRANSPARENT]);
+    let Some((x0, y0, x1, y1)) = colour_rect else {
+        return unchanged;
+    };
+    // The rectangle's indices, and the box of those that changed.
+    let mut buf = Vec::with_capacity((x1 - x0) * (y1 - y0));
+    let (mut bx0, mut bx1, mut by0, mut by1) = (x1, x0, y1, y0);
+    for y in y0..y1 {
+        let row = 4 * (y * w + x0)..4 * (y * w + x1);
+        let pixels = f.as_raw()[row.clone()].chunks_exact(4);
+        let before = prev.as_raw()[row].chunks_exact(4);
+        for (x, (p, q)) in (x0..).zip(pixels.zip(before)) {
+            let v = if p == q {
+                TRANSPARENT
+            } else {
+                let v = cache.index(nq, p);
+                if v == cache.index(nq, q) {
                     TRANSPARENT
                 } else {
-                    index(p)
+                    v
                 }
-            })
-            .collect(),
-    }
-}
-
-/// Each frame's palette indices: frame i's pixels of the same colour as in frame i − 1 take
-/// that pixel's index (the palette maps a colour to one index), the rest are searched, the
-/// frames in parallel.
-fn index_frames(nq: &NeuQuant, frames: &[image::RgbaImage]) -> Vec<Vec<u8>> {
-    let mut indexed: Vec<Vec<u8>> = frames
-        .par_iter()
-        .enumerate()
-        .map(|(i, f)| index_frame(nq, f, i.checked_sub(1).map(|j| &frames[j])))
-        .collect();
-    for i in 1..indexed.len() {
-        let (done, rest) = indexed.split_at_mut(i);
-        for (v, &p) in rest[0].iter_mut().zip(&done[i - 1]) {
-            if *v == TRANSPARENT {
-                *v = p;
+            };
+            if v != TRANSPARENT {
+                bx0 = bx0.min(x);
+                bx1 = bx1.max(x + 1);
+                by0 = by0.min(y);
+                by1 = by1.max(y + 1);
             }
+            buf.push(v);
         }
     }
-    indexed
+    if bx0 >= bx1 {
+        return unchanged;
+    }
+    if (bx0, by0, bx1, by1) == (x0, y0, x1, y1) {
+        return ((x0, y0, x1, y1), buf);
+    }
+    let rw = x1 - x0;
+    let mut cropped = Vec::with_capacity((bx1 - bx0) * (by1 - by0));
+    for y in by0..by1 {
+        let row = (y - y0) * rw;
+        cropped.extend_from_slice(&buf[row + bx0 - x0..row + bx1 - x0]);
+    }
+    ((bx0, by0, bx1, by1), cropped)
 }
 
+/// A rectangle of a frame, `(x0, y0, x1, y1)`, ends exclusive.
+type Rect = (usize, usize, usize, usize);
+
 /// The smallest rectangle `(x0, y0, x1, y1)` (ends exclusive) holding every pixel where `a` and
-/// `b` (`w` pixels a row) differ; `None` where they are equal.
-fn changed_rect(a: &[u8], b: &[u8], w: usize) -> Option<(usize, usize, usize, usize)> {
+/// `b` (`w` pixels a row of `bpp` bytes) differ; `None` where they are equal.
+fn changed_rect(a: &[u8], b: &[u8], w: usize, bpp: usize) -> Option<Rect> {
     let (mut x0, mut x1) = (w, 0);
     let (mut y0, mut y1) = (None, 0);
-    for (y, (ra, rb)) in a.chunks_exact(w).zip(b.chunks_exact(w)).enumerate() {
+    for (y, (ra, rb)) in a
+        .chunks_exact(w * bpp)
+        .zip(b.chunks_exact(w * bpp))
+        .enumerate()
+    {
         let Some(first) = ra.iter().zip(rb).position(|(p, q)| p != q) else {
             continue;
         };
@@ -122,8 +166,8 @@ fn changed_rect(a: &[u8], b: &[u8], w: usize) -> Option<(usize, usize, usize, us
             .zip(rb)
             .rposition(|(p, q)| p != q)
             .unwrap_or(first);
-        x0 = x0.min(first);
-        x1 = x1.max(last + 1);
+        x0 = x0.min(first / bpp);
+        x1 = x1.max(last / bpp + 1);
         y0.get_or_insert(y);
         y1 = y + 1;
     }
@@ -213,51 +257,52 @@ fn encode_gif(path: &Path, frames: &[image::RgbaImage], fps: f64) -> Result<Vec<
     if frames.iter().any(|f| f.dimensions() != (w, h)) {
         return Err(encode_err("frames differ in size".into()));
     }
-    let nq = palette(frames);
+    // The palette is learnt on one thread while the others find where each frame's colours
+    // changed; then each frame's patch and LZW stream, which depend only on it and the one
+    // before, are built in parallel, and the encoder writes them in order.
+    let (wu, hu) = (w as usize, h as usize);
+    let (nq, colour_rects) = rayon::join(
+        || palette(frames),
+        || {
+            frames
+                .par_windows(2)
+                .map(|p| changed_rect(p[1].as_raw(), p[0].as_raw(), wu, 4))
+                .collect::<Vec<_>>()
+        },
+    );
     let mut pal = nq.color_map_rgb();
     pal.extend_from_slice(&[0, 0, 0]); // index 255: transparent
-    let indexed = index_frames(&nq, frames);
     let delays = gif_delays_cs(frames.len(), fps);
-    let (wu, hu) = (w as usize, h as usize);
-
-    // Each frame's changed rectangle and LZW stream depend only on it and the one before, so
-    // they are built in parallel; the encoder then writes them in order.
-    let lzw: Vec<gif::Frame<'static>> = (0..indexed.len())
-        .into_par_iter()
-        .map(|i| {
-            let idx = &indexed[i];
-            // The changed rectangle (the whole frame for the first one, one pixel for a
-            // frame like the one before), unchanged pixels transparent.
-            let (x0, y0, x1, y1) = match i.checked_sub(1).map(|j| &indexed[j]) {
-                None => (0, 0, wu, hu),
-                Some(prev) => changed_rect(idx, prev, wu).unwrap_or((0, 0, 1, 1)),
-            };
-            let mut buf = Vec::with_capacity((x1 - x0) * (y1 - y0));
-            for y in y0..y1 {
-                let row = y * wu + x0..y * wu + x1;
-                match i.checked_sub(1).map(|j| &indexed[j][row.clone()]) {
-                    None => buf.extend_from_slice(&idx[row]),
-                    Some(prev) => buf.extend(
-                        idx[row]
-                            .iter()
-                            .zip(prev)
-                            .map(|(&v, &p)| if v == p { TRANSPARENT } else { v }),
-                    ),
-                }
-            }
-            let mut frame = gif::Frame {
-                delay: delays[i],
-                dispose: gif::DisposalMethod::Keep,
-                transparent: (i > 0).then_some(TRANSPARENT),
-                left: x0 as u16,
-                top: y0 as u16,
-                width: (x1 - x0) as u16,
-                height: (y1 - y0) as u16,
-                buffer: buf.into(),
-                ..gif::Frame::default()
-            };
-            frame.make_lzw_pre_encoded();
-            frame
+    // Consecutive frames share most colours: one run of frames per thread, each through its
+    // own cache.
+    let run = frames.len().div_ceil(rayon::current_num_threads().max(1));
+    let lzw: Vec<gif::Frame<'static>> = (0..frames.len())
+        .collect::<Vec<usize>>()
+        .par_chunks(run)
+        .flat_map_iter(|run| {
+            let mut cache = ColourCache::new();
+            run.iter()
+                .map(|&i| {
+                    let colour_rect = match i {
+                        0 => Some((0, 0, wu, hu)),
+                        _ => colour_rects[i - 1],
+                    };
+                    let ((x0, y0, x1, y1), buf) = patch(&nq, &mut cache, frames, i, colour_rect);
+                    let mut frame = gif::Frame {
+                        delay: delays[i],
+                        dispose: gif::DisposalMethod::Keep,
+                        transparent: (i > 0).then_some(TRANSPARENT),
+                        left: x0 as u16,
+                        top: y0 as u16,
+                        width: (x1 - x0) as u16,
+                        height: (y1 - y0) as u16,
+                        buffer: buf.into(),
+                        ..gif::Frame::default()
+                    };
+                    frame.make_lzw_pre_encoded();
+                    frame
+                })
+                .collect::<Vec<_>>()
         })
         .collect();
 
@@ -282,22 +327,31 @@ mod tests {
 
     #[test]
     fn cached_indices_equal_a_search_of_every_pixel() {
-        // Many colours (more than the cache holds, so slots collide) and flat runs.
-        let f = image::RgbaImage::from_fn(160, 120, |x, y| {
-            let v = if y < 40 {
-                200
-            } else {
-                ((x * 7919 + y * 104_729) % 251) as u8
-            };
-            image::Rgba([v, v.wrapping_mul(3), (x as u8).wrapping_add(v), 255])
-        });
-        let nq = palette(std::slice::from_ref(&f));
-        let searched: Vec<u8> = f
-            .as_raw()
-            .chunks_exact(4)
-            .map(|p| nq.index_of(&[p[0], p[1], p[2], 255]) as u8)
-            .collect();
-        assert_eq!(index_frame(&nq, &f, None), searched);
+        // Many colours and flat runs, in two frames of different colours looked up through one
+        // cache: 2 × 76 800 pixels, most of their colours distinct, so slots collide and the
+        // second frame finds the first one's answers in its slots.
+        let frame = |salt: u32| {
+            image::RgbaImage::from_fn(320, 240, move |x, y| {
+                let v = if y < 40 {
+                    200
+                } else {
+                    ((x * 7919 + y * 104_729 + salt) % 251) as u8
+                };
+                let g = (y as u8).wrapping_mul(3) ^ salt as u8;
+                image::Rgba([v, g, (x as u8).wrapping_add(v), 255])
+            })
+        };
+        let frames = [frame(0), frame(77)];
+        let nq = palette(&frames);
+        let mut cache = ColourCache::new();
+        for f in &frames {
+            for p in f.as_raw().chunks_exact(4) {
+                assert_eq!(
+                    cache.index(&nq, p),
+                    nq.index_of(&[p[0], p[1], p[2], 255]) as u8
+                );
+            }
+        }
     }
 
     /// Three 90×70 frames: many colours, the second a copy of the first with a block changed,
@@ -318,23 +372,95 @@ mod tests {
         vec![a, b, c]
     }
 
+    /// The GIF written the plain way: every pixel of every frame searched in the palette, each
+    /// frame after the first cut to the rectangle where its indices differ from the frame
+    /// before's, unchanged ones transparent.
+    fn plain_gif(frames: &[image::RgbaImage], fps: f64) -> Vec<u8> {
+        let nq = palette(frames);
+        let mut pal = nq.color_map_rgb();
+        pal.extend_from_slice(&[0, 0, 0]);
+        let (w, h) = frames[0].dimensions();
+        let idx: Vec<Vec<u8>> = frames
+            .iter()
+            .map(|f| {
+                f.as_raw()
+                    .chunks_exact(4)
+                    .map(|p| nq.index_of(&[p[0], p[1], p[2], 255]) as u8)
+                    .collect()
+            })
+            .collect();
+        let delays = gif_delays_cs(frames.len(), fps);
+        let mut bytes = Vec::new();
+        let mut enc = gif::Encoder::new(&mut bytes, w as u16, h as u16, &pal).unwrap();
+        enc.set_repeat(gif::Repeat::Infinite).unwrap();
+        let wu = w as usize;
+        for i in 0..frames.len() {
+            let (x0, y0, x1, y1) = match i {
+                0 => (0, 0, wu, h as usize),
+                _ => changed_rect(&idx[i], &idx[i - 1], wu, 1).unwrap_or((0, 0, 1, 1)),
+            };
+            let mut buf = Vec::new();
+            for y in y0..y1 {
+                for x in x0..x1 {
+                    let k = y * wu + x;
+                    let same = i > 0 && idx[i][k] == idx[i - 1][k];
+                    buf.push(if same { TRANSPARENT } else { idx[i][k] });
+                }
+            }
+            let frame = gif::Frame {
+                delay: delays[i],
+                dispose: gif::DisposalMethod::Keep,
+                transparent: (i > 0).then_some(TRANSPARENT),
+                left: x0 as u16,
+                top: y0 as u16,
+                width: (x1 - x0) as u16,
+                height: (y1 - y0) as u16,
+                buffer: buf.into(),
+                ..gif::Frame::default()
+            };
+            enc.write_frame(&frame).unwrap();
+        }
+        drop(enc);
+        bytes
+    }
+
     #[test]
-    fn indices_from_the_previous_frame_equal_a_search_of_every_frame() {
+    fn the_gif_is_the_plain_encoding_byte_for_byte() {
+        // The changing frames; then a run with a frame repeated, one whose only change is in
+        // alpha, and one whose changed colours fall on the same palette entries (no index
+        // changes: a one-pixel transparent patch).
         let frames = changing_frames();
-        let nq = palette(&frames);
-        let alone: Vec<Vec<u8>> = frames.iter().map(|f| index_frame(&nq, f, None)).collect();
-        assert_eq!(index_frames(&nq, &frames), alone);
+        let path = Path::new("t.gif");
+        assert_eq!(
+            encode_gif(path, &frames, 10.0).unwrap(),
+            plain_gif(&frames, 10.0)
+        );
+        let mut more = frames.clone();
+        more.push(frames[2].clone());
+        let mut alpha = frames[2].clone();
+        alpha.get_pixel_mut(5, 5)[3] = 7;
+        more.push(alpha);
+        let mut near = frames[2].clone();
+        let p = near.get_pixel_mut(40, 20);
+        p[2] ^= 1; // one level off: the palette entry it maps to is the same
+        more.push(near);
+        more.push(frames[0].clone());
+        let nq = palette(&more);
+        let q = |p: &image::Rgba<u8>| nq.index_of(&[p[0], p[1], p[2], 255]);
+        assert_eq!(q(more[5].get_pixel(40, 20)), q(more[4].get_pixel(40, 20)));
+        assert_eq!(
+            encode_gif(path, &more, 25.0).unwrap(),
+            plain_gif(&more, 25.0)
+        );
     }
 
     #[test]
     fn changed_rect_bounds_every_difference_and_nothing_more() {
         let frames = changing_frames();
-        let nq = palette(&frames);
-        let idx = index_frames(&nq, &frames);
-        let brute = |a: &[u8], b: &[u8]| {
+        let brute = |a: &[u8], b: &[u8], bpp: usize| {
             let diff: Vec<(usize, usize)> = (0..a.len())
                 .filter(|&k| a[k] != b[k])
-                .map(|k| (k % 90, k / 90))
+                .map(|k| ((k / bpp) % 90, (k / bpp) / 90))
                 .collect();
             (!diff.is_empty()).then(|| {
                 let xs = diff.iter().map(|d| d.0);
@@ -347,15 +473,23 @@ mod tests {
                 )
             })
         };
+        // On RGBA pixels, and on one byte a pixel (a frame's red channel).
+        let red: Vec<Vec<u8>> = frames
+            .iter()
+            .map(|f| f.as_raw().iter().step_by(4).copied().collect())
+            .collect();
         for (a, b) in [(0, 1), (1, 2), (0, 2), (1, 1)] {
+            let (fa, fb) = (frames[a].as_raw(), frames[b].as_raw());
+            assert_eq!(changed_rect(fb, fa, 90, 4), brute(fb, fa, 4), "{a}→{b}");
             assert_eq!(
-                changed_rect(&idx[b], &idx[a], 90),
-                brute(&idx[b], &idx[a]),
+                changed_rect(&red[b], &red[a], 90, 1),
+                brute(&red[b], &red[a], 1),
                 "{a}→{b}"
             );
         }
-        assert_eq!(changed_rect(&idx[2], &idx[1], 90), Some((3, 2, 89, 61)));
-        assert_eq!(changed_rect(&idx[1], &idx[1], 90), None);
+        let (f1, f2) = (frames[1].as_raw(), frames[2].as_raw());
+        assert_eq!(changed_rect(f2, f1, 90, 4), Some((3, 2, 89, 61)));
+        assert_eq!(changed_rect(f1, f1, 90, 4), None);
     }
 
     #[test]
