@@ -14,7 +14,7 @@ use crate::frame::{self, ActuatorView, Cuboid, Frame};
 use crate::jet::Jet;
 use crate::output::{StagedDir, write_atomic, write_gif, write_gif_within, write_png};
 use crate::physics::{History, Sim};
-use crate::render::Renderer;
+use crate::render::{RenderError, Renderer};
 use crate::rod::{self, RodSolution};
 use crate::scene::Scene;
 use crate::scene::{ActuatorSpec, Engine};
@@ -219,6 +219,25 @@ pub fn simulate_with(
     capture: &Capture,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<RunResult> {
+    let mut frames = Vec::new();
+    let mut result = simulate_streaming(scene, capture, progress, &mut |f| {
+        frames.push(f);
+        Ok(())
+    })?;
+    result.frames = frames;
+    Ok(result)
+}
+
+/// [`simulate_with`], each captured frame (with its trail) handed to `on_frame` as soon as it is
+/// taken instead of kept in the result (whose `frames` is empty): the Rapier engine's frames
+/// can be drawn while the simulation goes on. An error from `on_frame` stops the simulation and
+/// is returned.
+pub fn simulate_streaming(
+    scene: &Scene,
+    capture: &Capture,
+    progress: &mut dyn FnMut(usize, usize),
+    on_frame: &mut dyn FnMut(Frame) -> Result<()>,
+) -> Result<RunResult> {
     let times: Vec<f64> = match capture {
         Capture::None => Vec::new(),
         Capture::Fps => frame_steps(scene)
@@ -227,7 +246,7 @@ pub fn simulate_with(
         Capture::At(t) => t.clone(),
     };
     match scene.sim.engine {
-        Engine::Rapier => simulate_rapier(scene, &times, progress),
+        Engine::Rapier => simulate_rapier(scene, &times, progress, on_frame),
         Engine::Rod => {
             let refuse = |message: String| crate::Error::SceneField {
                 path: scene.path.clone(),
@@ -244,7 +263,12 @@ pub fn simulate_with(
                     s.name
                 )));
             }
-            Ok(simulate_rod(scene, &times))
+            // Closed form, all at once: its frames (no solids, so no trail) come after.
+            let mut result = simulate_rod(scene, &times);
+            for f in std::mem::take(&mut result.frames) {
+                on_frame(f)?;
+            }
+            Ok(result)
         }
     }
 }
@@ -279,13 +303,13 @@ fn simulate_rapier(
     scene: &Scene,
     times: &[f64],
     progress: &mut dyn FnMut(usize, usize),
+    on_frame: &mut dyn FnMut(Frame) -> Result<()>,
 ) -> Result<RunResult> {
     /// Steps between progress reports.
     const PROGRESS_EVERY: usize = 500;
     let mut sim = Sim::new(scene);
     let steps = scene.sim.steps();
     sim.record(steps + 1);
-    let mut frames = Vec::new();
     let frame_at: Vec<usize> = times
         .iter()
         .map(|t| (t / scene.sim.dt).round() as usize)
@@ -294,7 +318,9 @@ fn simulate_rapier(
     let mut k = 0;
     loop {
         while frame_at.get(next_frame) == Some(&k) {
-            frames.push(sim.frame());
+            let mut f = sim.frame();
+            f.trail = trail(scene, sim.first_solid_path(), f.time as f64);
+            on_frame(f)?;
             next_frame += 1;
         }
         if k == steps {
@@ -321,7 +347,7 @@ fn simulate_rapier(
         .collect();
     Ok(RunResult {
         trace,
-        frames,
+        frames: Vec::new(),
         oscillations,
     })
 }
@@ -533,62 +559,131 @@ pub fn run_to_dir(
     };
     // Refuses an output path jetflex did not write before any work is done.
     let stage = StagedDir::new(&opts.out, &format!("jetflex run {}", scene.path.display()))?;
-    let result = simulate(scene, renderer.is_some(), &mut |done, total| {
-        progress(Progress::Simulating { done, total })
-    })?;
     let dir = stage.path().to_path_buf();
-    write_atomic(
-        &dir.join("summary.json"),
-        summary_json(scene, &result).as_bytes(),
-    )?;
-    write_atomic(&dir.join("trace.csv"), result.trace.to_csv().as_bytes())?;
-    if scene.is_rig() {
-        write_rig_plots(scene, &result.trace, &dir)?;
-    }
-    if let Some(r) = renderer.as_mut() {
-        let frames_dir = dir.join("frames");
-        if want_frames {
-            std::fs::create_dir(&frames_dir).map_err(|source| Error::Io {
-                path: frames_dir.clone(),
-                action: "cannot create frames directory",
-                source,
+    let result = match renderer.as_mut() {
+        None => {
+            let result = simulate(scene, false, &mut |done, total| {
+                progress(Progress::Simulating { done, total })
             })?;
+            write_run_files(scene, &result, &dir)?;
+            result
         }
-        let frames_dir = want_frames.then_some(frames_dir.as_path());
-        let images = render_frames(scene, &result, r, frames_dir, want_gif, progress)?;
-        if want_gif {
-            progress(Progress::Encoding);
-            let gif = dir.join(format!("{}.gif", scene.name));
-            match opts.gif_max_kib {
-                Some(kib) => {
-                    write_gif_within(&gif, &images, scene.render.fps, kib * 1024)?;
-                }
-                None => write_gif(&gif, &images, scene.render.fps)?,
+        Some(r) => {
+            let frames_dir = dir.join("frames");
+            if want_frames {
+                std::fs::create_dir(&frames_dir).map_err(|source| Error::Io {
+                    path: frames_dir.clone(),
+                    action: "cannot create frames directory",
+                    source,
+                })?;
             }
+            let frames_dir = want_frames.then_some(frames_dir.as_path());
+            let (result, images) =
+                simulate_and_render(scene, r, frames_dir, want_gif, &dir, progress)?;
+            if want_gif {
+                progress(Progress::Encoding);
+                let gif = dir.join(format!("{}.gif", scene.name));
+                match opts.gif_max_kib {
+                    Some(kib) => {
+                        write_gif_within(&gif, &images, scene.render.fps, kib * 1024)?;
+                    }
+                    None => write_gif(&gif, &images, scene.render.fps)?,
+                }
+            }
+            result
         }
-    }
+    };
     stage.commit()?;
     Ok(result)
 }
+
+/// `summary.json`, `trace.csv` and, for a rig, its plots, into `dir`.
+fn write_run_files(scene: &Scene, result: &RunResult, dir: &Path) -> Result<()> {
+    write_atomic(
+        &dir.join("summary.json"),
+        summary_json(scene, result).as_bytes(),
+    )?;
+    write_atomic(&dir.join("trace.csv"), result.trace.to_csv().as_bytes())?;
+    if scene.is_rig() {
+        write_rig_plots(scene, &result.trace, dir)?;
+    }
+    Ok(())
+}
+
+/// Frames the simulation may run ahead of the renderer: enough to keep both busy, few enough
+/// to keep memory flat.
+const FRAME_QUEUE: usize = 8;
 
 /// Frames the PNG writer may hold at once: enough to ride out a slow write, few enough to
 /// keep memory flat (a 640x480 frame is 1.2 MB).
 const PNG_QUEUE: usize = 4;
 
-/// Renders `result`'s frames in order and returns the images when `keep` (for the GIF). With
-/// `frames_dir`, each frame is also encoded and written there as a PNG on a second thread
-/// while the next ones render, through a bounded channel; each PNG depends only on its own
-/// image, so the bytes are the same whatever the timing.
-fn render_frames(
+/// Simulates `scene`, rendering its frames on a second thread as they are captured (through a
+/// bounded channel, so the simulation runs at most [`FRAME_QUEUE`] frames ahead), and writes
+/// the run's files into `dir` while the last frames render; returns the result and, when
+/// `keep`, the images in order (for the GIF). PNGs go into `frames_dir` as in
+/// [`render_frames`]. Each image depends only on its frame, so the bytes are the same whatever
+/// the timing. A failure of the renderer stops the simulation and is the one returned.
+fn simulate_and_render(
     scene: &Scene,
-    result: &RunResult,
     renderer: &mut Renderer,
     frames_dir: Option<&Path>,
     keep: bool,
+    dir: &Path,
     progress: &mut dyn FnMut(Progress),
+) -> Result<(RunResult, Vec<image::RgbaImage>)> {
+    let total = frame_steps(scene).count();
+    std::thread::scope(|s| {
+        let (frame_tx, frame_rx) = std::sync::mpsc::sync_channel::<Frame>(FRAME_QUEUE);
+        let (done_tx, done_rx) = std::sync::mpsc::channel::<usize>();
+        let render = s.spawn(move || {
+            render_frames(scene, frame_rx, renderer, frames_dir, keep, &mut |done| {
+                let _ = done_tx.send(done);
+            })
+        });
+        let simulated = simulate_streaming(
+            scene,
+            &Capture::Fps,
+            &mut |done, total| progress(Progress::Simulating { done, total }),
+            // The renderer hung up: it failed, and its error (below) is the one reported.
+            &mut |f| {
+                frame_tx.send(f).map_err(|_| {
+                    Error::Render(RenderError::Gpu {
+                        action: "rendering the frames".into(),
+                        message: "the renderer stopped".into(),
+                    })
+                })
+            },
+        )
+        .and_then(|result| write_run_files(scene, &result, dir).map(|()| result));
+        drop(frame_tx);
+        for done in done_rx {
+            progress(Progress::Rendering { done, total });
+        }
+        let rendered = render
+            .join()
+            .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
+        match (simulated, rendered) {
+            (_, Err(e)) | (Err(e), Ok(_)) => Err(e),
+            (Ok(result), Ok(images)) => Ok((result, images)),
+        }
+    })
+}
+
+/// Renders `frames` in order and returns the images when `keep` (for the GIF); `done(k)` after
+/// the k-th. With `frames_dir`, each frame is also encoded and written there as a PNG on a
+/// second thread while the next ones render, through a bounded channel; each PNG depends only
+/// on its own image, so the bytes are the same whatever the timing.
+fn render_frames(
+    scene: &Scene,
+    frames: impl IntoIterator<Item = Frame>,
+    renderer: &mut Renderer,
+    frames_dir: Option<&Path>,
+    keep: bool,
+    done: &mut dyn FnMut(usize),
 ) -> Result<Vec<image::RgbaImage>> {
-    let mut images = Vec::with_capacity(if keep { result.frames.len() } else { 0 });
-    let start = result.frames.first().map(rig_centre);
+    let mut images = Vec::new();
+    let mut start = None;
     std::thread::scope(|s| {
         let (tx, rx) = std::sync::mpsc::sync_channel::<(usize, image::RgbaImage)>(PNG_QUEUE);
         let writer = frames_dir.map(|dir| {
@@ -600,9 +695,10 @@ fn render_frames(
             })
         });
         let rendered = (|| -> Result<()> {
-            for (k, f) in result.frames.iter().enumerate() {
+            for (k, f) in frames.into_iter().enumerate() {
                 crate::interrupt::check()?;
-                let (f, camera) = as_drawn(scene, &result.trace, start, f);
+                let start = *start.get_or_insert_with(|| rig_centre(&f));
+                let (f, camera) = as_drawn(scene, Some(start), &f);
                 let mut img = Some(renderer.render(&f, &camera)?);
                 if writer.is_some() {
                     let png = if keep { img.clone() } else { img.take() };
@@ -615,10 +711,7 @@ fn render_frames(
                 if let Some(img) = img.filter(|_| keep) {
                     images.push(img);
                 }
-                progress(Progress::Rendering {
-                    done: k + 1,
-                    total: result.frames.len(),
-                });
+                done(k + 1);
             }
             Ok(())
         })();
@@ -632,11 +725,11 @@ fn render_frames(
     Ok(images)
 }
 
-/// A captured frame as the scene draws it: with its trail and overlay, and the camera (moved
-/// with the rig since `start`, the first frame's [`rig_centre`], when the camera follows).
+/// A captured frame (its trail came with it) as the scene draws it: with its overlay, and the
+/// camera (moved with the rig since `start`, the first frame's [`rig_centre`], when the camera
+/// follows).
 pub(crate) fn as_drawn(
     scene: &Scene,
-    trace: &Trace,
     start: Option<Vec3>,
     f: &Frame,
 ) -> (Frame, crate::frame::Camera) {
@@ -645,7 +738,6 @@ pub(crate) fn as_drawn(
         _ => scene.render.camera,
     };
     let mut f = f.clone();
-    f.trail = trail(scene, trace, f.time as f64);
     if scene.render.overlay {
         f.overlay = overlay_lines(scene, f.time);
     }
@@ -662,19 +754,28 @@ pub(crate) fn rig_centre(f: &Frame) -> Vec3 {
 }
 
 /// Path of the first solid's centre over the last `render.trail_s` seconds up to `t`, about 200
-/// points, oldest first; empty without a trail or a solid.
-fn trail(scene: &Scene, trace: &Trace, t: f64) -> Vec<Vec3> {
-    let Some(path) = trace.solid_pos.first() else {
-        return Vec::new();
-    };
+/// points, oldest first, from `path`, its centre recorded at every step (sample k at k·dt);
+/// empty without a trail or a solid.
+fn trail(scene: &Scene, path: &[DVec3], t: f64) -> Vec<Vec3> {
     if scene.render.trail_s <= 0.0 || path.is_empty() {
         return Vec::new();
     }
-    let lo = trace.t.partition_point(|&s| s < t - scene.render.trail_s);
-    let hi = trace
-        .t
-        .partition_point(|&s| s <= t + 0.5 * scene.sim.dt)
-        .min(path.len());
+    let dt = scene.sim.dt;
+    // How many samples, from the first, have a time k·dt (as the trace's) satisfying `pred`.
+    let count = |pred: &dyn Fn(f64) -> bool| {
+        let (mut lo, mut hi) = (0, path.len());
+        while lo < hi {
+            let mid = lo + (hi - lo) / 2;
+            if pred(dt * mid as f64) {
+                lo = mid + 1;
+            } else {
+                hi = mid;
+            }
+        }
+        lo
+    };
+    let lo = count(&|s| s < t - scene.render.trail_s);
+    let hi = count(&|s| s <= t + 0.5 * dt);
     if hi <= lo + 1 {
         return Vec::new();
     }
@@ -777,6 +878,54 @@ pub fn default_out_dir(scene: &Scene) -> PathBuf {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_trail_is_the_path_over_its_last_seconds() {
+        // Against a scan of every sample: those at k·dt in [t − trail_s, t + dt/2], at most
+        // about 200 of them, oldest first, the newest always last.
+        let scene = &scene_for_trail();
+        let dt = scene.sim.dt;
+        let pts: Vec<DVec3> = (0..3000)
+            .map(|k| DVec3::new(k as f64 * 1e-4, 0.0, (k as f64 * 0.01).sin()))
+            .collect();
+        for (n, t) in [(3000, 2999.0 * dt), (1200, 1199.0 * dt), (2, dt), (1, 0.0)] {
+            let t = t as f32 as f64; // a frame's time
+            let got = trail(scene, &pts[..n], t);
+            let inside: Vec<usize> = (0..n)
+                .filter(|&k| {
+                    let s = dt * k as f64;
+                    s >= t - scene.render.trail_s && s <= t + 0.5 * dt
+                })
+                .collect();
+            if inside.len() < 2 {
+                assert!(got.is_empty(), "n = {n}");
+                continue;
+            }
+            let stride = (inside.len() / 200).max(1);
+            let mut want: Vec<Vec3> = inside
+                .iter()
+                .step_by(stride)
+                .map(|&k| pts[k].as_vec3())
+                .collect();
+            want.push(pts[*inside.last().unwrap()].as_vec3());
+            assert_eq!(got, want, "n = {n}");
+        }
+        let mut off = scene.clone();
+        off.render.trail_s = 0.0;
+        assert!(trail(&off, &pts, 0.2).is_empty());
+        assert!(trail(scene, &[], 0.2).is_empty());
+    }
+
+    /// A scene with a 1 s trail at dt = 1 ms (only `render.trail_s` and `sim.dt` matter here).
+    fn scene_for_trail() -> Scene {
+        let src = "[sim]\ndt = 0.001\n[render]\ntrail_s = 1.0\n[[actuator]]\npreset = \"A\"\nflow_lpm = 60\n";
+        Scene::parse(
+            Path::new("t.toml"),
+            src,
+            &crate::scene::Overrides::default(),
+        )
+        .expect("valid scene")
+    }
 
     #[test]
     fn times_have_six_decimals_like_format() {

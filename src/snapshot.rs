@@ -38,7 +38,7 @@ pub fn snapshot(scene: &Scene, at: f64, out: &Path) -> Result<()> {
         .frames
         .last()
         .expect("two capture times give two frames");
-    let (frame, camera) = as_drawn(&short, &run.trace, Some(rig_centre(first)), last);
+    let (frame, camera) = as_drawn(&short, Some(rig_centre(first)), last);
     let img = renderer.render(&frame, &camera)?;
     write_png(&img, out)
 }

@@ -609,6 +609,43 @@ fn gif_budget_is_respected() {
 }
 
 #[test]
+fn a_rig_s_frames_drawn_during_its_run_are_its_snapshots() {
+    // `run` draws each frame while the simulation goes on, its trail from the body's path
+    // recorded so far and its camera following the body; `snapshot` simulates up to the time
+    // and draws the last frame after. walker4 at 20 fps: frame 40 is t = 2 s, its trail the
+    // body's path since t = 0 (trail_s 5; by then it shows beside the body), the camera moved
+    // with the body.
+    let tmp = tempfile::tempdir().unwrap();
+    let w = root().join("scenes/walker4.toml");
+    let w = w.to_str().unwrap();
+    let run = |out: &str, set: &str| {
+        let o = jetflex(
+            tmp.path(),
+            &["run", w, "--duration", "2.05", "--set", set, "--out", out],
+        );
+        assert!(o.status.success(), "{}", stderr(&o));
+        image::open(tmp.path().join(out).join("frames/frame_00040.png")).unwrap()
+    };
+    let frame = run("run", "render.trail_s=5");
+    let o = jetflex(
+        tmp.path(),
+        &["snapshot", w, "--at", "2", "--out", "snap.png"],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let snap = image::open(tmp.path().join("snap.png")).unwrap();
+    assert!(
+        frame.as_bytes() == snap.as_bytes(),
+        "frame 40 differs from the snapshot"
+    );
+    // The trail is there to compare: without it, frame 40 differs.
+    let bare = run("bare", "render.trail_s=0");
+    assert!(
+        bare.as_bytes() != frame.as_bytes(),
+        "no trail drawn at frame 40"
+    );
+}
+
+#[test]
 fn snapshot_is_the_run_s_frame_at_that_time() {
     let tmp = tempfile::tempdir().unwrap();
     let d = root().join("scenes/model_d.toml");

@@ -154,6 +154,16 @@ impl Sim {
         }
     }
 
+    /// The first solid's (bodies first) recorded centre at every step so far, while recording;
+    /// empty without solids (a scene with solids is a single world).
+    pub fn first_solid_path(&self) -> &[glam::DVec3] {
+        self.worlds[0]
+            .history
+            .as_ref()
+            .and_then(|(_, solids)| solids.first())
+            .map_or(&[], |h| h.position.as_slice())
+    }
+
     /// What was recorded since [`Self::record`], in scene order; recording stops.
     pub fn take_history(&mut self) -> History {
         let n = self.actuator_at.len();
