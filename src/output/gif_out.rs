@@ -148,6 +148,22 @@ fn patch(
 /// A rectangle of a frame, `(x0, y0, x1, y1)`, ends exclusive.
 type Rect = (usize, usize, usize, usize);
 
+/// Frame `i`'s GIF frame: its patch's `buf` (palette indices) at `rect`, kept under the next
+/// frames, shown for `delay` centiseconds; transparent where [`TRANSPARENT`] after the first.
+fn patch_frame(i: usize, delay: u16, (x0, y0, x1, y1): Rect, buf: Vec<u8>) -> gif::Frame<'static> {
+    gif::Frame {
+        delay,
+        dispose: gif::DisposalMethod::Keep,
+        transparent: (i > 0).then_some(TRANSPARENT),
+        left: x0 as u16,
+        top: y0 as u16,
+        width: (x1 - x0) as u16,
+        height: (y1 - y0) as u16,
+        buffer: buf.into(),
+        ..gif::Frame::default()
+    }
+}
+
 /// The smallest rectangle `(x0, y0, x1, y1)` (ends exclusive) holding every pixel where `a` and
 /// `b` (`w` pixels a row of `bpp` bytes) differ; `None` where they are equal.
 fn changed_rect(a: &[u8], b: &[u8], w: usize, bpp: usize) -> Option<Rect> {
@@ -287,18 +303,8 @@ fn encode_gif(path: &Path, frames: &[image::RgbaImage], fps: f64) -> Result<Vec<
                         0 => Some((0, 0, wu, hu)),
                         _ => colour_rects[i - 1],
                     };
-                    let ((x0, y0, x1, y1), buf) = patch(&nq, &mut cache, frames, i, colour_rect);
-                    let mut frame = gif::Frame {
-                        delay: delays[i],
-                        dispose: gif::DisposalMethod::Keep,
-                        transparent: (i > 0).then_some(TRANSPARENT),
-                        left: x0 as u16,
-                        top: y0 as u16,
-                        width: (x1 - x0) as u16,
-                        height: (y1 - y0) as u16,
-                        buffer: buf.into(),
-                        ..gif::Frame::default()
-                    };
+                    let (rect, buf) = patch(&nq, &mut cache, frames, i, colour_rect);
+                    let mut frame = patch_frame(i, delays[i], rect, buf);
                     frame.make_lzw_pre_encoded();
                     frame
                 })
@@ -407,18 +413,8 @@ mod tests {
                     buf.push(if same { TRANSPARENT } else { idx[i][k] });
                 }
             }
-            let frame = gif::Frame {
-                delay: delays[i],
-                dispose: gif::DisposalMethod::Keep,
-                transparent: (i > 0).then_some(TRANSPARENT),
-                left: x0 as u16,
-                top: y0 as u16,
-                width: (x1 - x0) as u16,
-                height: (y1 - y0) as u16,
-                buffer: buf.into(),
-                ..gif::Frame::default()
-            };
-            enc.write_frame(&frame).unwrap();
+            enc.write_frame(&patch_frame(i, delays[i], (x0, y0, x1, y1), buf))
+                .unwrap();
         }
         drop(enc);
         bytes

@@ -223,28 +223,39 @@ impl DynamicBuffer {
     }
 }
 
+/// A `width` × `height` 2D render target of `format` with `samples` samples.
+pub(super) fn target_texture(
+    device: &wgpu::Device,
+    label: &str,
+    (width, height): (u32, u32),
+    format: wgpu::TextureFormat,
+    samples: u32,
+    usage: wgpu::TextureUsages,
+) -> wgpu::Texture {
+    device.create_texture(&wgpu::TextureDescriptor {
+        label: Some(label),
+        size: wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: samples,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage,
+        view_formats: &[],
+    })
+}
+
 pub(super) fn create_targets(
     device: &wgpu::Device,
     width: u32,
     height: u32,
     sample_count: u32,
 ) -> Targets {
-    let size = wgpu::Extent3d {
-        width,
-        height,
-        depth_or_array_layers: 1,
-    };
     let texture = |label: &str, format, samples, usage| {
-        device.create_texture(&wgpu::TextureDescriptor {
-            label: Some(label),
-            size,
-            mip_level_count: 1,
-            sample_count: samples,
-            dimension: wgpu::TextureDimension::D2,
-            format,
-            usage,
-            view_formats: &[],
-        })
+        target_texture(device, label, (width, height), format, samples, usage)
     };
     let msaa_view = (sample_count > 1).then(|| {
         texture(

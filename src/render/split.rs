@@ -11,7 +11,7 @@
 
 use glam::{Mat4, Vec4};
 
-use super::gpu::{COLOR_FORMAT, DEPTH_FORMAT, Targets};
+use super::gpu::{COLOR_FORMAT, DEPTH_FORMAT, Targets, target_texture};
 use super::mesh::{MeshData, Vertex};
 use super::pipelines::{Pipelines, SplitPipelines};
 use super::renderer::{Meshes, begin_pass, draw};
@@ -151,23 +151,8 @@ impl RegionTargets {
         }) {
             return t;
         }
-        let size = wgpu::Extent3d {
-            width: r.w,
-            height: r.h,
-            depth_or_array_layers: 1,
-        };
         let texture = |label: &str, format, samples, usage| {
-            device
-                .create_texture(&wgpu::TextureDescriptor {
-                    label: Some(label),
-                    size,
-                    mip_level_count: 1,
-                    sample_count: samples,
-                    dimension: wgpu::TextureDimension::D2,
-                    format,
-                    usage,
-                    view_formats: &[],
-                })
+            target_texture(device, label, (r.w, r.h), format, samples, usage)
                 .create_view(&Default::default())
         };
         let attachment = wgpu::TextureUsages::RENDER_ATTACHMENT;
