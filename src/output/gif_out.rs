@@ -439,11 +439,32 @@ mod tests {
         let mut near = frames[2].clone();
         let p = near.get_pixel_mut(40, 20);
         p[2] ^= 1; // one level off: the palette entry it maps to is the same
-        more.push(near);
+        more.push(near.clone());
+        // Colours changed over a wide box (an alpha-only change at its top-left corner, one
+        // that keeps its palette entry at its bottom-right), palette entries inside it only:
+        // the patch is cut down to those.
+        let mut inner = near.clone();
+        inner.get_pixel_mut(4, 3)[3] = 9;
+        inner.get_pixel_mut(85, 66)[1] ^= 1;
+        for (x, y) in [(30, 40), (52, 47)] {
+            let p = inner.get_pixel_mut(x, y);
+            p[0] = p[0].wrapping_add(128);
+        }
+        more.push(inner);
         more.push(frames[0].clone());
         let nq = palette(&more);
         let q = |p: &image::Rgba<u8>| nq.index_of(&[p[0], p[1], p[2], 255]);
         assert_eq!(q(more[5].get_pixel(40, 20)), q(more[4].get_pixel(40, 20)));
+        assert_eq!(q(more[6].get_pixel(85, 66)), q(more[5].get_pixel(85, 66)));
+        for (x, y) in [(30, 40), (52, 47)] {
+            assert_ne!(q(more[6].get_pixel(x, y)), q(more[5].get_pixel(x, y)));
+        }
+        let mut cache = ColourCache::new();
+        let colour = changed_rect(more[6].as_raw(), more[5].as_raw(), 90, 4);
+        assert_eq!(colour, Some((4, 3, 86, 67)));
+        let (rect, buf) = patch(&palette(&more), &mut cache, &more, 6, colour);
+        assert_eq!(rect, (30, 40, 53, 48), "cut down to the changed entries");
+        assert_eq!(buf.len(), 23 * 8);
         assert_eq!(
             encode_gif(path, &more, 25.0).unwrap(),
             plain_gif(&more, 25.0)
@@ -562,15 +583,19 @@ mod tests {
                 b.put_pixel(x, y, image::Rgba([40, 90, 220, 255]));
             }
         }
+        // The third changes two far corners only: its patch spans them, transparent between.
+        let mut c = b.clone();
+        c.put_pixel(2, 3, image::Rgba([40, 90, 220, 255]));
+        c.put_pixel(61, 45, image::Rgba([230, 120, 40, 255]));
         let tmp = tempfile::tempdir().unwrap();
         let p = tmp.path().join("t.gif");
-        write_gif(&p, &[a.clone(), b.clone()], 10.0).unwrap();
+        write_gif(&p, &[a.clone(), b.clone(), c.clone()], 10.0).unwrap();
         let mut opts = gif::DecodeOptions::new();
         opts.set_color_output(gif::ColorOutput::RGBA);
         let mut dec = opts.read_info(std::fs::File::open(&p).unwrap()).unwrap();
         let mut canvas = vec![0u8; w * h * 4];
         let mut rects = Vec::new();
-        for expected in [&a, &b] {
+        for expected in [&a, &b, &c] {
             let f = dec.read_next_frame().unwrap().unwrap().clone();
             rects.push((f.left, f.top, f.width, f.height));
             assert_eq!(f.delay, 10);
@@ -590,7 +615,10 @@ mod tests {
             }
         }
         assert!(dec.read_next_frame().unwrap().is_none());
-        // The second frame stored only the changed block.
-        assert_eq!(rects, vec![(0, 0, 64, 48), (40, 30, 16, 12)]);
+        // The second frame stored only the changed block, the third the box of its corners.
+        assert_eq!(
+            rects,
+            vec![(0, 0, 64, 48), (40, 30, 16, 12), (2, 3, 60, 43)]
+        );
     }
 }

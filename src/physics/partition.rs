@@ -96,10 +96,11 @@ pub(crate) fn partition(scene: &Scene) -> Vec<WorldSpec> {
     worlds
 }
 
-/// Whether a world is a lone actuator that can touch nothing (no colliders, no ground, no
-/// solids): one that [`pack`] may put together with others of its kind.
+/// Whether a world is a lone actuator that can touch nothing: one that [`pack`] may put
+/// together with others of its kind. [`partition`] gives colliders to every world with the
+/// ground, the solids or more than one actuator, so that is a world without colliders.
 fn isolated(w: &WorldSpec) -> bool {
-    !w.colliders && !w.ground && !w.solids && w.actuators.len() == 1
+    !w.colliders
 }
 
 /// Packs the isolated worlds of `worlds` (see [`isolated`]) into at most `bins` worlds, each a
@@ -249,6 +250,31 @@ mod tests {
         let mut s = s;
         s.actuators[0].segments = 16;
         assert_eq!(packed(partition(&s), &s, 2), [run(0, 4), run(4, 12)]);
+    }
+
+    #[test]
+    fn a_world_without_colliders_is_one_actuator_that_reaches_nothing() {
+        // What `isolated` relies on, over every bundled scene and the test scenes here.
+        let mut scenes: Vec<Scene> =
+            std::fs::read_dir(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes"))
+                .unwrap()
+                .map(|e| e.unwrap().path())
+                .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+                .map(|p| Scene::load(&p, &Overrides::default()).unwrap())
+                .collect();
+        scenes.extend([
+            facing(150.0, false),
+            facing(150.0, true),
+            facing(200.0, true),
+        ]);
+        let mut lone = 0;
+        for s in &scenes {
+            for w in partition(s).iter().filter(|w| !w.colliders) {
+                assert!(w.actuators.len() == 1 && !w.ground && !w.solids, "{w:?}");
+                lone += 1;
+            }
+        }
+        assert!(lone >= 12, "the scenes hold lone actuators ({lone})");
     }
 
     #[test]
