@@ -78,9 +78,7 @@ pub(super) fn overlay_region(
         lo_y = lo_y.min(py);
         hi_y = hi_y.max(py);
     }
-    if lo_x > hi_x {
-        return None; // nothing overlaid
-    }
+    // Nothing overlaid leaves the box empty (lo = +∞, hi = −∞), and `span` finds no room.
     let span = |lo: f32, hi: f32, side: u32| -> Option<(u32, u32)> {
         let lo = (lo - MARGIN).floor().max(0.0);
         let hi = (hi + MARGIN).ceil().min(side as f32);
@@ -376,6 +374,12 @@ mod tests {
                 h: 32
             })
         );
+        // Only the ground: nothing overlaid.
+        let (mut ground, mut r) = mesh(tri, None);
+        ground.vertices.drain(..3);
+        ground.indices = vec![0, 1, 2, 0, 2, 3];
+        (r.casters, r.ground, r.trail, r.total) = (0, 6, 6, 6);
+        assert_eq!(overlay_region(&ground, &r, Mat4::IDENTITY, 640, 480), None);
         // Wholly off the frame: nothing to draw.
         assert_eq!(
             region([v(700.0, 10.0), v(720.0, 10.0), v(710.0, 30.0)], None),
