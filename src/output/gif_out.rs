@@ -594,10 +594,11 @@ mod tests {
         opts.set_color_output(gif::ColorOutput::RGBA);
         let mut dec = opts.read_info(std::fs::File::open(&p).unwrap()).unwrap();
         let mut canvas = vec![0u8; w * h * 4];
-        let mut rects = Vec::new();
+        let (mut rects, mut transparent) = (Vec::new(), Vec::new());
         for expected in [&a, &b, &c] {
             let f = dec.read_next_frame().unwrap().unwrap().clone();
             rects.push((f.left, f.top, f.width, f.height));
+            transparent.push(f.transparent);
             assert_eq!(f.delay, 10);
             for y in 0..f.height as usize {
                 for x in 0..f.width as usize {
@@ -615,6 +616,9 @@ mod tests {
             }
         }
         assert!(dec.read_next_frame().unwrap().is_none());
+        // The first frame is opaque, the later ones see through index 255 to the one before.
+        let see_through = Some(TRANSPARENT);
+        assert_eq!(transparent, [None, see_through, see_through]);
         // The second frame stored only the changed block, the third the box of its corners.
         assert_eq!(
             rects,
