@@ -80,8 +80,9 @@ impl ColourCache {
 /// Frame `i`'s part of the GIF: the smallest rectangle `(x0, y0, x1, y1)` holding every pixel
 /// whose palette index differs from frame i − 1's there (the whole frame for the first, one
 /// pixel for a frame like the one before), and its indices, [`TRANSPARENT`] where unchanged.
-/// Only pixels inside `colour_rect` (where the colours changed; `None`: nowhere) can differ, and
-/// only those are searched: both colours, the previous frame's through the same cache.
+/// After the first, only pixels inside `colour_rect` (where the colours changed; `None`:
+/// nowhere) can differ, and only those are searched: both colours, the previous frame's through
+/// the same cache.
 fn patch(
     nq: &NeuQuant,
     cache: &mut ColourCache,
@@ -276,7 +277,7 @@ fn encode_gif(path: &Path, frames: &[image::RgbaImage], fps: f64) -> Result<Vec<
     // The palette is learnt on one thread while the others find where each frame's colours
     // changed; then each frame's patch and LZW stream, which depend only on it and the one
     // before, are built in parallel, and the encoder writes them in order.
-    let (wu, hu) = (w as usize, h as usize);
+    let wu = w as usize;
     let (nq, colour_rects) = rayon::join(
         || palette(frames),
         || {
@@ -292,17 +293,14 @@ fn encode_gif(path: &Path, frames: &[image::RgbaImage], fps: f64) -> Result<Vec<
     // Consecutive frames share most colours: one run of frames per thread, each through its
     // own cache.
     let run = frames.len().div_ceil(rayon::current_num_threads().max(1));
-    let lzw: Vec<gif::Frame<'static>> = (0..frames.len())
-        .collect::<Vec<usize>>()
+    let lzw: Vec<gif::Frame<'static>> = frames
         .par_chunks(run)
-        .flat_map_iter(|run| {
+        .enumerate()
+        .flat_map_iter(|(c, chunk)| {
             let mut cache = ColourCache::new();
-            run.iter()
-                .map(|&i| {
-                    let colour_rect = match i {
-                        0 => Some((0, 0, wu, hu)),
-                        _ => colour_rects[i - 1],
-                    };
+            (c * run..c * run + chunk.len())
+                .map(|i| {
+                    let colour_rect = i.checked_sub(1).and_then(|j| colour_rects[j]);
                     let (rect, buf) = patch(&nq, &mut cache, frames, i, colour_rect);
                     let mut frame = patch_frame(i, delays[i], rect, buf);
                     frame.make_lzw_pre_encoded();

@@ -207,12 +207,19 @@ impl Sim {
             .par_iter_mut()
             .map(|w| w.advance(steps))
             .collect();
-        // The earliest failure, then the lowest actuator's: the same whatever shared a world
-        // and whatever ran where.
+        // The earliest failure, then the lowest actuator's (in scene order): the same whatever
+        // shared a world and whatever ran where.
+        let scene_index = |w: usize, k: usize| {
+            self.actuator_at
+                .iter()
+                .position(|&at| at == (w, k))
+                .unwrap_or(0)
+        };
         let keys: Vec<(f64, usize)> = self
             .worlds
             .iter()
-            .map(|w| (w.time, w.failed.unwrap_or(usize::MAX)))
+            .enumerate()
+            .map(|(i, w)| (w.time, w.failed.map_or(usize::MAX, |k| scene_index(i, k))))
             .collect();
         results
             .into_iter()

@@ -98,9 +98,7 @@ pub(crate) struct World {
     pub(crate) history: Option<(Vec<ActuatorHistory>, Vec<SolidHistory>)>,
     /// The contact hooks: legs against their own body, ratchet feet.
     hooks: super::feet::RigHooks,
-    /// Each local actuator's index in the scene.
-    scene_index: Vec<usize>,
-    /// Scene index of the actuator whose divergence stopped this world (0 for a solid's: a
+    /// Local index of the actuator whose divergence stopped this world (0 for a solid's: a
     /// scene with solids is one world).
     pub(crate) failed: Option<usize>,
     /// The ground's collider, if this world has the ground.
@@ -195,7 +193,6 @@ impl World {
         let hooks = super::feet::RigHooks::for_actuators(&mut world, &actuators, &solids);
         let mut w = Self {
             hooks,
-            scene_index: part.actuators.clone(),
             failed: None,
             ground,
             world,
@@ -371,7 +368,7 @@ impl World {
                 });
             }
         }
-        for (a, &i) in self.actuators.iter_mut().zip(&self.scene_index) {
+        for (i, a) in self.actuators.iter_mut().enumerate() {
             let (tip, _, _) = a.tip(&self.world.bodies);
             let theta = a.chord_angle(&self.world.bodies, tip);
             if !tip.is_finite() || !theta.is_finite() || theta.abs() > RUNAWAY_ANGLE {

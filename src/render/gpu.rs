@@ -162,8 +162,8 @@ fn backend_label(b: wgpu::Backend) -> &'static str {
     }
 }
 
-/// Size-dependent targets: colour (multisampled), depth, resolve, the split frame's overlay and
-/// readback.
+/// Size-dependent targets: colour (multisampled), depth, resolve and readback (a split frame's
+/// multisampled region has its own, [`super::split::RegionTargets`]).
 pub(super) struct Targets {
     /// Multisampled colour target; `None` when rendering single-sampled into `resolve`.
     pub(super) msaa_view: Option<wgpu::TextureView>,

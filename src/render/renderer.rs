@@ -15,7 +15,7 @@ use super::pipelines::{Globals, Pipelines};
 use super::readback;
 use super::scene_mesh::{MeshRanges, build_mesh};
 use super::settings::{MAX_SIDE, RenderSettings, check_size};
-use super::shadow::{self, first_non_caster, fit_shadow};
+use super::shadow::{self, fit_shadow};
 use super::split::{Region, RegionTargets, overlay_region, record_split_passes, region_view_proj};
 use crate::frame::{Camera, Frame, Projection};
 
@@ -208,7 +208,7 @@ impl Renderer {
         let light = Vec3::from(LIGHT_TOWARDS).normalize();
         let shadow_fit = if self.settings.shadows && ranges.casters > 0 {
             fit_shadow(
-                &self.mesh.vertices[..first_non_caster(&self.mesh, ranges.casters)],
+                &self.mesh.vertices[..ranges.caster_vertices],
                 light,
                 frame.ground_y,
                 self.shadow_size,

@@ -24,6 +24,11 @@ pub(super) struct MeshRanges {
     pub(super) trail: u32,
     /// The jet plumes (translucent): `trail..total`.
     pub(super) total: u32,
+    /// Vertices of the shadow casters: `0..caster_vertices` (they come first).
+    pub(super) caster_vertices: usize,
+    /// Vertices of the ground: `caster_vertices..ground_vertices`; the trail's and the plumes'
+    /// follow.
+    pub(super) ground_vertices: usize,
 }
 
 impl MeshRanges {
@@ -229,6 +234,7 @@ pub(super) fn build_mesh(
         mesh::push_body(mesh, scratch, &segments, &body);
     }
     let casters = mesh.indices.len() as u32;
+    let caster_vertices = mesh.vertices.len();
     if let Some(y) = frame.ground_y {
         // Centred under the eye so the fogged edge is equally far in every direction.
         let center = Vec3::new(camera.position.x, y, camera.position.z);
@@ -241,6 +247,7 @@ pub(super) fn build_mesh(
         );
     }
     let ground = mesh.indices.len() as u32;
+    let ground_vertices = mesh.vertices.len();
     if let Some(y) = frame.ground_y.filter(|_| frame.trail.len() >= 2) {
         let width = TRAIL_WIDTH.max(TRAIL_WIDTH_SHARE * view_scale);
         mesh::push_trail(
@@ -270,5 +277,7 @@ pub(super) fn build_mesh(
         ground,
         trail,
         total: mesh.indices.len() as u32,
+        caster_vertices,
+        ground_vertices,
     })
 }

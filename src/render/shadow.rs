@@ -3,7 +3,7 @@
 
 use glam::{Mat4, Vec3};
 
-use super::mesh::{MeshData, Vertex};
+use super::mesh::Vertex;
 use super::pipelines::Pipelines;
 use super::settings::RenderSettings;
 
@@ -43,17 +43,6 @@ pub(super) struct ShadowFit {
     view_proj: Mat4,
     filter_radius_uv: f32,
     normal_offset: f32,
-}
-
-/// Number of leading vertices that belong to the shadow casters (the first `caster_indices`
-/// indices only reference them, since casters are appended first).
-pub(super) fn first_non_caster(mesh: &MeshData, caster_indices: u32) -> usize {
-    mesh.indices[..caster_indices as usize]
-        .iter()
-        .map(|&i| i as usize + 1)
-        .max()
-        .unwrap_or(0)
-        .min(mesh.vertices.len())
 }
 
 pub(super) fn fit_shadow(

@@ -52,16 +52,9 @@ pub(super) fn overlay_region(
         h: height,
     };
     // Vertices are laid out casters, ground, trail, plumes: skip the ground's.
-    let casters = super::shadow::first_non_caster(mesh, ranges.casters);
-    let after_ground = mesh.indices[ranges.casters as usize..ranges.ground as usize]
+    let overlaid = mesh.vertices[..ranges.caster_vertices]
         .iter()
-        .map(|&i| i as usize + 1)
-        .max()
-        .unwrap_or(casters)
-        .clamp(casters, mesh.vertices.len());
-    let overlaid = mesh.vertices[..casters]
-        .iter()
-        .chain(&mesh.vertices[after_ground..]);
+        .chain(&mesh.vertices[ranges.ground_vertices..]);
     let (mut lo_x, mut lo_y) = (f32::INFINITY, f32::INFINITY);
     let (mut hi_x, mut hi_y) = (f32::NEG_INFINITY, f32::NEG_INFINITY);
     for v in overlaid {
@@ -327,6 +320,8 @@ mod tests {
             ground: 9,
             trail: 9,
             total,
+            caster_vertices: 3,
+            ground_vertices: 7,
         };
         (m, ranges)
     }
@@ -379,6 +374,7 @@ mod tests {
         ground.vertices.drain(..3);
         ground.indices = vec![0, 1, 2, 0, 2, 3];
         (r.casters, r.ground, r.trail, r.total) = (0, 6, 6, 6);
+        (r.caster_vertices, r.ground_vertices) = (0, 4);
         assert_eq!(overlay_region(&ground, &r, Mat4::IDENTITY, 640, 480), None);
         // Wholly off the frame: nothing to draw.
         assert_eq!(
