@@ -34,6 +34,7 @@ process (`python3 mujoco_compare.py mujoco-physics|mujoco-run OUT`), timed like 
 Rendering uses EGL (Mesa llvmpipe without a GPU): MUJOCO_GL=egl.
 """
 import argparse
+import json
 import math
 import os
 import resource
@@ -211,6 +212,17 @@ def timed(cmd):
     return wall, (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
 
 
+def target_dir():
+    """Cargo's target directory: $CARGO_TARGET_DIR, a .cargo/config's build.target-dir, or
+    target/, as `cargo metadata` reports it."""
+    try:
+        meta = subprocess.run(["cargo", "metadata", "--format-version", "1", "--no-deps"],
+                              cwd=ROOT, capture_output=True, text=True, check=True)
+        return json.loads(meta.stdout)["target_directory"]
+    except (OSError, subprocess.CalledProcessError, ValueError, KeyError):
+        return os.environ.get("CARGO_TARGET_DIR", os.path.join(ROOT, "target"))
+
+
 def main():
     sides = {"mujoco-physics": mujoco_physics, "mujoco-run": mujoco_run,
              "mujoco-figure": mujoco_figure}
@@ -220,8 +232,11 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--reps", type=int, default=5)
     ap.add_argument("--jobs", default="physics,run")
-    ap.add_argument("--jetflex", default=os.path.join(ROOT, "target/release/jetflex"))
+    ap.add_argument("--jetflex", default=None,
+                    help="the jetflex binary (default: release/jetflex in cargo's target directory)")
     args = ap.parse_args()
+    if args.jetflex is None:
+        args.jetflex = os.path.join(target_dir(), "release", "jetflex")
     me = os.path.abspath(__file__)
     rows, figure = [], []
     with tempfile.TemporaryDirectory() as tmp:

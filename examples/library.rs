@@ -23,13 +23,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     })?;
     let image = renderer.render(&sim.frame(), &scene.render.camera)?; // image::RgbaImage
     let again = renderer.render(&sim.frame(), &scene.render.camera)?;
-    let score = jetflex::compare::compare(&image, &again)?.score;
+    let c = jetflex::compare::compare(&image, &again, jetflex::compare::Bounds::default())?;
     println!(
-        "{}×{} frame at t = {:.3} s, FLIP mean {} against a re-render",
+        "{}×{} frame at t = {:.3} s, {} pixels changed, FLIP mean {} against a re-render",
         image.width(),
         image.height(),
         sim.time(),
-        score.mean
+        c.pixels.changed,
+        c.flip.mean
     );
     Ok(())
 }

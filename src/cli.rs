@@ -154,23 +154,35 @@ pub enum Command {
         #[command(flatten)]
         tweaks: StillTweaks,
     },
-    /// Compare a new image with a reference (NVIDIA FLIP, as the golden tests do): print the mean
-    /// and 99th percentile error; exit 0 within the bounds, 1 outside, 2 if unreadable or of
-    /// different sizes.
+    /// Compare a new image with a reference: count the pixels whose colour differs by more than
+    /// a tolerance, print where they are and the FLIP perceptual error beside them; exit 0 when
+    /// at most --max-pixels changed, 1 otherwise, 2 if unreadable or of different sizes. The
+    /// defaults pass rendering noise between machines (measured: at most 2 levels) and catch a
+    /// 6×6-pixel piece of an actuator missing.
     Compare {
         /// The reference image (PNG).
         reference: PathBuf,
         /// The new image (PNG).
         new: PathBuf,
-        /// Largest mean FLIP error allowed.
-        #[arg(long, default_value_t = crate::compare::DEFAULT_MAX_MEAN)]
-        max_mean: f32,
-        /// Largest 99th-percentile FLIP error allowed.
-        #[arg(long, default_value_t = crate::compare::DEFAULT_MAX_P99)]
-        max_p99: f32,
-        /// Write the per-pixel error map here (PNG).
+        /// Levels (0-255) a channel may differ by before its pixel counts as changed.
+        #[arg(long, value_name = "LEVELS", default_value_t = crate::compare::DEFAULT_TOLERANCE)]
+        tolerance: u8,
+        /// Pixels allowed beyond the tolerance (the pixel budget).
+        #[arg(long, value_name = "PIXELS", default_value_t = crate::compare::DEFAULT_MAX_PIXELS)]
+        max_pixels: u32,
+        /// Also require a mean FLIP error at most this (0-1; not checked unless given).
+        #[arg(long)]
+        max_mean: Option<f32>,
+        /// Also require a 99th-percentile FLIP error at most this (0-1; not checked unless given).
+        #[arg(long)]
+        max_p99: Option<f32>,
+        /// Write a picture of the changed pixels here (PNG): the new image in grey, pixels
+        /// beyond the tolerance magenta, those within it amber, their bounding box cyan.
         #[arg(long)]
         diff: Option<PathBuf>,
+        /// Write FLIP's per-pixel error map here (PNG, magma colours).
+        #[arg(long)]
+        flip_map: Option<PathBuf>,
     },
     /// Validate a scene file and print what it describes, with each jet's load capacity.
     Check {
@@ -476,10 +488,23 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Compare {
             reference,
             new,
+            tolerance,
+            max_pixels,
             max_mean,
             max_p99,
             diff,
-        } => compare_images(&reference, &new, max_mean, max_p99, diff.as_deref()),
+            flip_map,
+        } => compare_images(
+            &reference,
+            &new,
+            crate::compare::Bounds {
+                tolerance,
+                max_pixels,
+            },
+            crate::compare::FlipBounds { max_mean, max_p99 },
+            diff.as_deref(),
+            flip_map.as_deref(),
+        ),
         Command::Plot { dir } => {
             let files = crate::plot::plot_run_dir(&dir)?;
             println!("{} → {} figures", dir.display(), files.len());
@@ -596,16 +621,18 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
     }
 }
 
-/// `jetflex compare`: prints the FLIP figures; an error (exit 1) outside the bounds.
+/// `jetflex compare`: prints what changed and the FLIP figures; an error (exit 1) outside the
+/// bounds.
 fn compare_images(
     reference: &std::path::Path,
     new: &std::path::Path,
-    max_mean: f32,
-    max_p99: f32,
+    bounds: crate::compare::Bounds,
+    flip: crate::compare::FlipBounds,
     diff: Option<&std::path::Path>,
+    flip_map: Option<&std::path::Path>,
 ) -> anyhow::Result<()> {
-    for (v, arg) in [(max_mean, "--max-mean"), (max_p99, "--max-p99")] {
-        if !(v.is_finite() && (0.0..=1.0).contains(&v)) {
+    for (v, arg) in [(flip.max_mean, "--max-mean"), (flip.max_p99, "--max-p99")] {
+        if let Some(v) = v.filter(|v| !(v.is_finite() && (0.0..=1.0).contains(v))) {
             return Err(crate::Error::BadArgument {
                 arg,
                 message: format!("must be a FLIP error between 0 and 1 (got {v})"),
@@ -622,38 +649,34 @@ fn compare_images(
             })
     };
     let (a, b) = (read(reference)?, read(new)?);
-    let c = crate::compare::compare(&a, &b).map_err(|e| crate::Error::BadImage {
+    let c = crate::compare::compare(&a, &b, bounds).map_err(|e| crate::Error::BadImage {
         path: new.to_path_buf(),
         message: format!("{e} ({})", reference.display()),
     })?;
     if let Some(d) = diff {
         crate::output::may_replace_file(d, "PNG", crate::output::png_is_ours)?;
-        let rgba = image::DynamicImage::ImageRgb8(c.diff).to_rgba8();
+        crate::output::write_png(&crate::compare::diff_image(&b, &c.pixels), d)?;
+    }
+    if let Some(d) = flip_map {
+        crate::output::may_replace_file(d, "PNG", crate::output::png_is_ours)?;
+        let rgba = image::DynamicImage::ImageRgb8(c.flip_map.clone()).to_rgba8();
         crate::output::write_png(&rgba, d)?;
     }
-    let s = c.score;
+    let ok = c.matches(flip);
     println!(
-        "{} vs {}: FLIP mean {:.5} (max {max_mean}), p99 {:.5} (max {max_p99}): {}",
+        "{} vs {}: {}: {}",
         new.display(),
         reference.display(),
-        s.mean,
-        s.p99,
-        if s.within(max_mean, max_p99) {
-            "ok"
-        } else {
-            "differs"
-        }
+        c.summary(flip),
+        if ok { "ok" } else { "differs" }
     );
-    if s.within(max_mean, max_p99) {
+    if ok {
         Ok(())
     } else {
         Err(crate::Error::ImagesDiffer {
             reference: reference.to_path_buf(),
             test: new.to_path_buf(),
-            mean: s.mean,
-            p99: s.p99,
-            max_mean,
-            max_p99,
+            summary: c.summary(flip),
             diff: diff.map(std::path::Path::to_path_buf),
         }
         .into())

@@ -115,9 +115,9 @@ pub enum Error {
         /// What is wrong.
         message: String,
     },
-    /// Two images differ by more than the FLIP bounds allowed (`jetflex compare`).
+    /// Two images differ by more than the bounds allowed (`jetflex compare`).
     #[error(
-        "{} differs from {}: FLIP mean {mean:.5} (max {max_mean}), p99 {p99:.5} (max {max_p99}){}",
+        "{} differs from {}: {summary}{}",
         test.display(),
         reference.display(),
         diff.as_ref().map_or(String::new(), |d| format!(": see {}", d.display()))
@@ -127,15 +127,9 @@ pub enum Error {
         reference: PathBuf,
         /// The new image.
         test: PathBuf,
-        /// Mean FLIP error.
-        mean: f32,
-        /// 99th percentile FLIP error.
-        p99: f32,
-        /// The mean allowed.
-        max_mean: f32,
-        /// The 99th percentile allowed.
-        max_p99: f32,
-        /// Where the error map was written, if it was.
+        /// The comparison's figures, in one line.
+        summary: String,
+        /// Where the picture of the changed pixels was written, if it was.
         diff: Option<PathBuf>,
     },
     /// Sweep shards cannot be run or merged (missing or repeated cases, shards of another

@@ -670,9 +670,9 @@ fn snapshot_is_the_run_s_frame_at_that_time() {
             "compare",
             frame.to_str().unwrap(),
             "snap.png",
-            "--max-mean",
+            "--tolerance",
             "0",
-            "--max-p99",
+            "--max-pixels",
             "0",
         ],
     );
@@ -719,7 +719,7 @@ fn the_library_example_runs_without_stray_error_lines() {
         .output()
         .unwrap_or_else(|e| panic!("{}: {e}", example.display()));
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(String::from_utf8_lossy(&o.stdout).contains("FLIP mean 0"));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("0 pixels changed, FLIP mean 0"));
     assert!(
         !stderr(&o).contains("error"),
         "stray error lines: {}",

@@ -1,46 +1,76 @@
-//! Contract: the renderer's output matches the reference images in `screenshots/golden/` within
-//! a perceptual tolerance (NVIDIA FLIP, the metric wgpu's own tests use). Hand-built frames (no
-//! physics) cover a straight and a strongly bent actuator, the jet on each side, shadows on and
-//! off, both themes, orthographic and perspective; one short physics run covers the whole path.
+//! Contract: the renderer's output matches the reference images in `screenshots/golden/`
+//! within the bounds `jetflex compare` uses by default (`jetflex::compare`: a per-pixel
+//! tolerance in levels and a budget of pixels beyond it), on every machine of this kind, not
+//! only the one that made the references. Hand-built frames (no physics) cover a straight and a
+//! strongly bent actuator, the jet on each side, shadows on and off, both themes, orthographic
+//! and perspective; one short physics run covers the whole path.
 //!
-//! A missing reference fails. On failure `<name>.actual.png` and `<name>.diff.png` (a FLIP error
-//! map) are written next to the reference (gitignored) and their paths printed.
-//! `JETFLEX_UPDATE_GOLDEN=1 cargo test --release golden` rewrites the references.
+//! `tests/data/renders/lavapipe-amd-epyc/` holds the same 13 references rendered on a second
+//! machine (its README says which): each machine's references must pass against the other's,
+//! and every defect of the meta-test must fail against both.
+//!
+//! A missing reference fails. On failure `<name>.actual.png` and `<name>.diff.png` (the changed
+//! pixels in magenta) are written under the target directory (`target/tmp/golden/`, never the
+//! source tree) and their paths printed. `JETFLEX_UPDATE_GOLDEN=1 cargo test --release golden`
+//! rewrites the references.
 
 use std::path::PathBuf;
 
 use glam::{Quat, Vec3};
+use jetflex::compare::{Bounds, Comparison, FlipBounds};
 use jetflex::render::{
     ActuatorView, Camera, Cuboid, Frame, JetView, Projection, RenderSettings, Renderer, Theme,
 };
 
 use crate::common::{load, root};
 
-/// Mean and 99th-percentile FLIP error allowed: the library's defaults, which `jetflex
-/// compare` uses too (see `jetflex::compare` for how they were set).
-const MAX_MEAN_FLIP: f32 = jetflex::compare::DEFAULT_MAX_MEAN;
-const MAX_P99_FLIP: f32 = jetflex::compare::DEFAULT_MAX_P99;
-
-/// Near-exact bounds on Mesa lavapipe, where the references were made: a re-render there scores
-/// exactly 0, so anything above a mean of 10⁻⁴ or a p99 of 0.01 is a change. Other adapters get
-/// the wider defaults above (rasterisation and filtering differ between adapters).
-const LAVAPIPE_MAX_MEAN: f32 = 1e-4;
-const LAVAPIPE_MAX_P99: f32 = 0.01;
-
-/// The bounds for the adapter `info` describes.
-fn bounds(info: &str) -> (f32, f32) {
-    if info.contains("llvmpipe") {
-        (LAVAPIPE_MAX_MEAN, LAVAPIPE_MAX_P99)
-    } else {
-        (MAX_MEAN_FLIP, MAX_P99_FLIP)
-    }
-}
+/// The 13 golden references.
+pub(crate) const NAMES: [&str; 13] = [
+    "bent",
+    "channel_tint",
+    "dark",
+    "jet_negative",
+    "jet_positive",
+    "model_d_0p3s",
+    "no_shadows",
+    "ortho_top",
+    "perspective_side",
+    "rig_trail",
+    "straight",
+    "strobe",
+    "transparent",
+];
 
 const W: u32 = 200;
 const H: u32 = 150;
 
-fn golden_dir() -> PathBuf {
+pub(crate) fn golden_dir() -> PathBuf {
     root().join("screenshots").join("golden")
+}
+
+/// The same references, rendered on the second machine.
+pub(crate) fn other_machine_dir() -> PathBuf {
+    root().join("tests/data/renders/lavapipe-amd-epyc")
+}
+
+/// Where a failing golden leaves its actual image and diff: under the target directory.
+fn failure_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("golden")
+}
+
+pub(crate) fn read(path: &std::path::Path) -> image::RgbaImage {
+    match image::open(path) {
+        Ok(i) => i.to_rgba8(),
+        Err(e) => panic!(
+            "{}: {e} (create a missing reference with JETFLEX_UPDATE_GOLDEN=1 cargo test --release golden)",
+            path.display()
+        ),
+    }
+}
+
+/// `img` against `expected` at the default bounds.
+pub(crate) fn compare(expected: &image::RgbaImage, img: &image::RgbaImage) -> Comparison {
+    jetflex::compare::compare(expected, img, Bounds::default()).expect("same size")
 }
 
 /// An N-segment actuator along +X from `base`, bent uniformly in the horizontal plane (about +Y)
@@ -86,7 +116,7 @@ fn actuator(
     (base_box, ActuatorView { segments, jet })
 }
 
-fn frame(bend: f32, jet: Option<f32>, ground: bool) -> Frame {
+pub(crate) fn frame(bend: f32, jet: Option<f32>, ground: bool) -> Frame {
     let (base, act) = actuator(Vec3::new(0.0, 0.02, 0.0), 0.14, 8, bend, jet);
     Frame {
         time: 0.0,
@@ -97,7 +127,7 @@ fn frame(bend: f32, jet: Option<f32>, ground: bool) -> Frame {
     }
 }
 
-fn three_quarter() -> Camera {
+pub(crate) fn three_quarter() -> Camera {
     Camera {
         position: Vec3::new(0.02, 0.23, 0.21),
         target: Vec3::new(0.06, 0.02, -0.02),
@@ -107,7 +137,7 @@ fn three_quarter() -> Camera {
     }
 }
 
-fn top_ortho() -> Camera {
+pub(crate) fn top_ortho() -> Camera {
     Camera {
         position: Vec3::new(0.06, 0.4, -0.02),
         target: Vec3::new(0.06, 0.02, -0.02),
@@ -117,18 +147,12 @@ fn top_ortho() -> Camera {
     }
 }
 
-fn settings() -> RenderSettings {
+pub(crate) fn settings() -> RenderSettings {
     RenderSettings {
         width: W,
         height: H,
         ..Default::default()
     }
-}
-
-/// FLIP error of `img` against `expected`: (mean, 99th percentile) and the error map.
-fn flip(expected: &image::RgbaImage, img: &image::RgbaImage) -> (f32, f32, image::RgbImage) {
-    let c = jetflex::compare::compare(expected, img).expect("same size");
-    (c.score.mean, c.score.p99, c.diff)
 }
 
 /// Renders and compares with `screenshots/golden/<name>.png`.
@@ -140,7 +164,8 @@ fn check(name: &str, settings: RenderSettings, frame: &Frame, camera: &Camera) {
 }
 
 /// Compares `img`, rendered on the adapter `info` describes, with `screenshots/golden/<name>.png`
-/// (or rewrites the reference under `JETFLEX_UPDATE_GOLDEN`).
+/// (or rewrites the reference under `JETFLEX_UPDATE_GOLDEN`). One set of bounds for every
+/// adapter: the library's defaults.
 fn hold(name: &str, img: &image::RgbaImage, info: &str) {
     let dir = golden_dir();
     let reference = dir.join(format!("{name}.png"));
@@ -150,28 +175,27 @@ fn hold(name: &str, img: &image::RgbaImage, info: &str) {
         eprintln!("{name}: reference rewritten");
         return;
     }
-    let Ok(expected) = image::open(&reference) else {
-        panic!(
-            "{name}: missing reference {} (create it with JETFLEX_UPDATE_GOLDEN=1 cargo test --release golden)",
-            reference.display()
-        );
-    };
-    let expected = expected.to_rgba8();
+    let expected = read(&reference);
     assert_eq!(
         expected.dimensions(),
         img.dimensions(),
         "{name}: reference size differs"
     );
-    let (mean, p99, error) = flip(&expected, img);
-    eprintln!("{name}: FLIP mean {mean:.5}, p99 {p99:.5} on {info}");
-    let (max_mean, max_p99) = bounds(info);
-    if mean > max_mean || p99 > max_p99 {
-        let actual = dir.join(format!("{name}.actual.png"));
-        let diff = dir.join(format!("{name}.diff.png"));
+    let c = compare(&expected, img);
+    let summary = c.summary(FlipBounds::default());
+    eprintln!("{name}: {summary} on {info}");
+    if !c.matches(FlipBounds::default()) {
+        let out = failure_dir();
+        std::fs::create_dir_all(&out).unwrap();
+        let actual = out.join(format!("{name}.actual.png"));
+        let diff = out.join(format!("{name}.diff.png"));
         img.save(&actual).unwrap();
-        error.save(&diff).unwrap();
+        jetflex::compare::diff_image(img, &c.pixels)
+            .save(&diff)
+            .unwrap();
         panic!(
-            "{name}: FLIP mean {mean:.4} (max {max_mean}), p99 {p99:.4} (max {max_p99}); see {} and {}",
+            "{name}: {summary} against {}; see {} and {} (changed pixels in magenta)",
+            reference.display(),
             actual.display(),
             diff.display()
         );
@@ -275,35 +299,33 @@ fn golden_short_physics_run() {
 }
 
 #[test]
-fn golden_tolerance_catches_a_missing_jet_and_a_changed_bend() {
-    // The thresholds must reject real defects, not only accept re-renders.
-    let Ok(reference) = image::open(golden_dir().join("jet_positive.png")) else {
-        panic!("missing reference jet_positive.png");
-    };
-    let reference = reference.to_rgba8();
-    let mut r = Renderer::new(settings()).expect("a graphics adapter");
-    let no_jet = r.render(&frame(0.6, None, true), &top_ortho()).unwrap();
-    let (mean, p99, _) = flip(&reference, &no_jet);
-    eprintln!("missing jet: FLIP mean {mean:.4}, p99 {p99:.4}");
-    assert!(
-        mean > MAX_MEAN_FLIP || p99 > MAX_P99_FLIP,
-        "a missing jet passed: mean {mean}, p99 {p99}"
-    );
-    let other_bend = r
-        .render(&frame(0.7, Some(1.0), true), &top_ortho())
-        .unwrap();
-    let (mean, p99, _) = flip(&reference, &other_bend);
-    eprintln!("0.1 rad more bend: FLIP mean {mean:.4}, p99 {p99:.4}");
-    assert!(
-        mean > MAX_MEAN_FLIP || p99 > MAX_P99_FLIP,
-        "a different pose passed: mean {mean}, p99 {p99}"
-    );
-}
-
-#[test]
-fn golden_compare_command_exits_by_the_same_bounds() {
-    // `jetflex compare` on the real binary: the same defects the tolerance test uses.
+fn golden_compare_command_passes_the_other_machine_and_fails_defects() {
+    // `jetflex compare` on the real binary, at its defaults: every reference of the second
+    // machine against the committed one exits 0; a missing jet and another bend exit 1.
+    let bin = env!("CARGO_BIN_EXE_jetflex");
     let tmp = tempfile::tempdir().unwrap();
+    let run = |args: &[&str]| {
+        let o = std::process::Command::new(bin)
+            .arg("compare")
+            .args(args)
+            .current_dir(tmp.path())
+            .output()
+            .unwrap();
+        let out = String::from_utf8_lossy(&o.stdout).into_owned();
+        let err = String::from_utf8_lossy(&o.stderr).into_owned();
+        eprintln!("compare {args:?}: {} {out}{err}", o.status);
+        (o.status.code(), out, err)
+    };
+    for name in NAMES {
+        let reference = golden_dir().join(format!("{name}.png"));
+        let other = other_machine_dir().join(format!("{name}.png"));
+        let (code, out, err) = run(&[reference.to_str().unwrap(), other.to_str().unwrap()]);
+        assert_eq!(code, Some(0), "{name}: {out}{err}");
+        assert!(
+            out.contains(" ok") && out.contains("0 pixels beyond"),
+            "{out}"
+        );
+    }
     let mut r = Renderer::new(settings()).expect("a graphics adapter");
     let save = |name: &str, img: &image::RgbaImage| {
         let p = tmp.path().join(name);
@@ -312,11 +334,6 @@ fn golden_compare_command_exits_by_the_same_bounds() {
     };
     let reference = save(
         "ref.png",
-        &r.render(&frame(0.6, Some(1.0), true), &top_ortho())
-            .unwrap(),
-    );
-    let same = save(
-        "same.png",
         &r.render(&frame(0.6, Some(1.0), true), &top_ortho())
             .unwrap(),
     );
@@ -330,107 +347,85 @@ fn golden_compare_command_exits_by_the_same_bounds() {
             .unwrap(),
     );
     let small = save("small.png", &image::RgbaImage::new(W / 2, H / 2));
-    let compare = |new: &str, extra: &[&str]| {
-        let o = std::process::Command::new(env!("CARGO_BIN_EXE_jetflex"))
-            .args(["compare", &reference, new])
-            .args(extra)
-            .current_dir(tmp.path())
-            .output()
-            .unwrap();
-        let out = String::from_utf8_lossy(&o.stdout).into_owned();
-        let err = String::from_utf8_lossy(&o.stderr).into_owned();
-        eprintln!("compare {new}: {} {out}{err}", o.status);
-        (o.status.code(), out, err)
-    };
-    let (code, out, _) = compare(&same, &[]);
+    let (code, out, _) = run(&[
+        &reference,
+        &reference,
+        "--tolerance",
+        "0",
+        "--max-pixels",
+        "0",
+    ]);
     assert_eq!(code, Some(0));
     assert!(
         out.contains("FLIP mean 0.00000") && out.contains("ok"),
         "{out}"
     );
     for defect in [&no_jet, &bent] {
-        let (code, out, err) = compare(defect, &["--diff", "diff.png"]);
+        let (code, out, err) = run(&[&reference, defect, "--diff", "diff.png"]);
         assert_eq!(code, Some(1), "{out}{err}");
         assert!(
             out.contains("differs") && err.contains("see diff.png"),
             "{err}"
         );
+        // Where: the count beyond the tolerance and their bounding box.
+        assert!(
+            out.contains("pixels beyond 6 levels (max 8) in") && out.contains("box x "),
+            "{out}"
+        );
         assert!(jetflex::output::png_is_ours(&tmp.path().join("diff.png")));
     }
-    // Looser bounds let the missing jet through.
+    // The diff picture marks the changed pixels in magenta, inside the box the printout names.
+    let picture = image::open(tmp.path().join("diff.png")).unwrap().to_rgba8();
+    let magenta = picture
+        .pixels()
+        .filter(|p| p.0 == [255, 0, 200, 255])
+        .count();
+    let c = jetflex::compare::compare(
+        &read(std::path::Path::new(&reference)),
+        &read(std::path::Path::new(&bent)),
+        Bounds::default(),
+    )
+    .unwrap();
+    assert_eq!(magenta as u32, c.pixels.changed);
+    // A wide tolerance, or a large budget, lets the missing jet through; a FLIP bound, when
+    // asked for, is checked too.
+    assert_eq!(run(&[&reference, &no_jet, "--tolerance", "255"]).0, Some(0));
     assert_eq!(
-        compare(&no_jet, &["--max-mean", "0.5", "--max-p99", "1"]).0,
+        run(&[&reference, &no_jet, "--max-pixels", "30000"]).0,
         Some(0)
     );
-    let (code, _, err) = compare(&small, &[]);
+    let other = other_machine_dir().join("straight.png");
+    let committed = golden_dir().join("straight.png");
+    let (code, out, _) = run(&[
+        committed.to_str().unwrap(),
+        other.to_str().unwrap(),
+        "--max-mean",
+        "0.001",
+    ]);
+    assert_eq!(
+        code,
+        Some(1),
+        "the machines' FLIP mean is above 0.001: {out}"
+    );
+    let (code, _, err) = run(&[&reference, &reference, "--max-mean", "2"]);
+    assert_eq!(code, Some(2));
+    assert!(err.contains("--max-mean"), "{err}");
+    let (code, _, err) = run(&[&reference, &small]);
     assert_eq!(code, Some(2));
     assert!(err.contains("differ in size"), "{err}");
-    let (code, _, err) = compare("missing.png", &[]);
+    let (code, _, err) = run(&[&reference, "missing.png"]);
     assert_eq!(code, Some(2));
     assert!(err.contains("missing.png"), "{err}");
-}
-
-#[test]
-fn golden_lavapipe_bounds_catch_small_defects() {
-    // Each plausible defect, rendered beside the intact frame, must exceed the near-exact
-    // lavapipe bounds (defects of well under 1% of the pixels: the old bounds let them pass).
-    let mut r = Renderer::new(settings()).expect("a graphics adapter");
-    if !r.adapter_info().contains("llvmpipe") {
-        eprintln!(
-            "skipped: the near-exact bounds are lavapipe's ({})",
-            r.adapter_info()
-        );
-        return;
-    }
-    let camera = three_quarter();
-    let mut intact = frame(0.6, Some(1.0), true);
-    intact.overlay = vec!["t = 0.30 s".into()];
-    let reference = r.render(&intact, &camera).unwrap();
-    let mut defects: Vec<(&str, image::RgbaImage)> = Vec::new();
-    let mut f = intact.clone();
-    f.overlay.clear();
-    defects.push(("overlay text missing", r.render(&f, &camera).unwrap()));
-    let mut f = intact.clone();
-    if let Some(j) = f.actuators[0].jet.as_mut() {
-        j.length *= 0.5;
-    }
-    defects.push(("half a jet", r.render(&f, &camera).unwrap()));
-    let mut f = intact.clone();
-    f.actuators[0].segments.remove(3);
-    defects.push(("a segment missing", r.render(&f, &camera).unwrap()));
-    for (name, s) in [
-        (
-            "MSAA off",
-            RenderSettings {
-                msaa: 1,
-                ..settings()
-            },
-        ),
-        (
-            "channel tint changed",
-            RenderSettings {
-                channel_tint: !settings().channel_tint,
-                ..settings()
-            },
-        ),
-    ] {
-        let mut other = Renderer::new(s).unwrap();
-        defects.push((name, other.render(&intact, &camera).unwrap()));
-    }
-    let (same_mean, same_p99, _) = flip(&reference, &r.render(&intact, &camera).unwrap());
-    assert_eq!(
-        (same_mean, same_p99),
-        (0.0, 0.0),
-        "a re-render is exact on lavapipe"
+    // --help names the tolerance and the budget.
+    let help = std::process::Command::new(bin)
+        .args(["compare", "--help"])
+        .output()
+        .unwrap();
+    let help = String::from_utf8_lossy(&help.stdout);
+    assert!(
+        help.contains("--tolerance <LEVELS>") && help.contains("--max-pixels <PIXELS>"),
+        "{help}"
     );
-    for (name, img) in &defects {
-        let (mean, p99, _) = flip(&reference, img);
-        eprintln!("{name}: FLIP mean {mean:.6}, p99 {p99:.5}");
-        assert!(
-            mean > LAVAPIPE_MAX_MEAN || p99 > LAVAPIPE_MAX_P99,
-            "{name} passed: mean {mean}, p99 {p99}"
-        );
-    }
 }
 
 #[test]

@@ -8,6 +8,7 @@ mod common;
 mod fuzz;
 mod gait;
 mod golden;
+mod golden_meta;
 mod parallel;
 mod render;
 mod rigs;
