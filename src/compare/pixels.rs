@@ -50,7 +50,7 @@ pub struct PixelDiff {
 /// of a `w`-wide image, one pair per background).
 pub(super) fn levels(w: u32, composites: &[(Vec<u8>, Vec<u8>)]) -> Vec<u8> {
     let n = composites.first().map_or(0, |(r, _)| r.len() / 3);
-    debug_assert!(w == 0 || n % w as usize == 0);
+    debug_assert!(w == 0 || n.is_multiple_of(w as usize));
     let mut out = vec![0u8; n];
     for (r, t) in composites {
         for ((o, a), b) in out.iter_mut().zip(r.chunks_exact(3)).zip(t.chunks_exact(3)) {
