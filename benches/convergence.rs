@@ -4,8 +4,12 @@
 //! 1/8 ms with 4 substeps for the rigs). Prints the tables the README quotes and the cheapest
 //! setting whose chain frequencies stay within 0.1% of converged.
 //!
+//! `JETFLEX_STUDY=gaits` studies the gaits of the contact rigs (quadruped, walker4, walker6,
+//! conveyor) over dt × substeps × solver (PGS) iterations: each solid's speed and heading
+//! drift, each leg's duty factor and the regime, against the finest setting.
+//!
 //! `JETFLEX_STUDY=all cargo bench --bench convergence` (about 10 min of CPU on 2 cores);
-//! `JETFLEX_STUDY=chains` or `=rigs` runs one half; without `JETFLEX_STUDY` (a plain
+//! `JETFLEX_STUDY=chains`, `=rigs` or `=gaits` runs one part; without `JETFLEX_STUDY` (a plain
 //! `cargo bench`) it only says how to run it. Cost is reported as Rapier substeps per simulated
 //! second (steps/s × substeps): the step cost is nearly proportional to it.
 
@@ -263,14 +267,131 @@ fn study(
     worst_f
 }
 
+/// (dt (s), substeps, PGS iterations) of the gait study, finest (the reference) first; the
+/// rigs' default is 0.5 ms × 4 × 1.
+const GAIT_GRID: &[(f64, usize, usize)] = &[
+    (0.125e-3, 8, 2),
+    (0.125e-3, 4, 1),
+    (0.25e-3, 8, 1),
+    (0.25e-3, 4, 2),
+    (0.25e-3, 4, 1),
+    (0.5e-3, 8, 2),
+    (0.5e-3, 8, 1),
+    (0.5e-3, 4, 2),
+    (0.5e-3, 4, 1),
+    (1e-3, 4, 1),
+];
+const GAIT_RIGS: &[&str] = &["quadruped", "walker4", "walker6", "conveyor"];
+
+/// A rig's gait at one setting: per solid (speed mm/s, heading drift °), per leg its duty
+/// factor, the regime, and the CPU seconds the run took.
+struct Gait {
+    solids: Vec<(f64, f64)>,
+    duty: Vec<f64>,
+    regime: String,
+    seconds: f64,
+}
+
+fn gait(scene: &Scene, (dt, substeps, pgs): (f64, usize, usize)) -> Option<Gait> {
+    let mut s = scene.clone();
+    s.sim.dt = dt;
+    s.sim.solver_iterations = substeps;
+    s.sim.pgs_iterations = pgs;
+    let t0 = std::time::Instant::now();
+    let r = simulate(&s, false, &mut |_, _| {}).ok()?;
+    let seconds = t0.elapsed().as_secs_f64();
+    let rig = r.rig?;
+    Some(Gait {
+        solids: rig
+            .solids
+            .iter()
+            .map(|b| {
+                (
+                    b.mean_speed_mm_s.unwrap_or(f64::NAN),
+                    b.heading_drift_deg.unwrap_or(f64::NAN),
+                )
+            })
+            .collect(),
+        duty: rig
+            .actuators
+            .iter()
+            .map(|a| a.leg.gait.duty_factor)
+            .collect(),
+        regime: rig.regime.name().to_string(),
+        seconds,
+    })
+}
+
+/// The gait study's table: per rig and setting, speed and heading of its first solid, the
+/// worst duty-factor difference and the regime, against the finest setting.
+fn gait_study() {
+    let jobs: Vec<(usize, usize)> = (0..GAIT_RIGS.len())
+        .flat_map(|r| (0..GAIT_GRID.len()).map(move |g| (r, g)))
+        .collect();
+    let scenes: Vec<Scene> = GAIT_RIGS.iter().map(|n| load(n, None)).collect();
+    let results: Vec<Option<Gait>> = jobs
+        .par_iter()
+        .map(|&(r, g)| gait(&scenes[r], GAIT_GRID[g]))
+        .collect();
+    println!(
+        "\n### Gaits: against {} ms × {} × {}\n",
+        GAIT_GRID[0].0 * 1e3,
+        GAIT_GRID[0].1,
+        GAIT_GRID[0].2
+    );
+    println!(
+        "| rig | dt × substeps × PGS | speed mm/s (Δ) | heading ° | worst Δduty | regime | CPU s |"
+    );
+    println!("| --- | --- | --- | --- | --- | --- | --- |");
+    for (r, name) in GAIT_RIGS.iter().enumerate() {
+        let at = |g: usize| results[r * GAIT_GRID.len() + g].as_ref();
+        let reference = at(0);
+        for (g, &(dt, sub, pgs)) in GAIT_GRID.iter().enumerate() {
+            let Some(m) = at(g) else {
+                println!(
+                    "| {name} | {} ms × {sub} × {pgs} | blew up | | | | |",
+                    dt * 1e3
+                );
+                continue;
+            };
+            let (v, h) = m.solids.first().copied().unwrap_or((f64::NAN, f64::NAN));
+            let (dv, dd) = match reference {
+                Some(rf) if g > 0 => {
+                    let v0 = rf.solids.first().map_or(f64::NAN, |s| s.0);
+                    let dd = m
+                        .duty
+                        .iter()
+                        .zip(&rf.duty)
+                        .map(|(a, b)| (a - b).abs())
+                        .fold(0.0, f64::max);
+                    (
+                        format!(" ({:+.1}%)", 100.0 * (v - v0) / v0),
+                        format!("{dd:.3}"),
+                    )
+                }
+                _ => (" (reference)".into(), "—".into()),
+            };
+            println!(
+                "| {name} | {} ms × {sub} × {pgs} | {v:.1}{dv} | {h:+.1} | {dd} | {} | {:.1} |",
+                dt * 1e3,
+                m.regime,
+                m.seconds
+            );
+        }
+    }
+}
+
 fn main() {
     let which = std::env::var("JETFLEX_STUDY").unwrap_or_default();
-    if !matches!(which.as_str(), "all" | "chains" | "rigs") {
+    if !matches!(which.as_str(), "all" | "chains" | "rigs" | "gaits") {
         println!(
             "convergence study skipped (about 10 min of CPU): run it with \
-             JETFLEX_STUDY=all|chains|rigs cargo bench --bench convergence"
+             JETFLEX_STUDY=all|chains|rigs|gaits cargo bench --bench convergence"
         );
         return;
+    }
+    if which == "all" || which == "gaits" {
+        gait_study();
     }
     if which == "all" || which == "chains" {
         let cases: Vec<(String, Scene)> = CHAINS

@@ -51,6 +51,11 @@ pub enum Command {
         /// Largest GIF allowed, in KiB: the frame rate, then the size, are lowered to fit.
         #[arg(long)]
         max_kib: Option<usize>,
+        /// For a rig: also run it K−1 other ways that should not matter (dt/2, 2× substeps,
+        /// turned 90° and 45°, …; README "Error bars") and report each gait number as
+        /// median [min, max] (2..=12).
+        #[arg(long, value_name = "K")]
+        spread: Option<usize>,
         /// Override a scene field: FIELD=VALUE, e.g. ground.friction=0.4 or
         /// actuator[*].flow_lpm=90 (repeatable).
         #[arg(long = "set", value_name = "FIELD=VALUE", value_parser = parse_set)]
@@ -545,6 +550,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             engine,
             no_render,
             max_kib,
+            spread,
             set,
         } => {
             if max_kib == Some(0) {
@@ -569,6 +575,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                     out: out.clone(),
                     render: !no_render,
                     gif_max_kib: max_kib,
+                    spread,
                 },
                 &mut |p| match p {
                     Progress::Simulating { done, total } => {
@@ -615,6 +622,9 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                     o.amplitude_deg,
                     o.sustained.word()
                 );
+            }
+            if let Some(rig) = &result.rig {
+                gait_cmd::print_gait(rig);
             }
             Ok(())
         }

@@ -182,6 +182,8 @@ pub struct RunResult {
     pub frames: Vec<Frame>,
     /// Per-actuator analysis, in scene order.
     pub oscillations: Vec<Oscillation>,
+    /// For a rig, its gait and motion (`summary.json`'s `rig`).
+    pub rig: Option<crate::rig::RigReport>,
 }
 
 /// Which frames a simulation captures.
@@ -345,10 +347,12 @@ fn simulate_rapier(
         .par_iter()
         .map(|y| analyse(Signal { t: &trace.t, y }, transient))
         .collect();
+    let rig = scene.is_rig().then(|| crate::rig::report(scene, &trace));
     Ok(RunResult {
         trace,
         frames: Vec::new(),
         oscillations,
+        rig,
     })
 }
 
@@ -378,10 +382,12 @@ fn simulate_rod(scene: &Scene, times: &[f64]) -> RunResult {
         .iter()
         .map(|s| analyse_events(&s.events, transient))
         .collect();
+    let rig = scene.is_rig().then(|| crate::rig::report(scene, &trace));
     RunResult {
         trace,
         frames,
         oscillations,
+        rig,
     }
 }
 
@@ -458,11 +464,6 @@ pub fn jet_power(scene: &Scene, a: &ActuatorSpec) -> f64 {
     0.5 * scene.sim.air_density * a.flow.powi(3) / a.params.channel_area.powi(2)
 }
 
-/// The rig part of `summary.json`: see [`crate::rig::report`].
-pub fn rig_json(scene: &Scene, trace: &Trace) -> serde_json::Value {
-    serde_json::to_value(crate::rig::report(scene, trace)).expect("a rig report serialises")
-}
-
 /// `summary.json`: the scene, the engine and each actuator's result, and for a rig its motion.
 pub fn summary_json(scene: &Scene, result: &RunResult) -> String {
     let osc = &result.oscillations;
@@ -501,8 +502,8 @@ pub fn summary_json(scene: &Scene, result: &RunResult) -> String {
         "actuators": actuators,
     });
     let mut v = v;
-    if scene.is_rig() {
-        v["rig"] = rig_json(scene, &result.trace);
+    if let Some(rig) = &result.rig {
+        v["rig"] = serde_json::to_value(rig).expect("a rig report serialises");
     }
     serde_json::to_string_pretty(&v).expect("a JSON value always serialises") + "\n"
 }
@@ -516,6 +517,9 @@ pub struct RunOptions {
     pub render: bool,
     /// Largest GIF allowed (KiB): frame rate, then size, are lowered to fit.
     pub gif_max_kib: Option<usize>,
+    /// Run the rig K ways and report each gait number as median [min, max]
+    /// ([`crate::rig::spread`]).
+    pub spread: Option<usize>,
 }
 
 /// Progress reports of [`run_to_dir`].
@@ -560,13 +564,17 @@ pub fn run_to_dir(
     // Refuses an output path jetflex did not write before any work is done.
     let stage = StagedDir::new(&opts.out, &format!("jetflex run {}", scene.path.display()))?;
     let dir = stage.path().to_path_buf();
+    let spread = opts
+        .spread
+        .map(|k| crate::rig::spread::run_others(scene, k))
+        .transpose()?;
+    let spread = spread.as_ref();
     let result = match renderer.as_mut() {
         None => {
             let result = simulate(scene, false, &mut |done, total| {
                 progress(Progress::Simulating { done, total })
             })?;
-            write_run_files(scene, &result, &dir)?;
-            result
+            write_run_files(scene, result, &dir, spread)?
         }
         Some(r) => {
             let frames_dir = dir.join("frames");
@@ -579,7 +587,7 @@ pub fn run_to_dir(
             }
             let frames_dir = want_frames.then_some(frames_dir.as_path());
             let (result, images) =
-                simulate_and_render(scene, r, frames_dir, want_gif, &dir, progress)?;
+                simulate_and_render(scene, r, frames_dir, want_gif, &dir, spread, progress)?;
             if want_gif {
                 progress(Progress::Encoding);
                 let gif = dir.join(format!("{}.gif", scene.name));
@@ -597,17 +605,26 @@ pub fn run_to_dir(
     Ok(result)
 }
 
-/// `summary.json`, `trace.csv` and, for a rig, its plots, into `dir`.
-fn write_run_files(scene: &Scene, result: &RunResult, dir: &Path) -> Result<()> {
+/// `summary.json`, `trace.csv` and, for a rig, its plots, into `dir`; a spread's members
+/// (other than this run) are folded into the rig report first.
+fn write_run_files(
+    scene: &Scene,
+    mut result: RunResult,
+    dir: &Path,
+    spread: Option<&crate::rig::spread::Members>,
+) -> Result<RunResult> {
+    if let (Some(m), Some(rig)) = (spread, result.rig.as_mut()) {
+        rig.spread = Some(m.with_nominal(rig));
+    }
     write_atomic(
         &dir.join("summary.json"),
-        summary_json(scene, result).as_bytes(),
+        summary_json(scene, &result).as_bytes(),
     )?;
     write_atomic(&dir.join("trace.csv"), result.trace.to_csv().as_bytes())?;
     if scene.is_rig() {
         write_rig_plots(scene, &result.trace, dir)?;
     }
-    Ok(())
+    Ok(result)
 }
 
 /// Frames the simulation may run ahead of the renderer: enough to keep both busy, few enough
@@ -630,6 +647,7 @@ fn simulate_and_render(
     frames_dir: Option<&Path>,
     keep: bool,
     dir: &Path,
+    spread: Option<&crate::rig::spread::Members>,
     progress: &mut dyn FnMut(Progress),
 ) -> Result<(RunResult, Vec<image::RgbaImage>)> {
     let total = frame_steps(scene).count();
@@ -655,7 +673,7 @@ fn simulate_and_render(
                 })
             },
         )
-        .and_then(|result| write_run_files(scene, &result, dir).map(|()| result));
+        .and_then(|result| write_run_files(scene, result, dir, spread));
         drop(frame_tx);
         for done in done_rx {
             progress(Progress::Rendering { done, total });

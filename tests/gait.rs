@@ -281,3 +281,89 @@ fn the_quadruped_steps_straight_at_its_flow_and_friction_and_around_them() {
         assert!(path.abs() <= 15.0, "{sets:?}: path angle {path}°");
     }
 }
+
+#[test]
+fn the_quadruped_run_prints_its_gait_and_a_spread_brackets_the_readme_row() {
+    // `jetflex run` prints the gait line after the actuators; `--spread 4` (nominal, dt/2,
+    // 2 × substeps, turned 90°) prints each number as median [min, max] and writes them to
+    // `rig.spread`. The README's nominal row lies inside each interval.
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = root().join("scenes/quadruped.toml");
+    let o = jetflex(
+        tmp.path(),
+        &[
+            "run",
+            scene.to_str().unwrap(),
+            "--no-render",
+            "--spread",
+            "4",
+            "--out",
+            "q",
+        ],
+    );
+    assert!(o.status.success(), "{}", error_line(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    let gait = out
+        .lines()
+        .find(|l| l.trim_start().starts_with("chassis") && l.contains("stepping"))
+        .unwrap_or_else(|| panic!("no gait line:\n{out}"));
+    for part in ["mm/s", "heading", "CoT", "duty", "stride"] {
+        assert!(gait.contains(part), "{gait}");
+    }
+    assert!(
+        out.contains("spread over 4 runs (nominal, dt/2, substeps ×2, turned 90°)"),
+        "{out}"
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(tmp.path().join("q/summary.json")).unwrap())
+            .unwrap();
+    let spread = &summary["rig"]["spread"];
+    assert_eq!(spread["members"].as_array().unwrap().len(), 4);
+    assert_eq!(spread["regime_agrees"], true, "{spread}");
+    let within = |v: &serde_json::Value, x: f64, what: &str| {
+        let [_, lo, hi] = [0, 1, 2].map(|i| v[i].as_f64().unwrap());
+        assert!(
+            lo <= x && x <= hi,
+            "{what}: README {x} outside [{lo}, {hi}]"
+        );
+    };
+    // README, "Previewing a gait", nominal row.
+    within(&spread["solids"][0]["mean_speed_mm_s"], 242.0, "speed");
+    within(&spread["solids"][0]["heading_drift_deg"], -1.0, "heading");
+    for (i, duty) in [0.34, 0.34, 0.43, 0.43].into_iter().enumerate() {
+        within(&spread["actuators"][i]["duty_factor"], duty, "duty factor");
+    }
+    // Bad counts and a scene without a gait are one-line errors.
+    for (args, what) in [
+        (vec!["--spread", "1"], "--spread"),
+        (vec!["--spread", "13"], "--spread"),
+    ] {
+        let mut a = vec![
+            "run",
+            scene.to_str().unwrap(),
+            "--no-render",
+            "--out",
+            "bad",
+        ];
+        a.extend(args);
+        let o = jetflex(tmp.path(), &a);
+        assert_eq!(o.status.code(), Some(2), "{}", error_line(&o));
+        assert!(error_line(&o).contains(what), "{}", error_line(&o));
+    }
+    let d = root().join("scenes/model_d.toml");
+    let o = jetflex(
+        tmp.path(),
+        &[
+            "run",
+            d.to_str().unwrap(),
+            "--no-render",
+            "--spread",
+            "2",
+            "--out",
+            "d",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(2));
+    assert!(error_line(&o).contains("not a rig"), "{}", error_line(&o));
+    assert!(!tmp.path().join("bad").exists() && !tmp.path().join("d").exists());
+}

@@ -526,18 +526,19 @@ fn check_power_and_load(r: &RigRun, legs: &[usize], q_lpm: f64) {
 
 #[test]
 fn walker4_matches_its_readme_row() {
-    // README: +223.8 mm in 5 s (44.8 mm/s), heading drift −46°, legs at 7.25–7.34 Hz, not in
-    // phase (0°, −79°, 147°, 63°), the front right leg's jet parked from 2.4 s on, 7.10 Hz on
-    // fixed bases; cost of transport 56.4; gait diagram empty (no leg touches the ground).
+    // README: +180.7 mm in 5 s (36.1 mm/s), heading drift −65°, the switching legs at
+    // 7.16–7.28 Hz, not in phase (0°, −133°, 161°, 27°), the front right leg's jet parked from
+    // 2.6 s on, 7.10 Hz on fixed bases; cost of transport 69.8; gait diagram empty (no leg
+    // touches the ground).
     let r = RigRun::new("walker4.toml");
     let body = r.solid(0);
     near_fields(
         body,
         &[
-            ("net_displacement_mm", 223.8, "displacement"),
-            ("mean_speed_mm_s", 44.8, "speed"),
-            ("heading_drift_deg", -46.0, "heading drift"),
-            ("cost_of_transport", 56.4, "cost of transport"),
+            ("net_displacement_mm", 180.7, "displacement"),
+            ("mean_speed_mm_s", 36.1, "speed"),
+            ("heading_drift_deg", -65.0, "heading drift"),
+            ("cost_of_transport", 69.8, "cost of transport"),
         ],
     );
     r.check_solid_against_trace(0);
@@ -556,11 +557,15 @@ fn walker4_matches_its_readme_row() {
         .frequency_hz
         .unwrap();
     assert!((f_fixed - 7.10).abs() < 0.005, "fixed base: {f_fixed} Hz");
-    for (name, phase) in [("fl", 0.0), ("fr", -79.0), ("rl", 147.0), ("rr", 63.0)] {
+    for (name, phase) in [("fl", 0.0), ("fr", -133.0), ("rl", 161.0), ("rr", 27.0)] {
         let (rig, top) = r.actuator(name);
+        // Parked: its jet stops switching and it rings inside ±Ψ (10° at 60 L/min).
+        let parked = name == "fr";
         // 1% of the quoted range: 10% would take in the fixed-base 7.10 Hz the row contrasts.
         let f = top["frequency_hz"].as_f64().unwrap();
-        assert!((7.25 * 0.99..=7.34 * 1.01).contains(&f), "{name}: {f} Hz");
+        if !parked {
+            assert!((7.16 * 0.99..=7.28 * 1.01).contains(&f), "{name}: {f} Hz");
+        }
         assert_eq!(top["sustained"], true, "{name}");
         near_phase(rig["phase_deg"].as_f64().unwrap(), phase, 10.0, name);
         assert_eq!(
@@ -569,36 +574,40 @@ fn walker4_matches_its_readme_row() {
             "{name} never touches"
         );
         assert_eq!(r.contact_fraction(name), 0.0, "{name}: trace _contact");
-        // Parked: its jet stops switching and it rings inside ±Ψ (10° at 60 L/min).
-        let parked = name == "fr";
         assert_eq!(rig["switching"], !parked, "{name}");
         if parked {
-            let amplitude = top["amplitude_deg"].as_f64().unwrap();
-            assert!(amplitude < 10.0, "fr rings inside Ψ: {amplitude}°");
             let s = r.column("fr_s");
             let t = r.column("t_s");
+            let theta = r.column("fr_theta_deg");
             let last = (1..s.len()).rev().find(|&i| s[i] != s[i - 1]).unwrap();
             assert!(
-                (2.3..2.5).contains(&t[last]),
+                (2.5..2.7).contains(&t[last]),
                 "fr's last switch at {} s",
                 t[last]
             );
+            let settled = t[last] + 0.4;
+            let ring = theta
+                .iter()
+                .zip(&t)
+                .filter(|(_, time)| **time > settled)
+                .fold(0.0f64, |m, (th, _)| m.max(th.abs()));
+            assert!(ring < 10.0, "fr rings inside Ψ: up to {ring}°");
         }
     }
 }
 
 #[test]
 fn walker6_matches_its_readme_row() {
-    // README: +79.5 mm in 5 s (15.9 mm/s); A legs 7.34–7.68 Hz, B legs 4.52 Hz (phase coherence
-    // 0.02: they drift); B tips brush the ground (duty 0.032–0.034); cost of transport 137.
+    // README: +83.8 mm in 5 s (16.8 mm/s); A legs 7.66–7.74 Hz, B legs 4.54 Hz (phase coherence
+    // 0.03: they drift); B tips brush the ground (duty 0.033–0.036); cost of transport 130.
     let r = RigRun::new("walker6.toml");
     let body = r.solid(0);
     near_fields(
         body,
         &[
-            ("net_displacement_mm", 79.5, "displacement"),
-            ("mean_speed_mm_s", 15.9, "speed"),
-            ("cost_of_transport", 137.0, "cost of transport"),
+            ("net_displacement_mm", 83.8, "displacement"),
+            ("mean_speed_mm_s", 16.8, "speed"),
+            ("cost_of_transport", 130.0, "cost of transport"),
         ],
     );
     r.check_solid_against_trace(0);
@@ -607,7 +616,7 @@ fn walker6_matches_its_readme_row() {
         let (rig, top) = r.actuator(name);
         let f = top["frequency_hz"].as_f64().unwrap();
         assert!(
-            (7.34 * 0.99..=7.68 * 1.01).contains(&f),
+            (7.66 * 0.99..=7.74 * 1.01).contains(&f),
             "A leg {name}: {f} Hz"
         );
         assert_eq!(
@@ -619,16 +628,16 @@ fn walker6_matches_its_readme_row() {
     }
     for name in ["ml", "mr"] {
         let (rig, top) = r.actuator(name);
-        near(top["frequency_hz"].as_f64().unwrap(), 4.52, 0.01, name);
-        // "They drift": coherence at the README's 0.02, to the precision it is printed at.
+        near(top["frequency_hz"].as_f64().unwrap(), 4.54, 0.01, name);
+        // "They drift": coherence at the README's 0.03, to the precision it is printed at.
         let coherence = rig["phase_coherence"].as_f64().unwrap();
         assert!(
-            (0.015..0.025).contains(&coherence),
+            (0.025..0.035).contains(&coherence),
             "{name}: coherence {coherence}"
         );
         let duty = rig["duty_factor"].as_f64().unwrap();
         assert!(
-            (0.032 * 0.9..=0.034 * 1.1).contains(&duty),
+            (0.033 * 0.9..=0.036 * 1.1).contains(&duty),
             "{name}: duty {duty}"
         );
         // The trace's unmerged contact column agrees with the summary's contact fraction.
@@ -644,7 +653,7 @@ fn walker6_matches_its_readme_row() {
 
 #[test]
 fn the_conveyor_matches_its_readme_row() {
-    // README: box +306 mm in 1.2 s (255 mm/s), tip duty factors 0–0.28.
+    // README: box +184 mm in 1.2 s (153 mm/s), tip duty factors 0–0.36.
     let r = RigRun::new("conveyor.toml");
     assert_eq!(r.summary["duration_s"], 1.2);
     let the_box = r.solid(0);
@@ -652,8 +661,8 @@ fn the_conveyor_matches_its_readme_row() {
     near_fields(
         the_box,
         &[
-            ("net_displacement_mm", 306.0, "box displacement"),
-            ("mean_speed_mm_s", 255.0, "box speed"),
+            ("net_displacement_mm", 184.0, "box displacement"),
+            ("mean_speed_mm_s", 153.0, "box speed"),
         ],
     );
     assert!(the_box["jet_power_w"].is_null(), "a loose box has no jets");
@@ -668,32 +677,32 @@ fn the_conveyor_matches_its_readme_row() {
     let min = duties.iter().cloned().fold(f64::INFINITY, f64::min);
     let max = duties.iter().cloned().fold(0.0, f64::max);
     assert_eq!(min, 0.0, "some tips never touch the box");
-    near(max, 0.28, 0.1, "largest tip duty factor");
+    near(max, 0.36, 0.1, "largest tip duty factor");
     assert_eq!(r.contact_fraction("c00"), 0.0, "c00's tip never touches");
 }
 
 #[test]
 fn the_quadruped_matches_its_readme_row() {
-    // README, "Previewing a gait", nominal row: 177 mm/s, heading +0.1°, duty 0.25 / 0.24 /
-    // 0.37 / 0.36, stride 15.1 / 15.1 / 10.3 / 10.3 Hz (jet 9.5 Hz), footfall phase to fl
-    // −1 (0.98) / −35 (0.86) / −36 (0.86).
+    // README, "Previewing a gait", nominal row: 242 mm/s, heading −1.0°, duty 0.34 / 0.34 /
+    // 0.43 / 0.43, stride 9.6 / 9.6 / 9.6 / 10.0 Hz (jet 9.6 Hz), footfall phase to fl
+    // 0 (1.00) / −34 (1.00) / −34 (0.92).
     let r = RigRun::new("quadruped.toml");
     let body = r.solid(0);
-    near_fields(body, &[("mean_speed_mm_s", 177.0, "speed")]);
-    // A knife-edge (it rests on the robot's mirror symmetry): held at the precision printed.
+    near_fields(body, &[("mean_speed_mm_s", 242.0, "speed")]);
+    // Held at the precision printed.
     let drift = body["heading_drift_deg"].as_f64().unwrap();
     assert!(
-        (0.05..0.15).contains(&drift),
-        "heading drift {drift}° vs README +0.1°"
+        (-1.05..-0.95).contains(&drift),
+        "heading drift {drift}° vs README −1.0°"
     );
     assert_eq!(body["regime"], "stepping");
     r.check_solid_against_trace(0);
     check_power_and_load(&r, &[0; 4], 180.0);
     for (name, duty, stride, phase, coherence) in [
-        ("fl", 0.25, 15.1, None, None),
-        ("fr", 0.24, 15.1, Some(-1.0), Some(0.98)),
-        ("rl", 0.37, 10.3, Some(-35.0), Some(0.86)),
-        ("rr", 0.36, 10.3, Some(-36.0), Some(0.86)),
+        ("fl", 0.34, 9.6, None, None),
+        ("fr", 0.34, 9.6, Some(0.0), Some(1.00)),
+        ("rl", 0.43, 9.6, Some(-34.0), Some(1.00)),
+        ("rr", 0.43, 10.0, Some(-34.0), Some(0.92)),
     ] {
         let (rig, top) = r.actuator(name);
         near(rig["duty_factor"].as_f64().unwrap(), duty, 0.1, name);

@@ -136,3 +136,108 @@ pub(super) fn print_load(s: &Scene) {
         }
     }
 }
+
+/// The gait lines of `jetflex run` for a rig: per solid its regime, speed along its forward
+/// axis, heading drift and cost of transport, and its legs' duty factors and stride
+/// frequencies (the same numbers as `summary.json`'s `rig`).
+pub(super) fn print_gait(rig: &crate::rig::RigReport) {
+    if rig.solids.is_empty() {
+        return;
+    }
+    println!(
+        "  gait over t = {:.2}…{:.2} s (regime {}):",
+        rig.window_s[0],
+        rig.window_s[1],
+        rig.regime.name()
+    );
+    for line in gait_lines(rig) {
+        println!("  {line}");
+    }
+    if let Some(sp) = &rig.spread {
+        println!(
+            "  spread over {} runs ({}): median [min, max]{}",
+            sp.members.len(),
+            sp.members.join(", "),
+            if sp.regime_agrees {
+                String::new()
+            } else {
+                format!("; the regimes differ: {}", sp.regimes.join(", "))
+            }
+        );
+        for line in spread_lines(sp) {
+            println!("  {line}");
+        }
+    }
+}
+
+/// `median [min, max]` with `digits` decimals, or a dash.
+fn iv(v: Option<[f64; 3]>, digits: usize, signed: bool) -> String {
+    match v {
+        None => "—".into(),
+        Some([m, lo, hi]) if signed => format!("{m:+.digits$} [{lo:+.digits$}, {hi:+.digits$}]"),
+        Some([m, lo, hi]) => format!("{m:.digits$} [{lo:.digits$}, {hi:.digits$}]"),
+    }
+}
+
+/// One line per solid, then one per leg, of a spread.
+pub(super) fn spread_lines(sp: &crate::rig::spread::Spread) -> Vec<String> {
+    let mut out = Vec::new();
+    for b in &sp.solids {
+        out.push(format!(
+            "{:<12} {} mm/s  heading {}°  CoT {}{}",
+            b.name,
+            iv(b.mean_speed_mm_s, 1, false),
+            iv(b.heading_drift_deg, 1, true),
+            iv(b.cost_of_transport, 0, false),
+            if b.regime_agrees {
+                String::new()
+            } else {
+                "  (regimes differ)".into()
+            }
+        ));
+    }
+    for a in &sp.actuators {
+        out.push(format!(
+            "{:<12} duty {}  stride {} Hz",
+            a.name,
+            iv(a.duty_factor, 2, false),
+            iv(a.stride_frequency_hz, 2, false)
+        ));
+    }
+    out
+}
+
+/// One line per solid: see [`print_gait`].
+pub(super) fn gait_lines(rig: &crate::rig::RigReport) -> Vec<String> {
+    let or_dash = |v: Option<String>| v.unwrap_or_else(|| "—".into());
+    rig.solids
+        .iter()
+        .map(|b| {
+            let mut line = format!(
+                "{:<12} {:<9} {:>7} mm/s  heading {:>6}°  CoT {}",
+                b.name,
+                b.regime.map_or(b.kind, |r| r.name()),
+                or_dash(b.mean_speed_mm_s.map(|v| format!("{v:.1}"))),
+                or_dash(b.heading_drift_deg.map(|v| format!("{v:+.1}"))),
+                or_dash(b.cost_of_transport.map(|v| format!("{v:.0}"))),
+            );
+            let legs: Vec<_> = b
+                .actuators
+                .iter()
+                .filter_map(|n| rig.actuators.iter().find(|a| &a.name == n))
+                .collect();
+            if !legs.is_empty() {
+                let duty: Vec<String> = legs
+                    .iter()
+                    .map(|a| format!("{:.2}", a.leg.gait.duty_factor))
+                    .collect();
+                let stride: Vec<String> = legs
+                    .iter()
+                    .map(|a| or_dash(a.leg.gait.stride_frequency_hz.map(|f| format!("{f:.2}"))))
+                    .collect();
+                line += &format!("  duty {}  stride {} Hz", duty.join(" "), stride.join(" "));
+            }
+            line
+        })
+        .collect()
+}

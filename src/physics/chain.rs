@@ -17,8 +17,27 @@
 //! with an extra viscous damping κ·dtₛ. The calibrated damping d is therefore entered as
 //! d − κ·dtₛ, so the discrete chain carries exactly the damping the calibration asks for
 //! (validation guarantees c/k > dt, so the entry stays positive).
+//!
+//! # Friction
+//!
+//! In a rig (a scene with a ground, bodies or objects), an actuator that can touch something
+//! has its tip segment not as a multibody link but as a rigid body on an impulse revolute joint, whose motor (force-based, an
+//! implicit spring-damper like the multibody's) carries the same spring κ and damping entry.
+//! The reason is Rapier 0.36's friction on multibody links: it updates the two tangential
+//! impulses of a contact each with its own diagonal entry of the contact's effective-mass
+//! matrix, in a tangent basis fixed in the world (from the normal alone), and caps their
+//! magnitude at μN. For a leg's tip link that matrix is far from isotropic (the tip moves
+//! easily across its bending plane, hardly along its axis), so a sliding contact converges to a
+//! friction impulse along −diag(K)⁻¹·v rather than −v, and how far off depends on how the leg
+//! lies in the world basis: the quadruped walked 37% faster turned 45° (where the two diagonal
+//! entries are equal) than at 0°, and more iterations did not help, since that is the fixed
+//! point. Rapier's rigid-body contacts solve the 2×2 tangential block whole, which turns with
+//! the body, so the tip's friction is the same at every heading. The chain's other segments
+//! stay multibody links (the tip is what touches the ground in every bundled rig); a contact
+//! on them keeps Rapier's multibody friction. Outside rigs (actuators that can only brush each
+//! other) every segment stays a multibody link, the chain the calibration tests hold exactly.
 
-use glam::{DVec3, Vec3};
+use glam::{DVec3, Quat, Vec3};
 use rapier3d::prelude::*;
 
 use crate::actuator::ChainCalibration;
@@ -57,6 +76,18 @@ pub(crate) fn carrier_of(tag: u128) -> Option<usize> {
 /// Whether two collider tags are a leg and its own body (whose contacts are dropped).
 pub(crate) fn leg_and_own_body(a: u128, b: u128) -> bool {
     a != 0 && b != 0 && (a >> 1) == (b >> 1) && (a & 1) != (b & 1)
+}
+
+/// What an actuator's segments can touch, which decides how it is built.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Contacts {
+    /// Nothing: no colliders at all.
+    None,
+    /// Other actuators only: colliders on every segment, every segment a multibody link.
+    Actuators,
+    /// A rig's ground, bodies or objects: colliders, and the tip a rigid body (module docs,
+    /// "Friction").
+    Rig,
 }
 
 /// Where an actuator is fixed: the world, or a free body.
@@ -102,8 +133,9 @@ impl ActuatorBody {
         dt: f64,
         substeps: usize,
         mount: Mount,
-        colliders: bool,
+        contacts: Contacts,
     ) -> Self {
+        let colliders = contacts != Contacts::None;
         let cal = ChainCalibration::for_params(&spec.params, spec.segments);
         let frame = crate::frame::actuator_frame(spec);
         let pivot = spec.base.as_vec3();
@@ -183,8 +215,11 @@ impl ActuatorBody {
         let principal = Vec3::new(m * (t * t + w * w) / 12.0, m * (h * h + w * w) / 12.0, j);
         let mprops = MassProperties::new(Vec3::ZERO, m, principal);
 
+        let q0 = cal.initial_joint_angles(spec.initial_angle);
+        let d_entry = (cal.joint_damping - cal.joint_stiffness * dt / substeps as f64) as f32;
         let mut segments = Vec::with_capacity(spec.segments);
         let mut tip_collider = None;
+        let mut tip_anchor = None;
         let mut parent = base;
         let mut joints = Vec::with_capacity(spec.segments);
         for i in 0..spec.segments {
@@ -220,20 +255,31 @@ impl ActuatorBody {
                 .local_anchor1(anchor1)
                 .local_anchor2(Vec3::new(-0.5 * h, 0.0, 0.0))
                 .contacts_enabled(false);
-            let handle = world
-                .multibody_joints
-                .insert(parent, body, joint, true)
-                .expect("a new body joined to a chain cannot close a loop");
-            joints.push(handle);
+            if contacts == Contacts::Rig && i + 1 == spec.segments {
+                // The tip segment: a rigid body on an impulse joint whose motor is the joint's
+                // spring-damper, so that its contacts take Rapier's rigid-body friction path
+                // (module docs, "Friction").
+                let joint = joint.motor_model(MotorModel::ForceBased).motor_position(
+                    0.0,
+                    cal.joint_stiffness as f32,
+                    d_entry,
+                );
+                world.impulse_joints.insert(parent, body, joint, true);
+                tip_anchor = Some((parent, anchor1));
+            } else {
+                let handle = world
+                    .multibody_joints
+                    .insert(parent, body, joint, true)
+                    .expect("a new body joined to a chain cannot close a loop");
+                joints.push(handle);
+            }
             segments.push(body);
             parent = body;
         }
 
         // Springs, dampers and initial angles, in generalised coordinates.
-        let q0 = cal.initial_joint_angles(spec.initial_angle);
-        let d_entry = (cal.joint_damping - cal.joint_stiffness * dt / substeps as f64) as f32;
-        {
-            let last = *joints.last().expect("at least one segment");
+        let chain_len = joints.len();
+        if let Some(&last) = joints.last() {
             let (mb, _) = world
                 .multibody_joints
                 .get_mut(last)
@@ -252,7 +298,11 @@ impl ActuatorBody {
                 disp[link.assembly_id()] = q0[k] as f32;
                 dofs.push(link.assembly_id());
             }
-            assert_eq!(dofs.len(), spec.segments, "one revolute DoF per segment");
+            assert_eq!(
+                dofs.len(),
+                chain_len,
+                "one revolute DoF per multibody segment"
+            );
             let root_dofs = mb.ndofs() - mb.links().skip(1).map(|l| l.joint.ndofs()).sum::<usize>();
             for (k, d) in mb.damping_mut().iter_mut().enumerate() {
                 if dofs.contains(&k) {
@@ -265,6 +315,14 @@ impl ActuatorBody {
             mb.apply_displacements(&disp);
             mb.forward_kinematics(&world.bodies, true);
             mb.update_rigid_bodies(&mut world.bodies, true);
+        }
+        if let (Some((parent, anchor1)), Some(&tip)) = (tip_anchor, segments.last()) {
+            // The rigid tip's initial pose: its joint turned by its initial angle.
+            let q = q0[spec.segments - 1] as f32;
+            let pose = *world.bodies[parent].position()
+                * Pose::from_parts(anchor1, Quat::from_rotation_z(q))
+                * Pose::from_translation(Vec3::new(0.5 * h, 0.0, 0.0));
+            world.bodies[tip].set_position(pose, true);
         }
 
         let jet = Jet::new(

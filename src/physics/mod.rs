@@ -7,6 +7,8 @@
 
 mod capture;
 mod chain;
+#[cfg(test)]
+mod contact_tests;
 mod feet;
 mod history;
 mod partition;

@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use glam::{DVec3, Vec3};
 use rapier3d::prelude::*;
 
-use super::chain::{ActuatorBody, Mount, carrier_tag, leg_and_own_body};
+use super::chain::{ActuatorBody, Contacts, Mount, carrier_tag, leg_and_own_body};
 use super::history::{ActuatorHistory, SolidHistory};
 use super::partition::WorldSpec;
 use crate::error::{Error, Result};
@@ -112,6 +112,7 @@ impl World {
         world.gravity = scene.sim.gravity.as_vec3();
         world.integration_parameters.dt = scene.sim.dt as f32;
         world.integration_parameters.num_solver_iterations = scene.sim.solver_iterations;
+        world.integration_parameters.num_internal_pgs_iterations = scene.sim.pgs_iterations;
         let ip = &mut world.integration_parameters;
         ip.length_unit = LENGTH_UNIT;
         ip.normalized_prediction_distance = PREDICTION_DISTANCE / LENGTH_UNIT;
@@ -168,7 +169,11 @@ impl World {
                     scene.sim.dt,
                     scene.sim.solver_iterations,
                     mount,
-                    part.colliders,
+                    match (part.colliders, scene.is_rig()) {
+                        (false, _) => Contacts::None,
+                        (true, false) => Contacts::Actuators,
+                        (true, true) => Contacts::Rig,
+                    },
                 )
             })
             .collect();
@@ -214,6 +219,13 @@ impl World {
             a.jet.update(theta);
         }
         w
+    }
+
+    /// The bodies, to set a state the scene format has no field for (tests: an initial
+    /// velocity, a body turned kinematic).
+    #[cfg(test)]
+    pub(crate) fn bodies_mut(&mut self) -> &mut RigidBodySet {
+        &mut self.world.bodies
     }
 
     pub(crate) fn bodies(&self) -> &RigidBodySet {

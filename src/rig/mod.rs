@@ -6,6 +6,7 @@
 //! [`crate::gait`], which knows nothing of scenes.
 
 pub mod load;
+pub mod spread;
 
 pub use load::{ActuatorLoad, BodyLoad, LoadCapacity, load_capacity};
 
@@ -117,6 +118,9 @@ pub struct RigReport {
     pub actuators: Vec<ActuatorGait>,
     /// What the jets can lift and push (from the scene alone).
     pub load: LoadCapacity,
+    /// With `--spread K`: each number as median [min, max] over the K members.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub spread: Option<spread::Spread>,
 }
 
 /// The analysis window of a run ending at `end` (s): from the transient on.
@@ -242,5 +246,6 @@ pub fn report(scene: &Scene, trace: &Trace) -> RigReport {
         solids,
         actuators,
         load,
+        spread: None,
     }
 }

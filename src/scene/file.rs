@@ -101,6 +101,8 @@ pub struct SimFile {
     pub gravity: Option<[f64; 3]>,
     /// Rapier substeps (constraint-solver iterations) per step. Default 1.
     pub solver_iterations: Option<usize>,
+    /// Velocity iterations of Rapier's constraint solver inside each substep. Default 1.
+    pub pgs_iterations: Option<usize>,
     /// Air density ρ (kg/m³). Default 1.2.
     pub air_density: Option<f64>,
     /// "rapier" (the segment chain, default) or "rod" (the paper's 1-DOF model, closed form).

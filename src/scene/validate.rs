@@ -116,8 +116,11 @@ pub struct SimParams {
     pub duration: f64,
     /// Gravity (m/s²).
     pub gravity: DVec3,
-    /// Rapier solver iterations.
+    /// Rapier substeps per step (its `num_solver_iterations`).
     pub solver_iterations: usize,
+    /// Velocity iterations of the constraint solver in each substep (Rapier's
+    /// `num_internal_pgs_iterations`).
+    pub pgs_iterations: usize,
     /// Air density ρ (kg/m³).
     pub air_density: f64,
     /// The engine.
@@ -497,6 +500,13 @@ impl Scene {
                 format!("must be between 1 and 100 (got {solver_iterations})"),
             ));
         }
+        let pgs_iterations = s.pgs_iterations.unwrap_or(1);
+        if !(1..=100).contains(&pgs_iterations) {
+            return Err(c.err(
+                "sim.pgs_iterations",
+                format!("must be between 1 and 100 (got {pgs_iterations})"),
+            ));
+        }
         let air_density = c.positive(
             "sim.air_density",
             s.air_density.unwrap_or(AIR_DENSITY),
@@ -516,6 +526,7 @@ impl Scene {
             duration,
             gravity,
             solver_iterations,
+            pgs_iterations,
             air_density,
             engine,
         };

@@ -179,9 +179,7 @@ fn read_scene(path: &Path) -> Result<String> {
 pub fn run_case(scene: &Scene) -> std::result::Result<VaryResult, String> {
     let run = crate::run::simulate(scene, false, &mut |_, _| {}).map_err(|e| e.to_string())?;
     Ok(VaryResult {
-        rig: scene
-            .is_rig()
-            .then(|| crate::rig::report(scene, &run.trace)),
+        rig: run.rig,
         oscillations: run.oscillations,
     })
 }
