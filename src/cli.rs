@@ -113,6 +113,11 @@ pub enum Command {
         /// With --shard: keep the cases already in the shard file and run only the others.
         #[arg(long)]
         resume: bool,
+        /// With --vary on a rig: run each case K ways (as `run --spread K`) and add each gait
+        /// number's bounds (`_lo`/`_hi` columns, `regime_agrees`); the gait map stars a cell
+        /// whose regime differs between them (2..=12).
+        #[arg(long, value_name = "K")]
+        spread: Option<usize>,
         /// Output directory; replaced if it exists and jetflex wrote it.
         #[arg(long)]
         out: PathBuf,
@@ -293,6 +298,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             measured,
             shard,
             resume,
+            spread,
             out,
         } => {
             let shard = shard
@@ -316,7 +322,27 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                 .into());
             }
             if !vary.is_empty() || flow.is_none() {
-                return gait_cmd::vary(&scenes, flow, &vary, &set, jobs, &out, shard, resume);
+                return gait_cmd::vary(
+                    &scenes,
+                    flow,
+                    &gait_cmd::VaryArgs {
+                        vary: &vary,
+                        set: &set,
+                        spread,
+                    },
+                    jobs,
+                    &out,
+                    shard,
+                    resume,
+                );
+            }
+            if spread.is_some() {
+                return Err(crate::Error::BadArgument {
+                    arg: "--spread",
+                    message: "bounds a rig's gait: use it with --vary (a --flow sweep has no gait)"
+                        .into(),
+                }
+                .into());
             }
             let flow = flow.expect("checked above");
             let engines = match engine {

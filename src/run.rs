@@ -622,7 +622,8 @@ fn write_run_files(
     )?;
     write_atomic(&dir.join("trace.csv"), result.trace.to_csv().as_bytes())?;
     if scene.is_rig() {
-        write_rig_plots(scene, &result.trace, dir)?;
+        let spread = result.rig.as_ref().and_then(|r| r.spread.as_ref());
+        write_rig_plots(scene, &result.trace, spread, dir)?;
     }
     Ok(result)
 }
@@ -808,7 +809,12 @@ fn trail(scene: &Scene, path: &[DVec3], t: f64) -> Vec<Vec3> {
 
 /// `gait.png/.svg` (contacts over the last second, or the last half of a shorter run) and
 /// `trajectory.png/.svg` (top view of every solid's path).
-fn write_rig_plots(scene: &Scene, trace: &Trace, dir: &Path) -> Result<()> {
+fn write_rig_plots(
+    scene: &Scene,
+    trace: &Trace,
+    spread: Option<&crate::rig::spread::Spread>,
+    dir: &Path,
+) -> Result<()> {
     use crate::plot::{GaitDiagram, Trajectory, save};
     let end = trace.t.last().copied().unwrap_or(0.0);
     let window = ((end - 1.0).max(0.5 * end), end);
@@ -831,6 +837,20 @@ fn write_rig_plots(scene: &Scene, trace: &Trace, dir: &Path) -> Result<()> {
             })
             .collect(),
         window,
+        // With a spread, each leg's duty factor over the members.
+        notes: spread.map_or_else(Vec::new, |sp| {
+            sp.actuators
+                .iter()
+                .map(|a| {
+                    a.duty_factor.map_or_else(String::new, |[m, lo, hi]| {
+                        format!(
+                            "duty {m:.2} [{lo:.2}, {hi:.2}] over {} runs",
+                            sp.members.len()
+                        )
+                    })
+                })
+                .collect()
+        }),
     };
     save(&gait, dir, "gait")?;
     let traj = Trajectory {

@@ -367,3 +367,97 @@ fn the_quadruped_run_prints_its_gait_and_a_spread_brackets_the_readme_row() {
     assert!(error_line(&o).contains("not a rig"), "{}", error_line(&o));
     assert!(!tmp.path().join("bad").exists() && !tmp.path().join("d").exists());
 }
+
+#[test]
+fn a_spread_sweep_writes_bounds_and_its_shards_merge_into_the_same_bytes() {
+    // A 2 × 1 grid of short quadruped runs, each run 2 ways (nominal, dt/2): every gait number
+    // gets `_lo`/`_hi` columns holding the nominal, and two shards merge into the same
+    // sweep.csv and gait map as the unsharded sweep.
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = root().join("scenes/quadruped.toml");
+    let args = |out: &str| -> Vec<String> {
+        [
+            "sweep",
+            scene.to_str().unwrap(),
+            "--set",
+            "sim.duration=0.6",
+            "--vary",
+            "supply[0].flow_lpm=640:720:80",
+            "--vary",
+            "ground.friction=0.5",
+            "--spread",
+            "2",
+            "--jobs",
+            "2",
+            "--out",
+            out,
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect()
+    };
+    let run = |a: &[String]| {
+        let a: Vec<&str> = a.iter().map(String::as_str).collect();
+        let o = jetflex(tmp.path(), &a);
+        assert!(o.status.success(), "{}", error_line(&o));
+    };
+    run(&args("full"));
+    for k in 1..=2 {
+        let mut a = args("sharded");
+        a.extend(["--shard".to_string(), format!("{k}/2")]);
+        run(&a);
+    }
+    run(&["merge".to_string(), "sharded".to_string()]);
+    let csv = std::fs::read_to_string(tmp.path().join("full/sweep.csv")).unwrap();
+    assert_eq!(
+        csv,
+        std::fs::read_to_string(tmp.path().join("sharded/sweep.csv")).unwrap()
+    );
+    assert_eq!(
+        std::fs::read(tmp.path().join("full/gait_map.svg")).unwrap(),
+        std::fs::read(tmp.path().join("sharded/gait_map.svg")).unwrap()
+    );
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| {
+        header
+            .iter()
+            .position(|h| *h == name)
+            .unwrap_or_else(|| panic!("no column {name}: {header:?}"))
+    };
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 2);
+    for r in &rows {
+        assert!(
+            ["true", "false"].contains(&r[col("regime_agrees")]),
+            "{r:?}"
+        );
+        for c in [
+            "mean_speed_mm_s",
+            "heading_drift_deg",
+            "fl_duty_factor",
+            "rr_duty_factor",
+        ] {
+            let num = |name: &str| r[col(name)].parse::<f64>().unwrap();
+            let (v, lo, hi) = (num(c), num(&format!("{c}_lo")), num(&format!("{c}_hi")));
+            assert!(lo <= v && v <= hi, "{c}: {v} outside [{lo}, {hi}]");
+        }
+    }
+    // A --flow sweep has no gait to bound.
+    let d = root().join("scenes/model_d.toml");
+    let o = jetflex(
+        tmp.path(),
+        &[
+            "sweep",
+            d.to_str().unwrap(),
+            "--flow",
+            "30:60:30",
+            "--spread",
+            "2",
+            "--out",
+            "f",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(2));
+    assert!(error_line(&o).contains("--spread"), "{}", error_line(&o));
+}

@@ -7,21 +7,27 @@ use crate::error::Error;
 use crate::scene::{Scene, SetField};
 use crate::sweep::{FlowRange, Vary};
 
+/// What a `--vary` sweep varies and sets, and its `--spread`.
+pub(super) struct VaryArgs<'a> {
+    /// The `--vary` fields.
+    pub vary: &'a [Vary],
+    /// The `--set` overrides.
+    pub set: &'a [SetField],
+    /// `--spread K`.
+    pub spread: Option<usize>,
+}
+
 /// `jetflex sweep SCENE --vary …`.
-#[expect(
-    clippy::too_many_arguments,
-    reason = "the sweep's arguments, as clap gives them"
-)]
 pub(super) fn vary(
     scenes: &[PathBuf],
     flow: Option<FlowRange>,
-    vary: &[Vary],
-    set: &[SetField],
+    args: &VaryArgs,
     jobs: Option<usize>,
     out: &Path,
     shard: Option<crate::sweep::shard::Shard>,
     resume: bool,
 ) -> anyhow::Result<()> {
+    let VaryArgs { vary, set, spread } = *args;
     let bad = |arg: &'static str, message: &str| -> anyhow::Result<()> {
         Err(Error::BadArgument {
             arg,
@@ -58,6 +64,7 @@ pub(super) fn vary(
             shard,
             resume,
             jobs,
+            spread,
             out,
             &|done, total| {
                 bar.set_length(total as u64);
@@ -68,10 +75,11 @@ pub(super) fn vary(
         super::print_shard(shard, o, started, out);
         return Ok(());
     }
-    let rows = crate::sweep::vary::run_to_dir(scene, set, vary, jobs, out, &|done, total| {
-        bar.set_length(total as u64);
-        bar.set_position(done as u64);
-    })?;
+    let rows =
+        crate::sweep::vary::run_to_dir(scene, set, vary, jobs, spread, out, &|done, total| {
+            bar.set_length(total as u64);
+            bar.set_position(done as u64);
+        })?;
     bar.finish_and_clear();
     let mut counts: Vec<(&str, usize)> = Vec::new();
     for r in &rows {

@@ -90,6 +90,17 @@ pub fn cost_of_transport(power_w: f64, mass_kg: f64, g: f64, speed_m_s: f64) -> 
     (denom > 1e-12 && power_w.is_finite()).then(|| power_w / denom)
 }
 
+/// The median of `sorted` (ascending, not empty): the middle value, or the mean of the middle
+/// two.
+pub fn median(sorted: &[f64]) -> f64 {
+    let n = sorted.len();
+    if n % 2 == 1 {
+        sorted[n / 2]
+    } else {
+        0.5 * (sorted[n / 2 - 1] + sorted[n / 2])
+    }
+}
+
 /// Fraction of the samples from `from` on in which `contact` is true (0 without samples).
 pub fn duty_factor(contact: &[bool], from: usize) -> f64 {
     let s = &contact[from.min(contact.len())..];

@@ -112,12 +112,7 @@ pub fn classify(legs: &[LegState], body: Option<BodyAir>) -> Regime {
         return Regime::Parked;
     }
     duty.sort_by(f64::total_cmp);
-    let n = duty.len();
-    let median = if n % 2 == 1 {
-        duty[n / 2]
-    } else {
-        0.5 * (duty[n / 2 - 1] + duty[n / 2])
-    };
+    let median = super::median(&duty);
     if median < TOUCH_DUTY {
         Regime::Vibrating
     } else if median > 1.0 - TOUCH_DUTY {

@@ -30,8 +30,9 @@ fn heading(deg: f64) -> DVec3 {
     DVec3::new(a.cos(), 0.0, -a.sin())
 }
 
-fn block(mu: f64, rot_deg: f64, gravity: DVec3) -> Scene {
-    scene(&format!(
+/// The `[sim]` and `[ground]` tables of every case: the rigs' step, gravity `g`, friction `mu`.
+fn world(mu: f64, g: DVec3) -> String {
+    format!(
         r#"
 [sim]
 dt = 0.0005
@@ -41,6 +42,14 @@ gravity = [{}, {}, {}]
 [ground]
 friction = {mu}
 restitution = 0.0
+"#,
+        g.x, g.y, g.z
+    )
+}
+
+fn block(mu: f64, rot_deg: f64, gravity: DVec3) -> Scene {
+    scene(&format!(
+        r#"{}
 [[object]]
 name = "block"
 size_mm = [40.0, 10.0, 30.0]
@@ -50,7 +59,7 @@ restitution = 0.0
 position_mm = [0.0, 5.0, 0.0]
 rotation_deg = [0.0, {rot_deg}, 0.0]
 {FAR_ACTUATOR}"#,
-        gravity.x, gravity.y, gravity.z
+        world(mu, gravity)
     ))
 }
 
@@ -195,15 +204,7 @@ fn table(mu: f64, deg: f64, ratchet: f64, bend_deg: f64, gravity: DVec3) -> Scen
     let (stiffness, damping) = (1.0, 0.01);
     let src = |drop_mm: f64| {
         let mut src = format!(
-            r#"
-[sim]
-dt = 0.0005
-solver_iterations = 4
-duration = 2.0
-gravity = [{}, {}, {}]
-[ground]
-friction = {mu}
-restitution = 0.0
+            r#"{}
 [[body]]
 name = "table"
 size_mm = [140.0, 10.0, 140.0]
@@ -212,9 +213,7 @@ friction = 1.0
 position_mm = [0.0, {}, 0.0]
 rotation_deg = [0.0, {deg}, 0.0]
 "#,
-            gravity.x,
-            gravity.y,
-            gravity.z,
+            world(mu, gravity),
             85.0 - drop_mm
         );
         // In the table's frame: the corners of its underside, pointing down, bending toward

@@ -12,6 +12,9 @@ pub struct GaitDiagram {
     pub rows: Vec<(String, Vec<(f64, f64)>)>,
     /// The time window shown (s).
     pub window: (f64, f64),
+    /// Per row, a note drawn above its bars at the right (a `--spread`'s duty-factor interval);
+    /// empty for none.
+    pub notes: Vec<String>,
 }
 
 impl GaitDiagram {
@@ -91,6 +94,22 @@ impl Figure for GaitDiagram {
                         .map(|&(a, b)| Rectangle::new([(a, y + 0.2), (b, y + 0.8)], c.filled())),
                 )
                 .map_err(msg)?;
+            if let Some(note) = self.notes.get(i).filter(|s| !s.is_empty()) {
+                let grey = BLACK.mix(0.7);
+                let style = TextStyle::from((FONT, (0.75 * size).max(9.0)).into_font())
+                    .color(&grey)
+                    .pos(plotters::style::text_anchor::Pos::new(
+                        plotters::style::text_anchor::HPos::Right,
+                        plotters::style::text_anchor::VPos::Center,
+                    ));
+                chart
+                    .draw_series(std::iter::once(Text::new(
+                        note.clone(),
+                        (t1 - 0.005 * (t1 - t0), y + 0.9),
+                        style,
+                    )))
+                    .map_err(msg)?;
+            }
         }
         if self.rows.iter().all(|r| r.1.is_empty()) {
             chart

@@ -19,6 +19,9 @@ pub struct GaitMap {
     pub ys: Vec<f64>,
     /// Per case: x, y, forward speed (mm/s, `None`: no body or diverged), regime word.
     pub cells: Vec<(f64, f64, Option<f64>, &'static str)>,
+    /// Per case, in the order of `cells`: the members of a `--spread` found different regimes
+    /// (the cell's letter gets a `*`). Empty without a spread.
+    pub mixed: Vec<bool>,
 }
 
 /// Blue (backward) – white (0) – red (forward), by speed over the largest |speed|.
@@ -100,7 +103,7 @@ impl Figure for GaitMap {
                 .min(h as f64 / self.ys.len().max(1) as f64);
             (0.45 * per).clamp(10.0, 34.0)
         };
-        for &(x, y, v, regime) in &self.cells {
+        for (k, &(x, y, v, regime)) in self.cells.iter().enumerate() {
             let (i, j) = (index(&self.xs, x), index(&self.ys, y));
             let fill = match v {
                 Some(v) => colour(v, vmax),
@@ -112,7 +115,10 @@ impl Figure for GaitMap {
                     fill.filled(),
                 )))
                 .map_err(msg)?;
-            let letter = letter(regime);
+            let mut letter = letter(regime);
+            if self.mixed.get(k).copied().unwrap_or(false) {
+                letter.push('*');
+            }
             let style = TextStyle::from((FONT, size).into_font()).color(&BLACK).pos(
                 plotters::style::text_anchor::Pos::new(
                     plotters::style::text_anchor::HPos::Center,
@@ -156,6 +162,20 @@ impl Figure for GaitMap {
         }
         side.draw(&Text::new("X  diverged", (10, 380 + 30 * 6), font.clone()))
             .map_err(msg)?;
+        if self.mixed.iter().any(|m| *m) {
+            side.draw(&Text::new(
+                "*  regimes differ",
+                (10, 380 + 30 * 7),
+                font.clone(),
+            ))
+            .map_err(msg)?;
+            side.draw(&Text::new(
+                "   over --spread",
+                (10, 380 + 30 * 8),
+                font.clone(),
+            ))
+            .map_err(msg)?;
+        }
         Ok(())
     }
 }

@@ -128,13 +128,7 @@ pub fn interval(xs: &[f64]) -> Option<[f64; 3]> {
     }
     let mut v = xs.to_vec();
     v.sort_by(f64::total_cmp);
-    let n = v.len();
-    let median = if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    };
-    Some([median, v[0], v[n - 1]])
+    Some([crate::gait::median(&v), v[0], v[v.len() - 1]])
 }
 
 /// One solid's numbers over the members: median, min, max.
@@ -249,8 +243,25 @@ impl Members {
 }
 
 /// Runs members 1..`k` of `scene` in parallel (physics only; member 0 is the scene itself,
-/// which the caller runs). `k` must be 2..=[`MAX_MEMBERS`] and the scene a rig.
+/// which the caller runs). `k` must be 2..=[`MAX_MEMBERS`] and the scene a rig ([`check`]).
 pub fn run_others(scene: &Scene, k: usize) -> Result<Members> {
+    check(scene, k)?;
+    let members = &VARIANTS[..k];
+    let others: Vec<Result<RigReport>> = members[1..]
+        .par_iter()
+        .map(|v| {
+            let r = crate::run::simulate(&v.apply(scene), false, &mut |_, _| {})?;
+            Ok(r.rig.expect("a rig's run reports its gait"))
+        })
+        .collect();
+    Ok(Members {
+        labels: members.iter().map(|v| v.label()).collect(),
+        others: others.into_iter().collect::<Result<Vec<_>>>()?,
+    })
+}
+
+/// Whether `--spread k` can run on `scene`: 2 ≤ k ≤ [`MAX_MEMBERS`], and a rig.
+pub fn check(scene: &Scene, k: usize) -> Result<()> {
     if !(2..=MAX_MEMBERS).contains(&k) {
         return Err(Error::BadArgument {
             arg: "--spread",
@@ -267,18 +278,7 @@ pub fn run_others(scene: &Scene, k: usize) -> Result<Members> {
                     .into(),
         });
     }
-    let members = &VARIANTS[..k];
-    let others: Vec<Result<RigReport>> = members[1..]
-        .par_iter()
-        .map(|v| {
-            let r = crate::run::simulate(&v.apply(scene), false, &mut |_, _| {})?;
-            Ok(r.rig.expect("a rig's run reports its gait"))
-        })
-        .collect();
-    Ok(Members {
-        labels: members.iter().map(|v| v.label()).collect(),
-        others: others.into_iter().collect::<Result<Vec<_>>>()?,
-    })
+    Ok(())
 }
 
 #[cfg(test)]

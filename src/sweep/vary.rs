@@ -125,6 +125,17 @@ impl VaryRow {
         }
     }
 
+    /// Whether the members of its `--spread` found different regimes for the first body.
+    pub fn regimes_differ(&self) -> bool {
+        let sp = self
+            .result
+            .as_ref()
+            .ok()
+            .and_then(|r| r.rig.as_ref()?.spread.as_ref());
+        sp.and_then(|s| s.solids.first())
+            .is_some_and(|b| !b.regime_agrees)
+    }
+
     /// Forward speed of the first body (mm/s), if any.
     pub fn speed_mm_s(&self) -> Option<f64> {
         let r = self.result.as_ref().ok()?.rig.as_ref()?;
@@ -175,11 +186,17 @@ fn read_scene(path: &Path) -> Result<String> {
     })
 }
 
-/// Runs one case.
-pub fn run_case(scene: &Scene) -> std::result::Result<VaryResult, String> {
+/// Runs one case; with `spread` K, also its K − 1 other members ([`crate::rig::spread`]), whose
+/// intervals go into the rig report.
+pub fn run_case(scene: &Scene, spread: Option<usize>) -> std::result::Result<VaryResult, String> {
     let run = crate::run::simulate(scene, false, &mut |_, _| {}).map_err(|e| e.to_string())?;
+    let mut rig = run.rig;
+    if let (Some(k), Some(r)) = (spread, rig.as_mut()) {
+        let members = crate::rig::spread::run_others(scene, k).map_err(|e| e.to_string())?;
+        r.spread = Some(members.with_nominal(r));
+    }
     Ok(VaryResult {
-        rig: run.rig,
+        rig,
         oscillations: run.oscillations,
     })
 }
@@ -188,6 +205,7 @@ pub fn run_case(scene: &Scene) -> std::result::Result<VaryResult, String> {
 pub fn run(
     cases: Vec<(Vec<f64>, Scene)>,
     jobs: usize,
+    spread: Option<usize>,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Vec<VaryRow>> {
     let total = cases.len();
@@ -197,7 +215,7 @@ pub fn run(
         cases
             .into_par_iter()
             .map(|(values, scene)| {
-                let result = run_case(&scene);
+                let result = run_case(&scene, spread);
                 progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
                 VaryRow { values, result }
             })
@@ -213,18 +231,20 @@ fn opt(v: Option<f64>) -> String {
 /// `sweep.csv`: one column per varied field, then `regime`, the first body's
 /// `mean_speed_mm_s,net_displacement_mm,heading_drift_deg,path_angle_deg,cost_of_transport,airborne_fraction`,
 /// then per actuator `<name>_frequency_hz,<name>_sustained,<name>_duty_factor,<name>_stride_hz`
-/// (empty where not defined: no rig, no frequency, a diverged case).
-pub fn to_csv(scene: &Scene, vary: &[Vary], rows: &[VaryRow]) -> String {
-    let mut out = csv_header(scene, vary);
+/// (empty where not defined: no rig, no frequency, a diverged case). With `spread`, then
+/// `regime_agrees` and the `_lo`/`_hi` bounds of the first body's speed, heading drift and cost
+/// of transport and of each actuator's duty factor and stride frequency over the members.
+pub fn to_csv(scene: &Scene, vary: &[Vary], rows: &[VaryRow], spread: bool) -> String {
+    let mut out = csv_header(scene, vary, spread);
     out.push('\n');
     for r in rows {
-        out.push_str(&row_line(scene, r));
+        out.push_str(&row_line(scene, r, spread));
     }
     out
 }
 
 /// The header of a `--vary` sweep's `sweep.csv` (no newline).
-pub fn csv_header(scene: &Scene, vary: &[Vary]) -> String {
+pub fn csv_header(scene: &Scene, vary: &[Vary], spread: bool) -> String {
     let mut out = String::new();
     for v in vary {
         let _ = write!(out, "{},", v.path);
@@ -237,11 +257,24 @@ pub fn csv_header(scene: &Scene, vary: &[Vary]) -> String {
             ",{n}_frequency_hz,{n}_sustained,{n}_duty_factor,{n}_stride_hz"
         );
     }
+    if spread {
+        out.push_str(",regime_agrees");
+        for c in ["mean_speed_mm_s", "heading_drift_deg", "cost_of_transport"] {
+            let _ = write!(out, ",{c}_lo,{c}_hi");
+        }
+        for a in &scene.actuators {
+            let n = &a.name;
+            let _ = write!(
+                out,
+                ",{n}_duty_factor_lo,{n}_duty_factor_hi,{n}_stride_hz_lo,{n}_stride_hz_hi"
+            );
+        }
+    }
     out
 }
 
 /// One row of a `--vary` sweep's `sweep.csv`, with its newline.
-pub fn row_line(scene: &Scene, r: &VaryRow) -> String {
+pub fn row_line(scene: &Scene, r: &VaryRow, spread: bool) -> String {
     let mut out = String::new();
     {
         for v in &r.values {
@@ -276,6 +309,27 @@ pub fn row_line(scene: &Scene, r: &VaryRow) -> String {
                 opt(leg.and_then(|l| l.leg.gait.stride_frequency_hz)),
             );
         }
+        if spread {
+            let sp = res
+                .and_then(|x| x.rig.as_ref())
+                .and_then(|g| g.spread.as_ref());
+            let solid = sp.and_then(|s| s.solids.first());
+            let _ = write!(
+                out,
+                ",{}",
+                solid.map_or(String::new(), |b| b.regime_agrees.to_string())
+            );
+            let bounds =
+                |v: Option<[f64; 3]>| format!(",{},{}", opt(v.map(|v| v[1])), opt(v.map(|v| v[2])));
+            out.push_str(&bounds(solid.and_then(|b| b.mean_speed_mm_s)));
+            out.push_str(&bounds(solid.and_then(|b| b.heading_drift_deg)));
+            out.push_str(&bounds(solid.and_then(|b| b.cost_of_transport)));
+            for i in 0..scene.actuators.len() {
+                let leg = sp.and_then(|s| s.actuators.get(i));
+                out.push_str(&bounds(leg.and_then(|l| l.duty_factor)));
+                out.push_str(&bounds(leg.and_then(|l| l.stride_frequency_hz)));
+            }
+        }
         out.push('\n');
     }
     out
@@ -292,6 +346,7 @@ pub fn gait_map(vary: &[Vary], rows: &[VaryRow]) -> GaitMap {
             .iter()
             .map(|r| (r.values[0], r.values[1], r.speed_mm_s(), r.regime()))
             .collect(),
+        mixed: rows.iter().map(VaryRow::regimes_differ).collect(),
     }
 }
 
@@ -304,6 +359,8 @@ pub fn gait_map_from_csv(text: &str) -> Option<GaitMap> {
     if regime_col != 2 {
         return None;
     }
+    let agrees_col = header.iter().position(|h| *h == "regime_agrees");
+    let mut mixed = Vec::new();
     const WORDS: [&str; 7] = [
         "parked",
         "vibrating",
@@ -331,6 +388,11 @@ pub fn gait_map_from_csv(text: &str) -> Option<GaitMap> {
             ys.push(y);
         }
         cells.push((x, y, speed, regime));
+        mixed.push(
+            agrees_col
+                .and_then(|i| c.get(i))
+                .is_some_and(|v| *v == "false"),
+        );
     }
     Some(GaitMap {
         x_label: header[0].to_string(),
@@ -338,6 +400,7 @@ pub fn gait_map_from_csv(text: &str) -> Option<GaitMap> {
         xs,
         ys,
         cells,
+        mixed,
     })
 }
 
@@ -354,23 +417,27 @@ pub fn run_shard(
     shard: super::shard::Shard,
     resume: bool,
     jobs: usize,
+    spread: Option<usize>,
     dir: &Path,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<super::shard::ShardOutcome> {
     let src = read_scene(path)?;
     let cases = cases(path, &src, base, vary)?;
     let scene = &cases.first().expect("a grid has at least one case").1;
+    if let Some(k) = spread {
+        crate::rig::spread::check(scene, k)?;
+    }
     let run = |i: usize| -> Result<String> {
         let (values, s) = &cases[i];
         let row = VaryRow {
             values: values.clone(),
-            result: run_case(s),
+            result: run_case(s, spread),
         };
-        Ok(row_line(scene, &row))
+        Ok(row_line(scene, &row, spread.is_some()))
     };
     let plan = super::shard::Plan {
         kind: "vary",
-        header: csv_header(scene, vary),
+        header: csv_header(scene, vary, spread.is_some()),
         cases: cases
             .iter()
             .map(|(values, _)| {
@@ -383,6 +450,7 @@ pub fn run_shard(
             .collect(),
         inputs: std::iter::once(src.clone())
             .chain(base.iter().map(|b| format!("{}={}", b.path, b.value)))
+            .chain(spread.map(|k| format!("--spread {k}")))
             .collect(),
         run: &run,
     };
@@ -396,6 +464,7 @@ pub fn run_to_dir(
     base: &[SetField],
     vary: &[Vary],
     jobs: usize,
+    spread: Option<usize>,
     out: &Path,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Vec<VaryRow>> {
@@ -405,11 +474,14 @@ pub fn run_to_dir(
         .first()
         .map(|c| c.1.clone())
         .expect("a grid has at least one case");
-    let rows = run(cases, jobs, progress)?;
+    if let Some(k) = spread {
+        crate::rig::spread::check(&scene, k)?;
+    }
+    let rows = run(cases, jobs, spread, progress)?;
     let stage = StagedDir::new(out, "jetflex sweep --vary")?;
     write_atomic(
         &stage.path().join("sweep.csv"),
-        to_csv(&scene, vary, &rows).as_bytes(),
+        to_csv(&scene, vary, &rows, spread.is_some()).as_bytes(),
     )?;
     if vary.len() == 2 {
         crate::plot::save(&gait_map(vary, &rows), stage.path(), "gait_map")?;
@@ -421,6 +493,22 @@ pub fn run_to_dir(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_merged_gait_map_stars_the_cells_whose_spread_disagrees() {
+        let csv =
+            "a,b,regime,mean_speed_mm_s,regime_agrees\n1,1,stepping,10,true\n2,1,hopping,5,false\n";
+        let map = gait_map_from_csv(csv).unwrap();
+        assert_eq!(map.mixed, vec![false, true]);
+        let plain = gait_map_from_csv("a,b,regime,mean_speed_mm_s\n1,1,stepping,10\n").unwrap();
+        assert_eq!(plain.mixed, vec![false]);
+        // The starred map draws (JETFLEX_KEEP_MAP=DIR keeps it there to look at).
+        let dir = tempfile::tempdir().unwrap();
+        let keep = std::env::var_os("JETFLEX_KEEP_MAP").map(std::path::PathBuf::from);
+        let at = keep.as_deref().unwrap_or(dir.path());
+        crate::plot::save(&map, at, "gait_map").unwrap();
+        assert!(at.join("gait_map.png").exists());
+    }
 
     #[test]
     fn ranges_and_numbers() {
