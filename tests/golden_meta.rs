@@ -54,6 +54,15 @@ fn golden_references_from_two_machines_pass_against_each_other() {
     eprintln!(
         "worst noise: {worst_level} levels (tolerance {DEFAULT_TOLERANCE}), {worst_changed} pixels beyond it (budget {DEFAULT_MAX_PIXELS})"
     );
+    // The README's figures: at most 2 levels of noise, none of it beyond the tolerance.
+    assert!(
+        worst_level <= 2,
+        "README: the noise is at most 2 levels ({worst_level})"
+    );
+    assert_eq!(
+        worst_changed, 0,
+        "README: no noise pixel beyond the tolerance"
+    );
     // The references really are another machine's: identical images would test nothing.
     let [a, b] = references("model_d_0p3s");
     assert!(compare(&a, &b).pixels.differing > 1000);
@@ -234,6 +243,11 @@ fn golden_meta_every_defect_fails_against_both_machines_references() {
     eprintln!(
         "mildest defect: {which}, {least} pixels beyond {DEFAULT_TOLERANCE} levels ({:.1}× the budget of {DEFAULT_MAX_PIXELS})",
         f64::from(least) / f64::from(DEFAULT_MAX_PIXELS)
+    );
+    // The README's margin: the mildest defect is several budgets beyond the bound.
+    assert!(
+        least >= 3 * DEFAULT_MAX_PIXELS,
+        "README: the mildest defect ({which}) changes {least} pixels, at least 3 budgets"
     );
     // The margin holds at the tolerance's neighbours too: the verdict is not on a knife edge.
     for tolerance in [DEFAULT_TOLERANCE - 1, DEFAULT_TOLERANCE + 1] {
