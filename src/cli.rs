@@ -698,12 +698,11 @@ fn compare_images(
         let rgba = image::DynamicImage::ImageRgb8(c.flip_map.clone()).to_rgba8();
         crate::output::write_png(&rgba, d)?;
     }
-    let ok = c.matches(flip);
+    let (ok, summary) = (c.matches(flip), c.summary(flip));
     println!(
-        "{} vs {}: {}: {}",
+        "{} vs {}: {summary}: {}",
         new.display(),
         reference.display(),
-        c.summary(flip),
         if ok { "ok" } else { "differs" }
     );
     if ok {
@@ -712,7 +711,7 @@ fn compare_images(
         Err(crate::Error::ImagesDiffer {
             reference: reference.to_path_buf(),
             test: new.to_path_buf(),
-            summary: c.summary(flip),
+            summary,
             diff: diff.map(std::path::Path::to_path_buf),
         }
         .into())

@@ -561,6 +561,9 @@ pub fn run_to_dir(
     } else {
         None
     };
+    if let Some(k) = opts.spread {
+        crate::rig::spread::check(scene, k)?;
+    }
     // Refuses an output path jetflex did not write before any work is done.
     let stage = StagedDir::new(&opts.out, &format!("jetflex run {}", scene.path.display()))?;
     let dir = stage.path().to_path_buf();

@@ -461,3 +461,36 @@ fn a_spread_sweep_writes_bounds_and_its_shards_merge_into_the_same_bytes() {
     assert_eq!(o.status.code(), Some(2));
     assert!(error_line(&o).contains("--spread"), "{}", error_line(&o));
 }
+
+#[test]
+fn the_quadruped_walks_the_same_at_every_heading() {
+    // README, "Friction": turned 0–270° about the vertical, the speed stays within a fraction
+    // of a percent of its median (held here at 1.5%, 3× the 0.5% of these 5 s runs) and the
+    // regime is stepping at every heading.
+    use rayon::prelude::*;
+    let base = Scene::load(&root().join("scenes/quadruped.toml"), &Overrides::default()).unwrap();
+    let runs: Vec<(f64, f64, String)> = [0.0, 30.0, 45.0, 60.0, 90.0, 135.0, 180.0, 270.0]
+        .par_iter()
+        .map(|&deg| {
+            let mut s = base.clone();
+            jetflex::rig::spread::turn(&mut s, deg);
+            let rig = jetflex::run::simulate(&s, false, &mut |_, _| {})
+                .unwrap()
+                .rig
+                .unwrap();
+            let speed = rig.solids[0].mean_speed_mm_s.unwrap();
+            (deg, speed, rig.regime.name().to_string())
+        })
+        .collect();
+    let mut speeds: Vec<f64> = runs.iter().map(|r| r.1).collect();
+    speeds.sort_by(f64::total_cmp);
+    let median = jetflex::gait::median(&speeds);
+    for (deg, speed, regime) in &runs {
+        eprintln!("turned {deg}°: {speed:.1} mm/s, {regime}");
+        assert!(
+            (speed - median).abs() <= 0.015 * median,
+            "turned {deg}°: {speed:.1} mm/s against the median {median:.1}"
+        );
+        assert_eq!(regime, "stepping", "turned {deg}°");
+    }
+}

@@ -123,6 +123,13 @@ fn near(x: f64, want: f64, rel: f64, what: &str) {
     );
 }
 
+/// `v` has the length `want` (within `rel`) and points along heading `deg` (within 0.5°).
+fn along(v: DVec3, deg: f64, want: f64, rel: f64, what: &str) {
+    near(v.length(), want, rel, what);
+    let off = off_heading(v, deg);
+    assert!(off < 0.5, "{what}: {off:.2}° off the heading");
+}
+
 /// The angle (degrees) between `d`'s horizontal part and heading `deg`.
 fn off_heading(d: DVec3, deg: f64) -> f64 {
     let h = DVec3::new(d.x, 0.0, d.z).normalize();
@@ -139,18 +146,14 @@ fn a_block_slides_to_rest_at_mu_g_at_every_heading() {
         push(&mut sim, heading(deg) * v0);
         let (d, t) = slide(&mut sim, 1.0);
         let what = format!("heading {deg}°");
-        near(
-            d.length(),
+        along(
+            d,
+            deg,
             d_want,
             0.02,
             &format!("{what}: stopping distance (m)"),
         );
         near(t, t_want, 0.03, &format!("{what}: stopping time (s)"));
-        assert!(
-            off_heading(d, deg) < 0.5,
-            "{what}: slid {:.2}° off",
-            off_heading(d, deg)
-        );
     }
 }
 
@@ -178,16 +181,12 @@ fn a_block_on_a_slope_sticks_below_tan_mu_and_slides_above_it_at_every_heading()
                 );
             } else {
                 let a = G * (th.sin() - mu * th.cos());
-                near(
-                    d.length(),
+                along(
+                    d,
+                    deg,
                     0.5 * a * t * t,
                     0.03,
                     &format!("{what}: distance (m)"),
-                );
-                assert!(
-                    off_heading(d, deg) < 0.5,
-                    "{what}: {:.2}° off",
-                    off_heading(d, deg)
                 );
             }
         }
@@ -327,16 +326,12 @@ fn a_table_on_four_leg_tips_sticks_on_a_slope_below_tan_mu_and_slides_at_every_h
                 let v2 = velocity(&mut sim);
                 let acc = (v2 - v1) / 0.3;
                 let want = G * (th.sin() - mu * th.cos());
-                near(
-                    acc.length(),
+                along(
+                    acc,
+                    deg,
                     want,
                     0.03,
                     &format!("{what}: acceleration (m/s²)"),
-                );
-                assert!(
-                    off_heading(acc, deg) < 0.5,
-                    "{what}: {:.2}° off",
-                    off_heading(acc, deg)
                 );
                 slid.push(acc.length());
             }
