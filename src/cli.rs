@@ -3,6 +3,42 @@
 
 mod gait_cmd;
 
+/// The table `jetflex run` prints after a run: per actuator its segments, flow, frequency,
+/// amplitude and whether it is sustained, then for a rig its gait lines (and spread).
+pub fn run_report(s: &Scene, result: &crate::run::RunResult) -> String {
+    use std::fmt::Write as _;
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "  {:<12} {:>4} {:>9} {:>12} {:>13} {:>9}",
+        "actuator", "N", "Q L/min", "f (Hz)", "amplitude °", "sustained"
+    );
+    for (a, o) in s.actuators.iter().zip(&result.oscillations) {
+        let f = o
+            .frequency_hz
+            .map_or_else(|| "—".to_string(), |f| format!("{f:.3}"));
+        let _ = writeln!(
+            out,
+            "  {:<12} {:>4} {:>9.1} {:>12} {:>13.1} {:>9}",
+            a.name,
+            match s.sim.engine {
+                Engine::Rapier => a.segments,
+                Engine::Rod => 1,
+            },
+            m3s_to_lpm(a.flow),
+            f,
+            o.amplitude_deg,
+            o.sustained.word()
+        );
+    }
+    if let Some(rig) = &result.rig {
+        for line in gait_cmd::gait_report(rig) {
+            let _ = writeln!(out, "{line}");
+        }
+    }
+    out
+}
+
 use std::path::PathBuf;
 
 use anyhow::Context as _;
@@ -628,30 +664,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                 out.display(),
                 s.sim.engine.name()
             );
-            println!(
-                "  {:<12} {:>4} {:>9} {:>12} {:>13} {:>9}",
-                "actuator", "N", "Q L/min", "f (Hz)", "amplitude °", "sustained"
-            );
-            for (a, o) in s.actuators.iter().zip(&result.oscillations) {
-                let f = o
-                    .frequency_hz
-                    .map_or_else(|| "—".to_string(), |f| format!("{f:.3}"));
-                println!(
-                    "  {:<12} {:>4} {:>9.1} {:>12} {:>13.1} {:>9}",
-                    a.name,
-                    match s.sim.engine {
-                        Engine::Rapier => a.segments,
-                        Engine::Rod => 1,
-                    },
-                    m3s_to_lpm(a.flow),
-                    f,
-                    o.amplitude_deg,
-                    o.sustained.word()
-                );
-            }
-            if let Some(rig) = &result.rig {
-                gait_cmd::print_gait(rig);
-            }
+            print!("{}", run_report(&s, &result));
             Ok(())
         }
     }

@@ -48,6 +48,19 @@ pub fn install() -> Result<()> {
     Ok(())
 }
 
+/// Stops the runs in progress as if `signal` had arrived: their next [`check`] fails. For a
+/// program that embeds jetflex and handles signals itself (the Python package turns Ctrl-C into
+/// this, then raises `KeyboardInterrupt`); it does not exit on a second call.
+pub fn request(signal: i32) {
+    let _ = PENDING.compare_exchange(0, signal, Ordering::SeqCst, Ordering::SeqCst);
+}
+
+/// Forgets a signal once it has been handled, so that the next run starts afresh (the
+/// embedder's side of [`request`]; the binary never calls it, it exits).
+pub fn clear() {
+    PENDING.store(0, Ordering::SeqCst);
+}
+
 /// Fails with [`Error::Interrupted`] once a signal has arrived.
 pub fn check() -> Result<()> {
     match PENDING.load(Ordering::Relaxed) {

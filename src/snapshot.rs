@@ -16,13 +16,14 @@ pub const MAX_AT: f64 = 3600.0;
 /// Simulates `scene` to `at` seconds and writes the frame there to `out` (atomically). Replaces
 /// `out` only if it is a PNG jetflex wrote.
 pub fn snapshot(scene: &Scene, at: f64, out: &Path) -> Result<()> {
-    if !(at.is_finite() && (0.0..=MAX_AT).contains(&at)) {
-        return Err(Error::BadArgument {
-            arg: "--at",
-            message: format!("must be a time between 0 and {MAX_AT} s (got {at})"),
-        });
-    }
+    check_at(at)?;
     may_replace_file(out, "PNG", png_is_ours)?;
+    write_png(&snapshot_image(scene, at)?, out)
+}
+
+/// The frame [`snapshot`] writes, as an image.
+pub fn snapshot_image(scene: &Scene, at: f64) -> Result<image::RgbaImage> {
+    check_at(at)?;
     // The adapter first, so a machine without one fails before simulating.
     let mut renderer = Renderer::new(scene.render.settings())?;
     let short = scene.with_overrides(&Overrides {
@@ -39,6 +40,16 @@ pub fn snapshot(scene: &Scene, at: f64, out: &Path) -> Result<()> {
         .last()
         .expect("two capture times give two frames");
     let (frame, camera) = as_drawn(&short, Some(rig_centre(first)), last);
-    let img = renderer.render(&frame, &camera)?;
-    write_png(&img, out)
+    Ok(renderer.render(&frame, &camera)?)
+}
+
+/// `--at` must be a time between 0 and [`MAX_AT`].
+fn check_at(at: f64) -> Result<()> {
+    if !(at.is_finite() && (0.0..=MAX_AT).contains(&at)) {
+        return Err(Error::BadArgument {
+            arg: "--at",
+            message: format!("must be a time between 0 and {MAX_AT} s (got {at})"),
+        });
+    }
+    Ok(())
 }

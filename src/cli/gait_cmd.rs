@@ -148,21 +148,20 @@ pub(super) fn print_load(s: &Scene) {
 /// The gait lines of `jetflex run` for a rig: per solid its regime, speed along its forward
 /// axis, heading drift and cost of transport, and its legs' duty factors and stride
 /// frequencies (the same numbers as `summary.json`'s `rig`).
-pub(super) fn print_gait(rig: &crate::rig::RigReport) {
+pub(super) fn gait_report(rig: &crate::rig::RigReport) -> Vec<String> {
+    let mut out = Vec::new();
     if rig.solids.is_empty() {
-        return;
+        return out;
     }
-    println!(
+    out.push(format!(
         "  gait over t = {:.2}…{:.2} s (regime {}):",
         rig.window_s[0],
         rig.window_s[1],
         rig.regime.name()
-    );
-    for line in gait_lines(rig) {
-        println!("  {line}");
-    }
+    ));
+    out.extend(gait_lines(rig).into_iter().map(|l| format!("  {l}")));
     if let Some(sp) = &rig.spread {
-        println!(
+        out.push(format!(
             "  spread over {} runs ({}): median [min, max]{}",
             sp.members.len(),
             sp.members.join(", "),
@@ -171,11 +170,10 @@ pub(super) fn print_gait(rig: &crate::rig::RigReport) {
             } else {
                 format!("; the regimes differ: {}", sp.regimes.join(", "))
             }
-        );
-        for line in spread_lines(sp) {
-            println!("  {line}");
-        }
+        ));
+        out.extend(spread_lines(sp).into_iter().map(|l| format!("  {l}")));
     }
+    out
 }
 
 /// `median [min, max]` with `digits` decimals, or a dash.

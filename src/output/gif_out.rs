@@ -256,7 +256,7 @@ pub fn write_gif_within(
 }
 
 /// Encodes `frames` as GIF bytes (see the module docs); `path` only names errors.
-fn encode_gif(path: &Path, frames: &[image::RgbaImage], fps: f64) -> Result<Vec<u8>> {
+pub fn encode_gif(path: &Path, frames: &[image::RgbaImage], fps: f64) -> Result<Vec<u8>> {
     let encode_err = |message: String| Error::Encode {
         path: path.to_path_buf(),
         what: "gif",

@@ -5,7 +5,7 @@
 mod gif_out;
 mod stage;
 
-pub use gif_out::{GifFit, gif_delays_cs, write_gif, write_gif_within};
+pub use gif_out::{GifFit, encode_gif, gif_delays_cs, write_gif, write_gif_within};
 pub use stage::{
     MARKER, StagedDir, may_replace_dir, may_replace_file, may_replace_in, record_in, write_atomic,
 };

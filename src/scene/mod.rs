@@ -14,7 +14,7 @@ mod validate;
 pub use file::{
     ActuatorFile, CameraFile, GroundFile, RenderFile, SceneFile, SimFile, SolidFile, SupplyFile,
 };
-pub use set::SetField;
+pub use set::{SetField, apply as apply_sets};
 pub use solid::{Role, Shape, SolidSpec};
 pub use supply::{Feed, GroundSpec, SupplySpec};
 pub use validate::{

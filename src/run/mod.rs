@@ -1,7 +1,6 @@
 //! A whole run: scene → [`Sim`] → trace (every step) and frames (at the scene's fps) →
 //! analysis → files. The only place that ties the stages together.
 
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use glam::{DVec3, Quat, Vec3};
@@ -13,7 +12,7 @@ use crate::error::{Error, Result};
 use crate::frame::{self, ActuatorView, Cuboid, Frame};
 use crate::jet::Jet;
 use crate::output::{StagedDir, write_atomic, write_gif, write_gif_within, write_png};
-use crate::physics::{History, Sim};
+use crate::physics::Sim;
 use crate::render::{RenderError, Renderer};
 use crate::rod::{self, RodSolution};
 use crate::scene::Scene;
@@ -22,156 +21,11 @@ use crate::scene::{ActuatorSpec, Engine};
 /// Fraction of the run treated as transient by the analysis: the first half.
 pub const TRANSIENT_FRACTION: f64 = 0.5;
 
-/// Every step's state, per actuator.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct Trace {
-    /// Actuator names (column prefixes).
-    pub names: Vec<String>,
-    /// Sample times (s).
-    pub t: Vec<f64>,
-    /// Chord angle θ (rad), `[actuator][sample]`.
-    pub theta: Vec<Vec<f64>>,
-    /// Switch sign s = ±1, `[actuator][sample]`.
-    pub side: Vec<Vec<i8>>,
-    /// Tip position (m), `[actuator][sample]`.
-    pub tip: Vec<Vec<DVec3>>,
-    /// Whether the tip pressed on something, `[actuator][sample]`; empty lists unless the scene
-    /// is a rig (ground, bodies or objects).
-    pub contact: Vec<Vec<bool>>,
-    /// Names of the free bodies and objects.
-    pub solid_names: Vec<String>,
-    /// Their centre of mass (m), `[solid][sample]`.
-    pub solid_pos: Vec<Vec<DVec3>>,
-    /// Their orientation, `[solid][sample]`.
-    pub solid_rot: Vec<Vec<glam::DQuat>>,
-    /// Whether each solid, or a leg mounted on it, pressed on the ground, `[solid][sample]`
-    /// (all false without a ground).
-    pub grounded: Vec<Vec<bool>>,
-}
+mod memory;
+mod trace;
 
-impl Trace {
-    /// The trace of a recorded simulation of `scene`.
-    pub fn from_history(scene: &Scene, h: History) -> Self {
-        let n = h.actuators.len();
-        let mut trace = Trace {
-            names: scene.actuators.iter().map(|a| a.name.clone()).collect(),
-            t: h.t,
-            theta: Vec::with_capacity(n),
-            side: Vec::with_capacity(n),
-            tip: Vec::with_capacity(n),
-            contact: Vec::with_capacity(n),
-            solid_names: scene.solids.iter().map(|s| s.name.clone()).collect(),
-            solid_pos: Vec::with_capacity(h.solids.len()),
-            solid_rot: Vec::with_capacity(h.solids.len()),
-            grounded: Vec::with_capacity(h.solids.len()),
-        };
-        for a in h.actuators {
-            trace.theta.push(a.chord_angle);
-            trace.side.push(a.side);
-            trace.tip.push(a.tip);
-            trace.contact.push(a.contact);
-        }
-        for s in h.solids {
-            trace.solid_pos.push(s.position);
-            trace.solid_rot.push(s.rotation);
-            trace.grounded.push(s.grounded);
-        }
-        trace
-    }
-
-    /// The trace as CSV: `t_s`, then per actuator `<name>_theta_deg,<name>_s,<name>_tip_{x,y,z}_mm`
-    /// (and `<name>_contact`, 0/1, in a rig), then per body or object `<name>_{x,y,z}_mm` (centre
-    /// of mass) and `<name>_yaw_deg` (heading of its local x axis about +Y, counter-clockwise seen
-    /// from above). `t_s` has six decimals; the other values are the shortest text that reads
-    /// back as the same single-precision number (the precision of Rapier's state), e.g.
-    /// `57.29578` or `-1.25e-5`. Identical runs give identical bytes.
-    pub fn to_csv(&self) -> String {
-        let mut out = String::from("t_s");
-        for (i, n) in self.names.iter().enumerate() {
-            let _ = write!(
-                out,
-                ",{n}_theta_deg,{n}_s,{n}_tip_x_mm,{n}_tip_y_mm,{n}_tip_z_mm"
-            );
-            if !self.contact[i].is_empty() {
-                let _ = write!(out, ",{n}_contact");
-            }
-        }
-        for n in &self.solid_names {
-            let _ = write!(out, ",{n}_x_mm,{n}_y_mm,{n}_z_mm,{n}_yaw_deg");
-        }
-        out.push('\n');
-        // Rows in blocks formatted side by side on rayon's pool, then joined in order.
-        const BLOCK: usize = 2048;
-        let blocks: Vec<String> = (0..self.t.len().div_ceil(BLOCK))
-            .into_par_iter()
-            .map(|b| self.csv_rows(b * BLOCK..((b + 1) * BLOCK).min(self.t.len())))
-            .collect();
-        out.reserve(blocks.iter().map(String::len).sum());
-        for b in &blocks {
-            out.push_str(b);
-        }
-        out
-    }
-
-    /// The CSV rows of samples `rows` (see [`Self::to_csv`]).
-    fn csv_rows(&self, rows: std::ops::Range<usize>) -> String {
-        let columns = 1 + 6 * self.names.len() + 4 * self.solid_names.len();
-        let mut out = String::with_capacity(rows.len() * columns * 11);
-        let mut float = zmij::Buffer::new();
-        let mut value = |out: &mut String, x: f64| {
-            out.push(',');
-            out.push_str(float.format(x as f32));
-        };
-        let mut int = itoa::Buffer::new();
-        for k in rows {
-            push_fixed6(&mut out, self.t[k]);
-            for i in 0..self.names.len() {
-                value(&mut out, self.theta[i][k].to_degrees());
-                out.push(',');
-                out.push_str(int.format(self.side[i][k]));
-                let p = self.tip[i][k] * 1e3;
-                for c in [p.x, p.y, p.z] {
-                    value(&mut out, c);
-                }
-                if let Some(c) = self.contact[i].get(k) {
-                    out.push_str(if *c { ",1" } else { ",0" });
-                }
-            }
-            for (p, r) in self.solid_pos.iter().zip(&self.solid_rot) {
-                let q = p[k] * 1e3;
-                let yaw = crate::gait::yaw_between(DVec3::X, r[k] * DVec3::X).to_degrees();
-                for c in [q.x, q.y, q.z, yaw] {
-                    value(&mut out, c);
-                }
-            }
-            out.push('\n');
-        }
-        out
-    }
-}
-
-/// Appends a time `x` ≥ 0 (s) with six decimals, rounded to the nearest millionth, without
-/// `format!`'s cost; beyond 9·10¹² s as `format!` writes it.
-fn push_fixed6(out: &mut String, x: f64) {
-    let micro = (x * 1e6).round();
-    if micro.is_nan() || micro.abs() >= 9e18 {
-        let _ = write!(out, "{x:.6}");
-        return;
-    }
-    let micro = micro as i64;
-    if micro < 0 {
-        out.push('-');
-    }
-    let m = micro.unsigned_abs();
-    let mut int = itoa::Buffer::new();
-    out.push_str(int.format(m / 1_000_000));
-    out.push('.');
-    let frac = int.format(m % 1_000_000);
-    for _ in frac.len()..6 {
-        out.push('0');
-    }
-    out.push_str(frac);
-}
+pub use memory::{gif_bytes, render_images, save};
+pub use trace::Trace;
 
 /// What a run produced, in memory.
 #[derive(Debug)]
@@ -619,16 +473,23 @@ fn write_run_files(
     if let (Some(m), Some(rig)) = (spread, result.rig.as_mut()) {
         rig.spread = Some(m.with_nominal(rig));
     }
+    write_result_files(scene, &result, dir)?;
+    Ok(result)
+}
+
+/// `summary.json`, `trace.csv` and, for a rig, its plots (with the spread the result carries),
+/// into `dir`.
+fn write_result_files(scene: &Scene, result: &RunResult, dir: &Path) -> Result<()> {
     write_atomic(
         &dir.join("summary.json"),
-        summary_json(scene, &result).as_bytes(),
+        summary_json(scene, result).as_bytes(),
     )?;
     write_atomic(&dir.join("trace.csv"), result.trace.to_csv().as_bytes())?;
     if scene.is_rig() {
         let spread = result.rig.as_ref().and_then(|r| r.spread.as_ref());
         write_rig_plots(scene, &result.trace, spread, dir)?;
     }
-    Ok(result)
+    Ok(())
 }
 
 /// Frames the simulation may run ahead of the renderer: enough to keep both busy, few enough
@@ -966,18 +827,5 @@ mod tests {
             &crate::scene::Overrides::default(),
         )
         .expect("valid scene")
-    }
-
-    #[test]
-    fn times_have_six_decimals_like_format() {
-        let mut out = String::new();
-        for dt in [0.0005, 0.001, 0.00025, 1.0 / 3.0e3] {
-            for k in (0..200_000).step_by(7) {
-                let t = k as f64 * dt;
-                out.clear();
-                push_fixed6(&mut out, t);
-                assert_eq!(out, format!("{t:.6}"), "k = {k}, dt = {dt}");
-            }
-        }
     }
 }

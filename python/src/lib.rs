@@ -1,0 +1,542 @@
+//! `jetflex._jetflex`: the native half of the Python package. It holds jetflex's own types and
+//! hands Python plain values (str, bytes, lists, dicts); `jetflex/__init__.py` builds numpy
+//! arrays from the bytes and gives the API its Python shape. Every long call runs the library on
+//! a worker thread with the GIL released, while this thread polls Python's signal handlers: a
+//! Ctrl-C stops the run through `jetflex::interrupt` and is raised as `KeyboardInterrupt`.
+//! jetflex's errors become the package's exceptions (`jetflex._errors`), with the CLI's
+//! one-line message; a panic is caught and raised, never carried across the boundary.
+
+use std::path::{Path, PathBuf};
+use std::sync::mpsc;
+use std::time::Duration;
+
+use jetflex::Error;
+use jetflex::run::RunResult;
+use jetflex::scene::{Overrides, Scene, SetField};
+use pyo3::exceptions::PyRuntimeError;
+use pyo3::prelude::*;
+use pyo3::types::{PyBytes, PyDict};
+
+/// How often a running call looks for a pending signal (s): well inside the half second a
+/// Ctrl-C must take.
+const POLL: Duration = Duration::from_millis(50);
+
+/// Runs `job` on a worker thread with the GIL released; Python's signal handlers run every
+/// [`POLL`] meanwhile, and an exception they raise (KeyboardInterrupt) stops the job and is
+/// raised once the worker has stopped.
+fn interruptible<T: Send>(py: Python<'_>, job: impl FnOnce() -> jetflex::Result<T> + Send) -> PyResult<T> {
+    let (out, raised) = std::thread::scope(|s| {
+        let (tx, rx) = mpsc::channel::<()>();
+        let worker = s.spawn(move || {
+            let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(job));
+            let _ = tx.send(());
+            r
+        });
+        let mut raised: Option<PyErr> = None;
+        let mut rx = rx;
+        loop {
+            // The receiver travels into the GIL-free wait and back (it is Send, not Sync).
+            let (back, finished) = py.detach(move || {
+                let waited = rx.recv_timeout(POLL);
+                (rx, !matches!(waited, Err(mpsc::RecvTimeoutError::Timeout)))
+            });
+            rx = back;
+            if finished {
+                break;
+            }
+            if raised.is_none() {
+                if let Err(e) = py.check_signals() {
+                    raised = Some(e);
+                    jetflex::interrupt::request(2);
+                }
+            }
+        }
+        (worker.join(), raised)
+    });
+    if let Some(e) = raised {
+        jetflex::interrupt::clear();
+        return Err(e);
+    }
+    match out {
+        Ok(Ok(Ok(v))) => Ok(v),
+        Ok(Ok(Err(e))) => Err(to_py(py, &e)),
+        Ok(Err(panic)) | Err(panic) => {
+            let what = panic
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| panic.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "a panic".into());
+            Err(PyRuntimeError::new_err(format!(
+                "jetflex failed inside (a bug, please report it): {what}"
+            )))
+        }
+    }
+}
+
+/// jetflex's error as the package's exception: its class (from `jetflex._errors`) by kind,
+/// `str(e)` the CLI's message, and the fields a program needs as attributes.
+fn to_py(py: Python<'_>, e: &Error) -> PyErr {
+    match build_error(py, e) {
+        Ok(err) => err,
+        Err(err) => err,
+    }
+}
+
+fn build_error(py: Python<'_>, e: &Error) -> PyResult<PyErr> {
+    let errors = py.import("jetflex._errors")?;
+    let message = e.to_string();
+    let attrs = PyDict::new(py);
+    let class = match e {
+        Error::SceneSyntax { path, location, .. } => {
+            attrs.set_item("file", path.display().to_string())?;
+            attrs.set_item("line", location.map(|l| l.line))?;
+            attrs.set_item("column", location.map(|l| l.column))?;
+            attrs.set_item("field", py.None())?;
+            "SceneError"
+        }
+        Error::SceneField {
+            path,
+            field,
+            location,
+            ..
+        } => {
+            attrs.set_item("file", path.display().to_string())?;
+            attrs.set_item("line", location.map(|l| l.line))?;
+            attrs.set_item("column", location.map(|l| l.column))?;
+            attrs.set_item("field", field)?;
+            "SceneError"
+        }
+        Error::Io { path, action, .. } if *action == jetflex::error::READ_SCENE => {
+            attrs.set_item("file", path.display().to_string())?;
+            attrs.set_item("line", py.None())?;
+            attrs.set_item("column", py.None())?;
+            attrs.set_item("field", py.None())?;
+            "SceneError"
+        }
+        Error::Diverged { scene, time, what } => {
+            attrs.set_item("file", scene.display().to_string())?;
+            attrs.set_item("time", time)?;
+            attrs.set_item("what", what)?;
+            "SimulationError"
+        }
+        Error::Render(_) => "RenderError",
+        Error::BadArgument { arg, .. } => {
+            attrs.set_item("argument", arg)?;
+            "ArgumentError"
+        }
+        Error::BadImage { path, .. } => {
+            attrs.set_item("file", path.display().to_string())?;
+            "ImageError"
+        }
+        Error::NotOurs { path, .. } => {
+            attrs.set_item("file", path.display().to_string())?;
+            "OutputError"
+        }
+        Error::Io { path, .. } | Error::Encode { path, .. } | Error::Shards { path, .. } => {
+            attrs.set_item("file", path.display().to_string())?;
+            "OutputError"
+        }
+        Error::Interrupted { .. } => {
+            return Ok(pyo3::exceptions::PyKeyboardInterrupt::new_err(message));
+        }
+        _ => "JetflexError",
+    };
+    let exc = errors.getattr(class)?.call1((message,))?;
+    for (k, v) in attrs.iter() {
+        exc.setattr(k.extract::<String>()?, v)?;
+    }
+    Ok(PyErr::from_value(exc))
+}
+
+/// A validated scene, with the text it came from and the `--set` overrides written onto it.
+#[pyclass(frozen, module = "jetflex._jetflex")]
+struct NativeScene {
+    path: PathBuf,
+    source: String,
+    sets: Vec<SetField>,
+    scene: Scene,
+}
+
+impl NativeScene {
+    fn build(py: Python<'_>, path: PathBuf, source: String, sets: Vec<SetField>) -> PyResult<Self> {
+        let scene = Scene::parse_with_sets(&path, &source, &Overrides::default(), &sets)
+            .map_err(|e| to_py(py, &e))?;
+        Ok(Self {
+            path,
+            source,
+            sets,
+            scene,
+        })
+    }
+}
+
+#[pymethods]
+impl NativeScene {
+    #[staticmethod]
+    fn load(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
+        let source = std::fs::read_to_string(&path).map_err(|source| {
+            to_py(
+                py,
+                &Error::Io {
+                    path: path.clone(),
+                    action: jetflex::error::READ_SCENE,
+                    source,
+                },
+            )
+        })?;
+        Self::build(py, path, source, Vec::new())
+    }
+
+    #[staticmethod]
+    fn from_toml(py: Python<'_>, text: String, path: PathBuf) -> PyResult<Self> {
+        Self::build(py, path, text, Vec::new())
+    }
+
+    /// This scene with `field` set to `value` (TOML text), checked as `--set` checks it.
+    fn with_set(&self, py: Python<'_>, field: String, value: String) -> PyResult<Self> {
+        let mut sets = self.sets.clone();
+        sets.push(SetField { path: field, value });
+        Self::build(py, self.path.clone(), self.source.clone(), sets)
+    }
+
+    fn to_toml(&self, py: Python<'_>) -> PyResult<String> {
+        if self.sets.is_empty() {
+            return Ok(self.source.clone());
+        }
+        jetflex::scene::apply_sets(&self.path, &self.source, &self.sets)
+            .map(|(text, _)| text)
+            .map_err(|e| to_py(py, &e))
+    }
+
+    #[getter]
+    fn name(&self) -> String {
+        self.scene.name.clone()
+    }
+
+    #[getter]
+    fn path(&self) -> String {
+        self.path.display().to_string()
+    }
+
+    #[getter]
+    fn sets(&self) -> Vec<String> {
+        self.sets.iter().map(|s| format!("{}={}", s.path, s.value)).collect()
+    }
+
+    #[getter]
+    fn duration(&self) -> f64 {
+        self.scene.sim.duration
+    }
+
+    #[getter]
+    fn is_rig(&self) -> bool {
+        self.scene.is_rig()
+    }
+}
+
+/// A finished run, in memory.
+#[pyclass(frozen, module = "jetflex._jetflex")]
+struct NativeResult {
+    scene: Scene,
+    result: RunResult,
+    images: Vec<image::RgbaImage>,
+}
+
+#[pymethods]
+impl NativeResult {
+    /// `summary.json`'s text.
+    fn summary_json(&self) -> String {
+        jetflex::run::summary_json(&self.scene, &self.result)
+    }
+
+    /// `trace.csv`'s columns: `[(name, float64 bytes, little-endian)]`.
+    fn trace_columns<'py>(&self, py: Python<'py>) -> Vec<(String, Bound<'py, PyBytes>)> {
+        self.result
+            .trace
+            .columns()
+            .into_iter()
+            .map(|(name, v)| {
+                let bytes: Vec<u8> = v.iter().flat_map(|x| x.to_le_bytes()).collect();
+                (name, PyBytes::new(py, &bytes))
+            })
+            .collect()
+    }
+
+    /// The table `jetflex run` prints (actuators, and a rig's gait lines).
+    fn report(&self) -> String {
+        jetflex::cli::run_report(&self.scene, &self.result)
+    }
+
+    /// `trace.csv`'s text.
+    fn trace_csv(&self, py: Python<'_>) -> String {
+        py.detach(|| self.result.trace.to_csv())
+    }
+
+    /// How many frames were drawn (0 when not rendered).
+    #[getter]
+    fn frame_count(&self) -> usize {
+        self.images.len()
+    }
+
+    /// The frames: `(n, height, width, RGBA bytes)`.
+    fn frames<'py>(&self, py: Python<'py>) -> (usize, u32, u32, Bound<'py, PyBytes>) {
+        let (w, h) = self.images.first().map_or((0, 0), |i| i.dimensions());
+        let mut bytes = Vec::with_capacity(self.images.len() * (w * h * 4) as usize);
+        for i in &self.images {
+            bytes.extend_from_slice(i.as_raw());
+        }
+        (self.images.len(), h, w, PyBytes::new(py, &bytes))
+    }
+
+    /// The GIF `run` writes, as bytes (`None` when nothing was rendered).
+    fn gif<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyBytes>>> {
+        if self.images.is_empty() {
+            return Ok(None);
+        }
+        let bytes = interruptible(py, || jetflex::run::gif_bytes(&self.scene, &self.images))?;
+        Ok(Some(PyBytes::new(py, &bytes)))
+    }
+
+    /// Writes the run's files into `out` as `jetflex run` does; returns the directory.
+    fn save(&self, py: Python<'_>, out: PathBuf) -> PyResult<String> {
+        let command = format!("jetflex.run (Python) {}", self.scene.path.display());
+        let dir = interruptible(py, || {
+            jetflex::run::save(&self.scene, &self.result, &self.images, &out, &command)
+        })?;
+        Ok(dir.display().to_string())
+    }
+}
+
+/// Runs `scene` (for `duration` s if given); renders its frames when `render`.
+#[pyfunction]
+#[pyo3(signature = (scene, render, duration=None))]
+fn run(py: Python<'_>, scene: &NativeScene, render: bool, duration: Option<f64>) -> PyResult<NativeResult> {
+    let scene = match duration {
+        None => scene.scene.clone(),
+        Some(d) => scene
+            .scene
+            .with_overrides(&Overrides {
+                duration: Some(d),
+                ..Default::default()
+            })
+            .map_err(|e| to_py(py, &e))?,
+    };
+    let render = render && (scene.render.frames || scene.render.gif);
+    let (result, images) = interruptible(py, || {
+        if render {
+            scene.check_render_limits((scene.sim.duration * scene.render.fps).floor() as usize + 1)?;
+            // The adapter first (as `run` does), so a machine without one fails before
+            // simulating.
+            drop(jetflex::render::Renderer::new(scene.render.settings())?);
+        }
+        let mut result = jetflex::run::simulate(&scene, render, &mut |_, _| {})?;
+        let frames = std::mem::take(&mut result.frames);
+        let images = if render {
+            jetflex::run::render_images(&scene, frames, &mut |_| {})?
+        } else {
+            Vec::new()
+        };
+        Ok((result, images))
+    })?;
+    Ok(NativeResult {
+        scene,
+        result,
+        images,
+    })
+}
+
+/// The frame `jetflex snapshot` writes: `(height, width, RGBA bytes)`.
+#[pyfunction]
+fn snapshot<'py>(py: Python<'py>, scene: &NativeScene, at: f64) -> PyResult<(u32, u32, Bound<'py, PyBytes>)> {
+    let img = interruptible(py, || jetflex::snapshot::snapshot_image(&scene.scene, at))?;
+    let (w, h) = img.dimensions();
+    Ok((h, w, PyBytes::new(py, img.as_raw())))
+}
+
+/// A sweep, `sweep.csv`'s text: over `flow` (`LO:HI:STEP`) with `engine` and `segments`, or
+/// over the `vary` fields (`FIELD=LO:HI:STEP`) of one scene, each cell `spread` ways.
+#[pyfunction]
+#[pyo3(signature = (scenes, flow, engine, segments, jobs, vary, spread))]
+#[allow(clippy::too_many_arguments)]
+fn sweep(
+    py: Python<'_>,
+    scenes: Vec<PyRef<'_, NativeScene>>,
+    flow: Option<String>,
+    engine: String,
+    segments: Option<Vec<usize>>,
+    jobs: Option<usize>,
+    vary: Option<Vec<String>>,
+    spread: Option<usize>,
+) -> PyResult<String> {
+    use jetflex::scene::Engine;
+    let bad = |arg: &'static str, message: String| to_py(py, &Error::BadArgument { arg, message });
+    if jobs == Some(0) {
+        return Err(bad("jobs", "must be at least 1".into()));
+    }
+    let jobs = jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    if let Some(vary) = vary {
+        if flow.is_some() {
+            return Err(bad("vary", "cannot be combined with flow: vary the flow as a field, e.g. vary=[\"supply[0].flow_lpm=400:800:100\"]".into()));
+        }
+        let [scene] = scenes.as_slice() else {
+            return Err(bad("vary", "sweeps one scene: give a single scene".into()));
+        };
+        if vary.is_empty() {
+            return Err(bad("vary", "give at least one FIELD=LO:HI:STEP".into()));
+        }
+        let vary = vary
+            .iter()
+            .map(|v| jetflex::sweep::Vary::parse(v).map_err(|m| bad("vary", m)))
+            .collect::<PyResult<Vec<_>>>()?;
+        let (path, source, sets) = (scene.path.clone(), scene.source.clone(), scene.sets.clone());
+        return interruptible(py, move || {
+            let cases = jetflex::sweep::vary::cases(&path, &source, &sets, &vary)?;
+            let first = cases.first().map(|c| c.1.clone()).expect("a grid has at least one case");
+            if let Some(k) = spread {
+                jetflex::rig::spread::check(&first, k)?;
+            }
+            let rows = jetflex::sweep::vary::run(cases, jobs, spread, &|_, _| {})?;
+            Ok(jetflex::sweep::vary::to_csv(&first, &vary, &rows, spread.is_some()))
+        });
+    }
+    if spread.is_some() {
+        return Err(bad("spread", "bounds a rig's gait: use it with vary (a flow sweep has no gait)".into()));
+    }
+    let flow = flow.ok_or_else(|| bad("flow", "give flow=(LO, HI, STEP), or vary".into()))?;
+    let flow = jetflex::sweep::FlowRange::parse(&flow).map_err(|m| bad("flow", m))?;
+    let engines = match engine.as_str() {
+        "rod" => vec![Engine::Rod],
+        "rapier" => vec![Engine::Rapier],
+        "both" => vec![Engine::Rod, Engine::Rapier],
+        other => {
+            return Err(bad(
+                "engine",
+                format!("must be \"rod\", \"rapier\" or \"both\" (got {other:?})"),
+            ));
+        }
+    };
+    let scenes: Vec<Scene> = scenes.iter().map(|s| s.scene.clone()).collect();
+    let segments = match segments {
+        Some(s) => {
+            if let Some(&n) = s.iter().find(|&&n| n == 0 || n > jetflex::scene::MAX_SEGMENTS) {
+                return Err(bad(
+                    "segments",
+                    format!("each must be between 1 and {} (got {n})", jetflex::scene::MAX_SEGMENTS),
+                ));
+            }
+            s
+        }
+        None => {
+            let mut own: Vec<usize> = scenes.iter().flat_map(|s| s.actuators.iter().map(|a| a.segments)).collect();
+            own.sort_unstable();
+            own.dedup();
+            own
+        }
+    };
+    let spec = jetflex::sweep::SweepSpec {
+        scenes,
+        engines,
+        segments,
+        flows: flow.flows(),
+    };
+    interruptible(py, || {
+        jetflex::sweep::run(&spec, jobs, &|_, _| {}).map(|rows| jetflex::sweep::to_csv(&rows))
+    })
+}
+
+/// An image given as a path (read as the CLI reads it) or as `(height, width, RGBA bytes)`.
+fn image_arg(py: Python<'_>, v: &Bound<'_, PyAny>, what: &str) -> PyResult<(image::RgbaImage, String)> {
+    if let Ok((h, w, bytes)) = v.extract::<(u32, u32, Vec<u8>)>() {
+        let name = format!("<{what} array>");
+        return image::RgbaImage::from_raw(w, h, bytes)
+            .map(|i| (i, name.clone()))
+            .ok_or_else(|| {
+                to_py(
+                    py,
+                    &Error::BadImage {
+                        path: name.into(),
+                        message: "the array is not height × width × 4 bytes".into(),
+                    },
+                )
+            });
+    }
+    let path: PathBuf = v.extract()?;
+    let img = image::open(&path).map(|i| i.to_rgba8()).map_err(|e| {
+        to_py(
+            py,
+            &Error::BadImage {
+                path: path.clone(),
+                message: format!("cannot read the image: {e}"),
+            },
+        )
+    })?;
+    Ok((img, path.display().to_string()))
+}
+
+/// `jetflex compare`'s verdict and figures, as a dict.
+#[pyfunction]
+#[pyo3(signature = (reference, new, tolerance, max_pixels, max_mean, max_p99))]
+fn compare<'py>(
+    py: Python<'py>,
+    reference: &Bound<'py, PyAny>,
+    new: &Bound<'py, PyAny>,
+    tolerance: u8,
+    max_pixels: u32,
+    max_mean: Option<f32>,
+    max_p99: Option<f32>,
+) -> PyResult<Bound<'py, PyDict>> {
+    for (v, arg) in [(max_mean, "max_mean"), (max_p99, "max_p99")] {
+        if let Some(v) = v.filter(|v| !(v.is_finite() && (0.0..=1.0).contains(v))) {
+            return Err(to_py(
+                py,
+                &Error::BadArgument {
+                    arg,
+                    message: format!("must be a FLIP error between 0 and 1 (got {v})"),
+                },
+            ));
+        }
+    }
+    let (a, a_name) = image_arg(py, reference, "reference")?;
+    let (b, b_name) = image_arg(py, new, "new")?;
+    let bounds = jetflex::compare::Bounds {
+        tolerance,
+        max_pixels,
+    };
+    let flip = jetflex::compare::FlipBounds { max_mean, max_p99 };
+    let c = interruptible(py, || {
+        jetflex::compare::compare(&a, &b, bounds).map_err(|e| Error::BadImage {
+            path: Path::new(&b_name).to_path_buf(),
+            message: format!("{e} ({a_name})"),
+        })
+    })?;
+    let d = PyDict::new(py);
+    let p = &c.pixels;
+    d.set_item("matches", c.matches(flip))?;
+    d.set_item("summary", c.summary(flip))?;
+    d.set_item("changed", p.changed)?;
+    d.set_item("differing", p.differing)?;
+    d.set_item("max_level", p.max_level)?;
+    d.set_item("clusters", p.clusters)?;
+    d.set_item("largest_cluster", p.largest_cluster)?;
+    d.set_item("bbox", p.bbox.map(|r| (r.x0, r.y0, r.x1, r.y1)))?;
+    d.set_item("tolerance", tolerance)?;
+    d.set_item("max_pixels", max_pixels)?;
+    d.set_item("budget_used", c.budget_used())?;
+    d.set_item("flip_mean", c.flip.mean)?;
+    d.set_item("flip_p99", c.flip.p99)?;
+    Ok(d)
+}
+
+#[pymodule]
+fn _jetflex(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<NativeScene>()?;
+    m.add_class::<NativeResult>()?;
+    m.add_function(wrap_pyfunction!(run, m)?)?;
+    m.add_function(wrap_pyfunction!(snapshot, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep, m)?)?;
+    m.add_function(wrap_pyfunction!(compare, m)?)?;
+    m.add("DEFAULT_TOLERANCE", jetflex::compare::DEFAULT_TOLERANCE)?;
+    m.add("DEFAULT_MAX_PIXELS", jetflex::compare::DEFAULT_MAX_PIXELS)?;
+    m.add("VERSION", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}

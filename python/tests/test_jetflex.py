@@ -1,0 +1,333 @@
+"""The Python package against the CLI: the same scenes give the same summary, trace, pixels,
+sweep rows, GIF bytes and errors. Every comparison is with files the ``jetflex`` binary writes
+(see conftest.py), read here independently of the package (json, csv, Pillow)."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+
+import jetflex
+from conftest import error_line, run_cli
+
+
+@pytest.fixture(scope="module")
+def model_d(root: Path) -> Path:
+    return root / "scenes" / "model_d.toml"
+
+
+@pytest.fixture(scope="module")
+def cli_run(cli: Path, model_d: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """`jetflex run scenes/model_d.toml --no-render`'s output directory."""
+    out = tmp_path_factory.mktemp("cli") / "model_d"
+    run_cli(cli, ["run", str(model_d), "--no-render", "--out", str(out)], cwd=out.parent)
+    return out
+
+
+@pytest.fixture(scope="module")
+def py_run(model_d: Path) -> jetflex.Result:
+    return jetflex.run(jetflex.Scene.load(model_d))
+
+
+def test_summary_equals_the_clis_field_for_field(py_run: jetflex.Result, cli_run: Path) -> None:
+    want = json.loads((cli_run / "summary.json").read_text())
+    assert py_run.summary == want
+    # Not vacuous: the run oscillates, as the README's Model D table says.
+    assert py_run.summary["actuators"][0]["sustained"] is True
+    assert 1.0 < py_run.summary["actuators"][0]["frequency_hz"] < 5.0
+
+
+def test_trace_equals_trace_csv_column_for_column(py_run: jetflex.Result, cli_run: Path) -> None:
+    with open(cli_run / "trace.csv", newline="") as f:
+        rows = list(csv.reader(f))
+    header, body = rows[0], rows[1:]
+    assert list(py_run.trace) == header
+    for k, name in enumerate(header):
+        got = py_run.trace[name]
+        assert got.dtype == np.float64 and got.shape == (len(body),), name
+        text = [r[k] for r in body]
+        if name == "t_s":
+            # Printed with six decimals.
+            assert [f"{x:.6f}" for x in got] == text
+        else:
+            # Printed as the shortest text of the value's single-precision rounding.
+            want = np.array([float(t) for t in text], dtype=np.float32)
+            assert np.array_equal(got.astype(np.float32), want), name
+    assert py_run.trace_csv() == (cli_run / "trace.csv").read_text()
+    assert np.ptp(py_run.trace["model_d_theta_deg"]) > 10.0
+
+
+def test_the_report_is_the_clis_table(model_d: Path, cli: Path, tmp_path: Path, py_run: jetflex.Result) -> None:
+    p = run_cli(cli, ["run", str(model_d), "--no-render", "--out", str(tmp_path / "o")], cwd=tmp_path)
+    printed = p.stdout.splitlines()[1:]  # after "scene → out (engine)"
+    assert py_run.report.splitlines() == printed
+    assert "model_d" in repr(py_run)
+
+
+def test_snapshot_equals_the_clis_png_pixel_for_pixel(model_d: Path, cli: Path, tmp_path: Path) -> None:
+    png = tmp_path / "s.png"
+    run_cli(cli, ["snapshot", str(model_d), "--at", "1.0", "--out", str(png)], cwd=tmp_path)
+    want = np.asarray(Image.open(png).convert("RGBA"))
+    got = jetflex.snapshot(jetflex.Scene.load(model_d), at=1.0)
+    assert got.dtype == np.uint8 and got.shape == want.shape == (270, 360, 4)
+    assert np.array_equal(got, want)
+    # And the CLI's verdict agrees, from an array and from a path.
+    c = jetflex.compare(png, got)
+    assert c.matches and bool(c) and c.changed == 0 and c.max_level == 0
+
+
+def test_a_quadruped_snapshot_equals_the_clis(root: Path, cli: Path, tmp_path: Path) -> None:
+    scene = root / "scenes" / "quadruped.toml"
+    png = tmp_path / "q.png"
+    run_cli(cli, ["snapshot", str(scene), "--at", "0.3", "--out", str(png)], cwd=tmp_path)
+    want = np.asarray(Image.open(png).convert("RGBA"))
+    assert np.array_equal(jetflex.snapshot(scene, at=0.3), want)
+
+
+def test_compare_gives_the_clis_verdict_and_figures(model_d: Path, cli: Path, tmp_path: Path) -> None:
+    a = jetflex.snapshot(model_d, at=1.0)
+    b = a.copy()
+    b[100:110, 100:110, :3] = 255 - b[100:110, 100:110, :3]
+    pa, pb = tmp_path / "a.png", tmp_path / "b.png"
+    Image.fromarray(a).save(pa)
+    Image.fromarray(b).save(pb)
+    p = run_cli(cli, ["compare", str(pa), str(pb)], cwd=tmp_path, check=False)
+    c = jetflex.compare(pa, pb)
+    assert p.returncode == 1 and not c.matches
+    assert c.changed > jetflex.DEFAULT_MAX_PIXELS and c.bbox is not None
+    assert f"{pb} vs {pa}: {c.summary}: differs" in p.stdout
+    loose = jetflex.compare(pa, pb, max_pixels=100)
+    p = run_cli(cli, ["compare", str(pa), str(pb), "--max-pixels", "100"], cwd=tmp_path, check=False)
+    assert loose.matches and p.returncode == 0 and loose.summary in p.stdout
+    with pytest.raises(jetflex.ImageError):
+        jetflex.compare(a, a[:10])
+
+
+def _value(text: str) -> object:
+    """A CSV cell as the test reads it: empty is None, a number a float, else the text."""
+    if text == "":
+        return None
+    try:
+        return float(text)
+    except ValueError:
+        return text
+
+
+def test_a_flow_sweeps_rows_equal_the_clis_sweep_csv(root: Path, cli: Path, tmp_path: Path) -> None:
+    scenes = [root / "scenes" / f"model_{m}.toml" for m in "cd"]
+    run_cli(
+        cli,
+        ["sweep", *map(str, scenes), "--flow", "20:60:10", "--engine", "rod", "--out", str(tmp_path / "s")],
+        cwd=tmp_path,
+    )
+    with open(tmp_path / "s" / "sweep.csv", newline="") as f:
+        want = list(csv.DictReader(f))
+    got = jetflex.sweep(scenes, flow=(20, 60, 10), engine="rod")
+    assert len(got) == len(want) == 10
+    for g, w in zip(got, want):
+        assert list(g) == list(w)
+        assert {k: (None if v is None else float(v) if isinstance(v, (int, float)) else v) for k, v in g.items()} == {
+            k: _value(v) for k, v in w.items()
+        }
+
+
+def test_a_vary_sweeps_rows_equal_the_clis(root: Path, cli: Path, tmp_path: Path) -> None:
+    scene = root / "scenes" / "walker4.toml"
+    run_cli(
+        cli,
+        [
+            "sweep",
+            str(scene),
+            "--set",
+            "sim.duration=0.4",
+            "--vary",
+            "ground.friction=0.4:0.6:0.2",
+            "--out",
+            str(tmp_path / "v"),
+        ],
+        cwd=tmp_path,
+    )
+    with open(tmp_path / "v" / "sweep.csv", newline="") as f:
+        want = list(csv.DictReader(f))
+    s = jetflex.Scene.load(scene).set("sim.duration", 0.4)
+    got = jetflex.sweep(s, vary=["ground.friction=0.4:0.6:0.2"])
+    assert len(got) == len(want) == 2
+    for g, w in zip(got, want):
+        assert list(g) == list(w)
+        assert {k: (float(v) if isinstance(v, (int, float)) else v) for k, v in g.items()} == {
+            k: _value(v) for k, v in w.items()
+        }
+    with pytest.raises(jetflex.ArgumentError, match="flow"):
+        jetflex.sweep(s, vary=["ground.friction=0.4:0.6:0.2"], flow=(10, 20, 5))
+
+
+BAD_VALUE = """[sim]
+duration = 1.0
+[[actuator]]
+preset = "A"
+flow_lpm = -5.0
+"""
+
+
+def test_a_bad_field_raises_scene_error_with_the_clis_message(cli: Path, tmp_path: Path) -> None:
+    bad = tmp_path / "bad.toml"
+    bad.write_text(BAD_VALUE)
+    p = run_cli(cli, ["run", str(bad), "--no-render"], cwd=tmp_path, check=False)
+    assert p.returncode == 2
+    with pytest.raises(jetflex.SceneError) as e:
+        jetflex.Scene.load(bad)
+    assert str(e.value) == error_line(p)
+    assert isinstance(e.value, ValueError)
+    assert (e.value.file, e.value.line, e.value.column) == (str(bad), 5, 1)
+    assert e.value.field == "actuator[0].flow_lpm"
+    assert str(e.value).startswith(f"{bad}:5:1: field `actuator[0].flow_lpm`")
+
+
+def test_a_syntax_error_raises_scene_error_with_its_line_and_column(cli: Path, tmp_path: Path) -> None:
+    bad = tmp_path / "syntax.toml"
+    bad.write_text('[sim]\nduration = 1.0\n[[actuator]\npreset = "A"\n')
+    p = run_cli(cli, ["run", str(bad), "--no-render"], cwd=tmp_path, check=False)
+    with pytest.raises(jetflex.SceneError) as e:
+        jetflex.Scene.from_toml(bad.read_text(), path=bad)
+    assert str(e.value) == error_line(p)
+    assert (e.value.line, e.value.field) == (3, None) and e.value.column is not None
+
+
+def test_set_checks_as_the_clis_set(model_d: Path, cli: Path, tmp_path: Path) -> None:
+    p = run_cli(cli, ["run", str(model_d), "--no-render", "--set", "actuator[0].flow_lpm=-3"], cwd=tmp_path, check=False)
+    s = jetflex.Scene.load(model_d)
+    with pytest.raises(jetflex.SceneError) as e:
+        s.set("actuator[0].flow_lpm", -3)
+    assert str(e.value) == error_line(p) and e.value.field == "actuator[0].flow_lpm"
+    with pytest.raises(jetflex.SceneError):
+        s.set("actuator[0].no_such_field", 1.0)
+    assert s.sets == []  # a refused set leaves the scene as it was
+    s.set("actuator[0].flow_lpm", 30.0).set("sim.duration", 2.0)
+    assert s.sets == ["actuator[0].flow_lpm=30.0", "sim.duration=2.0"]
+    assert "flow_lpm = 30.0" in s.to_toml() and s.duration == 2.0
+
+
+def test_a_set_flow_gives_the_clis_numbers(model_d: Path, cli: Path, tmp_path: Path) -> None:
+    run_cli(
+        cli,
+        ["run", str(model_d), "--no-render", "--set", "actuator[0].flow_lpm=30", "--set", "sim.duration=4", "--out", "o"],
+        cwd=tmp_path,
+    )
+    want = json.loads((tmp_path / "o" / "summary.json").read_text())
+    got = jetflex.run(jetflex.Scene.load(model_d).set("actuator[0].flow_lpm", 30).set("sim.duration", 4)).summary
+    assert got == want and got["actuators"][0]["flow_lpm"] == pytest.approx(30.0)
+
+
+def test_a_blow_up_raises_simulation_error_naming_the_actuator() -> None:
+    s = jetflex.Scene.from_toml(
+        '[sim]\nduration = 1\n[[actuator]]\nname = "wild"\npreset = "A"\nflow_lpm = 900\nchannel_area = 1e-7\n',
+        path="blowup.toml",
+    )
+    with pytest.raises(jetflex.SimulationError) as e:
+        jetflex.run(s)
+    assert e.value.actuator == "wild" and "blew up" in str(e.value) and "sim.dt" in str(e.value)
+
+
+def test_no_adapter_raises_render_error(model_d: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("WGPU_BACKEND", "dx12")  # a backend this Linux machine cannot have
+    with pytest.raises(jetflex.RenderError, match="no graphics adapter"):
+        jetflex.snapshot(model_d, at=0.1)
+    with pytest.raises(jetflex.RenderError):
+        jetflex.run(model_d, render=True, duration=0.2)
+
+
+def test_a_rendered_run_gives_the_clis_gif_frames_and_files(model_d: Path, cli: Path, tmp_path: Path) -> None:
+    run_cli(cli, ["run", str(model_d), "--duration", "1", "--out", "cli"], cwd=tmp_path)
+    r = jetflex.run(model_d, render=True, duration=1.0)
+    cli_dir = tmp_path / "cli"
+    pngs = sorted((cli_dir / "frames").iterdir())
+    assert r.frames is not None and r.frames.shape == (len(pngs), 270, 360, 4) and len(pngs) == 21
+    for k in (0, 10, 20):
+        assert np.array_equal(r.frames[k], np.asarray(Image.open(pngs[k]).convert("RGBA")))
+    assert r.gif() == (cli_dir / "model_d.gif").read_bytes()
+    assert "data:image/gif;base64," in r._repr_html_()
+    saved = r.save(tmp_path / "py")
+    for f in ["summary.json", "trace.csv", "model_d.gif", *[f"frames/{p.name}" for p in pngs]]:
+        assert (saved / f).read_bytes() == (cli_dir / f).read_bytes(), f
+    # Saved again over its own output: allowed (jetflex wrote it).
+    r.save(tmp_path / "py")
+
+
+def test_save_never_replaces_what_jetflex_did_not_write(py_run: jetflex.Result, tmp_path: Path) -> None:
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "notes.txt").write_text("keep me")
+    with pytest.raises(jetflex.OutputError) as e:
+        py_run.save(mine)
+    assert "jetflex replaces only what it wrote" in str(e.value)
+    assert sorted(os.listdir(mine)) == ["notes.txt"] and (mine / "notes.txt").read_text() == "keep me"
+    with pytest.raises(jetflex.ArgumentError, match="render=True"):
+        py_run.gif()
+
+
+def test_sigint_in_a_long_run_raises_keyboard_interrupt_within_a_second(model_d: Path, tmp_path: Path) -> None:
+    script = tmp_path / "long.py"
+    script.write_text(
+        textwrap.dedent(
+            f"""
+            import sys, jetflex
+            s = jetflex.Scene.load({str(model_d)!r})
+            print("started", flush=True)
+            try:
+                jetflex.run(s, duration=3000.0)
+            except KeyboardInterrupt:
+                print("interrupted", flush=True)
+                raise
+            print("finished", flush=True)
+            """
+        )
+    )
+    p = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    assert p.stdout is not None
+    assert p.stdout.readline().strip() == "started"
+    time.sleep(1.0)  # well inside the run (3000 s simulated take minutes)
+    assert p.poll() is None
+    sent = time.monotonic()
+    p.send_signal(signal.SIGINT)
+    out, err = p.communicate(timeout=30)
+    took = time.monotonic() - sent
+    assert "interrupted" in out and "KeyboardInterrupt" in err, (out, err)
+    assert p.returncode != 0
+    assert took < 1.0, f"took {took:.2f} s"
+
+
+def test_help_says_what_every_argument_is() -> None:
+    for f, args in [
+        (jetflex.run, ["scene", "render", "duration"]),
+        (jetflex.snapshot, ["scene", "at"]),
+        (jetflex.sweep, ["scenes", "flow", "engine", "vary", "segments", "spread", "jobs"]),
+        (jetflex.compare, ["reference", "new", "tolerance", "max_pixels", "max_mean", "max_p99"]),
+        (jetflex.Scene.set, ["field", "value"]),
+    ]:
+        doc = f.__doc__ or ""
+        for a in args:
+            assert a in doc, f"{f.__name__}: {a}"
+    for field in ["summary", "trace", "frames", "theta_deg", "mm"]:
+        assert field in (jetflex.Result.__doc__ or "")
+
+
+def test_mypy_accepts_the_stubs_and_the_example(root: Path) -> None:
+    pkg = Path(jetflex.__file__).parent
+    p = subprocess.run(
+        [sys.executable, "-m", "mypy", "--strict", str(pkg), str(root / "python" / "examples" / "figure.py")],
+        capture_output=True,
+        text=True,
+        cwd=root,
+    )
+    assert p.returncode == 0, p.stdout + p.stderr

@@ -1,0 +1,70 @@
+//! A run kept in memory, for programs that embed jetflex (the Python package): its frames drawn
+//! into images, its GIF as bytes, and its files saved later, with the same bytes and the same
+//! rules as [`super::run_to_dir`] (staged, all or nothing, never over what jetflex did not
+//! write).
+
+use std::path::{Path, PathBuf};
+
+use crate::error::{Error, Result};
+use crate::frame::Frame;
+use crate::output::{StagedDir, encode_gif, write_atomic, write_png};
+use crate::render::Renderer;
+use crate::scene::Scene;
+
+use super::{RunResult, frame_name, render_frames, write_result_files};
+
+/// The frames of a run of `scene` (captured at its fps, with their trails) drawn as `run` draws
+/// them (camera, follow, overlay), in order; `done(k)` after the k-th. Fails before drawing when
+/// the machine has no graphics adapter.
+pub fn render_images(
+    scene: &Scene,
+    frames: Vec<Frame>,
+    done: &mut dyn FnMut(usize),
+) -> Result<Vec<image::RgbaImage>> {
+    let mut renderer = Renderer::new(scene.render.settings())?;
+    render_frames(scene, frames, &mut renderer, None, true, done)
+}
+
+/// The GIF `run` writes for these images, as bytes (`<scene>.gif` at the scene's fps).
+pub fn gif_bytes(scene: &Scene, images: &[image::RgbaImage]) -> Result<Vec<u8>> {
+    encode_gif(
+        Path::new(&format!("{}.gif", scene.name)),
+        images,
+        scene.render.fps,
+    )
+}
+
+/// Writes a run's files into `out` as `jetflex run` does: `summary.json`, `trace.csv`, a rig's
+/// plots and, when `images` were drawn, `frames/` and `<scene>.gif` as the scene asks. `out` is
+/// replaced only if jetflex wrote it (or it is empty), and only once everything is written.
+/// Returns the directory written.
+pub fn save(
+    scene: &Scene,
+    result: &RunResult,
+    images: &[image::RgbaImage],
+    out: &Path,
+    command: &str,
+) -> Result<PathBuf> {
+    let stage = StagedDir::new(out, command)?;
+    let dir = stage.path().to_path_buf();
+    write_result_files(scene, result, &dir)?;
+    if !images.is_empty() {
+        if scene.render.frames {
+            let frames_dir = dir.join("frames");
+            std::fs::create_dir(&frames_dir).map_err(|source| Error::Io {
+                path: frames_dir.clone(),
+                action: "cannot create frames directory",
+                source,
+            })?;
+            for (k, img) in images.iter().enumerate() {
+                crate::interrupt::check()?;
+                write_png(img, &frames_dir.join(frame_name(k)))?;
+            }
+        }
+        if scene.render.gif {
+            let gif = dir.join(format!("{}.gif", scene.name));
+            write_atomic(&gif, &encode_gif(&gif, images, scene.render.fps)?)?;
+        }
+    }
+    stage.commit()
+}
