@@ -307,6 +307,29 @@ def test_sigint_in_a_long_run_raises_keyboard_interrupt_within_a_second(model_d:
     assert took < 1.0, f"took {took:.2f} s"
 
 
+def test_a_run_releases_the_gil(model_d: Path) -> None:
+    # A Python thread counts while the run goes on: with the GIL held through the run it would
+    # not advance at all between the two readings.
+    import threading
+
+    count = [0]
+    stop = threading.Event()
+
+    def spin() -> None:
+        while not stop.is_set():
+            count[0] += 1
+
+    th = threading.Thread(target=spin)
+    th.start()
+    time.sleep(0.05)
+    before = count[0]
+    jetflex.run(model_d, duration=2.0)
+    during = count[0] - before
+    stop.set()
+    th.join()
+    assert during > 10_000, during
+
+
 def test_help_says_what_every_argument_is() -> None:
     for f, args in [
         (jetflex.run, ["scene", "render", "duration"]),
@@ -322,12 +345,14 @@ def test_help_says_what_every_argument_is() -> None:
         assert field in (jetflex.Result.__doc__ or "")
 
 
-def test_mypy_accepts_the_stubs_and_the_example(root: Path) -> None:
-    pkg = Path(jetflex.__file__).parent
-    p = subprocess.run(
-        [sys.executable, "-m", "mypy", "--strict", str(pkg), str(root / "python" / "examples" / "figure.py")],
-        capture_output=True,
-        text=True,
-        cwd=root,
-    )
-    assert p.returncode == 0, p.stdout + p.stderr
+def test_mypy_accepts_the_stubs_and_the_example(root: Path, tmp_path: Path) -> None:
+    # The installed package by name (as a user's project sees it: py.typed, the stubs), then
+    # the example as a user's script.
+    for target in (["-p", "jetflex"], [str(root / "python" / "examples" / "figure.py")]):
+        p = subprocess.run(
+            [sys.executable, "-m", "mypy", "--strict", "--cache-dir", str(tmp_path / "mypy"), *target],
+            capture_output=True,
+            text=True,
+            cwd=tmp_path,
+        )
+        assert p.returncode == 0, p.stdout + p.stderr
