@@ -3,9 +3,11 @@
 //!
 //! Owns the file format and its checks; knows nothing of Rapier or wgpu.
 
+mod actuator;
 mod file;
 mod locate;
 mod overlap;
+mod render;
 mod set;
 mod solid;
 mod supply;
@@ -14,10 +16,11 @@ mod validate;
 pub use file::{
     ActuatorFile, CameraFile, GroundFile, RenderFile, SceneFile, SimFile, SolidFile, SupplyFile,
 };
+pub use render::RenderSpec;
 pub use set::{SetField, apply as apply_sets};
 pub use solid::{Role, Shape, SolidSpec};
 pub use supply::{Feed, GroundSpec, SupplySpec};
 pub use validate::{
-    ActuatorSpec, Engine, MAX_COORDINATE_MM, MAX_SEGMENTS, Overrides, RenderSpec, Scene, SimParams,
+    ActuatorSpec, Engine, MAX_COORDINATE_MM, MAX_SEGMENTS, Overrides, Scene, SimParams,
     limits,
 };

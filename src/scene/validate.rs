@@ -4,15 +4,15 @@ use std::path::{Path, PathBuf};
 
 use glam::DVec3;
 
-use super::file::{ActuatorFile, RenderFile, SceneFile, SolidFile, SupplyFile};
+use super::file::{SceneFile, SolidFile, SupplyFile};
+use super::actuator::validate_actuator;
+use super::render::{RenderSpec, validate_render};
 use super::locate::{locate_field, location_of};
 use super::solid::{Role, Shape, SolidSpec, rotation_from_deg};
 use super::supply::{Feed, GroundSpec, SupplySpec};
-use crate::actuator::{ActuatorParams, Hysteresis, PRESET_NAMES, Preset, lpm_to_m3s, m3s_to_lpm};
+use crate::actuator::{ActuatorParams, Preset, lpm_to_m3s, m3s_to_lpm};
 use crate::error::{Error, READ_SCENE, Result};
-use crate::frame::{Camera, Projection};
 use crate::jet::AIR_DENSITY;
-use crate::render::{CameraPreset, RenderSettings, Theme};
 
 /// Default time step (s), chosen by measured accuracy (README, "Time step";
 /// `JETFLEX_STUDY=all cargo bench --bench convergence`): with [`DEFAULT_SOLVER_ITERATIONS`] it is the cheapest
@@ -178,57 +178,6 @@ impl ActuatorSpec {
     }
 }
 
-/// `[render]`, validated.
-#[derive(Clone, Debug, PartialEq)]
-pub struct RenderSpec {
-    /// Image width (px).
-    pub width: u32,
-    /// Image height (px).
-    pub height: u32,
-    /// Frames per simulated second.
-    pub fps: f64,
-    /// Write PNG frames.
-    pub frames: bool,
-    /// Write a GIF.
-    pub gif: bool,
-    /// Height of the reference plane (m), if drawn.
-    pub plane_y: Option<f64>,
-    /// The camera (m).
-    pub camera: Camera,
-    /// Colour theme.
-    pub theme: Theme,
-    /// Shadow map on.
-    pub shadows: bool,
-    /// MSAA samples (1 or 4).
-    pub msaa: u32,
-    /// Transparent background.
-    pub transparent: bool,
-    /// Tint the active channel.
-    pub channel_tint: bool,
-    /// Time/flow overlay.
-    pub overlay: bool,
-    /// The camera follows the rig: the first body's centre, else the first object's, else the
-    /// actuators' centre.
-    pub follow: bool,
-    /// Seconds of the followed path drawn as a fading trail on the ground (0: none).
-    pub trail_s: f64,
-}
-
-impl RenderSpec {
-    /// The renderer settings these options describe.
-    pub fn settings(&self) -> RenderSettings {
-        RenderSettings {
-            width: self.width,
-            height: self.height,
-            theme: self.theme,
-            transparent: self.transparent,
-            shadows: self.shadows,
-            msaa: self.msaa,
-            channel_tint: self.channel_tint,
-        }
-    }
-}
-
 /// A validated scene.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Scene {
@@ -275,7 +224,7 @@ impl Checker<'_> {
     }
 
     /// A finite number within `[lo, hi]` (`lo_open`: strictly above `lo`).
-    fn range(
+    pub(super) fn range(
         &self,
         field: &str,
         v: f64,
@@ -298,7 +247,7 @@ impl Checker<'_> {
     }
 
     /// Checks a position (mm) is finite and within [`MAX_COORDINATE_MM`] of the origin.
-    fn coordinates(&self, field: &str, v: [f64; 3]) -> Result<()> {
+    pub(super) fn coordinates(&self, field: &str, v: [f64; 3]) -> Result<()> {
         if !v.iter().all(|x| x.is_finite()) {
             return Err(self.err(field, "must be finite"));
         }
@@ -313,7 +262,7 @@ impl Checker<'_> {
         }
     }
 
-    fn positive(&self, field: &str, v: f64, why: &str) -> Result<f64> {
+    pub(super) fn positive(&self, field: &str, v: f64, why: &str) -> Result<f64> {
         if v.is_finite() && v > 0.0 {
             Ok(v)
         } else {
@@ -321,7 +270,7 @@ impl Checker<'_> {
         }
     }
 
-    fn direction(&self, field: &str, v: [f64; 3]) -> Result<DVec3> {
+    pub(super) fn direction(&self, field: &str, v: [f64; 3]) -> Result<DVec3> {
         let d = DVec3::from_array(v);
         if !d.is_finite() || d.length() < 1e-9 {
             return Err(self.err(field, format!("must be a non-zero direction (got {v:?})")));
@@ -944,7 +893,7 @@ fn mount_of(c: &Checker, i: usize, name: &str, solids: &[SolidSpec]) -> Result<(
 }
 
 /// Names become CSV columns and file names: ASCII letters, digits, `_` and `-`.
-fn check_name(c: &Checker, field: &str, name: &str) -> Result<()> {
+pub(super) fn check_name(c: &Checker, field: &str, name: &str) -> Result<()> {
     if name.is_empty()
         || !name
             .chars()
@@ -993,433 +942,6 @@ fn one_line(msg: &str) -> String {
         .filter(|l| !l.is_empty())
         .collect::<Vec<_>>()
         .join("; ")
-}
-
-fn validate_actuator(
-    c: &Checker,
-    i: usize,
-    a: &ActuatorFile,
-    sim: &SimParams,
-    feed: Option<(f64, Feed)>,
-    mount: Option<(usize, SolidSpec)>,
-) -> Result<ActuatorSpec> {
-    let f = |name: &str| format!("actuator[{i}].{name}");
-    let preset = match &a.preset {
-        Some(p) => Some(Preset::from_name(p).ok_or_else(|| {
-            c.err(
-                &f("preset"),
-                format!(
-                    "unknown preset `{p}`: use one of {} (Table II)",
-                    PRESET_NAMES.join(", ")
-                ),
-            )
-        })?),
-        None => None,
-    };
-    let base = preset.map(Preset::params);
-    // A field comes from the file, else the preset; without a preset every physical field is required.
-    let pick = |name: &str, v: Option<f64>, from: Option<f64>| -> Result<f64> {
-        v.or(from).ok_or_else(|| {
-            c.err(
-                &f(name),
-                format!("is missing: set `{name}` or a `preset` (\"A\"..\"D\") that provides it"),
-            )
-        })
-    };
-    let length_mm = pick(
-        "length_mm",
-        a.length_mm,
-        base.as_ref().map(|p| p.length * 1e3),
-    )?;
-    let length = c.range(
-        &f("length_mm"),
-        length_mm,
-        0.0,
-        true,
-        2000.0,
-        "give the actuator length in millimetres",
-    )? * 1e-3;
-    let inertia = c.positive(
-        &f("inertia"),
-        pick("inertia", a.inertia, base.as_ref().map(|p| p.inertia))?,
-        "the moment of inertia about the base, kg·m²",
-    )?;
-    let stiffness = c.positive(
-        &f("stiffness"),
-        pick("stiffness", a.stiffness, base.as_ref().map(|p| p.stiffness))?,
-        "a stiffness ≤ 0 gives no restoring spring (N·m/rad)",
-    )?;
-    let damping = pick("damping", a.damping, base.as_ref().map(|p| p.damping))?;
-    let damping = c.positive(
-        &f("damping"),
-        damping,
-        "the damper c in N·m·s/rad (Table II: about 2e-4)",
-    )?;
-    let channel_area = c.positive(
-        &f("channel_area"),
-        pick(
-            "channel_area",
-            a.channel_area,
-            base.as_ref().map(|p| p.channel_area),
-        )?,
-        "the flow-path cross-section in m² (Table II: 2.8e-5)",
-    )?;
-    let hysteresis = match (&a.hysteresis, &base) {
-        (Some(points), _) => {
-            let pts = points
-                .iter()
-                .map(|&[q, deg]| (lpm_to_m3s(q), deg.to_radians()))
-                .collect();
-            Hysteresis::new(pts).map_err(|m| {
-                c.err(
-                    &f("hysteresis"),
-                    format!("{m} (points are [flow_lpm, psi_deg])"),
-                )
-            })?
-        }
-        (None, Some(p)) => p.hysteresis.clone(),
-        (None, None) => {
-            return Err(c.err(
-                &f("hysteresis"),
-                "is missing: set `hysteresis = [[flow_lpm, psi_deg], …]` or a `preset`",
-            ));
-        }
-    };
-    // The damping compensation in physics (Rapier's implicit springs add κ·dt of numerical
-    // damping, which the joint damping subtracts) needs c/k > dt.
-    if damping / stiffness <= sim.dt {
-        return Err(c.err(
-            "sim.dt",
-            format!(
-                "must be below c/k = {:.3e} s of actuator {i} (got {} s): use a smaller step",
-                damping / stiffness,
-                sim.dt
-            ),
-        ));
-    }
-    let flow_lpm = match (feed, a.flow_lpm) {
-        (Some(_), Some(_)) => {
-            return Err(c.err(&f("flow_lpm"), "is set, but a [[supply]] feeds this actuator: remove flow_lpm (the manifold sets the flow)"));
-        }
-        (Some((q, _)), None) => q,
-        (None, Some(q)) => q,
-        (None, None) => {
-            return Err(c.err(&f("flow_lpm"), "is missing: give the air flow in L/min (the paper uses 20–80), or feed it from a [[supply]]"));
-        }
-    };
-    if !(flow_lpm.is_finite() && (0.0..=1000.0).contains(&flow_lpm)) {
-        return Err(c.err(
-            &f("flow_lpm"),
-            format!("must be between 0 and 1000 L/min (got {flow_lpm})"),
-        ));
-    }
-    let n = a.segments.unwrap_or(DEFAULT_SEGMENTS as i64);
-    if n < 1 || n > MAX_SEGMENTS as i64 {
-        return Err(c.err(&f("segments"), format!("must be between 1 and {MAX_SEGMENTS} (got {n}): an actuator needs at least one segment")));
-    }
-    let segments = n as usize;
-    let theta0_deg = a.initial_angle_deg.unwrap_or(1f64.to_degrees());
-    let initial_angle = c
-        .range(
-            &f("initial_angle_deg"),
-            theta0_deg.abs(),
-            0.0,
-            false,
-            80.0,
-            "the initial chord angle in degrees (the paper uses 1 rad = 57.3°)",
-        )?
-        .copysign(theta0_deg)
-        .to_radians();
-    let base_pos = DVec3::from_array(a.base_mm.unwrap_or([0.0; 3]));
-    c.coordinates(&f("base_mm"), base_pos.to_array())?;
-    let axis = c.direction(&f("axis"), a.axis.unwrap_or([1.0, 0.0, 0.0]))?;
-    let normal_raw = c.direction(&f("bend_normal"), a.bend_normal.unwrap_or([0.0, 1.0, 0.0]))?;
-    let normal = normal_raw - axis * normal_raw.dot(axis);
-    if normal.length() < 1e-3 {
-        return Err(c.err(&f("bend_normal"), "is parallel to `axis`: it must be the normal of the bending plane, perpendicular to the actuator"));
-    }
-    let normal = normal.normalize();
-    let thickness = c.range(
-        &f("thickness_mm"),
-        a.thickness_mm.unwrap_or(12.0),
-        0.0,
-        true,
-        1000.0,
-        "outer size in the bending direction, mm",
-    )? * 1e-3;
-    let width = c.range(
-        &f("width_mm"),
-        a.width_mm.unwrap_or(10.0),
-        0.0,
-        true,
-        1000.0,
-        "outer size along the bending normal, mm",
-    )? * 1e-3;
-    let stall_band = match a.stall_band_lpm {
-        None => None,
-        Some([lo, hi]) if lo.is_finite() && hi.is_finite() && 0.0 <= lo && lo < hi => {
-            Some((lpm_to_m3s(lo), lpm_to_m3s(hi)))
-        }
-        Some(v) => {
-            return Err(c.err(
-                &f("stall_band_lpm"),
-                format!("must be [lo, hi] in L/min with 0 ≤ lo < hi (got {v:?}); the paper observed [40, 50]"),
-            ));
-        }
-    };
-    let foot_ratchet = c.range(
-        &f("foot_ratchet"),
-        a.foot_ratchet.unwrap_or(1.0),
-        0.0,
-        true,
-        1.0,
-        "the forward/backward friction ratio of a directional foot (1 = isotropic)",
-    )?;
-    if foot_ratchet != 1.0 && mount.is_none() {
-        return Err(c.err(
-            &f("foot_ratchet"),
-            "needs a mounted actuator: forward is its body's `forward`, so set `body` or remove foot_ratchet",
-        ));
-    }
-    let name = a.name.clone().unwrap_or_else(|| format!("actuator{i}"));
-    check_name(c, &f("name"), &name)?;
-    // Mounted: the pose is given in the body's frame; store it in the world frame at t = 0.
-    let (base_pos, axis, normal) = match &mount {
-        None => (base_pos * 1e-3, axis, normal),
-        Some((_, b)) => (
-            b.position + b.rotation * (base_pos * 1e-3),
-            b.rotation * axis,
-            b.rotation * normal,
-        ),
-    };
-    Ok(ActuatorSpec {
-        name,
-        preset,
-        params: ActuatorParams {
-            length,
-            inertia,
-            stiffness,
-            damping,
-            channel_area,
-            hysteresis,
-        },
-        flow: lpm_to_m3s(flow_lpm),
-        feed: feed.map(|f| f.1),
-        stall_band,
-        segments,
-        initial_angle,
-        base: base_pos,
-        axis,
-        normal,
-        thickness,
-        width,
-        mount: mount.map(|m| m.0),
-        foot_ratchet,
-    })
-}
-
-fn validate_render(
-    c: &Checker,
-    r: &RenderFile,
-    actuators: &[ActuatorSpec],
-    solids: &[SolidSpec],
-    ground: Option<&GroundSpec>,
-) -> Result<RenderSpec> {
-    let size = |field: &str, v: Option<i64>, default: i64| -> Result<u32> {
-        let v = v.unwrap_or(default);
-        if (16..=4096).contains(&v) {
-            Ok(v as u32)
-        } else {
-            Err(c.err(
-                field,
-                format!("must be between 16 and 4096 pixels (got {v})"),
-            ))
-        }
-    };
-    let width = size("render.width", r.width, 480)?;
-    let height = size("render.height", r.height, 360)?;
-    let fps = c.range(
-        "render.fps",
-        r.fps.unwrap_or(25.0),
-        0.0,
-        true,
-        100.0,
-        "frames per simulated second",
-    )?;
-    // Default framing: the bounding box of the straight actuators and their bend range.
-    let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
-    for a in actuators {
-        let l = a.params.length;
-        for p in [
-            a.base,
-            a.base + a.axis * l,
-            a.base + a.lateral() * 0.8 * l,
-            a.base - a.lateral() * 0.8 * l,
-        ] {
-            lo = lo.min(p);
-            hi = hi.max(p);
-        }
-    }
-    for s in solids {
-        let h = s.shape.half_aabb().length();
-        lo = lo.min(s.position - DVec3::splat(h));
-        hi = hi.max(s.position + DVec3::splat(h));
-    }
-    let center = 0.5 * (lo + hi);
-    let extent = (hi - lo).length().max(0.05);
-    let plane_y = match r.plane_y_mm {
-        Some(y) if y.is_finite() => Some(y * 1e-3),
-        Some(y) => return Err(c.err("render.plane_y_mm", format!("must be finite (got {y})"))),
-        None => Some(match ground {
-            Some(g) => g.y,
-            None => {
-                actuators
-                    .iter()
-                    .map(|a| a.base.y)
-                    .fold(f64::INFINITY, f64::min)
-                    - 0.015
-            }
-        }),
-    };
-    let cam = r.camera.as_ref();
-    let vec_mm = |field: &str, v: Option<[f64; 3]>, default: DVec3| -> Result<DVec3> {
-        match v {
-            Some(v) if v.iter().all(|x| x.is_finite()) => Ok(DVec3::from_array(v) * 1e-3),
-            Some(_) => Err(c.err(field, "must be finite")),
-            None => Ok(default),
-        }
-    };
-    let up = c.direction(
-        "render.camera.up",
-        cam.and_then(|k| k.up).unwrap_or([0.0, 1.0, 0.0]),
-    )?;
-    let fov_deg = c.range(
-        "render.camera.fov_deg",
-        cam.and_then(|k| k.fov_deg).unwrap_or(40.0),
-        1.0,
-        false,
-        150.0,
-        "vertical field of view in degrees",
-    )?;
-    let projection = match cam.and_then(|k| k.projection.as_deref()) {
-        None | Some("perspective") => Projection::Perspective,
-        Some("orthographic") => {
-            let h = match cam.and_then(|k| k.ortho_height_mm) {
-                Some(h) => {
-                    c.positive(
-                        "render.camera.ortho_height_mm",
-                        h,
-                        "the visible height in mm",
-                    )? * 1e-3
-                }
-                None => 1.2 * extent,
-            };
-            Projection::Orthographic { height: h as f32 }
-        }
-        Some(other) => {
-            return Err(c.err(
-                "render.camera.projection",
-                format!("unknown projection `{other}`: use \"perspective\" or \"orthographic\""),
-            ));
-        }
-    };
-    let preset = match cam.and_then(|k| k.preset.as_deref()) {
-        None => None,
-        Some("side") => Some(CameraPreset::Side),
-        Some("top") => Some(CameraPreset::Top),
-        Some("three_quarter") => Some(CameraPreset::ThreeQuarter),
-        Some(other) => {
-            return Err(c.err(
-                "render.camera.preset",
-                format!("unknown preset `{other}`: use \"side\", \"top\" or \"three_quarter\""),
-            ));
-        }
-    };
-    let camera = match preset {
-        Some(p) => {
-            if cam.is_some_and(|k| k.position_mm.is_some() || k.target_mm.is_some()) {
-                return Err(c.err(
-                    "render.camera.preset",
-                    "cannot be combined with position_mm/target_mm: give one or the other",
-                ));
-            }
-            let mut cam = Camera::preset(p, center.as_vec3(), (0.5 * extent) as f32, up.as_vec3());
-            cam.projection = projection;
-            cam
-        }
-        None => {
-            let target = vec_mm(
-                "render.camera.target_mm",
-                cam.and_then(|k| k.target_mm),
-                center,
-            )?;
-            let position = vec_mm(
-                "render.camera.position_mm",
-                cam.and_then(|k| k.position_mm),
-                center + DVec3::new(0.0, 1.1, 0.75) * extent,
-            )?;
-            let view = target - position;
-            if view.length() < 1e-9 {
-                return Err(c.err(
-                    "render.camera.position_mm",
-                    "equals the target: move the camera away from what it looks at",
-                ));
-            }
-            if view.normalize().cross(up).length() < 1e-3 {
-                return Err(c.err(
-                    "render.camera.up",
-                    "is parallel to the viewing direction: choose an up vector across the view",
-                ));
-            }
-            Camera {
-                position: position.as_vec3(),
-                target: target.as_vec3(),
-                up: up.as_vec3(),
-                fov_deg: fov_deg as f32,
-                projection,
-            }
-        }
-    };
-    let theme = match r.theme.as_deref() {
-        None | Some("light") => Theme::Light,
-        Some("dark") => Theme::Dark,
-        Some(other) => {
-            return Err(c.err(
-                "render.theme",
-                format!("unknown theme `{other}`: use \"light\" or \"dark\""),
-            ));
-        }
-    };
-    let msaa = match r.msaa.unwrap_or(4) {
-        1 => 1,
-        4 => 4,
-        other => return Err(c.err("render.msaa", format!("must be 1 or 4 (got {other})"))),
-    };
-    let transparent = r.transparent.unwrap_or(false);
-    Ok(RenderSpec {
-        width,
-        height,
-        fps,
-        frames: r.frames.unwrap_or(true),
-        gif: r.gif.unwrap_or(true),
-        plane_y: if transparent { None } else { plane_y },
-        camera,
-        theme,
-        shadows: r.shadows.unwrap_or(true),
-        msaa,
-        transparent,
-        channel_tint: r.channel_tint.unwrap_or(false),
-        overlay: r.overlay.unwrap_or(false),
-        follow: cam.and_then(|k| k.follow).unwrap_or(false),
-        trail_s: c.range(
-            "render.trail_s",
-            r.trail_s.unwrap_or(0.0),
-            0.0,
-            false,
-            3600.0,
-            "seconds of path to draw (0 = no trail)",
-        )?,
-    })
 }
 
 #[cfg(test)]

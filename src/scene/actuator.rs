@@ -1,0 +1,235 @@
+//! An `[[actuator]]` table: a Table II preset or explicit rod parameters, its chain, mount,
+//! flow and stall band, validated into an [`ActuatorSpec`].
+
+use glam::DVec3;
+
+use super::file::ActuatorFile;
+use super::solid::SolidSpec;
+use super::supply::Feed;
+use super::validate::{ActuatorSpec, Checker, DEFAULT_SEGMENTS, MAX_SEGMENTS, SimParams, check_name};
+use crate::actuator::{ActuatorParams, Hysteresis, PRESET_NAMES, Preset, lpm_to_m3s};
+use crate::error::Result;
+
+pub(super) fn validate_actuator(
+    c: &Checker,
+    i: usize,
+    a: &ActuatorFile,
+    sim: &SimParams,
+    feed: Option<(f64, Feed)>,
+    mount: Option<(usize, SolidSpec)>,
+) -> Result<ActuatorSpec> {
+    let f = |name: &str| format!("actuator[{i}].{name}");
+    let preset = match &a.preset {
+        Some(p) => Some(Preset::from_name(p).ok_or_else(|| {
+            c.err(
+                &f("preset"),
+                format!(
+                    "unknown preset `{p}`: use one of {} (Table II)",
+                    PRESET_NAMES.join(", ")
+                ),
+            )
+        })?),
+        None => None,
+    };
+    let base = preset.map(Preset::params);
+    // A field comes from the file, else the preset; without a preset every physical field is required.
+    let pick = |name: &str, v: Option<f64>, from: Option<f64>| -> Result<f64> {
+        v.or(from).ok_or_else(|| {
+            c.err(
+                &f(name),
+                format!("is missing: set `{name}` or a `preset` (\"A\"..\"D\") that provides it"),
+            )
+        })
+    };
+    let length_mm = pick(
+        "length_mm",
+        a.length_mm,
+        base.as_ref().map(|p| p.length * 1e3),
+    )?;
+    let length = c.range(
+        &f("length_mm"),
+        length_mm,
+        0.0,
+        true,
+        2000.0,
+        "give the actuator length in millimetres",
+    )? * 1e-3;
+    let inertia = c.positive(
+        &f("inertia"),
+        pick("inertia", a.inertia, base.as_ref().map(|p| p.inertia))?,
+        "the moment of inertia about the base, kg·m²",
+    )?;
+    let stiffness = c.positive(
+        &f("stiffness"),
+        pick("stiffness", a.stiffness, base.as_ref().map(|p| p.stiffness))?,
+        "a stiffness ≤ 0 gives no restoring spring (N·m/rad)",
+    )?;
+    let damping = pick("damping", a.damping, base.as_ref().map(|p| p.damping))?;
+    let damping = c.positive(
+        &f("damping"),
+        damping,
+        "the damper c in N·m·s/rad (Table II: about 2e-4)",
+    )?;
+    let channel_area = c.positive(
+        &f("channel_area"),
+        pick(
+            "channel_area",
+            a.channel_area,
+            base.as_ref().map(|p| p.channel_area),
+        )?,
+        "the flow-path cross-section in m² (Table II: 2.8e-5)",
+    )?;
+    let hysteresis = match (&a.hysteresis, &base) {
+        (Some(points), _) => {
+            let pts = points
+                .iter()
+                .map(|&[q, deg]| (lpm_to_m3s(q), deg.to_radians()))
+                .collect();
+            Hysteresis::new(pts).map_err(|m| {
+                c.err(
+                    &f("hysteresis"),
+                    format!("{m} (points are [flow_lpm, psi_deg])"),
+                )
+            })?
+        }
+        (None, Some(p)) => p.hysteresis.clone(),
+        (None, None) => {
+            return Err(c.err(
+                &f("hysteresis"),
+                "is missing: set `hysteresis = [[flow_lpm, psi_deg], …]` or a `preset`",
+            ));
+        }
+    };
+    // The damping compensation in physics (Rapier's implicit springs add κ·dt of numerical
+    // damping, which the joint damping subtracts) needs c/k > dt.
+    if damping / stiffness <= sim.dt {
+        return Err(c.err(
+            "sim.dt",
+            format!(
+                "must be below c/k = {:.3e} s of actuator {i} (got {} s): use a smaller step",
+                damping / stiffness,
+                sim.dt
+            ),
+        ));
+    }
+    let flow_lpm = match (feed, a.flow_lpm) {
+        (Some(_), Some(_)) => {
+            return Err(c.err(&f("flow_lpm"), "is set, but a [[supply]] feeds this actuator: remove flow_lpm (the manifold sets the flow)"));
+        }
+        (Some((q, _)), None) => q,
+        (None, Some(q)) => q,
+        (None, None) => {
+            return Err(c.err(&f("flow_lpm"), "is missing: give the air flow in L/min (the paper uses 20–80), or feed it from a [[supply]]"));
+        }
+    };
+    if !(flow_lpm.is_finite() && (0.0..=1000.0).contains(&flow_lpm)) {
+        return Err(c.err(
+            &f("flow_lpm"),
+            format!("must be between 0 and 1000 L/min (got {flow_lpm})"),
+        ));
+    }
+    let n = a.segments.unwrap_or(DEFAULT_SEGMENTS as i64);
+    if n < 1 || n > MAX_SEGMENTS as i64 {
+        return Err(c.err(&f("segments"), format!("must be between 1 and {MAX_SEGMENTS} (got {n}): an actuator needs at least one segment")));
+    }
+    let segments = n as usize;
+    let theta0_deg = a.initial_angle_deg.unwrap_or(1f64.to_degrees());
+    let initial_angle = c
+        .range(
+            &f("initial_angle_deg"),
+            theta0_deg.abs(),
+            0.0,
+            false,
+            80.0,
+            "the initial chord angle in degrees (the paper uses 1 rad = 57.3°)",
+        )?
+        .copysign(theta0_deg)
+        .to_radians();
+    let base_pos = DVec3::from_array(a.base_mm.unwrap_or([0.0; 3]));
+    c.coordinates(&f("base_mm"), base_pos.to_array())?;
+    let axis = c.direction(&f("axis"), a.axis.unwrap_or([1.0, 0.0, 0.0]))?;
+    let normal_raw = c.direction(&f("bend_normal"), a.bend_normal.unwrap_or([0.0, 1.0, 0.0]))?;
+    let normal = normal_raw - axis * normal_raw.dot(axis);
+    if normal.length() < 1e-3 {
+        return Err(c.err(&f("bend_normal"), "is parallel to `axis`: it must be the normal of the bending plane, perpendicular to the actuator"));
+    }
+    let normal = normal.normalize();
+    let thickness = c.range(
+        &f("thickness_mm"),
+        a.thickness_mm.unwrap_or(12.0),
+        0.0,
+        true,
+        1000.0,
+        "outer size in the bending direction, mm",
+    )? * 1e-3;
+    let width = c.range(
+        &f("width_mm"),
+        a.width_mm.unwrap_or(10.0),
+        0.0,
+        true,
+        1000.0,
+        "outer size along the bending normal, mm",
+    )? * 1e-3;
+    let stall_band = match a.stall_band_lpm {
+        None => None,
+        Some([lo, hi]) if lo.is_finite() && hi.is_finite() && 0.0 <= lo && lo < hi => {
+            Some((lpm_to_m3s(lo), lpm_to_m3s(hi)))
+        }
+        Some(v) => {
+            return Err(c.err(
+                &f("stall_band_lpm"),
+                format!("must be [lo, hi] in L/min with 0 ≤ lo < hi (got {v:?}); the paper observed [40, 50]"),
+            ));
+        }
+    };
+    let foot_ratchet = c.range(
+        &f("foot_ratchet"),
+        a.foot_ratchet.unwrap_or(1.0),
+        0.0,
+        true,
+        1.0,
+        "the forward/backward friction ratio of a directional foot (1 = isotropic)",
+    )?;
+    if foot_ratchet != 1.0 && mount.is_none() {
+        return Err(c.err(
+            &f("foot_ratchet"),
+            "needs a mounted actuator: forward is its body's `forward`, so set `body` or remove foot_ratchet",
+        ));
+    }
+    let name = a.name.clone().unwrap_or_else(|| format!("actuator{i}"));
+    check_name(c, &f("name"), &name)?;
+    // Mounted: the pose is given in the body's frame; store it in the world frame at t = 0.
+    let (base_pos, axis, normal) = match &mount {
+        None => (base_pos * 1e-3, axis, normal),
+        Some((_, b)) => (
+            b.position + b.rotation * (base_pos * 1e-3),
+            b.rotation * axis,
+            b.rotation * normal,
+        ),
+    };
+    Ok(ActuatorSpec {
+        name,
+        preset,
+        params: ActuatorParams {
+            length,
+            inertia,
+            stiffness,
+            damping,
+            channel_area,
+            hysteresis,
+        },
+        flow: lpm_to_m3s(flow_lpm),
+        feed: feed.map(|f| f.1),
+        stall_band,
+        segments,
+        initial_angle,
+        base: base_pos,
+        axis,
+        normal,
+        thickness,
+        width,
+        mount: mount.map(|m| m.0),
+        foot_ratchet,
+    })
+}
+
