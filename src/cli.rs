@@ -200,6 +200,31 @@ pub enum Command {
         #[command(flatten)]
         tweaks: StillTweaks,
     },
+    /// Open a live window on the scene: the simulation in real time (pause, step, reset, time
+    /// scale, orbit/pan/zoom, follow), live flow sliders, strip charts, a rig's footfalls, and
+    /// hot reload of the scene file. Press ? in the window for the keys. Needs a display
+    /// (DISPLAY or WAYLAND_DISPLAY); for headless work use `run` or `snapshot`.
+    #[cfg(feature = "view")]
+    View {
+        /// The scene file (TOML), watched: saving it reloads the scene.
+        scene: PathBuf,
+        /// Override a scene field: FIELD=VALUE (repeatable), kept across reloads.
+        #[arg(long = "set", value_name = "FIELD=VALUE", value_parser = parse_set)]
+        set: Vec<SetField>,
+        /// Scripted: run to this simulated time (s) without pausing, then exit (with
+        /// --screenshot, after saving the view).
+        #[arg(long, value_name = "T")]
+        until: Option<f64>,
+        /// Scripted: save the 3D view (without the panel, at its size) at --until to this PNG.
+        #[arg(long, value_name = "PNG")]
+        screenshot: Option<PathBuf>,
+        /// Size of the 3D view, WxH pixels [default: the scene's render.width × render.height].
+        #[arg(long, value_name = "WxH", value_parser = parse_size)]
+        size: Option<(u32, u32)>,
+        /// Simulated seconds a recording (G) takes.
+        #[arg(long, value_name = "S", default_value_t = 2.0)]
+        record_s: f64,
+    },
     /// Compare a new image with a reference: count the pixels whose colour differs by more than
     /// a tolerance, print where they are and the FLIP perceptual error beside them; exit 0 when
     /// at most --max-pixels changed, 1 otherwise, 2 if unreadable or of different sizes. The
@@ -303,6 +328,19 @@ fn parse_flow_range(s: &str) -> Result<FlowRange, String> {
 
 fn parse_set(s: &str) -> Result<SetField, String> {
     SetField::parse(s)
+}
+
+/// `640x480`.
+#[cfg(feature = "view")]
+fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    let bad = || format!("`{s}` is not WIDTHxHEIGHT in pixels, e.g. 640x480 (each 16 to 4096)");
+    let (w, h) = s.split_once(['x', 'X', '×']).ok_or_else(bad)?;
+    let (w, h): (u32, u32) = (w.trim().parse().map_err(|_| bad())?, h.trim().parse().map_err(|_| bad())?);
+    if (16..=4096).contains(&w) && (16..=4096).contains(&h) {
+        Ok((w, h))
+    } else {
+        Err(bad())
+    }
 }
 
 fn parse_vary(s: &str) -> Result<Vary, String> {
@@ -578,6 +616,36 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             for f in files {
                 println!("  {}", f.display());
             }
+            Ok(())
+        }
+        #[cfg(feature = "view")]
+        Command::View {
+            scene,
+            set,
+            until,
+            screenshot,
+            size,
+            record_s,
+        } => {
+            let shot = screenshot.clone();
+            let stats = crate::view::view(crate::view::ViewOptions {
+                scene: scene.clone(),
+                sets: set,
+                until,
+                screenshot,
+                size,
+                record_s,
+            })?;
+            println!(
+                "view {}: {:.2} s simulated in {:.1} s: ×{:.2} real time while running, {} frames drawn ({:.1} fps){}",
+                scene.display(),
+                stats.sim_time,
+                stats.wall_s,
+                stats.real_time_factor,
+                stats.frames,
+                stats.fps,
+                shot.map_or(String::new(), |p| format!(" → {}", p.display()))
+            );
             Ok(())
         }
         Command::Check { scene, set } => {

@@ -141,6 +141,14 @@ pub enum Error {
         /// What is wrong and what to do.
         message: String,
     },
+    /// `jetflex view` cannot open its window: no display, or no adapter that can present.
+    #[error(
+        "cannot open a window: {message}: for headless work use `jetflex run` (frames, GIF) or `jetflex snapshot` (one PNG)"
+    )]
+    Window {
+        /// What is missing.
+        message: String,
+    },
     /// An image or animation could not be encoded.
     #[error("{}: cannot encode {what}: {message}", path.display())]
     Encode {

@@ -37,5 +37,7 @@ pub mod scene;
 pub mod snapshot;
 pub mod strobe;
 pub mod sweep;
+#[cfg(feature = "view")]
+pub mod view;
 
 pub use error::{Error, Result};

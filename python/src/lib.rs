@@ -324,7 +324,7 @@ fn run(py: Python<'_>, scene: &NativeScene, render: bool, duration: Option<f64>)
     let render = render && (scene.render.frames || scene.render.gif);
     let (result, images) = interruptible(py, || {
         if render {
-            scene.check_render_limits((scene.sim.duration * scene.render.fps).floor() as usize + 1)?;
+            scene.check_render_limits(scene.render.frame_count(scene.sim.duration))?;
             // The adapter first (as `run` does), so a machine without one fails before
             // simulating.
             drop(jetflex::render::Renderer::new(scene.render.settings())?);

@@ -21,6 +21,10 @@ pub struct Sim {
     actuator_at: Vec<(usize, usize)>,
     dt: f64,
     plane_y: Option<f64>,
+    /// The scene's supplies' names, in order (to lift a schedule a live flow replaces).
+    supplies: Vec<String>,
+    /// Each actuator's supply and share, in scene order.
+    feeds: Vec<Option<crate::scene::Feed>>,
 }
 
 impl Sim {
@@ -40,6 +44,8 @@ impl Sim {
             actuator_at,
             dt: scene.sim.dt,
             plane_y: scene.render.plane_y,
+            supplies: scene.supplies.iter().map(|s| s.name.clone()).collect(),
+            feeds: scene.actuators.iter().map(|a| a.feed).collect(),
         }
     }
 
@@ -88,6 +94,35 @@ impl Sim {
     pub fn flow(&self, i: usize) -> f64 {
         let (w, k) = self.actuator_at[i];
         self.worlds[w].actuators[k].jet.flow
+    }
+
+    /// Ψ of actuator `i`'s switch now (rad): Ψ(q) at its current flow.
+    pub fn psi(&self, i: usize) -> f64 {
+        let (w, k) = self.actuator_at[i];
+        self.worlds[w].actuators[k].jet.switch.psi()
+    }
+
+    /// Sets the total flow of supply `s` (an index into the scene's supplies) to `q` (m³/s)
+    /// from the next step on: each member gets its share through the path a scheduled supply
+    /// takes (thrust, Ψ(q), the stall band), and a schedule the supply had stops. The live
+    /// control of `jetflex view`.
+    pub fn set_supply_flow(&mut self, s: usize, q: f64) {
+        let Some(name) = self.supplies.get(s).cloned() else {
+            return;
+        };
+        for i in 0..self.actuator_at.len() {
+            if let Some(feed) = self.feeds[i].filter(|f| f.supply == s) {
+                let (w, k) = self.actuator_at[i];
+                self.worlds[w].set_flow(k, q * feed.share, Some(&name));
+            }
+        }
+    }
+
+    /// Sets the flow through actuator `i`, one without a supply, to `q` (m³/s) from the next
+    /// step on (see [`Self::set_supply_flow`]).
+    pub fn set_actuator_flow(&mut self, i: usize, q: f64) {
+        let (w, k) = self.actuator_at[i];
+        self.worlds[w].set_flow(k, q, None);
     }
 
     /// Height of the scene's reference plane (m), if any.

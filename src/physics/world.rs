@@ -333,6 +333,19 @@ impl World {
         Ok(())
     }
 
+    /// Sets the flow through local actuator `k` to `q` (m³/s) from the next step on, through
+    /// the path a scheduled supply takes ([`crate::jet::Jet::set_flow`]: thrust, Ψ(q), the stall
+    /// band; the jet's side is kept). `hold` names a supply whose schedule, if any, stops
+    /// driving its members: the flow set here is what they keep.
+    pub(crate) fn set_flow(&mut self, k: usize, q: f64, hold: Option<&str>) {
+        if let Some(name) = hold {
+            self.schedules.retain(|(s, _)| s.name != name);
+        }
+        let a = &mut self.actuators[k];
+        a.jet
+            .set_flow(&a.spec.params, self.air_density, q, a.spec.stall_band);
+    }
+
     /// Advances one time step: applies each jet's thrust at its tip (perpendicular to the tip
     /// segment, in the bending plane, signed by the switch), steps the world, then feeds each
     /// switch the new chord angle. Fails if the state stops being finite or runs away.

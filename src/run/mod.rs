@@ -132,7 +132,7 @@ pub fn simulate_streaming(
 /// Step index of frame `i` at the scene's fps.
 fn frame_steps(scene: &Scene) -> impl Iterator<Item = usize> + '_ {
     let steps = scene.sim.steps();
-    let steps_per_frame = 1.0 / (scene.render.fps * scene.sim.dt);
+    let steps_per_frame = scene.render.capture_interval() / scene.sim.dt;
     (0..)
         .map(move |i| (i as f64 * steps_per_frame).round() as usize)
         .take_while(move |&k| k <= steps)
@@ -352,6 +352,7 @@ pub fn summary_json(scene: &Scene, result: &RunResult) -> String {
         "engine": scene.sim.engine.name(),
         "dt_s": scene.sim.dt,
         "duration_s": scene.sim.duration,
+        "playback": scene.render.playback,
         "transient_s": TRANSIENT_FRACTION * scene.sim.duration,
         "actuators": actuators,
     });
@@ -408,7 +409,7 @@ pub fn run_to_dir(
     let want_gif = opts.render && scene.render.gif;
     if want_frames || want_gif {
         // Counted, not iterated: an absurd fps must not hang the check.
-        scene.check_render_limits((scene.sim.duration * scene.render.fps).floor() as usize + 1)?;
+        scene.check_render_limits(scene.render.frame_count(scene.sim.duration))?;
     }
     let mut renderer = if want_frames || want_gif {
         Some(Renderer::new(scene.render.settings())?)
@@ -639,7 +640,7 @@ pub(crate) fn rig_centre(f: &Frame) -> Vec3 {
 /// Path of the first solid's centre over the last `render.trail_s` seconds up to `t`, about 200
 /// points, oldest first, from `path`, its centre recorded at every step (sample k at k·dt);
 /// empty without a trail or a solid.
-fn trail(scene: &Scene, path: &[DVec3], t: f64) -> Vec<Vec3> {
+pub(crate) fn trail(scene: &Scene, path: &[DVec3], t: f64) -> Vec<Vec3> {
     if scene.render.trail_s <= 0.0 || path.is_empty() {
         return Vec::new();
     }
@@ -759,12 +760,23 @@ pub(crate) fn follow(camera: &crate::frame::Camera, shift: Vec3) -> crate::frame
 /// The overlay text: simulated time and the flow (the first actuator's, or the total).
 fn overlay_lines(scene: &Scene, t: f32) -> Vec<String> {
     let flows: Vec<f64> = scene.actuators.iter().map(|a| m3s_to_lpm(a.flow)).collect();
+    overlay_text(&flows, t, scene.render.playback)
+}
+
+/// The overlay's lines for these flows (L/min) at time `t`: the time (with the playback factor,
+/// `×0.1`, when it is not 1) and the flow (the one actuator's, or the total).
+pub(crate) fn overlay_text(flows: &[f64], t: f32, playback: f64) -> Vec<String> {
     let q = if flows.len() == 1 {
         format!("Q = {:.1} L/min", flows[0])
     } else {
         format!("Q = {:.1} L/min total", flows.iter().sum::<f64>())
     };
-    vec![format!("t = {t:.2} s"), q]
+    let time = if playback == 1.0 {
+        format!("t = {t:.2} s")
+    } else {
+        format!("t = {t:.2} s  ×{playback}")
+    };
+    vec![time, q]
 }
 
 /// `frame_00042.png`.

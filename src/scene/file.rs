@@ -167,8 +167,12 @@ pub struct RenderFile {
     pub width: Option<i64>,
     /// Image height (px). Default 360.
     pub height: Option<i64>,
-    /// Frames per simulated second. Default 25.
+    /// Frames per second of the GIF (and, at `playback` 1, per simulated second). Default 25.
     pub fps: Option<f64>,
+    /// Playback speed of the frames and GIF against real time: frames are captured every
+    /// `playback / fps` simulated seconds and shown at `fps`, so 0.1 plays ten times slower than
+    /// real (slow motion: each step of a 9.5 Hz gait visible at 20 fps). Default 1.
+    pub playback: Option<f64>,
     /// Write `frames/frame_00000.png …`. Default true.
     pub frames: Option<bool>,
     /// Write `<scene>.gif`. Default true.

@@ -18,8 +18,11 @@ pub struct RenderSpec {
     pub width: u32,
     /// Image height (px).
     pub height: u32,
-    /// Frames per simulated second.
+    /// Frames per second of the GIF (per simulated second at `playback` 1).
     pub fps: f64,
+    /// Playback speed against real time (0.1: ten times slower): frames are captured every
+    /// `playback / fps` simulated seconds.
+    pub playback: f64,
     /// Write PNG frames.
     pub frames: bool,
     /// Write a GIF.
@@ -48,6 +51,16 @@ pub struct RenderSpec {
 }
 
 impl RenderSpec {
+    /// Simulated seconds between captured frames: `playback / fps`.
+    pub fn capture_interval(&self) -> f64 {
+        self.playback / self.fps
+    }
+
+    /// Frames a run of `duration` simulated seconds captures (from t = 0, both ends).
+    pub fn frame_count(&self, duration: f64) -> usize {
+        (duration / self.capture_interval() + 1e-9).floor() as usize + 1
+    }
+
     /// The renderer settings these options describe.
     pub fn settings(&self) -> RenderSettings {
         RenderSettings {
@@ -88,7 +101,15 @@ pub(super) fn validate_render(
         0.0,
         true,
         100.0,
-        "frames per simulated second",
+        "frames per second",
+    )?;
+    let playback = c.range(
+        "render.playback",
+        r.playback.unwrap_or(1.0),
+        0.0,
+        true,
+        100.0,
+        "playback speed against real time (0.1: ten times slower)",
     )?;
     // Default framing: the bounding box of the straight actuators and their bend range.
     let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
@@ -244,6 +265,7 @@ pub(super) fn validate_render(
         width,
         height,
         fps,
+        playback,
         frames: r.frames.unwrap_or(true),
         gif: r.gif.unwrap_or(true),
         plane_y: if transparent { None } else { plane_y },

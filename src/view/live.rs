@@ -1,0 +1,469 @@
+//! The live session behind `jetflex view`: one scene's [`Sim`], stepped on a fixed time step
+//! toward a target time, the frame `run` would capture at the current step, the live flow
+//! controls, and the recent history the panel draws (chord angles, contacts, the solids' paths).
+//! It knows nothing of windows: the window thread reads what it publishes.
+
+use std::collections::VecDeque;
+use std::path::{Path, PathBuf};
+
+use glam::{DVec3, Vec3};
+
+use crate::actuator::{lpm_to_m3s, m3s_to_lpm};
+use crate::analysis::{Oscillation, Signal, analyse};
+use crate::error::{Error, READ_SCENE, Result};
+use crate::frame::{Camera, Frame};
+use crate::physics::Sim;
+use crate::rig::RigReport;
+use crate::run::Trace;
+use crate::scene::{Engine, Overrides, Scene, SetField};
+
+/// Seconds of recent history kept for the charts, the live frequencies and the gait.
+pub const RECENT_S: f64 = 4.0;
+
+/// What one flow slider drives.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum FlowTarget {
+    /// A supply (index into the scene's supplies): its members get their shares.
+    Supply(usize),
+    /// An actuator without a supply.
+    Actuator(usize),
+}
+
+/// One live flow control.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FlowControl {
+    /// What the slider is labelled with (the supply's or actuator's name).
+    pub label: String,
+    /// What it drives.
+    pub target: FlowTarget,
+    /// The flow now (L/min).
+    pub lpm: f64,
+    /// The scene's flow at t = 0 (L/min).
+    pub nominal_lpm: f64,
+}
+
+impl FlowControl {
+    /// The slider's range (L/min): 0 to twice the scene's flow, at least 100.
+    pub fn max_lpm(&self) -> f64 {
+        (2.0 * self.nominal_lpm).max(100.0)
+    }
+}
+
+/// The recent history, one sample per step, [`RECENT_S`] long.
+#[derive(Clone, Debug, Default)]
+pub struct Recent {
+    /// Sample times (s).
+    pub t: VecDeque<f64>,
+    /// Chord angle (rad), per actuator.
+    pub theta: Vec<VecDeque<f64>>,
+    /// Tip contact, per actuator (rigs only).
+    pub contact: Vec<VecDeque<bool>>,
+    /// Solid centre (m) and orientation, per solid.
+    pub solid_pos: Vec<VecDeque<DVec3>>,
+    /// Solid orientation.
+    pub solid_rot: Vec<VecDeque<glam::DQuat>>,
+    /// Solid on the ground.
+    pub grounded: Vec<VecDeque<bool>>,
+}
+
+impl Recent {
+    fn new(scene: &Scene) -> Self {
+        let n = scene.actuators.len();
+        let m = scene.solids.len();
+        Recent {
+            t: VecDeque::new(),
+            theta: vec![VecDeque::new(); n],
+            contact: vec![VecDeque::new(); if scene.is_rig() { n } else { 0 }],
+            solid_pos: vec![VecDeque::new(); m],
+            solid_rot: vec![VecDeque::new(); m],
+            grounded: vec![VecDeque::new(); m],
+        }
+    }
+
+    fn push(&mut self, sim: &Sim) {
+        self.t.push_back(sim.time());
+        for (q, s) in self.theta.iter_mut().zip(sim.states()) {
+            q.push_back(s.chord_angle);
+        }
+        if !self.contact.is_empty() {
+            for (q, c) in self.contact.iter_mut().zip(sim.tip_contacts()) {
+                q.push_back(c);
+            }
+        }
+        for (k, s) in sim.solid_states().into_iter().enumerate() {
+            self.solid_pos[k].push_back(s.position);
+            self.solid_rot[k].push_back(s.rotation);
+        }
+        for (q, g) in self.grounded.iter_mut().zip(sim.grounded()) {
+            q.push_back(g);
+        }
+        let now = sim.time();
+        while self.t.front().is_some_and(|&t| t < now - RECENT_S) {
+            self.t.pop_front();
+            for q in &mut self.theta {
+                q.pop_front();
+            }
+            for q in &mut self.contact {
+                q.pop_front();
+            }
+            for q in &mut self.solid_pos {
+                q.pop_front();
+            }
+            for q in &mut self.solid_rot {
+                q.pop_front();
+            }
+            for q in &mut self.grounded {
+                q.pop_front();
+            }
+        }
+    }
+
+    /// The recent history as a trace (for the analysis and the rig report).
+    fn trace(&self, scene: &Scene) -> Trace {
+        let v = |q: &VecDeque<f64>| q.iter().copied().collect::<Vec<_>>();
+        Trace {
+            names: scene.actuators.iter().map(|a| a.name.clone()).collect(),
+            t: v(&self.t),
+            theta: self.theta.iter().map(v).collect(),
+            side: vec![Vec::new(); scene.actuators.len()],
+            tip: vec![Vec::new(); scene.actuators.len()],
+            contact: self.contact.iter().map(|q| q.iter().copied().collect()).collect(),
+            solid_names: scene.solids.iter().map(|s| s.name.clone()).collect(),
+            solid_pos: self.solid_pos.iter().map(|q| q.iter().copied().collect()).collect(),
+            solid_rot: self.solid_rot.iter().map(|q| q.iter().copied().collect()).collect(),
+            grounded: self.grounded.iter().map(|q| q.iter().copied().collect()).collect(),
+        }
+    }
+}
+
+/// One actuator's live numbers.
+#[derive(Clone, Debug)]
+pub struct ActuatorLive {
+    /// Name.
+    pub name: String,
+    /// Ψ now (degrees).
+    pub psi_deg: f64,
+    /// Flow now (L/min).
+    pub flow_lpm: f64,
+    /// Frequency, amplitude and sustained over the recent history (its first second dropped).
+    pub oscillation: Oscillation,
+}
+
+/// The live session.
+pub struct Live {
+    /// The scene file.
+    pub path: PathBuf,
+    /// The `--set` overrides, applied again on every reload.
+    pub sets: Vec<SetField>,
+    /// The scene, validated (always the Rapier engine: the rod has no live mode).
+    pub scene: Scene,
+    /// The scene file's text as last loaded (for the panel).
+    pub text: String,
+    /// A note for the panel (the rod engine replaced by Rapier).
+    pub note: Option<String>,
+    sim: Sim,
+    /// The error that stopped the simulation (a blow-up), if any: the view shows it and holds.
+    pub failed: Option<String>,
+    start_centre: Option<Vec3>,
+    /// The flow sliders: one per supply, then one per actuator without a supply.
+    pub flows: Vec<FlowControl>,
+    /// The recent history.
+    pub recent: Recent,
+    /// The camera follows the rig (starts as the scene's `render.camera.follow`; F toggles it).
+    pub follow: bool,
+}
+
+impl Live {
+    /// Loads the scene at `path` with `sets` and starts it at t = 0.
+    pub fn load(path: &Path, sets: &[SetField]) -> Result<Self> {
+        let (scene, text) = load_scene(path, sets)?;
+        Ok(Self::start(path, sets, scene, text))
+    }
+
+    fn start(path: &Path, sets: &[SetField], scene: Scene, text: String) -> Self {
+        let (scene, note) = match scene.sim.engine {
+            Engine::Rapier => (scene, None),
+            Engine::Rod => {
+                let s = scene
+                    .with_overrides(&Overrides {
+                        engine: Some(Engine::Rapier),
+                        ..Default::default()
+                    })
+                    .unwrap_or(scene);
+                (
+                    s,
+                    Some("the rod engine has no live mode: this is the Rapier chain".to_string()),
+                )
+            }
+        };
+        let flows = flow_controls(&scene);
+        let scene_follow = scene.render.follow;
+        let mut sim = Sim::new(&scene);
+        sim.record(1024);
+        let mut recent = Recent::new(&scene);
+        recent.push(&sim);
+        let start_centre = Some(crate::run::rig_centre(&sim.frame()));
+        Live {
+            path: path.to_path_buf(),
+            sets: sets.to_vec(),
+            scene,
+            text,
+            note,
+            sim,
+            failed: None,
+            start_centre,
+            flows,
+            recent,
+            follow: scene_follow,
+        }
+    }
+
+    /// Simulated time now (s).
+    pub fn time(&self) -> f64 {
+        self.sim.time()
+    }
+
+    /// The time step (s).
+    pub fn dt(&self) -> f64 {
+        self.scene.sim.dt
+    }
+
+    /// Steps done.
+    pub fn steps(&self) -> usize {
+        (self.sim.time() / self.scene.sim.dt).round() as usize
+    }
+
+    /// Advances one step. After a failure the simulation holds (and this does nothing).
+    pub fn step(&mut self) {
+        if self.failed.is_some() {
+            return;
+        }
+        match self.sim.step() {
+            Ok(()) => self.recent.push(&self.sim),
+            Err(e) => self.failed = Some(e.to_string()),
+        }
+    }
+
+    /// Steps until step `k` (the step nearest a time t is `(t / dt).round()`, as `run`
+    /// captures frames), or until `keep_going` says stop; true once there.
+    pub fn step_to(&mut self, k: usize, keep_going: &mut dyn FnMut() -> bool) -> bool {
+        while self.steps() < k {
+            if self.failed.is_some() || !keep_going() {
+                return false;
+            }
+            self.step();
+        }
+        true
+    }
+
+    /// The frame `run` would capture at this step, as it draws it (overlay, follow, trail),
+    /// and the camera it draws it with. The overlay gives the flows now.
+    pub fn frame(&self) -> (Frame, Camera) {
+        let mut f = self.sim.frame();
+        f.trail = crate::run::trail(&self.scene, self.sim.first_solid_path(), f.time as f64);
+        let (mut f, camera) = crate::run::as_drawn(&self.scene, self.start_centre, &f);
+        // F turns following on or off against the scene's choice.
+        let camera = match (self.follow, self.start_centre) {
+            (follow, _) if follow == self.scene.render.follow => camera,
+            (true, Some(c0)) => crate::run::follow(&self.scene.render.camera, crate::run::rig_centre(&f) - c0),
+            _ => self.scene.render.camera,
+        };
+        if self.scene.render.overlay {
+            let flows: Vec<f64> = (0..self.scene.actuators.len())
+                .map(|i| m3s_to_lpm(self.sim.flow(i)))
+                .collect();
+            f.overlay = crate::run::overlay_text(&flows, f.time, self.scene.render.playback);
+        }
+        (f, camera)
+    }
+
+    /// Moves flow slider `control` to `lpm` (L/min): the jet reacts from the next step on,
+    /// through the path a scheduled supply takes (thrust, Ψ, the stall band).
+    pub fn set_flow(&mut self, control: usize, lpm: f64) {
+        let Some(c) = self.flows.get_mut(control) else {
+            return;
+        };
+        let lpm = lpm.clamp(0.0, c.max_lpm());
+        c.lpm = lpm;
+        match c.target {
+            FlowTarget::Supply(s) => self.sim.set_supply_flow(s, lpm_to_m3s(lpm)),
+            FlowTarget::Actuator(i) => self.sim.set_actuator_flow(i, lpm_to_m3s(lpm)),
+        }
+    }
+
+    /// Starts the scene again at t = 0 (flows back to the scene's).
+    pub fn reset(&mut self) {
+        let (scene, text) = (self.scene.clone(), self.text.clone());
+        let (note, follow) = (self.note.take(), self.follow);
+        *self = Self::start(&self.path.clone(), &self.sets.clone(), scene, text);
+        self.note = note;
+        self.follow = follow;
+    }
+
+    /// Reads the scene file again: a valid scene restarts the run (t = 0); an invalid one is
+    /// returned as the error and the current run goes on untouched.
+    pub fn reload(&mut self) -> Result<()> {
+        let (scene, text) = load_scene(&self.path, &self.sets)?;
+        let follow = self.follow;
+        *self = Self::start(&self.path.clone(), &self.sets.clone(), scene, text);
+        self.follow = follow;
+        Ok(())
+    }
+
+    /// Ψ of actuator `i` now (rad).
+    pub fn psi(&self, i: usize) -> f64 {
+        self.sim.psi(i)
+    }
+
+    /// Each actuator's live numbers over the recent history.
+    pub fn actuators(&self) -> Vec<ActuatorLive> {
+        let t: Vec<f64> = self.recent.t.iter().copied().collect();
+        let from = t.first().map_or(0.0, |t0| t0 + 1.0);
+        self.scene
+            .actuators
+            .iter()
+            .enumerate()
+            .map(|(i, a)| {
+                let y: Vec<f64> = self.recent.theta[i].iter().copied().collect();
+                ActuatorLive {
+                    name: a.name.clone(),
+                    psi_deg: self.sim.psi(i).to_degrees(),
+                    flow_lpm: m3s_to_lpm(self.sim.flow(i)),
+                    oscillation: analyse(Signal { t: &t, y: &y }, from),
+                }
+            })
+            .collect()
+    }
+
+    /// For a rig, its gait over the recent history (`summary.json`'s `rig`, over the last
+    /// [`RECENT_S`] seconds' second half).
+    pub fn rig(&self) -> Option<RigReport> {
+        (self.scene.is_rig() && self.recent.t.len() > 2)
+            .then(|| crate::rig::report(&self.scene, &self.recent.trace(&self.scene)))
+    }
+}
+
+/// The scene at `path` with `sets`, and its text.
+fn load_scene(path: &Path, sets: &[SetField]) -> Result<(Scene, String)> {
+    let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+        path: path.to_path_buf(),
+        action: READ_SCENE,
+        source,
+    })?;
+    let scene = Scene::parse_with_sets(path, &text, &Overrides::default(), sets)?;
+    Ok((scene, text))
+}
+
+/// One slider per supply, then one per actuator that no supply feeds.
+fn flow_controls(scene: &Scene) -> Vec<FlowControl> {
+    let mut out: Vec<FlowControl> = scene
+        .supplies
+        .iter()
+        .enumerate()
+        .map(|(s, sup)| {
+            let q = sup.flow_at(0.0);
+            FlowControl {
+                label: format!("supply {}", sup.name),
+                target: FlowTarget::Supply(s),
+                lpm: m3s_to_lpm(q),
+                nominal_lpm: m3s_to_lpm(q),
+            }
+        })
+        .collect();
+    for (i, a) in scene.actuators.iter().enumerate() {
+        if a.feed.is_none() {
+            out.push(FlowControl {
+                label: a.name.clone(),
+                target: FlowTarget::Actuator(i),
+                lpm: m3s_to_lpm(a.flow),
+                nominal_lpm: m3s_to_lpm(a.flow),
+            });
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn model_d(dir: &Path, flow: f64) -> PathBuf {
+        let src = std::fs::read_to_string(
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/model_d.toml"),
+        )
+        .expect("the bundled scene")
+        .replace("flow_lpm = 60.0", &format!("flow_lpm = {flow:?}"));
+        let p = dir.join("model_d.toml");
+        std::fs::write(&p, src).expect("write the scene");
+        p
+    }
+
+    #[test]
+    fn a_slider_moves_the_frequency_and_psi_as_set_would() {
+        // Model D at 60 L/min, the slider moved to 30 L/min at t = 2 s: over 6–10 s it runs as
+        // the scene with `--set actuator[0].flow_lpm=30` does (the README's 60 → 30 L/min
+        // frequency change), and Ψ is Ψ(30 L/min) exactly.
+        let dir = tempfile::tempdir().expect("a temporary directory");
+        let path = model_d(dir.path(), 60.0);
+        let mut live = Live::load(&path, &[]).expect("the scene");
+        assert_eq!(live.flows.len(), 1);
+        assert_eq!(live.flows[0].nominal_lpm, 60.0);
+        let at = |t: f64, live: &Live| (t / live.dt()).round() as usize;
+        assert!(live.step_to(at(2.0, &live), &mut || true));
+        live.set_flow(0, 30.0);
+        let mut theta = Vec::new();
+        let mut t = Vec::new();
+        while live.time() < 10.0 - 1e-9 {
+            live.step();
+            t.push(live.time());
+            theta.push(live.recent.theta[0].back().copied().expect("a sample"));
+        }
+        let moved = analyse(Signal { t: &t, y: &theta }, 6.0);
+        let set = Scene::load_with_sets(
+            &path,
+            &Overrides::default(),
+            &[SetField::parse("actuator[0].flow_lpm=30").expect("a set")],
+        )
+        .expect("the scene with --set");
+        let want = crate::run::simulate(&set, false, &mut |_, _| {}).expect("a run");
+        let (f, f_set) = (
+            moved.frequency_hz.expect("a frequency"),
+            want.oscillations[0].frequency_hz.expect("a frequency"),
+        );
+        let at60 = crate::run::simulate(
+            &Scene::load(&path, &Overrides::default()).expect("the scene"),
+            false,
+            &mut |_, _| {},
+        )
+        .expect("a run")
+        .oscillations[0]
+            .frequency_hz
+            .expect("a frequency");
+        assert!((f - f_set).abs() < 0.005 * f_set, "slider {f} Hz, --set {f_set} Hz");
+        assert!((f - at60).abs() > 0.05 * at60, "{f} Hz against 60 L/min's {at60} Hz: no change");
+        let psi_set = set.actuators[0].params.hysteresis.psi(set.actuators[0].flow);
+        assert_eq!(live.psi(0), psi_set);
+        assert_eq!(live.actuators()[0].flow_lpm, 30.0);
+    }
+
+    #[test]
+    fn a_bad_reload_keeps_the_run_and_a_good_one_restarts_it() {
+        let dir = tempfile::tempdir().expect("a temporary directory");
+        let path = model_d(dir.path(), 60.0);
+        let mut live = Live::load(&path, &[]).expect("the scene");
+        live.step_to(200, &mut || true);
+        let good = std::fs::read_to_string(&path).expect("the scene");
+        std::fs::write(&path, good.replace("flow_lpm = 60.0", "flow_lpm = -1.0")).expect("write");
+        let e = live.reload().expect_err("a bad scene");
+        let line = e.to_string();
+        let n = good.lines().position(|l| l.starts_with("flow_lpm")).expect("a flow") + 1;
+        assert!(line.contains(&format!("model_d.toml:{n}:1")) && line.contains("flow_lpm"), "{line}");
+        assert_eq!(live.steps(), 200, "the run goes on where it was");
+        live.step();
+        assert_eq!(live.steps(), 201);
+        std::fs::write(&path, good.replace("flow_lpm = 60.0", "flow_lpm = 30.0")).expect("write");
+        live.reload().expect("a good scene");
+        assert_eq!(live.steps(), 0, "a good reload restarts");
+        assert_eq!(live.flows[0].nominal_lpm, 30.0);
+    }
+}

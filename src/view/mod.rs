@@ -1,0 +1,97 @@
+//! `jetflex view SCENE`: a live window on the same loop as `run`. The simulation runs on its
+//! own thread ([`stepper`]) on a fixed time step toward a real-time target (slowing down, never
+//! skipping physics, when the machine cannot keep up), and publishes the frame `run` would
+//! capture at its current step; the window ([`app`]) draws that `Frame` with the project's
+//! [`crate::render::Renderer`], shows it beside an egui panel ([`panel`]: flow sliders, the
+//! scene, strip charts, a rig's footfalls), and passes the user's controls back. The window
+//! reads the simulation's output and writes nothing into physics but the controls (flows,
+//! pause, reset) the stepper applies. The scene file is watched ([`reload`]): saving it reloads
+//! the scene, a bad edit shows its error and keeps the last good scene running.
+//!
+//! Built with the `view` feature (on by default).
+
+mod app;
+mod input;
+pub mod live;
+mod panel;
+mod reload;
+mod stepper;
+
+use std::path::PathBuf;
+
+use crate::error::{Error, Result};
+use crate::scene::SetField;
+
+pub use input::Orbit;
+pub use live::{FlowControl, FlowTarget, Live};
+
+/// What `jetflex view` was asked to do.
+#[derive(Clone, Debug)]
+pub struct ViewOptions {
+    /// The scene file.
+    pub scene: PathBuf,
+    /// `--set` overrides (applied again on every reload).
+    pub sets: Vec<SetField>,
+    /// Scripted mode: run to this simulated time without pausing, then save the view and exit.
+    pub until: Option<f64>,
+    /// Scripted mode: where the view is saved at `until` (PNG).
+    pub screenshot: Option<PathBuf>,
+    /// Size of the 3D view (px); default the scene's `render.width` × `render.height`.
+    pub size: Option<(u32, u32)>,
+    /// Seconds of simulated time a recording (G) takes.
+    pub record_s: f64,
+}
+
+/// What a view session did, printed when it ends.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ViewStats {
+    /// Simulated time reached (s).
+    pub sim_time: f64,
+    /// Wall time the window was open (s).
+    pub wall_s: f64,
+    /// Simulated seconds per wall second while running (not paused).
+    pub real_time_factor: f64,
+    /// Frames the window drew (3D views rendered).
+    pub frames: usize,
+    /// Frames per second drawn.
+    pub fps: f64,
+}
+
+/// Opens the window and runs until it is closed (or, scripted, until `until`).
+pub fn view(opts: ViewOptions) -> Result<ViewStats> {
+    let has = |k: &str| std::env::var_os(k).is_some_and(|v| !v.is_empty());
+    if !has("DISPLAY") && !has("WAYLAND_DISPLAY") {
+        return Err(Error::Window {
+            message: "no display (DISPLAY and WAYLAND_DISPLAY are unset)".into(),
+        });
+    }
+    if let Some(t) = opts.until {
+        if !(t.is_finite() && (0.0..=crate::snapshot::MAX_AT).contains(&t)) {
+            return Err(Error::BadArgument {
+                arg: "--until",
+                message: format!(
+                    "must be a time between 0 and {} s (got {t})",
+                    crate::snapshot::MAX_AT
+                ),
+            });
+        }
+    }
+    if opts.screenshot.is_some() && opts.until.is_none() {
+        return Err(Error::BadArgument {
+            arg: "--screenshot",
+            message: "goes with --until T: the view is saved once the run reaches T".into(),
+        });
+    }
+    if let Some(p) = &opts.screenshot {
+        crate::output::may_replace_file(p, "PNG", crate::output::png_is_ours)?;
+    }
+    if !(opts.record_s.is_finite() && opts.record_s > 0.0 && opts.record_s <= 600.0) {
+        return Err(Error::BadArgument {
+            arg: "--record-s",
+            message: format!("must be between 0 and 600 s (got {})", opts.record_s),
+        });
+    }
+    // The scene first: a bad one is an error before any window opens.
+    let live = Live::load(&opts.scene, &opts.sets)?;
+    app::run(opts, live)
+}

@@ -1,0 +1,188 @@
+//! The window's side panel (egui): the clock, flow sliders, per-actuator numbers and strip
+//! charts of the chord angle with ±Ψ, a rig's gait and live footfall diagram, the scene's text,
+//! and the help overlay. It draws what the simulation published and returns the slider moves.
+
+use eframe::egui;
+use egui::{Color32, Pos2, Rect, Sense, Stroke, Ui, Vec2};
+
+use super::stepper::Published;
+
+/// The keys, for the help overlay (?).
+pub const HELP: [(&str, &str); 12] = [
+    ("space", "pause / resume"),
+    ("→", "one frame forward (while paused)"),
+    ("R", "reset: start again at t = 0"),
+    ("[  ]", "time scale ¼× … 4×"),
+    ("drag", "orbit the camera"),
+    ("shift-drag, right-drag", "pan"),
+    ("wheel", "zoom"),
+    ("F", "follow the rig on / off"),
+    ("C", "camera back to the scene's"),
+    ("S", "screenshot (PNG, a new name)"),
+    ("G", "record the next seconds as a GIF"),
+    ("?", "this help"),
+];
+
+/// Line colour of a chart's curve.
+const CURVE: Color32 = Color32::from_rgb(31, 95, 168);
+/// Colour of ±Ψ and of errors.
+const RED: Color32 = Color32::from_rgb(192, 57, 43);
+
+/// The panel; returns the slider moves (control, L/min).
+pub fn show(ui: &mut Ui, p: &Published, scale: f64, paused: bool, status: &str) -> Vec<(usize, f64)> {
+    let mut moves = Vec::new();
+    ui.heading(format!("jetflex view — {}", p.scene_name));
+    let state = if p.done {
+        "done".to_string()
+    } else if paused {
+        "paused".to_string()
+    } else {
+        format!("×{:.2} real time (asked ×{scale})", p.real_time_factor)
+    };
+    ui.label(format!("t = {:.3} s   {state}", p.time));
+    if p.playback != 1.0 {
+        ui.label(format!("playback ×{} (render.playback)", p.playback));
+    }
+    if let Some(n) = &p.note {
+        ui.label(n);
+    }
+    if let Some(e) = &p.failed {
+        ui.colored_label(RED, format!("stopped: {e}"));
+    }
+    if let Some(e) = &p.reload_error {
+        ui.colored_label(RED, format!("reload failed, still running the last good scene: {e}"));
+    } else if p.reloaded.is_some_and(|t| t.elapsed().as_secs_f64() < 3.0) {
+        ui.label("reloaded");
+    }
+    if !status.is_empty() {
+        ui.label(status);
+    }
+    ui.separator();
+    ui.strong("Flow");
+    for (k, c) in p.flows.iter().enumerate() {
+        let mut v = c.lpm;
+        let r = ui.add(
+            egui::Slider::new(&mut v, 0.0..=c.max_lpm())
+                .text(format!("L/min {}", c.label))
+                .max_decimals(1),
+        );
+        if r.changed() {
+            moves.push((k, v));
+        }
+    }
+    ui.separator();
+    for (a, pts) in &p.actuators {
+        let o = &a.oscillation;
+        let f = o
+            .frequency_hz
+            .map_or_else(|| "—".to_string(), |f| format!("{f:.2} Hz"));
+        ui.label(format!(
+            "{}: {f}, ±{:.1}°, sustained {}, Ψ {:.1}°, {:.1} L/min",
+            a.name,
+            o.amplitude_deg,
+            o.sustained.word(),
+            a.psi_deg,
+            a.flow_lpm
+        ));
+        chord_chart(ui, pts, a.psi_deg, p.time);
+    }
+    if let Some((rig, bouts)) = &p.rig {
+        ui.separator();
+        ui.strong(format!("Gait (last {:.0} s): regime {}", super::live::RECENT_S / 2.0, rig.regime.name()));
+        for s in &rig.solids {
+            ui.label(format!(
+                "{}: {} mm/s, heading {:+.1}°",
+                s.name,
+                s.mean_speed_mm_s.map_or_else(|| "—".into(), |v| format!("{v:.1}")),
+                s.heading_drift_deg.unwrap_or(0.0)
+            ));
+        }
+        let names: Vec<&str> = rig.actuators.iter().map(|a| a.name.as_str()).collect();
+        footfalls(ui, &names, bouts, p.time);
+    }
+    ui.separator();
+    egui::CollapsingHeader::new("Scene file (read-only)").show(ui, |ui| {
+        egui::ScrollArea::vertical().max_height(240.0).show(ui, |ui| {
+            ui.monospace(&p.scene_text);
+        });
+    });
+    ui.label("? for the keys");
+    moves
+}
+
+/// A strip chart of the chord angle (degrees) over the last 2 s, with ±Ψ dashed.
+fn chord_chart(ui: &mut Ui, pts: &[(f64, f64)], psi: f64, now: f64) {
+    let w = ui.available_width().min(320.0);
+    let (r, painter) = ui.allocate_painter(Vec2::new(w, 70.0), Sense::hover());
+    let rect = r.rect;
+    painter.rect_filled(rect, 2.0, Color32::from_gray(248));
+    let span = pts.iter().fold(psi.abs(), |m, p| m.max(p.1.abs())).max(1.0) * 1.1;
+    let x = |t: f64| rect.left() + ((t - (now - 2.0)) / 2.0).clamp(0.0, 1.0) as f32 * rect.width();
+    let y = |v: f64| rect.center().y - (v / span) as f32 * 0.5 * rect.height();
+    for s in [psi, -psi] {
+        let yy = y(s);
+        let mut xx = rect.left();
+        while xx < rect.right() {
+            painter.line_segment(
+                [Pos2::new(xx, yy), Pos2::new((xx + 5.0).min(rect.right()), yy)],
+                Stroke::new(1.0, RED),
+            );
+            xx += 9.0;
+        }
+    }
+    painter.line_segment(
+        [Pos2::new(rect.left(), y(0.0)), Pos2::new(rect.right(), y(0.0))],
+        Stroke::new(0.5, Color32::from_gray(180)),
+    );
+    let line: Vec<Pos2> = pts.iter().map(|&(t, v)| Pos2::new(x(t), y(v))).collect();
+    painter.add(egui::Shape::line(line, Stroke::new(1.2, CURVE)));
+}
+
+/// The footfall diagram: per leg its stance bouts over the last 2 s.
+fn footfalls(ui: &mut Ui, names: &[&str], bouts: &[Vec<(f64, f64)>], now: f64) {
+    let w = ui.available_width().min(320.0);
+    let row = 14.0;
+    let (r, painter) = ui.allocate_painter(Vec2::new(w, row * names.len() as f32 + 4.0), Sense::hover());
+    let rect = r.rect;
+    let label_w = 40.0;
+    let x = |t: f64| rect.left() + label_w + ((t - (now - 2.0)) / 2.0).clamp(0.0, 1.0) as f32 * (rect.width() - label_w);
+    for (i, (name, b)) in names.iter().zip(bouts).enumerate() {
+        let top = rect.top() + 2.0 + i as f32 * row;
+        painter.text(
+            Pos2::new(rect.left(), top + row * 0.5),
+            egui::Align2::LEFT_CENTER,
+            *name,
+            egui::FontId::proportional(11.0),
+            Color32::from_gray(60),
+        );
+        painter.rect_filled(
+            Rect::from_min_max(Pos2::new(rect.left() + label_w, top + 2.0), Pos2::new(rect.right(), top + row - 2.0)),
+            0.0,
+            Color32::from_gray(240),
+        );
+        for &(t0, t1) in b {
+            painter.rect_filled(
+                Rect::from_min_max(Pos2::new(x(t0), top + 2.0), Pos2::new(x(t1).max(x(t0) + 1.0), top + row - 2.0)),
+                0.0,
+                Color32::from_rgb(60, 60, 60),
+            );
+        }
+    }
+}
+
+/// The help overlay.
+pub fn help(ctx: &egui::Context, open: &mut bool) {
+    egui::Window::new("Keys")
+        .open(open)
+        .collapsible(false)
+        .resizable(false)
+        .show(ctx, |ui| {
+            egui::Grid::new("keys").striped(true).show(ui, |ui| {
+                for (k, what) in HELP {
+                    ui.strong(k);
+                    ui.label(what);
+                    ui.end_row();
+                }
+            });
+        });
+}
