@@ -19,6 +19,8 @@ mod safety;
 mod scenes;
 mod shard;
 mod sweep;
+#[cfg(feature = "view")]
+mod view;
 
 /// The Slurm variables a test must not inherit from a CI that itself runs under Slurm.
 fn sweep_vars() -> [&'static str; 4] {

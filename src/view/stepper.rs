@@ -172,13 +172,18 @@ pub fn run(
             changed = true;
         }
         if reload {
+            // The terminal hears it too: the window's user may be looking at the editor.
             match live.reload() {
                 Ok(()) => {
+                    eprintln!("view: reloaded {}: restarted at t = 0", live.path.display());
                     reload_error = None;
                     reloaded = Some(Instant::now());
                     target = 0.0;
                 }
-                Err(e) => reload_error = Some(e.to_string()),
+                Err(e) => {
+                    eprintln!("view: reload failed, still running the last good scene: {e}");
+                    reload_error = Some(e.to_string());
+                }
             }
             changed = true;
         }

@@ -1,0 +1,152 @@
+//! `jetflex view` in a real window: an Xvfb server each test starts itself, on a free display
+//! number, and stops by its PID. Needs `Xvfb` (scripts/setup installs `xvfb`).
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+use crate::common::root;
+
+/// An Xvfb server, killed when dropped.
+struct Xvfb {
+    child: Child,
+    display: String,
+}
+
+impl Xvfb {
+    fn start() -> Self {
+        // Xvfb picks a free display number itself and writes it to the pipe (-displayfd): tests
+        // running side by side never race for one.
+        use std::io::BufRead as _;
+        let mut child = Command::new("Xvfb")
+            .args(["-displayfd", "1", "-screen", "0", "1600x1200x24", "-nolisten", "tcp"])
+            .stdout(Stdio::piped())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("Xvfb (install it with scripts/setup: the xvfb package)");
+        let mut line = String::new();
+        std::io::BufReader::new(child.stdout.take().unwrap())
+            .read_line(&mut line)
+            .unwrap();
+        let n: u32 = line.trim().parse().unwrap_or_else(|_| panic!("Xvfb wrote {line:?}"));
+        let socket = PathBuf::from(format!("/tmp/.X11-unix/X{n}"));
+        let t0 = Instant::now();
+        while !socket.exists() {
+            assert!(t0.elapsed() < Duration::from_secs(20), "Xvfb :{n} did not start");
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        Xvfb {
+            child,
+            display: format!(":{n}"),
+        }
+    }
+}
+
+impl Drop for Xvfb {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+fn jetflex(dir: &Path, display: Option<&str>, args: &[&str]) -> Output {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_jetflex"));
+    c.args(args).current_dir(dir).env_remove("WAYLAND_DISPLAY");
+    match display {
+        Some(d) => c.env("DISPLAY", d),
+        None => c.env_remove("DISPLAY"),
+    };
+    c.output().expect("the jetflex binary")
+}
+
+fn ok(o: &Output) -> String {
+    let err = String::from_utf8_lossy(&o.stderr).to_string();
+    assert!(o.status.success(), "exit {:?}: {err}", o.status.code());
+    err
+}
+
+/// `view --until T --screenshot` against `snapshot --at T`: `jetflex compare` exits 0.
+fn view_equals_snapshot(scene: &str, at: &str) {
+    let x = Xvfb::start();
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = root().join("scenes").join(scene);
+    let s = scene.to_str().unwrap();
+    ok(&jetflex(tmp.path(), Some(&x.display), &["view", s, "--until", at, "--screenshot", "v.png"]));
+    ok(&jetflex(tmp.path(), None, &["snapshot", s, "--at", at, "--out", "s.png"]));
+    let c = jetflex(tmp.path(), None, &["compare", "s.png", "v.png"]);
+    ok(&c);
+    let out = String::from_utf8_lossy(&c.stdout).to_string();
+    assert!(out.contains("ok"), "{out}");
+    let (a, b) = (
+        image::open(tmp.path().join("s.png")).unwrap(),
+        image::open(tmp.path().join("v.png")).unwrap(),
+    );
+    assert_eq!((a.width(), a.height()), (b.width(), b.height()));
+}
+
+#[test]
+fn the_views_screenshot_of_model_d_is_the_snapshot() {
+    view_equals_snapshot("model_d.toml", "1.0");
+}
+
+#[test]
+fn the_views_screenshot_of_the_quadruped_is_the_snapshot() {
+    view_equals_snapshot("quadruped.toml", "1.0");
+}
+
+#[test]
+fn no_display_is_one_line_and_exit_1() {
+    let tmp = tempfile::tempdir().unwrap();
+    let s = root().join("scenes/model_d.toml");
+    let o = jetflex(tmp.path(), None, &["view", s.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr).to_string();
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.contains("no display") && err.contains("jetflex run") && err.contains("jetflex snapshot"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_bad_edit_shows_its_error_and_the_run_goes_on_until_the_fix_reloads_it() {
+    let x = Xvfb::start();
+    let tmp = tempfile::tempdir().unwrap();
+    let good = std::fs::read_to_string(root().join("scenes/model_d.toml")).unwrap();
+    let path = tmp.path().join("model_d.toml");
+    std::fs::write(&path, &good).unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_jetflex"))
+        .args(["view", "model_d.toml", "--until", "3"])
+        .current_dir(tmp.path())
+        .env("DISPLAY", &x.display)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(1500));
+    // An editor's save of a bad value, then of the fix: a new file renamed over the scene.
+    let save = |text: &str| {
+        std::fs::write(tmp.path().join("edit.tmp"), text).unwrap();
+        std::fs::rename(tmp.path().join("edit.tmp"), &path).unwrap();
+    };
+    save(&good.replace("flow_lpm = 60.0", "flow_lpm = -1.0"));
+    std::thread::sleep(Duration::from_millis(1000));
+    assert!(child.try_wait().unwrap().is_none(), "the view must keep running");
+    save(&good.replace("flow_lpm = 60.0", "flow_lpm = 30.0"));
+    let o = child.wait_with_output().unwrap();
+    let err = ok(&o);
+    let n = good.lines().position(|l| l.starts_with("flow_lpm")).unwrap() + 1;
+    let bad = err
+        .lines()
+        .find(|l| l.contains("reload failed"))
+        .unwrap_or_else(|| panic!("no reload error in: {err}"));
+    assert!(
+        bad.contains(&format!("model_d.toml:{n}:1")) && bad.contains("flow_lpm") && bad.contains("last good scene"),
+        "{bad}"
+    );
+    let reloaded = err.find("reloaded").unwrap_or_else(|| panic!("no reload in: {err}"));
+    assert!(reloaded > err.find("reload failed").unwrap(), "{err}");
+    // Restarted by the fix, then run to t = 3 s.
+    let out = String::from_utf8_lossy(&o.stdout).to_string();
+    assert!(out.contains("3.00 s simulated"), "{out}");
+}
