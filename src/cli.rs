@@ -218,6 +218,9 @@ pub enum Command {
         /// Scripted: save the 3D view (without the panel, at its size) at --until to this PNG.
         #[arg(long, value_name = "PNG")]
         screenshot: Option<PathBuf>,
+        /// Scripted: save the whole window, panel included, at --until to this PNG.
+        #[arg(long, value_name = "PNG")]
+        window_screenshot: Option<PathBuf>,
         /// Size of the 3D view, WxH pixels [default: the scene's render.width × render.height].
         #[arg(long, value_name = "WxH", value_parser = parse_size)]
         size: Option<(u32, u32)>,
@@ -624,6 +627,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             set,
             until,
             screenshot,
+            window_screenshot,
             size,
             record_s,
         } => {
@@ -633,6 +637,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                 sets: set,
                 until,
                 screenshot,
+                window_screenshot,
                 size,
                 record_s,
             })?;

@@ -36,6 +36,9 @@ struct App {
     scene_name: String,
     out_dir: PathBuf,
     screenshot: Option<PathBuf>,
+    window_shot: Option<PathBuf>,
+    /// The whole window's pixels, once asked for (scripted --window-screenshot).
+    window_pixels: Option<Arc<std::sync::Mutex<Option<Arc<egui::ColorImage>>>>>,
     recorded: Vec<image::RgbaImage>,
     frames: usize,
     passes: usize,
@@ -63,7 +66,7 @@ pub fn run(opts: ViewOptions, live: Live) -> Result<ViewStats> {
     let options = eframe::NativeOptions {
         viewport: egui::ViewportBuilder::default()
             .with_title(format!("jetflex view — {}", scene_path.display()))
-            .with_inner_size([size.0 as f32 + PANEL_W + 16.0, (size.1 as f32 + 16.0).max(560.0)]),
+            .with_inner_size([size.0 as f32 + PANEL_W + 16.0, (size.1 as f32 + 16.0).max(720.0)]),
         renderer: eframe::Renderer::Wgpu,
         ..Default::default()
     };
@@ -71,6 +74,7 @@ pub fn run(opts: ViewOptions, live: Live) -> Result<ViewStats> {
     let until = opts.until;
     let record_s = opts.record_s;
     let screenshot = opts.screenshot.clone();
+    let window_shot = opts.window_screenshot.clone();
     let ran = eframe::run_native(
         "jetflex view",
         options,
@@ -111,6 +115,8 @@ pub fn run(opts: ViewOptions, live: Live) -> Result<ViewStats> {
                     scene_name,
                     out_dir: PathBuf::from("."),
                     screenshot,
+                    window_shot,
+                    window_pixels: None,
                     recorded: Vec::new(),
                     frames: 0,
                     passes: 0,
@@ -241,15 +247,47 @@ impl App {
                 }
             }
         }
-        // Scripted: the frame at `until` is drawn; save it (if asked) and close.
+        // Scripted: the frame at `until` is drawn; save it (if asked) and close. The whole
+        // window is asked of egui once this pass has shown the final frame, and saved when it
+        // arrives.
         if done && self.seq == seq && self.image.is_some() && !self.saved {
-            if let (Some(path), Some(img)) = (self.screenshot.clone(), self.image.as_ref()) {
-                if let Err(e) = crate::output::write_png(img, &path) {
-                    self.error = Some(e);
+            if let Some(path) = self.window_shot.clone() {
+                match &self.window_pixels {
+                    None => {
+                        let slot: Arc<std::sync::Mutex<Option<Arc<egui::ColorImage>>>> = Default::default();
+                        let put = slot.clone();
+                        let wake = ctx.clone();
+                        ctx.request_screenshot(move |img| {
+                            *put.lock().expect("screenshot") = Some(img);
+                            wake.request_repaint();
+                        });
+                        self.window_pixels = Some(slot);
+                        ctx.request_repaint();
+                    }
+                    Some(slot) => {
+                        let got = slot.lock().expect("screenshot").clone();
+                        if let Some(img) = got {
+                            let [w, h] = img.resolution();
+                            let rgba: Vec<u8> = img.pixels().iter().flat_map(|c| c.to_array()).collect();
+                            let out = image::RgbaImage::from_raw(w as u32, h as u32, rgba)
+                                .expect("w × h pixels");
+                            if let Err(e) = crate::output::write_png(&out, &path) {
+                                self.error = Some(e);
+                            }
+                            self.window_shot = None;
+                        }
+                    }
                 }
             }
-            self.saved = true;
-            return true;
+            if self.window_shot.is_none() {
+                if let (Some(path), Some(img)) = (self.screenshot.clone(), self.image.as_ref()) {
+                    if let Err(e) = crate::output::write_png(img, &path) {
+                        self.error = Some(e);
+                    }
+                }
+                self.saved = true;
+                return true;
+            }
         }
         // SIGINT or SIGTERM (the binary's handler): close, as the window's close button does.
         if let Err(e) = crate::interrupt::check() {

@@ -56,6 +56,8 @@ pub struct Recent {
     pub t: VecDeque<f64>,
     /// Chord angle (rad), per actuator.
     pub theta: Vec<VecDeque<f64>>,
+    /// Jet side (±1), per actuator.
+    pub side: Vec<VecDeque<i8>>,
     /// Tip contact, per actuator (rigs only).
     pub contact: Vec<VecDeque<bool>>,
     /// Solid centre (m) and orientation, per solid.
@@ -73,6 +75,7 @@ impl Recent {
         Recent {
             t: VecDeque::new(),
             theta: vec![VecDeque::new(); n],
+            side: vec![VecDeque::new(); n],
             contact: vec![VecDeque::new(); if scene.is_rig() { n } else { 0 }],
             solid_pos: vec![VecDeque::new(); m],
             solid_rot: vec![VecDeque::new(); m],
@@ -82,8 +85,9 @@ impl Recent {
 
     fn push(&mut self, sim: &Sim) {
         self.t.push_back(sim.time());
-        for (q, s) in self.theta.iter_mut().zip(sim.states()) {
+        for ((q, d), s) in self.theta.iter_mut().zip(&mut self.side).zip(sim.states()) {
             q.push_back(s.chord_angle);
+            d.push_back(s.side.sign() as i8);
         }
         if !self.contact.is_empty() {
             for (q, c) in self.contact.iter_mut().zip(sim.tip_contacts()) {
@@ -101,6 +105,9 @@ impl Recent {
         while self.t.front().is_some_and(|&t| t < now - RECENT_S) {
             self.t.pop_front();
             for q in &mut self.theta {
+                q.pop_front();
+            }
+            for q in &mut self.side {
                 q.pop_front();
             }
             for q in &mut self.contact {
@@ -125,7 +132,7 @@ impl Recent {
             names: scene.actuators.iter().map(|a| a.name.clone()).collect(),
             t: v(&self.t),
             theta: self.theta.iter().map(v).collect(),
-            side: vec![Vec::new(); scene.actuators.len()],
+            side: self.side.iter().map(|q| q.iter().copied().collect()).collect(),
             tip: vec![Vec::new(); scene.actuators.len()],
             contact: self.contact.iter().map(|q| q.iter().copied().collect()).collect(),
             solid_names: scene.solids.iter().map(|s| s.name.clone()).collect(),
@@ -363,7 +370,7 @@ fn flow_controls(scene: &Scene) -> Vec<FlowControl> {
         .map(|(s, sup)| {
             let q = sup.flow_at(0.0);
             FlowControl {
-                label: format!("supply {}", sup.name),
+                label: sup.name.clone(),
                 target: FlowTarget::Supply(s),
                 lpm: m3s_to_lpm(q),
                 nominal_lpm: m3s_to_lpm(q),

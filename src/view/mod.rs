@@ -36,6 +36,8 @@ pub struct ViewOptions {
     pub until: Option<f64>,
     /// Scripted mode: where the view is saved at `until` (PNG).
     pub screenshot: Option<PathBuf>,
+    /// Scripted mode: where the whole window, panel included, is saved at `until` (PNG).
+    pub window_screenshot: Option<PathBuf>,
     /// Size of the 3D view (px); default the scene's `render.width` × `render.height`.
     pub size: Option<(u32, u32)>,
     /// Seconds of simulated time a recording (G) takes.
@@ -75,6 +77,15 @@ pub fn view(opts: ViewOptions) -> Result<ViewStats> {
                 ),
             });
         }
+    }
+    if opts.window_screenshot.is_some() && opts.until.is_none() {
+        return Err(Error::BadArgument {
+            arg: "--window-screenshot",
+            message: "goes with --until T: the window is saved once the run reaches T".into(),
+        });
+    }
+    if let Some(p) = &opts.window_screenshot {
+        crate::output::may_replace_file(p, "PNG", crate::output::png_is_ours)?;
     }
     if opts.screenshot.is_some() && opts.until.is_none() {
         return Err(Error::BadArgument {

@@ -63,7 +63,7 @@ pub fn show(ui: &mut Ui, p: &Published, scale: f64, paused: bool, status: &str) 
         let mut v = c.lpm;
         let r = ui.add(
             egui::Slider::new(&mut v, 0.0..=c.max_lpm())
-                .text(format!("L/min {}", c.label))
+                .text(format!("{} (L/min)", c.label))
                 .max_decimals(1),
         );
         if r.changed() {
@@ -112,8 +112,10 @@ pub fn show(ui: &mut Ui, p: &Published, scale: f64, paused: bool, status: &str) 
 
 /// A strip chart of the chord angle (degrees) over the last 2 s, with ±Ψ dashed.
 fn chord_chart(ui: &mut Ui, pts: &[(f64, f64)], psi: f64, now: f64) {
+    // The chart ends at its newest sample (the numbers are refreshed a few times a second).
+    let now = pts.last().map_or(now, |p| p.0);
     let w = ui.available_width().min(320.0);
-    let (r, painter) = ui.allocate_painter(Vec2::new(w, 70.0), Sense::hover());
+    let (r, painter) = ui.allocate_painter(Vec2::new(w, 46.0), Sense::hover());
     let rect = r.rect;
     painter.rect_filled(rect, 2.0, Color32::from_gray(248));
     let span = pts.iter().fold(psi.abs(), |m, p| m.max(p.1.abs())).max(1.0) * 1.1;
@@ -140,6 +142,7 @@ fn chord_chart(ui: &mut Ui, pts: &[(f64, f64)], psi: f64, now: f64) {
 
 /// The footfall diagram: per leg its stance bouts over the last 2 s.
 fn footfalls(ui: &mut Ui, names: &[&str], bouts: &[Vec<(f64, f64)>], now: f64) {
+    let now = bouts.iter().flatten().map(|b| b.1).fold(now.min(f64::MAX), f64::max).min(now);
     let w = ui.available_width().min(320.0);
     let row = 14.0;
     let (r, painter) = ui.allocate_painter(Vec2::new(w, row * names.len() as f32 + 4.0), Sense::hover());
