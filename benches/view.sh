@@ -1,0 +1,24 @@
+#!/usr/bin/env bash
+# The live window's speed (README, "Live window"): `jetflex view` under an Xvfb this starts (a free
+# display number, stopped by its PID), each scene for 10 simulated seconds in real time; prints
+# the real-time factor while running and the frames drawn per second, as `view` reports them.
+#
+#   benches/view.sh [SECONDS]     (needs xvfb: scripts/setup; builds the release binary)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+secs="${1:-10}"
+cargo build --release --bin jetflex
+bin="$(cargo metadata --format-version 1 --no-deps | python3 -c 'import json,sys; print(json.load(sys.stdin)["target_directory"])')/release/jetflex"
+exec 3< <(Xvfb -displayfd 1 -screen 0 1600x1200x24 -nolisten tcp 2>/dev/null)
+read -r n <&3
+xvfb=$(pgrep -n -x Xvfb)
+trap 'kill "$xvfb" 2>/dev/null || true' EXIT
+tmp="$(mktemp -d)"
+cd "$tmp"
+for args in "scenes/model_d.toml" \
+            "scenes/quadruped.toml --size 640x480" \
+            "scenes/quadruped.toml --size 640x480 --set render.msaa=1 --set render.shadows=false"; do
+  set -- $args
+  scene="$OLDPWD/$1"; shift
+  DISPLAY=":$n" "$bin" view "$scene" --until "$secs" "$@" | sed "s|$OLDPWD/||"
+done
