@@ -830,6 +830,31 @@ mod tests {
         assert!(trail(scene, &[], 0.2).is_empty());
     }
 
+    #[test]
+    fn playback_captures_a_frame_every_playback_over_fps_simulated_seconds() {
+        // 0.5 s at fps 20: 11 frames 50 ms apart at playback 1, 101 frames 5 ms apart at 0.1
+        // (the GIF still plays them at 20 fps: ten times slower).
+        for (playback, n, every_ms) in [(1.0, 11, 50), (0.1, 101, 5)] {
+            let src = format!(
+                "[sim]\ndt = 0.0005\nduration = 0.5\n[render]\nfps = 20\nplayback = {playback:?}\n[[actuator]]\npreset = \"A\"\nflow_lpm = 60\n"
+            );
+            let scene = Scene::parse(Path::new("p.toml"), &src, &crate::scene::Overrides::default())
+                .expect("valid scene");
+            let steps: Vec<usize> = frame_steps(&scene).collect();
+            assert_eq!(steps.len(), n, "playback {playback}");
+            assert_eq!(scene.render.frame_count(0.5), n);
+            for (i, k) in steps.iter().enumerate() {
+                assert_eq!(*k, i * every_ms * 2, "playback {playback}, frame {i}");
+            }
+            let lines = overlay_lines(&scene, 0.25);
+            assert_eq!(lines[0].contains("×0.1"), playback != 1.0, "{lines:?}");
+        }
+        let bad = "[render]\nplayback = 0\n[[actuator]]\npreset = \"A\"\nflow_lpm = 60\n";
+        let e = Scene::parse(Path::new("p.toml"), bad, &crate::scene::Overrides::default())
+            .expect_err("playback 0");
+        assert!(e.to_string().contains("render.playback"), "{e}");
+    }
+
     /// A scene with a 1 s trail at dt = 1 ms (only `render.trail_s` and `sim.dt` matter here).
     fn scene_for_trail() -> Scene {
         let src = "[sim]\ndt = 0.001\n[render]\ntrail_s = 1.0\n[[actuator]]\npreset = \"A\"\nflow_lpm = 60\n";
