@@ -338,7 +338,10 @@ fn parse_set(s: &str) -> Result<SetField, String> {
 fn parse_size(s: &str) -> Result<(u32, u32), String> {
     let bad = || format!("`{s}` is not WIDTHxHEIGHT in pixels, e.g. 640x480 (each 16 to 4096)");
     let (w, h) = s.split_once(['x', 'X', '×']).ok_or_else(bad)?;
-    let (w, h): (u32, u32) = (w.trim().parse().map_err(|_| bad())?, h.trim().parse().map_err(|_| bad())?);
+    let (w, h): (u32, u32) = (
+        w.trim().parse().map_err(|_| bad())?,
+        h.trim().parse().map_err(|_| bad())?,
+    );
     if (16..=4096).contains(&w) && (16..=4096).contains(&h) {
         Ok((w, h))
     } else {

@@ -19,7 +19,15 @@ impl Xvfb {
         // running side by side never race for one.
         use std::io::BufRead as _;
         let mut child = Command::new("Xvfb")
-            .args(["-displayfd", "1", "-screen", "0", "1600x1200x24", "-nolisten", "tcp"])
+            .args([
+                "-displayfd",
+                "1",
+                "-screen",
+                "0",
+                "1600x1200x24",
+                "-nolisten",
+                "tcp",
+            ])
             .stdout(Stdio::piped())
             .stderr(Stdio::null())
             .spawn()
@@ -28,11 +36,17 @@ impl Xvfb {
         std::io::BufReader::new(child.stdout.take().unwrap())
             .read_line(&mut line)
             .unwrap();
-        let n: u32 = line.trim().parse().unwrap_or_else(|_| panic!("Xvfb wrote {line:?}"));
+        let n: u32 = line
+            .trim()
+            .parse()
+            .unwrap_or_else(|_| panic!("Xvfb wrote {line:?}"));
         let socket = PathBuf::from(format!("/tmp/.X11-unix/X{n}"));
         let t0 = Instant::now();
         while !socket.exists() {
-            assert!(t0.elapsed() < Duration::from_secs(20), "Xvfb :{n} did not start");
+            assert!(
+                t0.elapsed() < Duration::from_secs(20),
+                "Xvfb :{n} did not start"
+            );
             std::thread::sleep(Duration::from_millis(50));
         }
         Xvfb {
@@ -71,8 +85,16 @@ fn view_equals_snapshot(scene: &str, at: &str) {
     let tmp = tempfile::tempdir().unwrap();
     let scene = root().join("scenes").join(scene);
     let s = scene.to_str().unwrap();
-    ok(&jetflex(tmp.path(), Some(&x.display), &["view", s, "--until", at, "--screenshot", "v.png"]));
-    ok(&jetflex(tmp.path(), None, &["snapshot", s, "--at", at, "--out", "s.png"]));
+    ok(&jetflex(
+        tmp.path(),
+        Some(&x.display),
+        &["view", s, "--until", at, "--screenshot", "v.png"],
+    ));
+    ok(&jetflex(
+        tmp.path(),
+        None,
+        &["snapshot", s, "--at", at, "--out", "s.png"],
+    ));
     let c = jetflex(tmp.path(), None, &["compare", "s.png", "v.png"]);
     ok(&c);
     let out = String::from_utf8_lossy(&c.stdout).to_string();
@@ -103,7 +125,9 @@ fn no_display_is_one_line_and_exit_1() {
     let err = String::from_utf8_lossy(&o.stderr).to_string();
     assert_eq!(err.lines().count(), 1, "{err}");
     assert!(
-        err.contains("no display") && err.contains("jetflex run") && err.contains("jetflex snapshot"),
+        err.contains("no display")
+            && err.contains("jetflex run")
+            && err.contains("jetflex snapshot"),
         "{err}"
     );
 }
@@ -131,20 +155,31 @@ fn a_bad_edit_shows_its_error_and_the_run_goes_on_until_the_fix_reloads_it() {
     };
     save(&good.replace("flow_lpm = 60.0", "flow_lpm = -1.0"));
     std::thread::sleep(Duration::from_millis(1000));
-    assert!(child.try_wait().unwrap().is_none(), "the view must keep running");
+    assert!(
+        child.try_wait().unwrap().is_none(),
+        "the view must keep running"
+    );
     save(&good.replace("flow_lpm = 60.0", "flow_lpm = 30.0"));
     let o = child.wait_with_output().unwrap();
     let err = ok(&o);
-    let n = good.lines().position(|l| l.starts_with("flow_lpm")).unwrap() + 1;
+    let n = good
+        .lines()
+        .position(|l| l.starts_with("flow_lpm"))
+        .unwrap()
+        + 1;
     let bad = err
         .lines()
         .find(|l| l.contains("reload failed"))
         .unwrap_or_else(|| panic!("no reload error in: {err}"));
     assert!(
-        bad.contains(&format!("model_d.toml:{n}:1")) && bad.contains("flow_lpm") && bad.contains("last good scene"),
+        bad.contains(&format!("model_d.toml:{n}:1"))
+            && bad.contains("flow_lpm")
+            && bad.contains("last good scene"),
         "{bad}"
     );
-    let reloaded = err.find("reloaded").unwrap_or_else(|| panic!("no reload in: {err}"));
+    let reloaded = err
+        .find("reloaded")
+        .unwrap_or_else(|| panic!("no reload in: {err}"));
     assert!(reloaded > err.find("reload failed").unwrap(), "{err}");
     // Restarted by the fix, then run to t = 3 s.
     let out = String::from_utf8_lossy(&o.stdout).to_string();

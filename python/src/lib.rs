@@ -24,7 +24,10 @@ const POLL: Duration = Duration::from_millis(50);
 /// Runs `job` on a worker thread with the GIL released; Python's signal handlers run every
 /// [`POLL`] meanwhile, and an exception they raise (KeyboardInterrupt) stops the job and is
 /// raised once the worker has stopped.
-fn interruptible<T: Send>(py: Python<'_>, job: impl FnOnce() -> jetflex::Result<T> + Send) -> PyResult<T> {
+fn interruptible<T: Send>(
+    py: Python<'_>,
+    job: impl FnOnce() -> jetflex::Result<T> + Send,
+) -> PyResult<T> {
     let (out, raised) = std::thread::scope(|s| {
         let (tx, rx) = mpsc::channel::<()>();
         let worker = s.spawn(move || {
@@ -220,7 +223,10 @@ impl NativeScene {
 
     #[getter]
     fn sets(&self) -> Vec<String> {
-        self.sets.iter().map(|s| format!("{}={}", s.path, s.value)).collect()
+        self.sets
+            .iter()
+            .map(|s| format!("{}={}", s.path, s.value))
+            .collect()
     }
 
     #[getter]
@@ -310,7 +316,12 @@ impl NativeResult {
 /// Runs `scene` (for `duration` s if given); renders its frames when `render`.
 #[pyfunction]
 #[pyo3(signature = (scene, render, duration=None))]
-fn run(py: Python<'_>, scene: &NativeScene, render: bool, duration: Option<f64>) -> PyResult<NativeResult> {
+fn run(
+    py: Python<'_>,
+    scene: &NativeScene,
+    render: bool,
+    duration: Option<f64>,
+) -> PyResult<NativeResult> {
     let scene = match duration {
         None => scene.scene.clone(),
         Some(d) => scene
@@ -347,7 +358,11 @@ fn run(py: Python<'_>, scene: &NativeScene, render: bool, duration: Option<f64>)
 
 /// The frame `jetflex snapshot` writes: `(height, width, RGBA bytes)`.
 #[pyfunction]
-fn snapshot<'py>(py: Python<'py>, scene: &NativeScene, at: f64) -> PyResult<(u32, u32, Bound<'py, PyBytes>)> {
+fn snapshot<'py>(
+    py: Python<'py>,
+    scene: &NativeScene,
+    at: f64,
+) -> PyResult<(u32, u32, Bound<'py, PyBytes>)> {
     let img = interruptible(py, || jetflex::snapshot::snapshot_image(&scene.scene, at))?;
     let (w, h) = img.dimensions();
     Ok((h, w, PyBytes::new(py, img.as_raw())))
@@ -391,16 +406,27 @@ fn sweep(
         let (path, source, sets) = (scene.path.clone(), scene.source.clone(), scene.sets.clone());
         return interruptible(py, move || {
             let cases = jetflex::sweep::vary::cases(&path, &source, &sets, &vary)?;
-            let first = cases.first().map(|c| c.1.clone()).expect("a grid has at least one case");
+            let first = cases
+                .first()
+                .map(|c| c.1.clone())
+                .expect("a grid has at least one case");
             if let Some(k) = spread {
                 jetflex::rig::spread::check(&first, k)?;
             }
             let rows = jetflex::sweep::vary::run(cases, jobs, spread, &|_, _| {})?;
-            Ok(jetflex::sweep::vary::to_csv(&first, &vary, &rows, spread.is_some()))
+            Ok(jetflex::sweep::vary::to_csv(
+                &first,
+                &vary,
+                &rows,
+                spread.is_some(),
+            ))
         });
     }
     if spread.is_some() {
-        return Err(bad("spread", "bounds a rig's gait: use it with vary (a flow sweep has no gait)".into()));
+        return Err(bad(
+            "spread",
+            "bounds a rig's gait: use it with vary (a flow sweep has no gait)".into(),
+        ));
     }
     let flow = flow.ok_or_else(|| bad("flow", "give flow=(LO, HI, STEP), or vary".into()))?;
     let flow = jetflex::sweep::FlowRange::parse(&flow).map_err(|m| bad("flow", m))?;
@@ -418,16 +444,25 @@ fn sweep(
     let scenes: Vec<Scene> = scenes.iter().map(|s| s.scene.clone()).collect();
     let segments = match segments {
         Some(s) => {
-            if let Some(&n) = s.iter().find(|&&n| n == 0 || n > jetflex::scene::MAX_SEGMENTS) {
+            if let Some(&n) = s
+                .iter()
+                .find(|&&n| n == 0 || n > jetflex::scene::MAX_SEGMENTS)
+            {
                 return Err(bad(
                     "segments",
-                    format!("each must be between 1 and {} (got {n})", jetflex::scene::MAX_SEGMENTS),
+                    format!(
+                        "each must be between 1 and {} (got {n})",
+                        jetflex::scene::MAX_SEGMENTS
+                    ),
                 ));
             }
             s
         }
         None => {
-            let mut own: Vec<usize> = scenes.iter().flat_map(|s| s.actuators.iter().map(|a| a.segments)).collect();
+            let mut own: Vec<usize> = scenes
+                .iter()
+                .flat_map(|s| s.actuators.iter().map(|a| a.segments))
+                .collect();
             own.sort_unstable();
             own.dedup();
             own
@@ -445,7 +480,11 @@ fn sweep(
 }
 
 /// An image given as a path (read as the CLI reads it) or as `(height, width, RGBA bytes)`.
-fn image_arg(py: Python<'_>, v: &Bound<'_, PyAny>, what: &str) -> PyResult<(image::RgbaImage, String)> {
+fn image_arg(
+    py: Python<'_>,
+    v: &Bound<'_, PyAny>,
+    what: &str,
+) -> PyResult<(image::RgbaImage, String)> {
     if let Ok((h, w, bytes)) = v.extract::<(u32, u32, Vec<u8>)>() {
         let name = format!("<{what} array>");
         return image::RgbaImage::from_raw(w, h, bytes)

@@ -838,8 +838,12 @@ mod tests {
             let src = format!(
                 "[sim]\ndt = 0.0005\nduration = 0.5\n[render]\nfps = 20\nplayback = {playback:?}\n[[actuator]]\npreset = \"A\"\nflow_lpm = 60\n"
             );
-            let scene = Scene::parse(Path::new("p.toml"), &src, &crate::scene::Overrides::default())
-                .expect("valid scene");
+            let scene = Scene::parse(
+                Path::new("p.toml"),
+                &src,
+                &crate::scene::Overrides::default(),
+            )
+            .expect("valid scene");
             let steps: Vec<usize> = frame_steps(&scene).collect();
             assert_eq!(steps.len(), n, "playback {playback}");
             assert_eq!(scene.render.frame_count(0.5), n);
@@ -850,8 +854,12 @@ mod tests {
             assert_eq!(lines[0].contains("×0.1"), playback != 1.0, "{lines:?}");
         }
         let bad = "[render]\nplayback = 0\n[[actuator]]\npreset = \"A\"\nflow_lpm = 60\n";
-        let e = Scene::parse(Path::new("p.toml"), bad, &crate::scene::Overrides::default())
-            .expect_err("playback 0");
+        let e = Scene::parse(
+            Path::new("p.toml"),
+            bad,
+            &crate::scene::Overrides::default(),
+        )
+        .expect_err("playback 0");
         assert!(e.to_string().contains("render.playback"), "{e}");
     }
 

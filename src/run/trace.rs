@@ -120,7 +120,12 @@ impl Trace {
                 cols.push(self.tip[i].iter().map(|p| (*p * 1e3)[c]).collect());
             }
             if !self.contact[i].is_empty() {
-                cols.push(self.contact[i].iter().map(|&c| if c { 1.0 } else { 0.0 }).collect());
+                cols.push(
+                    self.contact[i]
+                        .iter()
+                        .map(|&c| if c { 1.0 } else { 0.0 })
+                        .collect(),
+                );
             }
         }
         for (p, r) in self.solid_pos.iter().zip(&self.solid_rot) {
@@ -196,7 +201,6 @@ fn push_fixed6(out: &mut String, x: f64) {
     out.push_str(frac);
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -221,8 +225,14 @@ mod tests {
         let mut lines = csv.lines();
         let header: Vec<&str> = lines.next().expect("a header").split(',').collect();
         let cols = trace.columns();
-        assert_eq!(cols.iter().map(|c| c.0.as_str()).collect::<Vec<_>>(), header);
-        assert!(header.iter().any(|h| h.ends_with("_contact")) && header.iter().any(|h| h.ends_with("_yaw_deg")));
+        assert_eq!(
+            cols.iter().map(|c| c.0.as_str()).collect::<Vec<_>>(),
+            header
+        );
+        assert!(
+            header.iter().any(|h| h.ends_with("_contact"))
+                && header.iter().any(|h| h.ends_with("_yaw_deg"))
+        );
         let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
         assert_eq!(rows.len(), trace.t.len());
         for (k, (name, values)) in cols.iter().enumerate() {
@@ -231,7 +241,11 @@ mod tests {
                 if name == "t_s" {
                     assert_eq!(format!("{v:.6}"), text, "{name}");
                 } else {
-                    assert_eq!(*v as f32, text.parse::<f32>().expect("a number"), "{name}: {v} vs {text}");
+                    assert_eq!(
+                        *v as f32,
+                        text.parse::<f32>().expect("a number"),
+                        "{name}: {v} vs {text}"
+                    );
                 }
             }
         }

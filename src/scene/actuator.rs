@@ -6,7 +6,9 @@ use glam::DVec3;
 use super::file::ActuatorFile;
 use super::solid::SolidSpec;
 use super::supply::Feed;
-use super::validate::{ActuatorSpec, Checker, DEFAULT_SEGMENTS, MAX_SEGMENTS, SimParams, check_name};
+use super::validate::{
+    ActuatorSpec, Checker, DEFAULT_SEGMENTS, MAX_SEGMENTS, SimParams, check_name,
+};
 use crate::actuator::{ActuatorParams, Hysteresis, PRESET_NAMES, Preset, lpm_to_m3s};
 use crate::error::Result;
 
@@ -232,4 +234,3 @@ pub(super) fn validate_actuator(
         foot_ratchet,
     })
 }
-

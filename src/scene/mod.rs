@@ -21,6 +21,5 @@ pub use set::{SetField, apply as apply_sets};
 pub use solid::{Role, Shape, SolidSpec};
 pub use supply::{Feed, GroundSpec, SupplySpec};
 pub use validate::{
-    ActuatorSpec, Engine, MAX_COORDINATE_MM, MAX_SEGMENTS, Overrides, Scene, SimParams,
-    limits,
+    ActuatorSpec, Engine, MAX_COORDINATE_MM, MAX_SEGMENTS, Overrides, Scene, SimParams, limits,
 };

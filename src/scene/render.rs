@@ -287,4 +287,3 @@ pub(super) fn validate_render(
         )?,
     })
 }
-

@@ -4,10 +4,10 @@ use std::path::{Path, PathBuf};
 
 use glam::DVec3;
 
-use super::file::{SceneFile, SolidFile, SupplyFile};
 use super::actuator::validate_actuator;
-use super::render::{RenderSpec, validate_render};
+use super::file::{SceneFile, SolidFile, SupplyFile};
 use super::locate::{locate_field, location_of};
+use super::render::{RenderSpec, validate_render};
 use super::solid::{Role, Shape, SolidSpec, rotation_from_deg};
 use super::supply::{Feed, GroundSpec, SupplySpec};
 use crate::actuator::{ActuatorParams, Preset, lpm_to_m3s, m3s_to_lpm};

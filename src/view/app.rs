@@ -66,7 +66,10 @@ pub fn run(opts: ViewOptions, live: Live) -> Result<ViewStats> {
     let options = eframe::NativeOptions {
         viewport: egui::ViewportBuilder::default()
             .with_title(format!("jetflex view — {}", scene_path.display()))
-            .with_inner_size([size.0 as f32 + PANEL_W + 16.0, (size.1 as f32 + 16.0).max(720.0)]),
+            .with_inner_size([
+                size.0 as f32 + PANEL_W + 16.0,
+                (size.1 as f32 + 16.0).max(720.0),
+            ]),
         renderer: eframe::Renderer::Wgpu,
         ..Default::default()
     };
@@ -170,12 +173,19 @@ impl Running {
         let stats = ViewStats {
             sim_time: p.time,
             wall_s: wall,
-            real_time_factor: if p.ran.1 > 0.0 { p.ran.0 / p.ran.1 } else { 0.0 },
+            real_time_factor: if p.ran.1 > 0.0 {
+                p.ran.0 / p.ran.1
+            } else {
+                0.0
+            },
             frames: self.app.frames,
             fps: self.app.frames as f64 / wall.max(1e-9),
         };
         if std::env::var_os("JETFLEX_VIEW_DEBUG").is_some() {
-            eprintln!("{} window passes, {} 3D frames", self.app.passes, self.app.frames);
+            eprintln!(
+                "{} window passes, {} 3D frames",
+                self.app.passes, self.app.frames
+            );
         }
         *self.out.lock().expect("result") = Some((stats, self.app.error.take()));
     }
@@ -203,7 +213,10 @@ impl App {
         // The newest frame, drawn when it or the camera changed.
         let (frame, seq, done, recording) = {
             let mut p = self.shared.published.lock().expect("published");
-            let rec = p.recording.as_mut().map(|r| (std::mem::take(&mut r.frames), r.done));
+            let rec = p
+                .recording
+                .as_mut()
+                .map(|r| (std::mem::take(&mut r.frames), r.done));
             if rec.as_ref().is_some_and(|r| r.1) {
                 p.recording = None;
             }
@@ -254,7 +267,8 @@ impl App {
             if let Some(path) = self.window_shot.clone() {
                 match &self.window_pixels {
                     None => {
-                        let slot: Arc<std::sync::Mutex<Option<Arc<egui::ColorImage>>>> = Default::default();
+                        let slot: Arc<std::sync::Mutex<Option<Arc<egui::ColorImage>>>> =
+                            Default::default();
                         let put = slot.clone();
                         let wake = ctx.clone();
                         ctx.request_screenshot(move |img| {
@@ -268,7 +282,8 @@ impl App {
                         let got = slot.lock().expect("screenshot").clone();
                         if let Some(img) = got {
                             let [w, h] = img.resolution();
-                            let rgba: Vec<u8> = img.pixels().iter().flat_map(|c| c.to_array()).collect();
+                            let rgba: Vec<u8> =
+                                img.pixels().iter().flat_map(|c| c.to_array()).collect();
                             let out = image::RgbaImage::from_raw(w as u32, h as u32, rgba)
                                 .expect("w × h pixels");
                             if let Err(e) = crate::output::write_png(&out, &path) {
@@ -313,7 +328,12 @@ impl App {
             moves
         };
         if !moves.is_empty() {
-            self.shared.controls.lock().expect("controls").flows.extend(moves);
+            self.shared
+                .controls
+                .lock()
+                .expect("controls")
+                .flows
+                .extend(moves);
             self.shared.wake.notify_all();
         }
         egui::CentralPanel::default().show(ui, |ui| {
@@ -356,7 +376,10 @@ impl App {
         if pressed(Key::R) {
             c.reset = true;
         }
-        let at = SCALES.iter().position(|&s| s >= c.scale).unwrap_or(SCALES.len() - 1);
+        let at = SCALES
+            .iter()
+            .position(|&s| s >= c.scale)
+            .unwrap_or(SCALES.len() - 1);
         if pressed(Key::OpenBracket) {
             c.scale = SCALES[at.saturating_sub(1)];
         }
@@ -370,7 +393,9 @@ impl App {
         }
         drop(c);
         self.shared.wake.notify_all();
-        if pressed(Key::Questionmark) || ctx.input(|i| i.modifiers.shift && i.key_pressed(Key::Slash)) {
+        if pressed(Key::Questionmark)
+            || ctx.input(|i| i.modifiers.shift && i.key_pressed(Key::Slash))
+        {
             self.help = !self.help;
         }
         if pressed(Key::F) {

@@ -117,6 +117,9 @@ mod tests {
         p.pan_by(&c, 10.0, 0.0, 100.0);
         let q = p.apply(&c);
         assert!(((q.position - q.target) - (c.position - c.target)).length() < 1e-6);
-        assert!(q.target.x < 0.0, "dragging right moves the scene right: the camera left");
+        assert!(
+            q.target.x < 0.0,
+            "dragging right moves the scene right: the camera left"
+        );
     }
 }

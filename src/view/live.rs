@@ -132,13 +132,33 @@ impl Recent {
             names: scene.actuators.iter().map(|a| a.name.clone()).collect(),
             t: v(&self.t),
             theta: self.theta.iter().map(v).collect(),
-            side: self.side.iter().map(|q| q.iter().copied().collect()).collect(),
+            side: self
+                .side
+                .iter()
+                .map(|q| q.iter().copied().collect())
+                .collect(),
             tip: vec![Vec::new(); scene.actuators.len()],
-            contact: self.contact.iter().map(|q| q.iter().copied().collect()).collect(),
+            contact: self
+                .contact
+                .iter()
+                .map(|q| q.iter().copied().collect())
+                .collect(),
             solid_names: scene.solids.iter().map(|s| s.name.clone()).collect(),
-            solid_pos: self.solid_pos.iter().map(|q| q.iter().copied().collect()).collect(),
-            solid_rot: self.solid_rot.iter().map(|q| q.iter().copied().collect()).collect(),
-            grounded: self.grounded.iter().map(|q| q.iter().copied().collect()).collect(),
+            solid_pos: self
+                .solid_pos
+                .iter()
+                .map(|q| q.iter().copied().collect())
+                .collect(),
+            solid_rot: self
+                .solid_rot
+                .iter()
+                .map(|q| q.iter().copied().collect())
+                .collect(),
+            grounded: self
+                .grounded
+                .iter()
+                .map(|q| q.iter().copied().collect())
+                .collect(),
         }
     }
 }
@@ -272,7 +292,9 @@ impl Live {
         // F turns following on or off against the scene's choice.
         let camera = match (self.follow, self.start_centre) {
             (follow, _) if follow == self.scene.render.follow => camera,
-            (true, Some(c0)) => crate::run::follow(&self.scene.render.camera, crate::run::rig_centre(&f) - c0),
+            (true, Some(c0)) => {
+                crate::run::follow(&self.scene.render.camera, crate::run::rig_centre(&f) - c0)
+            }
             _ => self.scene.render.camera,
         };
         if self.scene.render.overlay {
@@ -446,9 +468,18 @@ mod tests {
         .oscillations[0]
             .frequency_hz
             .expect("a frequency");
-        assert!((f - f_set).abs() < 0.005 * f_set, "slider {f} Hz, --set {f_set} Hz");
-        assert!((f - at60).abs() > 0.05 * at60, "{f} Hz against 60 L/min's {at60} Hz: no change");
-        let psi_set = set.actuators[0].params.hysteresis.psi(set.actuators[0].flow);
+        assert!(
+            (f - f_set).abs() < 0.005 * f_set,
+            "slider {f} Hz, --set {f_set} Hz"
+        );
+        assert!(
+            (f - at60).abs() > 0.05 * at60,
+            "{f} Hz against 60 L/min's {at60} Hz: no change"
+        );
+        let psi_set = set.actuators[0]
+            .params
+            .hysteresis
+            .psi(set.actuators[0].flow);
         assert_eq!(live.psi(0), psi_set);
         assert_eq!(live.actuators()[0].flow_lpm, 30.0);
     }
@@ -463,8 +494,15 @@ mod tests {
         std::fs::write(&path, good.replace("flow_lpm = 60.0", "flow_lpm = -1.0")).expect("write");
         let e = live.reload().expect_err("a bad scene");
         let line = e.to_string();
-        let n = good.lines().position(|l| l.starts_with("flow_lpm")).expect("a flow") + 1;
-        assert!(line.contains(&format!("model_d.toml:{n}:1")) && line.contains("flow_lpm"), "{line}");
+        let n = good
+            .lines()
+            .position(|l| l.starts_with("flow_lpm"))
+            .expect("a flow")
+            + 1;
+        assert!(
+            line.contains(&format!("model_d.toml:{n}:1")) && line.contains("flow_lpm"),
+            "{line}"
+        );
         assert_eq!(live.steps(), 200, "the run goes on where it was");
         live.step();
         assert_eq!(live.steps(), 201);

@@ -29,7 +29,13 @@ const CURVE: Color32 = Color32::from_rgb(31, 95, 168);
 const RED: Color32 = Color32::from_rgb(192, 57, 43);
 
 /// The panel; returns the slider moves (control, L/min).
-pub fn show(ui: &mut Ui, p: &Published, scale: f64, paused: bool, status: &str) -> Vec<(usize, f64)> {
+pub fn show(
+    ui: &mut Ui,
+    p: &Published,
+    scale: f64,
+    paused: bool,
+    status: &str,
+) -> Vec<(usize, f64)> {
     let mut moves = Vec::new();
     ui.heading(format!("jetflex view — {}", p.scene_name));
     let state = if p.done {
@@ -50,7 +56,10 @@ pub fn show(ui: &mut Ui, p: &Published, scale: f64, paused: bool, status: &str) 
         ui.colored_label(RED, format!("stopped: {e}"));
     }
     if let Some(e) = &p.reload_error {
-        ui.colored_label(RED, format!("reload failed, still running the last good scene: {e}"));
+        ui.colored_label(
+            RED,
+            format!("reload failed, still running the last good scene: {e}"),
+        );
     } else if p.reloaded.is_some_and(|t| t.elapsed().as_secs_f64() < 3.0) {
         ui.label("reloaded");
     }
@@ -88,12 +97,17 @@ pub fn show(ui: &mut Ui, p: &Published, scale: f64, paused: bool, status: &str) 
     }
     if let Some((rig, bouts)) = &p.rig {
         ui.separator();
-        ui.strong(format!("Gait (last {:.0} s): regime {}", super::live::RECENT_S / 2.0, rig.regime.name()));
+        ui.strong(format!(
+            "Gait (last {:.0} s): regime {}",
+            super::live::RECENT_S / 2.0,
+            rig.regime.name()
+        ));
         for s in &rig.solids {
             ui.label(format!(
                 "{}: {} mm/s, heading {:+.1}°",
                 s.name,
-                s.mean_speed_mm_s.map_or_else(|| "—".into(), |v| format!("{v:.1}")),
+                s.mean_speed_mm_s
+                    .map_or_else(|| "—".into(), |v| format!("{v:.1}")),
                 s.heading_drift_deg.unwrap_or(0.0)
             ));
         }
@@ -102,9 +116,11 @@ pub fn show(ui: &mut Ui, p: &Published, scale: f64, paused: bool, status: &str) 
     }
     ui.separator();
     egui::CollapsingHeader::new("Scene file (read-only)").show(ui, |ui| {
-        egui::ScrollArea::vertical().max_height(240.0).show(ui, |ui| {
-            ui.monospace(&p.scene_text);
-        });
+        egui::ScrollArea::vertical()
+            .max_height(240.0)
+            .show(ui, |ui| {
+                ui.monospace(&p.scene_text);
+            });
     });
     ui.label("? for the keys");
     moves
@@ -126,14 +142,20 @@ fn chord_chart(ui: &mut Ui, pts: &[(f64, f64)], psi: f64, now: f64) {
         let mut xx = rect.left();
         while xx < rect.right() {
             painter.line_segment(
-                [Pos2::new(xx, yy), Pos2::new((xx + 5.0).min(rect.right()), yy)],
+                [
+                    Pos2::new(xx, yy),
+                    Pos2::new((xx + 5.0).min(rect.right()), yy),
+                ],
                 Stroke::new(1.0, RED),
             );
             xx += 9.0;
         }
     }
     painter.line_segment(
-        [Pos2::new(rect.left(), y(0.0)), Pos2::new(rect.right(), y(0.0))],
+        [
+            Pos2::new(rect.left(), y(0.0)),
+            Pos2::new(rect.right(), y(0.0)),
+        ],
         Stroke::new(0.5, Color32::from_gray(180)),
     );
     let line: Vec<Pos2> = pts.iter().map(|&(t, v)| Pos2::new(x(t), y(v))).collect();
@@ -142,13 +164,23 @@ fn chord_chart(ui: &mut Ui, pts: &[(f64, f64)], psi: f64, now: f64) {
 
 /// The footfall diagram: per leg its stance bouts over the last 2 s.
 fn footfalls(ui: &mut Ui, names: &[&str], bouts: &[Vec<(f64, f64)>], now: f64) {
-    let now = bouts.iter().flatten().map(|b| b.1).fold(now.min(f64::MAX), f64::max).min(now);
+    let now = bouts
+        .iter()
+        .flatten()
+        .map(|b| b.1)
+        .fold(now.min(f64::MAX), f64::max)
+        .min(now);
     let w = ui.available_width().min(320.0);
     let row = 14.0;
-    let (r, painter) = ui.allocate_painter(Vec2::new(w, row * names.len() as f32 + 4.0), Sense::hover());
+    let (r, painter) =
+        ui.allocate_painter(Vec2::new(w, row * names.len() as f32 + 4.0), Sense::hover());
     let rect = r.rect;
     let label_w = 40.0;
-    let x = |t: f64| rect.left() + label_w + ((t - (now - 2.0)) / 2.0).clamp(0.0, 1.0) as f32 * (rect.width() - label_w);
+    let x = |t: f64| {
+        rect.left()
+            + label_w
+            + ((t - (now - 2.0)) / 2.0).clamp(0.0, 1.0) as f32 * (rect.width() - label_w)
+    };
     for (i, (name, b)) in names.iter().zip(bouts).enumerate() {
         let top = rect.top() + 2.0 + i as f32 * row;
         painter.text(
@@ -159,13 +191,19 @@ fn footfalls(ui: &mut Ui, names: &[&str], bouts: &[Vec<(f64, f64)>], now: f64) {
             Color32::from_gray(60),
         );
         painter.rect_filled(
-            Rect::from_min_max(Pos2::new(rect.left() + label_w, top + 2.0), Pos2::new(rect.right(), top + row - 2.0)),
+            Rect::from_min_max(
+                Pos2::new(rect.left() + label_w, top + 2.0),
+                Pos2::new(rect.right(), top + row - 2.0),
+            ),
             0.0,
             Color32::from_gray(240),
         );
         for &(t0, t1) in b {
             painter.rect_filled(
-                Rect::from_min_max(Pos2::new(x(t0), top + 2.0), Pos2::new(x(t1).max(x(t0) + 1.0), top + row - 2.0)),
+                Rect::from_min_max(
+                    Pos2::new(x(t0), top + 2.0),
+                    Pos2::new(x(t1).max(x(t0) + 1.0), top + row - 2.0),
+                ),
                 0.0,
                 Color32::from_rgb(60, 60, 60),
             );

@@ -38,15 +38,17 @@ pub fn watch(path: &Path, changed: impl Fn() + Send + 'static) -> Result<SceneWa
         }
     })
     .map_err(err)?;
-    watcher.watch(&dir, RecursiveMode::NonRecursive).map_err(err)?;
+    watcher
+        .watch(&dir, RecursiveMode::NonRecursive)
+        .map_err(err)?;
     Ok(SceneWatch { _watcher: watcher })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use std::sync::atomic::{AtomicUsize, Ordering};
     use std::sync::Arc;
+    use std::sync::atomic::{AtomicUsize, Ordering};
     use std::time::{Duration, Instant};
 
     #[test]

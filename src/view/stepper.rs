@@ -139,8 +139,10 @@ pub fn run(
     let mut last = Instant::now();
     let mut window: std::collections::VecDeque<(Instant, f64)> = Default::default();
     let mut stats_at: Option<Instant> = None;
-    let mut stats: (Vec<(ActuatorLive, Vec<(f64, f64)>)>, Option<(RigReport, Vec<Vec<(f64, f64)>>)>) =
-        (Vec::new(), None);
+    let mut stats: (
+        Vec<(ActuatorLive, Vec<(f64, f64)>)>,
+        Option<(RigReport, Vec<Vec<(f64, f64)>>)>,
+    ) = (Vec::new(), None);
     let until_step = until.map(|t| (t / live.dt()).round() as usize);
     let mut recording: Option<(Recording, usize, usize)> = None; // (frames, next capture, last)
     let mut ran = (0.0, 0.0);
@@ -207,7 +209,6 @@ pub fn run(
         let done = until_step.is_some_and(|k| live.steps() >= k);
         let running = !paused && !done && live.failed.is_none();
 
-
         if running {
             target += wall * scale;
             // Behind by more than MAX_LAG_S of wall time: slow down.
@@ -243,7 +244,10 @@ pub fn run(
             ran.0 += live.time() - sim0;
             ran.1 += t0.elapsed().as_secs_f64().max(wall.min(1.0));
             window.push_back((now, live.time()));
-            while window.front().is_some_and(|(t, _)| now.duration_since(*t).as_secs_f64() > 1.0) {
+            while window
+                .front()
+                .is_some_and(|(t, _)| now.duration_since(*t).as_secs_f64() > 1.0)
+            {
                 window.pop_front();
             }
         } else {
@@ -325,7 +329,10 @@ fn capture_step(live: &Live, t: f64, interval: f64) -> usize {
 #[allow(clippy::type_complexity)]
 fn panel_numbers(
     live: &Live,
-) -> (Vec<(ActuatorLive, Vec<(f64, f64)>)>, Option<(RigReport, Vec<Vec<(f64, f64)>>)>) {
+) -> (
+    Vec<(ActuatorLive, Vec<(f64, f64)>)>,
+    Option<(RigReport, Vec<Vec<(f64, f64)>>)>,
+) {
     let now = live.time();
     let t = &live.recent.t;
     // At most ~400 points per chart.
