@@ -430,26 +430,8 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                 SweepEngine::Rapier => vec![Engine::Rapier],
                 SweepEngine::Both => vec![Engine::Rod, Engine::Rapier],
             };
-            if let Some(&n) = segments
-                .iter()
-                .find(|&&n| n == 0 || n > crate::scene::MAX_SEGMENTS)
-            {
-                return Err(crate::Error::BadArgument {
-                    arg: "--segments",
-                    message: format!(
-                        "each must be between 1 and {} (got {n})",
-                        crate::scene::MAX_SEGMENTS
-                    ),
-                }
-                .into());
-            }
-            if jobs == Some(0) {
-                return Err(crate::Error::BadArgument {
-                    arg: "--jobs",
-                    message: "must be at least 1".into(),
-                }
-                .into());
-            }
+            crate::sweep::check_segments(&segments, "--segments")?;
+            let jobs = crate::sweep::worker_count(jobs, "--jobs")?;
             let scenes = scenes
                 .iter()
                 .map(|p| Scene::load(p, &Overrides::default()))
@@ -458,25 +440,13 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                 Some(p) => read_measured(p)?,
                 None => Vec::new(),
             };
-            let segments = if segments.is_empty() {
-                let mut own: Vec<usize> = scenes
-                    .iter()
-                    .flat_map(|s| s.actuators.iter().map(|a| a.segments))
-                    .collect();
-                own.sort_unstable();
-                own.dedup();
-                own
-            } else {
-                segments
-            };
+            let segments = crate::sweep::segments_or_own(&scenes, segments);
             let spec = SweepSpec {
                 scenes,
                 engines,
                 segments,
                 flows: flow.flows(),
             };
-            let jobs =
-                jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
             let bar = progress_bar("sweep");
             let started = std::time::Instant::now();
             if let Some(shard) = shard {
@@ -756,28 +726,10 @@ fn compare_images(
     diff: Option<&std::path::Path>,
     flip_map: Option<&std::path::Path>,
 ) -> anyhow::Result<()> {
-    for (v, arg) in [(flip.max_mean, "--max-mean"), (flip.max_p99, "--max-p99")] {
-        if let Some(v) = v.filter(|v| !(v.is_finite() && (0.0..=1.0).contains(v))) {
-            return Err(crate::Error::BadArgument {
-                arg,
-                message: format!("must be a FLIP error between 0 and 1 (got {v})"),
-            }
-            .into());
-        }
-    }
-    let read = |path: &std::path::Path| -> crate::Result<image::RgbaImage> {
-        image::open(path)
-            .map(|i| i.to_rgba8())
-            .map_err(|e| crate::Error::BadImage {
-                path: path.to_path_buf(),
-                message: format!("cannot read the image: {e}"),
-            })
-    };
+    flip.check(["--max-mean", "--max-p99"])?;
+    let read = crate::compare::read_image;
     let (a, b) = (read(reference)?, read(new)?);
-    let c = crate::compare::compare(&a, &b, bounds).map_err(|e| crate::Error::BadImage {
-        path: new.to_path_buf(),
-        message: format!("{e} ({})", reference.display()),
-    })?;
+    let c = crate::compare::compare_named(&a, &b, bounds, reference, new)?;
     if let Some(d) = diff {
         crate::output::may_replace_file(d, "PNG", crate::output::png_is_ours)?;
         crate::output::write_png(&crate::compare::diff_image(&b, &c.pixels), d)?;

@@ -13,8 +13,8 @@ Units are the CLI's: the trace in seconds, degrees and millimetres (its column n
 ``summary`` as ``summary.json`` (SI, with the paper's units where a key says so, e.g.
 ``flow_lpm``), images as RGBA ``uint8`` arrays of shape (height, width, 4).
 
-Every long call releases the GIL, and Ctrl-C stops it within a fraction of a second with
-``KeyboardInterrupt``. Errors are the exceptions below, with the CLI's one-line message.
+Every long call releases the GIL, and Ctrl-C stops it within a second (signals are polled every
+50 ms) with ``KeyboardInterrupt``. Errors are the exceptions below, with the CLI's one-line message.
 """
 
 from __future__ import annotations
@@ -247,7 +247,7 @@ def run(scene: Union[Scene, PathLike], render: bool = False, duration: Optional[
         SceneError: a bad scene or duration.
         SimulationError: the simulation blew up (``e.actuator`` names the actuator).
         RenderError: no adapter, or rendering failed.
-        KeyboardInterrupt: Ctrl-C (the run stops within a fraction of a second).
+        KeyboardInterrupt: Ctrl-C (the run stops within a second).
     """
     s = scene if isinstance(scene, Scene) else Scene.load(scene)
     native = _jetflex.run(s._native, bool(render), None if duration is None else float(duration))

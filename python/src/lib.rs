@@ -332,23 +332,7 @@ fn run(
             })
             .map_err(|e| to_py(py, &e))?,
     };
-    let render = render && (scene.render.frames || scene.render.gif);
-    let (result, images) = interruptible(py, || {
-        if render {
-            scene.check_render_limits(scene.render.frame_count(scene.sim.duration))?;
-            // The adapter first (as `run` does), so a machine without one fails before
-            // simulating.
-            drop(jetflex::render::Renderer::new(scene.render.settings())?);
-        }
-        let mut result = jetflex::run::simulate(&scene, render, &mut |_, _| {})?;
-        let frames = std::mem::take(&mut result.frames);
-        let images = if render {
-            jetflex::run::render_images(&scene, frames, &mut |_| {})?
-        } else {
-            Vec::new()
-        };
-        Ok((result, images))
-    })?;
+    let (result, images) = interruptible(py, || jetflex::run::simulate_images(&scene, render))?;
     Ok(NativeResult {
         scene,
         result,
@@ -385,10 +369,7 @@ fn sweep(
 ) -> PyResult<String> {
     use jetflex::scene::Engine;
     let bad = |arg: &'static str, message: String| to_py(py, &Error::BadArgument { arg, message });
-    if jobs == Some(0) {
-        return Err(bad("jobs", "must be at least 1".into()));
-    }
-    let jobs = jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let jobs = jetflex::sweep::worker_count(jobs, "jobs").map_err(|e| to_py(py, &e))?;
     if let Some(vary) = vary {
         if flow.is_some() {
             return Err(bad("vary", "cannot be combined with flow: vary the flow as a field, e.g. vary=[\"supply[0].flow_lpm=400:800:100\"]".into()));
@@ -405,15 +386,15 @@ fn sweep(
             .collect::<PyResult<Vec<_>>>()?;
         let (path, source, sets) = (scene.path.clone(), scene.source.clone(), scene.sets.clone());
         return interruptible(py, move || {
-            let cases = jetflex::sweep::vary::cases(&path, &source, &sets, &vary)?;
-            let first = cases
-                .first()
-                .map(|c| c.1.clone())
-                .expect("a grid has at least one case");
-            if let Some(k) = spread {
-                jetflex::rig::spread::check(&first, k)?;
-            }
-            let rows = jetflex::sweep::vary::run(cases, jobs, spread, &|_, _| {})?;
+            let (first, rows) = jetflex::sweep::vary::run_grid(
+                &path,
+                &source,
+                &sets,
+                &vary,
+                jobs,
+                spread,
+                &|_, _| {},
+            )?;
             Ok(jetflex::sweep::vary::to_csv(
                 &first,
                 &vary,
@@ -442,32 +423,9 @@ fn sweep(
         }
     };
     let scenes: Vec<Scene> = scenes.iter().map(|s| s.scene.clone()).collect();
-    let segments = match segments {
-        Some(s) => {
-            if let Some(&n) = s
-                .iter()
-                .find(|&&n| n == 0 || n > jetflex::scene::MAX_SEGMENTS)
-            {
-                return Err(bad(
-                    "segments",
-                    format!(
-                        "each must be between 1 and {} (got {n})",
-                        jetflex::scene::MAX_SEGMENTS
-                    ),
-                ));
-            }
-            s
-        }
-        None => {
-            let mut own: Vec<usize> = scenes
-                .iter()
-                .flat_map(|s| s.actuators.iter().map(|a| a.segments))
-                .collect();
-            own.sort_unstable();
-            own.dedup();
-            own
-        }
-    };
+    let segments = segments.unwrap_or_default();
+    jetflex::sweep::check_segments(&segments, "segments").map_err(|e| to_py(py, &e))?;
+    let segments = jetflex::sweep::segments_or_own(&scenes, segments);
     let spec = jetflex::sweep::SweepSpec {
         scenes,
         engines,
@@ -500,15 +458,7 @@ fn image_arg(
             });
     }
     let path: PathBuf = v.extract()?;
-    let img = image::open(&path).map(|i| i.to_rgba8()).map_err(|e| {
-        to_py(
-            py,
-            &Error::BadImage {
-                path: path.clone(),
-                message: format!("cannot read the image: {e}"),
-            },
-        )
-    })?;
+    let img = jetflex::compare::read_image(&path).map_err(|e| to_py(py, &e))?;
     Ok((img, path.display().to_string()))
 }
 
@@ -524,29 +474,17 @@ fn compare<'py>(
     max_mean: Option<f32>,
     max_p99: Option<f32>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    for (v, arg) in [(max_mean, "max_mean"), (max_p99, "max_p99")] {
-        if let Some(v) = v.filter(|v| !(v.is_finite() && (0.0..=1.0).contains(v))) {
-            return Err(to_py(
-                py,
-                &Error::BadArgument {
-                    arg,
-                    message: format!("must be a FLIP error between 0 and 1 (got {v})"),
-                },
-            ));
-        }
-    }
+    let flip = jetflex::compare::FlipBounds { max_mean, max_p99 };
+    flip.check(["max_mean", "max_p99"])
+        .map_err(|e| to_py(py, &e))?;
     let (a, a_name) = image_arg(py, reference, "reference")?;
     let (b, b_name) = image_arg(py, new, "new")?;
     let bounds = jetflex::compare::Bounds {
         tolerance,
         max_pixels,
     };
-    let flip = jetflex::compare::FlipBounds { max_mean, max_p99 };
     let c = interruptible(py, || {
-        jetflex::compare::compare(&a, &b, bounds).map_err(|e| Error::BadImage {
-            path: Path::new(&b_name).to_path_buf(),
-            message: format!("{e} ({a_name})"),
-        })
+        jetflex::compare::compare_named(&a, &b, bounds, Path::new(&a_name), Path::new(&b_name))
     })?;
     let d = PyDict::new(py);
     let p = &c.pixels;

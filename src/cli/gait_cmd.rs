@@ -50,10 +50,7 @@ pub(super) fn vary(
     let [scene] = scenes else {
         return bad("--vary", "sweeps one scene: give a single scene file");
     };
-    if jobs == Some(0) {
-        return bad("--jobs", "must be at least 1");
-    }
-    let jobs = jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let jobs = crate::sweep::worker_count(jobs, "--jobs")?;
     let bar = super::progress_bar("sweep");
     let started = std::time::Instant::now();
     if let Some(shard) = shard {

@@ -373,3 +373,44 @@ mod tests {
         assert_eq!(e.to_string(), "the images differ in size: 4×4 against 4×5");
     }
 }
+
+/// Reads an image to compare, as `jetflex compare` reads it (any format `image` knows, as RGBA).
+pub fn read_image(path: &std::path::Path) -> crate::Result<RgbaImage> {
+    image::open(path)
+        .map(|i| i.to_rgba8())
+        .map_err(|e| crate::Error::BadImage {
+            path: path.to_path_buf(),
+            message: format!("cannot read the image: {e}"),
+        })
+}
+
+/// [`compare`], its refusal (images of different sizes) as the error `jetflex compare` gives,
+/// naming the new image and the reference.
+pub fn compare_named(
+    reference: &RgbaImage,
+    test: &RgbaImage,
+    bounds: Bounds,
+    reference_name: &std::path::Path,
+    test_name: &std::path::Path,
+) -> crate::Result<Comparison> {
+    compare(reference, test, bounds).map_err(|e| crate::Error::BadImage {
+        path: test_name.to_path_buf(),
+        message: format!("{e} ({})", reference_name.display()),
+    })
+}
+
+impl FlipBounds {
+    /// Each bound, if given, is a FLIP error between 0 and 1; `args` name the mean's and the
+    /// 99th percentile's in the error.
+    pub fn check(self, args: [&'static str; 2]) -> crate::Result<()> {
+        for (v, arg) in [(self.max_mean, args[0]), (self.max_p99, args[1])] {
+            if let Some(v) = v.filter(|v| !(v.is_finite() && (0.0..=1.0).contains(v))) {
+                return Err(crate::Error::BadArgument {
+                    arg,
+                    message: format!("must be a FLIP error between 0 and 1 (got {v})"),
+                });
+            }
+        }
+        Ok(())
+    }
+}

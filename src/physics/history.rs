@@ -40,6 +40,17 @@ pub struct History {
 }
 
 impl ActuatorHistory {
+    /// A copy of samples `from..` (none past the end).
+    pub(crate) fn since(&self, from: usize) -> Self {
+        let tail = |len: usize| from.min(len)..;
+        Self {
+            chord_angle: self.chord_angle[tail(self.chord_angle.len())].to_vec(),
+            side: self.side[tail(self.side.len())].to_vec(),
+            tip: self.tip[tail(self.tip.len())].to_vec(),
+            contact: self.contact[tail(self.contact.len())].to_vec(),
+        }
+    }
+
     pub(crate) fn with_capacity(n: usize, contacts: bool) -> Self {
         Self {
             chord_angle: Vec::with_capacity(n),
@@ -51,6 +62,16 @@ impl ActuatorHistory {
 }
 
 impl SolidHistory {
+    /// A copy of samples `from..` (none past the end).
+    pub(crate) fn since(&self, from: usize) -> Self {
+        let tail = |len: usize| from.min(len)..;
+        Self {
+            position: self.position[tail(self.position.len())].to_vec(),
+            rotation: self.rotation[tail(self.rotation.len())].to_vec(),
+            grounded: self.grounded[tail(self.grounded.len())].to_vec(),
+        }
+    }
+
     pub(crate) fn with_capacity(n: usize) -> Self {
         Self {
             position: Vec::with_capacity(n),

@@ -201,12 +201,42 @@ impl Sim {
 
     /// What was recorded since [`Self::record`], in scene order; recording stops.
     pub fn take_history(&mut self) -> History {
-        let n = self.actuator_at.len();
-        let mut per_world: Vec<_> = self
+        let per_world: Vec<_> = self
             .worlds
             .iter_mut()
             .map(|w| w.history.take().unwrap_or_default())
             .collect();
+        self.in_scene_order(per_world, 0)
+    }
+
+    /// A copy of the samples recorded from sample `from` on (sample k is at k·dt), in scene
+    /// order; recording goes on. For a live view's recent history.
+    pub fn recorded_since(&self, from: usize) -> History {
+        let per_world = self
+            .worlds
+            .iter()
+            .map(|w| match &w.history {
+                Some((a, s)) => (
+                    a.iter().map(|h| h.since(from)).collect(),
+                    s.iter().map(|h| h.since(from)).collect(),
+                ),
+                None => Default::default(),
+            })
+            .collect();
+        self.in_scene_order(per_world, from)
+    }
+
+    /// Each world's recorded parts, whose first sample is sample `first`, as one history in
+    /// scene order.
+    fn in_scene_order(
+        &self,
+        mut per_world: Vec<(
+            Vec<super::history::ActuatorHistory>,
+            Vec<super::history::SolidHistory>,
+        )>,
+        first: usize,
+    ) -> History {
+        let n = self.actuator_at.len();
         let samples = per_world
             .first()
             .and_then(|(a, _)| a.first())
@@ -217,7 +247,9 @@ impl Sim {
         }
         let solids = per_world.into_iter().flat_map(|(_, s)| s).collect();
         History {
-            t: (0..samples).map(|k| self.dt * k as f64).collect(),
+            t: (first..first + samples)
+                .map(|k| self.dt * k as f64)
+                .collect(),
             actuators,
             solids,
         }

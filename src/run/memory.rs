@@ -13,6 +13,25 @@ use crate::scene::Scene;
 
 use super::{RunResult, frame_name, render_frames, write_result_files};
 
+/// Simulates `scene` as [`super::run_to_dir`] does, keeping everything in memory: with
+/// `render` (and a scene that asks for frames or a GIF) its frames drawn, after the same checks
+/// (the frame budget, then the adapter, before any simulating).
+pub fn simulate_images(scene: &Scene, render: bool) -> Result<(RunResult, Vec<image::RgbaImage>)> {
+    let render = render && (scene.render.frames || scene.render.gif);
+    if render {
+        scene.check_render_limits(scene.render.frame_count(scene.sim.duration))?;
+        drop(Renderer::new(scene.render.settings())?);
+    }
+    let mut result = super::simulate(scene, render, &mut |_, _| {})?;
+    let frames = std::mem::take(&mut result.frames);
+    let images = if render {
+        render_images(scene, frames, &mut |_| {})?
+    } else {
+        Vec::new()
+    };
+    Ok((result, images))
+}
+
 /// The frames of a run of `scene` (captured at its fps, with their trails) drawn as `run` draws
 /// them (camera, follow, overlay), in order; `done(k)` after the k-th. Fails before drawing when
 /// the machine has no graphics adapter.

@@ -24,7 +24,7 @@ pub const TRANSIENT_FRACTION: f64 = 0.5;
 mod memory;
 mod trace;
 
-pub use memory::{gif_bytes, render_images, save};
+pub use memory::{gif_bytes, render_images, save, simulate_images};
 pub use trace::Trace;
 
 /// What a run produced, in memory.

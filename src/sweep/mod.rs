@@ -168,6 +168,49 @@ impl SweepSpec {
     }
 }
 
+/// `--jobs`: worker threads, at least 1; by default one per core. `arg` names it in the error.
+pub fn worker_count(jobs: Option<usize>, arg: &'static str) -> Result<usize> {
+    match jobs {
+        Some(0) => Err(Error::BadArgument {
+            arg,
+            message: "must be at least 1".into(),
+        }),
+        Some(n) => Ok(n),
+        None => Ok(std::thread::available_parallelism().map_or(1, |n| n.get())),
+    }
+}
+
+/// `--segments`: each count between 1 and [`crate::scene::MAX_SEGMENTS`].
+pub fn check_segments(segments: &[usize], arg: &'static str) -> Result<()> {
+    match segments
+        .iter()
+        .find(|&&n| n == 0 || n > crate::scene::MAX_SEGMENTS)
+    {
+        Some(&n) => Err(Error::BadArgument {
+            arg,
+            message: format!(
+                "each must be between 1 and {} (got {n})",
+                crate::scene::MAX_SEGMENTS
+            ),
+        }),
+        None => Ok(()),
+    }
+}
+
+/// The segment counts a sweep runs: `given`, or when none, the scenes' own (sorted, distinct).
+pub fn segments_or_own(scenes: &[Scene], given: Vec<usize>) -> Vec<usize> {
+    if !given.is_empty() {
+        return given;
+    }
+    let mut own: Vec<usize> = scenes
+        .iter()
+        .flat_map(|s| s.actuators.iter().map(|a| a.segments))
+        .collect();
+    own.sort_unstable();
+    own.dedup();
+    own
+}
+
 /// Runs one case: the scene with the case's engine, segments and flow, no rendering.
 pub fn run_case(scene: &Scene, case: &Case) -> Result<Vec<Oscillation>> {
     let ov = Overrides {

@@ -201,6 +201,30 @@ pub fn run_case(scene: &Scene, spread: Option<usize>) -> std::result::Result<Var
     })
 }
 
+/// The grid of `vary` over the scene `src` (from `path`) with `base` sets, each cell run (and
+/// with `spread` K, K ways) on `jobs` threads: its first cell's scene (which names the CSV's
+/// columns) and the rows, in grid order. Checks the spread before any case runs.
+pub fn run_grid(
+    path: &Path,
+    src: &str,
+    base: &[SetField],
+    vary: &[Vary],
+    jobs: usize,
+    spread: Option<usize>,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<(Scene, Vec<VaryRow>)> {
+    let cases = cases(path, src, base, vary)?;
+    let scene = cases
+        .first()
+        .map(|c| c.1.clone())
+        .expect("a grid has at least one case");
+    if let Some(k) = spread {
+        crate::rig::spread::check(&scene, k)?;
+    }
+    let rows = run(cases, jobs, spread, progress)?;
+    Ok((scene, rows))
+}
+
 /// Runs every case on `jobs` threads; `progress(done, total)` after each.
 pub fn run(
     cases: Vec<(Vec<f64>, Scene)>,
@@ -469,15 +493,7 @@ pub fn run_to_dir(
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Vec<VaryRow>> {
     let src = read_scene(path)?;
-    let cases = cases(path, &src, base, vary)?;
-    let scene = cases
-        .first()
-        .map(|c| c.1.clone())
-        .expect("a grid has at least one case");
-    if let Some(k) = spread {
-        crate::rig::spread::check(&scene, k)?;
-    }
-    let rows = run(cases, jobs, spread, progress)?;
+    let (scene, rows) = run_grid(path, &src, base, vary, jobs, spread, progress)?;
     let stage = StagedDir::new(out, "jetflex sweep --vary")?;
     write_atomic(
         &stage.path().join("sweep.csv"),

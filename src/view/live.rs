@@ -3,10 +3,9 @@
 //! controls, and the recent history the panel draws (chord angles, contacts, the solids' paths).
 //! It knows nothing of windows: the window thread reads what it publishes.
 
-use std::collections::VecDeque;
 use std::path::{Path, PathBuf};
 
-use glam::{DVec3, Vec3};
+use glam::Vec3;
 
 use crate::actuator::{lpm_to_m3s, m3s_to_lpm};
 use crate::analysis::{Oscillation, Signal, analyse};
@@ -49,120 +48,6 @@ impl FlowControl {
     }
 }
 
-/// The recent history, one sample per step, [`RECENT_S`] long.
-#[derive(Clone, Debug, Default)]
-pub struct Recent {
-    /// Sample times (s).
-    pub t: VecDeque<f64>,
-    /// Chord angle (rad), per actuator.
-    pub theta: Vec<VecDeque<f64>>,
-    /// Jet side (±1), per actuator.
-    pub side: Vec<VecDeque<i8>>,
-    /// Tip contact, per actuator (rigs only).
-    pub contact: Vec<VecDeque<bool>>,
-    /// Solid centre (m) and orientation, per solid.
-    pub solid_pos: Vec<VecDeque<DVec3>>,
-    /// Solid orientation.
-    pub solid_rot: Vec<VecDeque<glam::DQuat>>,
-    /// Solid on the ground.
-    pub grounded: Vec<VecDeque<bool>>,
-}
-
-impl Recent {
-    fn new(scene: &Scene) -> Self {
-        let n = scene.actuators.len();
-        let m = scene.solids.len();
-        Recent {
-            t: VecDeque::new(),
-            theta: vec![VecDeque::new(); n],
-            side: vec![VecDeque::new(); n],
-            contact: vec![VecDeque::new(); if scene.is_rig() { n } else { 0 }],
-            solid_pos: vec![VecDeque::new(); m],
-            solid_rot: vec![VecDeque::new(); m],
-            grounded: vec![VecDeque::new(); m],
-        }
-    }
-
-    fn push(&mut self, sim: &Sim) {
-        self.t.push_back(sim.time());
-        for ((q, d), s) in self.theta.iter_mut().zip(&mut self.side).zip(sim.states()) {
-            q.push_back(s.chord_angle);
-            d.push_back(s.side.sign() as i8);
-        }
-        if !self.contact.is_empty() {
-            for (q, c) in self.contact.iter_mut().zip(sim.tip_contacts()) {
-                q.push_back(c);
-            }
-        }
-        for (k, s) in sim.solid_states().into_iter().enumerate() {
-            self.solid_pos[k].push_back(s.position);
-            self.solid_rot[k].push_back(s.rotation);
-        }
-        for (q, g) in self.grounded.iter_mut().zip(sim.grounded()) {
-            q.push_back(g);
-        }
-        let now = sim.time();
-        while self.t.front().is_some_and(|&t| t < now - RECENT_S) {
-            self.t.pop_front();
-            for q in &mut self.theta {
-                q.pop_front();
-            }
-            for q in &mut self.side {
-                q.pop_front();
-            }
-            for q in &mut self.contact {
-                q.pop_front();
-            }
-            for q in &mut self.solid_pos {
-                q.pop_front();
-            }
-            for q in &mut self.solid_rot {
-                q.pop_front();
-            }
-            for q in &mut self.grounded {
-                q.pop_front();
-            }
-        }
-    }
-
-    /// The recent history as a trace (for the analysis and the rig report).
-    fn trace(&self, scene: &Scene) -> Trace {
-        let v = |q: &VecDeque<f64>| q.iter().copied().collect::<Vec<_>>();
-        Trace {
-            names: scene.actuators.iter().map(|a| a.name.clone()).collect(),
-            t: v(&self.t),
-            theta: self.theta.iter().map(v).collect(),
-            side: self
-                .side
-                .iter()
-                .map(|q| q.iter().copied().collect())
-                .collect(),
-            tip: vec![Vec::new(); scene.actuators.len()],
-            contact: self
-                .contact
-                .iter()
-                .map(|q| q.iter().copied().collect())
-                .collect(),
-            solid_names: scene.solids.iter().map(|s| s.name.clone()).collect(),
-            solid_pos: self
-                .solid_pos
-                .iter()
-                .map(|q| q.iter().copied().collect())
-                .collect(),
-            solid_rot: self
-                .solid_rot
-                .iter()
-                .map(|q| q.iter().copied().collect())
-                .collect(),
-            grounded: self
-                .grounded
-                .iter()
-                .map(|q| q.iter().copied().collect())
-                .collect(),
-        }
-    }
-}
-
 /// One actuator's live numbers.
 #[derive(Clone, Debug)]
 pub struct ActuatorLive {
@@ -194,8 +79,6 @@ pub struct Live {
     start_centre: Option<Vec3>,
     /// The flow sliders: one per supply, then one per actuator without a supply.
     pub flows: Vec<FlowControl>,
-    /// The recent history.
-    pub recent: Recent,
     /// The camera follows the rig (starts as the scene's `render.camera.follow`; F toggles it).
     pub follow: bool,
 }
@@ -226,9 +109,8 @@ impl Live {
         let flows = flow_controls(&scene);
         let scene_follow = scene.render.follow;
         let mut sim = Sim::new(&scene);
+        // The trail and the panel's recent history both read what the simulation records.
         sim.record(1024);
-        let mut recent = Recent::new(&scene);
-        recent.push(&sim);
         let start_centre = Some(crate::run::rig_centre(&sim.frame()));
         Live {
             path: path.to_path_buf(),
@@ -240,7 +122,6 @@ impl Live {
             failed: None,
             start_centre,
             flows,
-            recent,
             follow: scene_follow,
         }
     }
@@ -265,9 +146,8 @@ impl Live {
         if self.failed.is_some() {
             return;
         }
-        match self.sim.step() {
-            Ok(()) => self.recent.push(&self.sim),
-            Err(e) => self.failed = Some(e.to_string()),
+        if let Err(e) = self.sim.step() {
+            self.failed = Some(e.to_string());
         }
     }
 
@@ -344,31 +224,44 @@ impl Live {
         self.sim.psi(i)
     }
 
-    /// Each actuator's live numbers over the recent history.
-    pub fn actuators(&self) -> Vec<ActuatorLive> {
-        let t: Vec<f64> = self.recent.t.iter().copied().collect();
-        let from = t.first().map_or(0.0, |t0| t0 + 1.0);
+    /// Chord angle of actuator `i` now (rad).
+    pub fn chord_angle(&self, i: usize) -> f64 {
+        self.sim.states()[i].chord_angle
+    }
+
+    /// The last [`RECENT_S`] seconds as a trace (copied from what the simulation records).
+    pub fn recent(&self) -> Trace {
+        let from = self
+            .steps()
+            .saturating_sub((RECENT_S / self.scene.sim.dt).round() as usize);
+        Trace::from_history(&self.scene, self.sim.recorded_since(from))
+    }
+
+    /// Each actuator's live numbers over `recent` ([`Self::recent`]), its first second dropped.
+    pub fn actuators(&self, recent: &Trace) -> Vec<ActuatorLive> {
+        let from = recent.t.first().map_or(0.0, |t0| t0 + 1.0);
         self.scene
             .actuators
             .iter()
             .enumerate()
-            .map(|(i, a)| {
-                let y: Vec<f64> = self.recent.theta[i].iter().copied().collect();
-                ActuatorLive {
-                    name: a.name.clone(),
-                    psi_deg: self.sim.psi(i).to_degrees(),
-                    flow_lpm: m3s_to_lpm(self.sim.flow(i)),
-                    oscillation: analyse(Signal { t: &t, y: &y }, from),
-                }
+            .map(|(i, a)| ActuatorLive {
+                name: a.name.clone(),
+                psi_deg: self.sim.psi(i).to_degrees(),
+                flow_lpm: m3s_to_lpm(self.sim.flow(i)),
+                oscillation: analyse(
+                    Signal {
+                        t: &recent.t,
+                        y: &recent.theta[i],
+                    },
+                    from,
+                ),
             })
             .collect()
     }
 
-    /// For a rig, its gait over the recent history (`summary.json`'s `rig`, over the last
-    /// [`RECENT_S`] seconds' second half).
-    pub fn rig(&self) -> Option<RigReport> {
-        (self.scene.is_rig() && self.recent.t.len() > 2)
-            .then(|| crate::rig::report(&self.scene, &self.recent.trace(&self.scene)))
+    /// For a rig, its gait over `recent` (`summary.json`'s `rig`, over its second half).
+    pub fn rig(&self, recent: &Trace) -> Option<RigReport> {
+        (self.scene.is_rig() && recent.t.len() > 2).then(|| crate::rig::report(&self.scene, recent))
     }
 }
 
@@ -445,7 +338,7 @@ mod tests {
         while live.time() < 10.0 - 1e-9 {
             live.step();
             t.push(live.time());
-            theta.push(live.recent.theta[0].back().copied().expect("a sample"));
+            theta.push(live.chord_angle(0));
         }
         let moved = analyse(Signal { t: &t, y: &theta }, 6.0);
         let set = Scene::load_with_sets(
@@ -481,7 +374,7 @@ mod tests {
             .hysteresis
             .psi(set.actuators[0].flow);
         assert_eq!(live.psi(0), psi_set);
-        assert_eq!(live.actuators()[0].flow_lpm, 30.0);
+        assert_eq!(live.actuators(&live.recent())[0].flow_lpm, 30.0);
     }
 
     #[test]

@@ -139,10 +139,8 @@ pub fn run(
     let mut last = Instant::now();
     let mut window: std::collections::VecDeque<(Instant, f64)> = Default::default();
     let mut stats_at: Option<Instant> = None;
-    let mut stats: (
-        Vec<(ActuatorLive, Vec<(f64, f64)>)>,
-        Option<(RigReport, Vec<Vec<(f64, f64)>>)>,
-    ) = (Vec::new(), None);
+    // The panel's numbers when recomputed, until published.
+    let mut stats: Option<PanelNumbers> = None;
     let until_step = until.map(|t| (t / live.dt()).round() as usize);
     let mut recording: Option<(Recording, usize, usize)> = None; // (frames, next capture, last)
     let mut ran = (0.0, 0.0);
@@ -258,7 +256,7 @@ pub fn run(
             _ => 0.0,
         };
         if stats_at.is_none_or(|t| t.elapsed().as_secs_f64() > STATS_EVERY_S) || changed && paused {
-            stats = panel_numbers(&live);
+            stats = Some(panel_numbers(&live));
             stats_at = Some(Instant::now());
         }
         let done = until_step.is_some_and(|k| live.steps() >= k);
@@ -277,18 +275,23 @@ pub fn run(
             }
             p.time = live.time();
             p.real_time_factor = rtf;
-            p.actuators = stats.0.clone();
-            p.rig = stats.1.clone();
-            p.flows = live.flows.clone();
-            p.scene_text = live.text.clone();
-            p.scene_name = live.scene.name.clone();
-            p.note = live.note.clone();
+            if let Some((actuators, rig)) = stats.take() {
+                p.actuators = actuators;
+                p.rig = rig;
+            }
+            // What changes only with a control, a reload or a reset.
+            if changed || p.scene_name.is_empty() {
+                p.flows = live.flows.clone();
+                p.scene_text = live.text.clone();
+                p.scene_name = live.scene.name.clone();
+                p.note = live.note.clone();
+                p.capture_interval = interval;
+                p.playback = live.scene.render.playback;
+            }
             p.failed = live.failed.clone();
             p.reload_error = reload_error.clone();
             p.reloaded = reloaded;
             p.done = done;
-            p.capture_interval = interval;
-            p.playback = live.scene.render.playback;
             p.ran = ran;
             if let Some((rec, _, _)) = recording.as_mut() {
                 let r = p.recording.get_or_insert_with(Recording::default);
@@ -324,42 +327,38 @@ fn capture_step(live: &Live, t: f64, interval: f64) -> usize {
     (i * interval / live.dt()).round() as usize
 }
 
-/// The panel's numbers: per actuator its live numbers and its last 2 s of chord angle; for a
-/// rig, its gait and each leg's last 2 s of stance bouts.
-#[allow(clippy::type_complexity)]
-fn panel_numbers(
-    live: &Live,
-) -> (
+/// Per actuator its live numbers and its last 2 s of chord angle (t, degrees); for a rig, its
+/// gait and each leg's last 2 s of stance bouts.
+type PanelNumbers = (
     Vec<(ActuatorLive, Vec<(f64, f64)>)>,
     Option<(RigReport, Vec<Vec<(f64, f64)>>)>,
-) {
+);
+
+/// The panel's numbers now.
+fn panel_numbers(live: &Live) -> PanelNumbers {
+    let recent = live.recent();
     let now = live.time();
-    let t = &live.recent.t;
+    let t = &recent.t;
     // At most ~400 points per chart.
     let first = t.partition_point(|&s| s < now - 2.0);
     let stride = ((t.len() - first) / 400).max(1);
     let actuators = live
-        .actuators()
+        .actuators(&recent)
         .into_iter()
         .enumerate()
         .map(|(i, a)| {
             let pts = (first..t.len())
                 .step_by(stride)
-                .map(|k| (t[k], live.recent.theta[i][k].to_degrees()))
+                .map(|k| (t[k], recent.theta[i][k].to_degrees()))
                 .collect();
             (a, pts)
         })
         .collect();
-    let rig = live.rig().map(|r| {
-        let ts: Vec<f64> = t.iter().copied().collect();
-        let bouts = live
-            .recent
+    let rig = live.rig(&recent).map(|r| {
+        let bouts = recent
             .contact
             .iter()
-            .map(|c| {
-                let c: Vec<bool> = c.iter().copied().collect();
-                crate::gait::stance::bouts(&ts, &c, (now - 2.0, now), crate::gait::STANCE_GAP_S)
-            })
+            .map(|c| crate::gait::stance::bouts(t, c, (now - 2.0, now), crate::gait::STANCE_GAP_S))
             .collect();
         (r, bouts)
     });
