@@ -6,7 +6,8 @@
 //!
 //! `JETFLEX_STUDY=gaits` studies the gaits of the contact rigs (quadruped, walker4, walker6,
 //! conveyor) over dt × substeps × solver (PGS) iterations: each solid's speed and heading
-//! drift, each leg's duty factor and the regime, against the finest setting.
+//! drift, each leg's duty factor and the regime, against the finest setting; the row marked
+//! "(scene)" is the scene file's own setting. `JETFLEX_RIGS=quadruped` limits it to those named.
 //!
 //! `JETFLEX_STUDY=all cargo bench --bench convergence` (about 10 min of CPU on 2 cores);
 //! `JETFLEX_STUDY=chains`, `=rigs` or `=gaits` runs one part; without `JETFLEX_STUDY` (a plain
@@ -268,7 +269,7 @@ fn study(
 }
 
 /// (dt (s), substeps, PGS iterations) of the gait study, finest (the reference) first; the
-/// rigs' default is 0.5 ms × 4 × 1.
+/// rigs' default is 0.5 ms × 4 × 1, the quadruped's 0.5 ms × 4 × 2.
 const GAIT_GRID: &[(f64, usize, usize)] = &[
     (0.125e-3, 8, 2),
     (0.125e-3, 4, 1),
@@ -325,10 +326,17 @@ fn gait(scene: &Scene, (dt, substeps, pgs): (f64, usize, usize)) -> Option<Gait>
 /// The gait study's table: per rig and setting, speed and heading of its first solid, the
 /// worst duty-factor difference and the regime, against the finest setting.
 fn gait_study() {
-    let jobs: Vec<(usize, usize)> = (0..GAIT_RIGS.len())
+    // `JETFLEX_RIGS=quadruped,conveyor` studies only those.
+    let only = std::env::var("JETFLEX_RIGS").unwrap_or_default();
+    let rigs: Vec<&str> = GAIT_RIGS
+        .iter()
+        .copied()
+        .filter(|r| only.is_empty() || only.split(',').any(|o| o.trim() == *r))
+        .collect();
+    let jobs: Vec<(usize, usize)> = (0..rigs.len())
         .flat_map(|r| (0..GAIT_GRID.len()).map(move |g| (r, g)))
         .collect();
-    let scenes: Vec<Scene> = GAIT_RIGS.iter().map(|n| load(n, None)).collect();
+    let scenes: Vec<Scene> = rigs.iter().map(|n| load(n, None)).collect();
     let results: Vec<Option<Gait>> = jobs
         .par_iter()
         .map(|&(r, g)| gait(&scenes[r], GAIT_GRID[g]))
@@ -343,7 +351,8 @@ fn gait_study() {
         "| rig | dt × substeps × PGS | speed mm/s (Δ) | heading ° | worst Δduty | regime | CPU s |"
     );
     println!("| --- | --- | --- | --- | --- | --- | --- |");
-    for (r, name) in GAIT_RIGS.iter().enumerate() {
+    for (r, name) in rigs.iter().enumerate() {
+        let own = &scenes[r].sim;
         let at = |g: usize| results[r * GAIT_GRID.len() + g].as_ref();
         let reference = at(0);
         for (g, &(dt, sub, pgs)) in GAIT_GRID.iter().enumerate() {
@@ -371,8 +380,14 @@ fn gait_study() {
                 }
                 _ => (" (reference)".into(), "—".into()),
             };
+            // The scene's own setting, what `jetflex run` uses.
+            let mark = if (own.dt, own.solver_iterations, own.pgs_iterations) == (dt, sub, pgs) {
+                " (scene)"
+            } else {
+                ""
+            };
             println!(
-                "| {name} | {} ms × {sub} × {pgs} | {v:.1}{dv} | {h:+.1} | {dd} | {} | {:.1} |",
+                "| {name} | {} ms × {sub} × {pgs}{mark} | {v:.1}{dv} | {h:+.1} | {dd} | {} | {:.1} |",
                 dt * 1e3,
                 m.regime,
                 m.seconds

@@ -320,18 +320,29 @@ fn the_quadruped_run_prints_its_gait_and_a_spread_brackets_the_readme_row() {
     let spread = &summary["rig"]["spread"];
     assert_eq!(spread["members"].as_array().unwrap().len(), 4);
     assert_eq!(spread["regime_agrees"], true, "{spread}");
-    let within = |v: &serde_json::Value, x: f64, what: &str| {
+    // `x` as printed to `half` of its last digit: inside the interval once rounded.
+    let within = |v: &serde_json::Value, x: f64, half: f64, what: &str| {
         let [_, lo, hi] = [0, 1, 2].map(|i| v[i].as_f64().unwrap());
         assert!(
-            lo <= x && x <= hi,
+            lo - half <= x && x <= hi + half,
             "{what}: README {x} outside [{lo}, {hi}]"
         );
     };
     // README, "Previewing a gait", nominal row.
-    within(&spread["solids"][0]["mean_speed_mm_s"], 242.0, "speed");
-    within(&spread["solids"][0]["heading_drift_deg"], -1.0, "heading");
-    for (i, duty) in [0.34, 0.34, 0.43, 0.43].into_iter().enumerate() {
-        within(&spread["actuators"][i]["duty_factor"], duty, "duty factor");
+    within(&spread["solids"][0]["mean_speed_mm_s"], 239.0, 0.5, "speed");
+    within(
+        &spread["solids"][0]["heading_drift_deg"],
+        2.2,
+        0.05,
+        "heading",
+    );
+    for (i, duty) in [0.29, 0.30, 0.35, 0.38].into_iter().enumerate() {
+        within(
+            &spread["actuators"][i]["duty_factor"],
+            duty,
+            0.005,
+            "duty factor",
+        );
     }
     // Bad counts and a scene without a gait are one-line errors.
     for (args, what) in [
@@ -464,33 +475,68 @@ fn a_spread_sweep_writes_bounds_and_its_shards_merge_into_the_same_bytes() {
 
 #[test]
 fn the_quadruped_walks_the_same_at_every_heading() {
-    // README, "Friction": turned 0–270° about the vertical, the speed stays within a fraction
-    // of a percent of its median (held here at 1.5%, 3× the 0.5% of these 5 s runs) and the
-    // regime is stepping at every heading.
+    // Issue 19's must-show (README, "Friction"): turned 0–270° about the vertical, every speed
+    // within 5% of their median (held at 1.5%: measured within 0.9%), every duty factor within
+    // 0.03 of its leg's median (measured within 0.017), and the regime stepping at every heading.
     use rayon::prelude::*;
     let base = Scene::load(&root().join("scenes/quadruped.toml"), &Overrides::default()).unwrap();
-    let runs: Vec<(f64, f64, String)> = [0.0, 30.0, 45.0, 60.0, 90.0, 135.0, 180.0, 270.0]
-        .par_iter()
-        .map(|&deg| {
-            let mut s = base.clone();
-            jetflex::rig::spread::turn(&mut s, deg);
-            let rig = jetflex::run::simulate(&s, false, &mut |_, _| {})
-                .unwrap()
-                .rig
-                .unwrap();
-            let speed = rig.solids[0].mean_speed_mm_s.unwrap();
-            (deg, speed, rig.regime.name().to_string())
-        })
+    let runs: Vec<(f64, f64, Vec<f64>, String)> =
+        [0.0, 30.0, 45.0, 60.0, 90.0, 135.0, 180.0, 270.0]
+            .par_iter()
+            .map(|&deg| {
+                let mut s = base.clone();
+                jetflex::rig::spread::turn(&mut s, deg);
+                let rig = jetflex::run::simulate(&s, false, &mut |_, _| {})
+                    .unwrap()
+                    .rig
+                    .unwrap();
+                let speed = rig.solids[0].mean_speed_mm_s.unwrap();
+                let duty = rig
+                    .actuators
+                    .iter()
+                    .map(|a| a.leg.gait.duty_factor)
+                    .collect();
+                (deg, speed, duty, rig.regime.name().to_string())
+            })
+            .collect();
+    let median_of = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        jetflex::gait::median(&v)
+    };
+    let median = median_of(runs.iter().map(|r| r.1).collect());
+    let duty_medians: Vec<f64> = (0..4)
+        .map(|k| median_of(runs.iter().map(|r| r.2[k]).collect()))
         .collect();
-    let mut speeds: Vec<f64> = runs.iter().map(|r| r.1).collect();
-    speeds.sort_by(f64::total_cmp);
-    let median = jetflex::gait::median(&speeds);
-    for (deg, speed, regime) in &runs {
-        eprintln!("turned {deg}°: {speed:.1} mm/s, {regime}");
+    for (deg, speed, duty, regime) in &runs {
+        eprintln!("turned {deg}°: {speed:.1} mm/s, duty {duty:.3?}, {regime}");
         assert!(
             (speed - median).abs() <= 0.015 * median,
             "turned {deg}°: {speed:.1} mm/s against the median {median:.1}"
         );
+        for (k, (d, m)) in duty.iter().zip(&duty_medians).enumerate() {
+            assert!(
+                (d - m).abs() <= 0.03,
+                "turned {deg}°: leg {k}'s duty factor {d:.3} against its median {m:.3}"
+            );
+        }
         assert_eq!(regime, "stepping", "turned {deg}°");
+    }
+}
+
+#[test]
+fn the_quadruped_speed_is_converged_in_the_step_and_the_iterations() {
+    // Issue 19's must-show: at the scene's own settings, the speed within 5% of its run at half
+    // the time step and at twice the solver iterations (substeps), both stepping.
+    let nominal = quadruped(&[]);
+    let v0 = nominal.solids[0].mean_speed_mm_s.unwrap();
+    for set in ["sim.dt=0.00025", "sim.solver_iterations=8"] {
+        let r = quadruped(&[set]);
+        let v = r.solids[0].mean_speed_mm_s.unwrap();
+        eprintln!("{set}: {v:.1} mm/s against {v0:.1}");
+        assert!(
+            (v - v0).abs() <= 0.05 * v0,
+            "{set}: {v:.1} mm/s against {v0:.1}"
+        );
+        assert_eq!(r.regime, Regime::Stepping, "{set}");
     }
 }

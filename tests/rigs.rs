@@ -683,26 +683,26 @@ fn the_conveyor_matches_its_readme_row() {
 
 #[test]
 fn the_quadruped_matches_its_readme_row() {
-    // README, "Previewing a gait", nominal row: 242 mm/s, heading −1.0°, duty 0.34 / 0.34 /
-    // 0.43 / 0.43, stride 9.6 / 9.6 / 9.6 / 10.0 Hz (jet 9.6 Hz), footfall phase to fl
-    // 0 (1.00) / −34 (1.00) / −34 (0.92).
+    // README, "Previewing a gait", nominal row: 239 mm/s, heading +2.2°, duty 0.29 / 0.30 /
+    // 0.35 / 0.38, stride 10.8 / 10.4 / 10.8 / 10.8 Hz (jet 9.6 Hz), footfall phase to fl
+    // +2 (0.97) / −29 (0.79) / −28 (0.81).
     let r = RigRun::new("quadruped.toml");
     let body = r.solid(0);
-    near_fields(body, &[("mean_speed_mm_s", 242.0, "speed")]);
+    near_fields(body, &[("mean_speed_mm_s", 239.0, "speed")]);
     // Held at the precision printed.
     let drift = body["heading_drift_deg"].as_f64().unwrap();
     assert!(
-        (-1.05..-0.95).contains(&drift),
-        "heading drift {drift}° vs README −1.0°"
+        (2.15..2.25).contains(&drift),
+        "heading drift {drift}° vs README +2.2°"
     );
     assert_eq!(body["regime"], "stepping");
     r.check_solid_against_trace(0);
     check_power_and_load(&r, &[0; 4], 180.0);
     for (name, duty, stride, phase, coherence) in [
-        ("fl", 0.34, 9.6, None, None),
-        ("fr", 0.34, 9.6, Some(0.0), Some(1.00)),
-        ("rl", 0.43, 9.6, Some(-34.0), Some(1.00)),
-        ("rr", 0.43, 10.0, Some(-34.0), Some(0.92)),
+        ("fl", 0.29, 10.8, None, None),
+        ("fr", 0.30, 10.4, Some(2.0), Some(0.97)),
+        ("rl", 0.35, 10.8, Some(-29.0), Some(0.79)),
+        ("rr", 0.38, 10.8, Some(-28.0), Some(0.81)),
     ] {
         let (rig, top) = r.actuator(name);
         near(rig["duty_factor"].as_f64().unwrap(), duty, 0.1, name);

@@ -30,8 +30,56 @@ fn heading(deg: f64) -> DVec3 {
     DVec3::new(a.cos(), 0.0, -a.sin())
 }
 
-/// The `[sim]` and `[ground]` tables of every case: the rigs' step, gravity `g`, friction `mu`.
-fn world(mu: f64, g: DVec3) -> String {
+/// A contact model every case runs under: its name and the `[sim]` fields that set it.
+struct Contact {
+    name: &'static str,
+    sim: String,
+}
+
+/// Rapier's default contact (every rig but the quadruped), and the quadruped's stiffer one, read
+/// from `scenes/quadruped.toml` (its contact fields and PGS iterations).
+fn contacts() -> [Contact; 2] {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/quadruped.toml");
+    let q = Scene::load(&path, &Overrides::default()).expect("the bundled quadruped loads");
+    let c = q.sim.contact.expect("the quadruped sets its contact");
+    [
+        Contact {
+            name: "Rapier's contact",
+            sim: String::new(),
+        },
+        Contact {
+            name: "the quadruped's contact",
+            sim: format!(
+                "contact_frequency_hz = {}\ncontact_damping_ratio = {}\npgs_iterations = {}",
+                c.frequency_hz, c.damping_ratio, q.sim.pgs_iterations
+            ),
+        },
+    ]
+}
+
+#[test]
+fn the_contact_fields_reach_rapier_for_every_contact() {
+    let [rapier, quadruped] = contacts();
+    let ip = |c: &Contact| {
+        let mut sim = Sim::new(&block(c, 0.5, 0.0, DVec3::new(0.0, -G, 0.0)));
+        *solid_world(&mut sim).integration_parameters()
+    };
+    let (a, b) = (ip(&rapier), ip(&quadruped));
+    let default = rapier3d::prelude::IntegrationParameters::default();
+    assert_eq!(a.static_contact_softness, default.static_contact_softness);
+    assert_eq!(a.contact_softness, default.contact_softness);
+    assert_eq!(b.static_contact_softness, b.contact_softness);
+    assert_eq!(b.static_contact_softness.natural_frequency, 500.0);
+    assert_eq!(b.static_contact_softness.damping_ratio, 1.0);
+    assert_eq!(
+        (a.num_internal_pgs_iterations, b.num_internal_pgs_iterations),
+        (1, 2)
+    );
+}
+
+/// The `[sim]` and `[ground]` tables of every case: the rigs' step, gravity `g`, friction `mu`,
+/// the contact model `contact`.
+fn world(contact: &Contact, mu: f64, g: DVec3) -> String {
     format!(
         r#"
 [sim]
@@ -39,15 +87,16 @@ dt = 0.0005
 solver_iterations = 4
 duration = 2.0
 gravity = [{}, {}, {}]
+{}
 [ground]
 friction = {mu}
 restitution = 0.0
 "#,
-        g.x, g.y, g.z
+        g.x, g.y, g.z, contact.sim
     )
 }
 
-fn block(mu: f64, rot_deg: f64, gravity: DVec3) -> Scene {
+fn block(contact: &Contact, mu: f64, rot_deg: f64, gravity: DVec3) -> Scene {
     scene(&format!(
         r#"{}
 [[object]]
@@ -59,7 +108,7 @@ restitution = 0.0
 position_mm = [0.0, 5.0, 0.0]
 rotation_deg = [0.0, {rot_deg}, 0.0]
 {FAR_ACTUATOR}"#,
-        world(mu, gravity)
+        world(contact, mu, gravity)
     ))
 }
 
@@ -140,54 +189,58 @@ fn off_heading(d: DVec3, deg: f64) -> f64 {
 fn a_block_slides_to_rest_at_mu_g_at_every_heading() {
     let (mu, v0) = (0.5, 0.4);
     let (d_want, t_want) = (v0 * v0 / (2.0 * mu * G), v0 / (mu * G));
-    for deg in HEADINGS {
-        // The block turned to the heading too, so its contact patch turns with it.
-        let mut sim = Sim::new(&block(mu, deg, DVec3::new(0.0, -G, 0.0)));
-        push(&mut sim, heading(deg) * v0);
-        let (d, t) = slide(&mut sim, 1.0);
-        let what = format!("heading {deg}°");
-        along(
-            d,
-            deg,
-            d_want,
-            0.02,
-            &format!("{what}: stopping distance (m)"),
-        );
-        near(t, t_want, 0.03, &format!("{what}: stopping time (s)"));
+    for contact in &contacts() {
+        for deg in HEADINGS {
+            // The block turned to the heading too, so its contact patch turns with it.
+            let mut sim = Sim::new(&block(contact, mu, deg, DVec3::new(0.0, -G, 0.0)));
+            push(&mut sim, heading(deg) * v0);
+            let (d, t) = slide(&mut sim, 1.0);
+            let what = format!("{}, heading {deg}°", contact.name);
+            along(
+                d,
+                deg,
+                d_want,
+                0.02,
+                &format!("{what}: stopping distance (m)"),
+            );
+            near(t, t_want, 0.03, &format!("{what}: stopping time (s)"));
+        }
     }
 }
 
 #[test]
 fn a_block_on_a_slope_sticks_below_tan_mu_and_slides_above_it_at_every_heading() {
     let mu: f64 = 0.5;
-    for deg in HEADINGS {
-        for theta_deg in [20.0f64, 35.0] {
-            let th = theta_deg.to_radians();
-            // A slope of θ falling toward the heading: gravity tilted by θ toward it.
-            let g = heading(deg) * (G * th.sin()) - DVec3::Y * (G * th.cos());
-            let mut sim = Sim::new(&block(mu, deg, g));
-            let t = 0.3;
-            let p0 = sim.solid_states()[0].position;
-            sim.advance((t / sim.dt()).round() as usize).unwrap();
-            let d = sim.solid_states()[0].position - p0;
-            let what = format!("heading {deg}°, slope {theta_deg}°");
-            if th.tan() < mu {
-                // Rapier's contacts are soft: a stuck block settles by a few hundredths of a
-                // millimetre, against 72 mm of sliding at 35°.
-                assert!(
-                    d.length() < 2e-4,
-                    "{what}: crept {:.3} mm",
-                    d.length() * 1e3
-                );
-            } else {
-                let a = G * (th.sin() - mu * th.cos());
-                along(
-                    d,
-                    deg,
-                    0.5 * a * t * t,
-                    0.03,
-                    &format!("{what}: distance (m)"),
-                );
+    for contact in &contacts() {
+        for deg in HEADINGS {
+            for theta_deg in [20.0f64, 35.0] {
+                let th = theta_deg.to_radians();
+                // A slope of θ falling toward the heading: gravity tilted by θ toward it.
+                let g = heading(deg) * (G * th.sin()) - DVec3::Y * (G * th.cos());
+                let mut sim = Sim::new(&block(contact, mu, deg, g));
+                let t = 0.3;
+                let p0 = sim.solid_states()[0].position;
+                sim.advance((t / sim.dt()).round() as usize).unwrap();
+                let d = sim.solid_states()[0].position - p0;
+                let what = format!("{}, heading {deg}°, slope {theta_deg}°", contact.name);
+                if th.tan() < mu {
+                    // Rapier's contacts are soft: a stuck block settles by a few hundredths of a
+                    // millimetre, against 72 mm of sliding at 35°.
+                    assert!(
+                        d.length() < 2e-4,
+                        "{what}: crept {:.3} mm",
+                        d.length() * 1e3
+                    );
+                } else {
+                    let a = G * (th.sin() - mu * th.cos());
+                    along(
+                        d,
+                        deg,
+                        0.5 * a * t * t,
+                        0.03,
+                        &format!("{what}: distance (m)"),
+                    );
+                }
             }
         }
     }
@@ -197,7 +250,14 @@ fn a_block_on_a_slope_sticks_below_tan_mu_and_slides_above_it_at_every_heading()
 /// legs pointing down from its corners (no flow: the legs are springs), turned to `deg`, the legs bent
 /// `bend_deg` toward the table's forward (+x turned) and the whole table lowered so that the
 /// tips start on the ground.
-fn table(mu: f64, deg: f64, ratchet: f64, bend_deg: f64, gravity: DVec3) -> Scene {
+fn table(
+    contact: &Contact,
+    mu: f64,
+    deg: f64,
+    ratchet: f64,
+    bend_deg: f64,
+    gravity: DVec3,
+) -> Scene {
     // Legs 25 times as stiff as Model A's (and damped to match), so that the load of a slope
     // bends them by a fraction of a degree: the table stands on its tips like a rigid one.
     let (stiffness, damping) = (1.0, 0.01);
@@ -212,7 +272,7 @@ friction = 1.0
 position_mm = [0.0, {}, 0.0]
 rotation_deg = [0.0, {deg}, 0.0]
 "#,
-            world(mu, gravity),
+            world(contact, mu, gravity),
             85.0 - drop_mm
         );
         // In the table's frame: the corners of its underside, pointing down, bending toward
@@ -271,6 +331,53 @@ foot_ratchet = {ratchet}
     scene(&src(lowest * 1e3 - 100.0 - 0.01))
 }
 
+/// The constant acceleration of a least-squares parabola through `path` (time s, position m).
+fn fitted_acceleration(path: &[(f64, DVec3)]) -> DVec3 {
+    // x(t) = a + b·τ + c·τ² with τ = t − mean(t): solve the 3×3 normal equations by Cramer.
+    let n = path.len() as f64;
+    let mean = path.iter().map(|p| p.0).sum::<f64>() / n;
+    let m = |k: i32| path.iter().map(|p| (p.0 - mean).powi(k)).sum::<f64>();
+    let (s0, s1, s2, s3, s4) = (n, m(1), m(2), m(3), m(4));
+    let det3 = |a: [[f64; 3]; 3]| {
+        a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1])
+            - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0])
+            + a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0])
+    };
+    let normal = [[s0, s1, s2], [s1, s2, s3], [s2, s3, s4]];
+    let d = det3(normal);
+    let component = |f: fn(DVec3) -> f64| {
+        let r = |k: i32| {
+            path.iter()
+                .map(|p| f(p.1) * (p.0 - mean).powi(k))
+                .sum::<f64>()
+        };
+        let mut a = normal;
+        (a[0][2], a[1][2], a[2][2]) = (r(0), r(1), r(2));
+        2.0 * det3(a) / d
+    };
+    DVec3::new(component(|v| v.x), component(|v| v.y), component(|v| v.z))
+}
+
+#[test]
+fn a_fitted_acceleration_recovers_a_parabola_under_ringing() {
+    // x = 1 + 2t + ½·3t² plus a 2 µm ring at 400 Hz: the fit reads 3 m/s² within 0.1%.
+    let path: Vec<(f64, DVec3)> = (0..=600)
+        .map(|k| {
+            let t = 0.1 + k as f64 * 5e-4;
+            let ring = 2e-6 * (2.0 * std::f64::consts::PI * 400.0 * t).sin();
+            (
+                t,
+                DVec3::new(1.0 + 2.0 * t + 1.5 * t * t + ring, -ring, 0.5 * t * t),
+            )
+        })
+        .collect();
+    let a = fitted_acceleration(&path);
+    assert!(
+        (a.x - 3.0).abs() < 3e-3 && a.y.abs() < 3e-3 && (a.z - 1.0).abs() < 1e-3,
+        "{a}"
+    );
+}
+
 /// The centre of mass of every dynamic body of the scene's world: table, clamps, segments.
 fn centre_of_mass(sim: &Sim) -> DVec3 {
     let (mut m, mut x) = (0.0, DVec3::ZERO);
@@ -294,56 +401,57 @@ fn a_table_on_four_leg_tips_sticks_on_a_slope_below_tan_mu_and_slides_at_every_h
     // The tips' friction is μN opposite their slip: over the whole robot, M a = M g sin θ −
     // μ M g cos θ along the fall line, and no drift across it.
     let mu: f64 = 0.5;
-    let mut slid = Vec::new();
-    for deg in HEADINGS {
-        for theta_deg in [20.0f64, 35.0] {
-            let th = theta_deg.to_radians();
-            let g = heading(deg) * (G * th.sin()) - DVec3::Y * (G * th.cos());
-            let mut sim = Sim::new(&table(mu, deg, 1.0, 0.0, g));
-            // Let it land on its tips (it starts 0.01 mm above), then measure.
-            sim.advance(100).unwrap();
-            let what = format!("heading {deg}°, slope {theta_deg}°");
-            if th.tan() < mu {
-                let c0 = centre_of_mass(&sim);
-                sim.advance(600).unwrap();
-                let d = centre_of_mass(&sim) - c0;
-                assert!(
-                    d.length() < 2e-4,
-                    "{what}: crept {:.3} mm",
-                    d.length() * 1e3
-                );
-            } else {
-                // The acceleration of the centre of mass between 0.1 and 0.4 s, from its
-                // velocity over one step at each end.
-                let velocity = |sim: &mut Sim| {
-                    let a = centre_of_mass(sim);
-                    sim.step().unwrap();
-                    (centre_of_mass(sim) - a) / sim.dt()
-                };
+    for contact in &contacts() {
+        let mut slid = Vec::new();
+        for deg in HEADINGS {
+            for theta_deg in [20.0f64, 35.0] {
+                let th = theta_deg.to_radians();
+                let g = heading(deg) * (G * th.sin()) - DVec3::Y * (G * th.cos());
+                let mut sim = Sim::new(&table(contact, mu, deg, 1.0, 0.0, g));
+                // Let it land on its tips (it starts 0.01 mm above), then measure.
                 sim.advance(100).unwrap();
-                let v1 = velocity(&mut sim);
-                sim.advance(599).unwrap();
-                let v2 = velocity(&mut sim);
-                let acc = (v2 - v1) / 0.3;
-                let want = G * (th.sin() - mu * th.cos());
-                along(
-                    acc,
-                    deg,
-                    want,
-                    0.03,
-                    &format!("{what}: acceleration (m/s²)"),
-                );
-                slid.push(acc.length());
+                let what = format!("{}, heading {deg}°, slope {theta_deg}°", contact.name);
+                if th.tan() < mu {
+                    let c0 = centre_of_mass(&sim);
+                    sim.advance(600).unwrap();
+                    let d = centre_of_mass(&sim) - c0;
+                    assert!(
+                        d.length() < 2e-4,
+                        "{what}: crept {:.3} mm",
+                        d.length() * 1e3
+                    );
+                } else {
+                    // The acceleration of the centre of mass between 0.1 and 0.4 s: a parabola
+                    // fitted to its path at every step (the tips' contacts ring, so a velocity
+                    // read over one step is not the body's).
+                    sim.advance(100).unwrap();
+                    let mut path = Vec::with_capacity(601);
+                    for _ in 0..=600 {
+                        path.push((sim.time(), centre_of_mass(&sim)));
+                        sim.step().unwrap();
+                    }
+                    let acc = fitted_acceleration(&path);
+                    let want = G * (th.sin() - mu * th.cos());
+                    along(
+                        acc,
+                        deg,
+                        want,
+                        0.03,
+                        &format!("{what}: acceleration (m/s²)"),
+                    );
+                    slid.push(acc.length());
+                }
             }
         }
+        let (lo, hi) = slid
+            .iter()
+            .fold((f64::MAX, f64::MIN), |(l, h), &x| (l.min(x), h.max(x)));
+        assert!(
+            (hi - lo) / hi < 0.01,
+            "{}: spread over headings {lo:.5}..{hi:.5} m/s²",
+            contact.name
+        );
     }
-    let (lo, hi) = slid
-        .iter()
-        .fold((f64::MAX, f64::MIN), |(l, h), &x| (l.min(x), h.max(x)));
-    assert!(
-        (hi - lo) / hi < 0.01,
-        "spread over headings {lo:.5}..{hi:.5} m/s²"
-    );
 }
 
 /// The mean tip position over the first `steps` steps.
@@ -367,24 +475,36 @@ fn a_ratchet_foot_swinging_forward_has_r_mu_and_swinging_back_mu_at_every_headin
     let g = DVec3::new(0.0, -G, 0.0);
     // The first 15 ms: the swing, before the springs turn the tips around.
     let steps = 30;
-    for deg in HEADINGS {
-        for (bend, equivalent, other) in [(-20.0, r * mu, mu), (20.0, mu, r * mu)] {
-            let path = |ratchet: f64, ground: f64| {
-                tips_path(&mut Sim::new(&table(ground, deg, ratchet, bend, g)), steps)
-            };
-            let (ratchet, iso, other) = (path(r, mu), path(1.0, equivalent), path(1.0, other));
-            let err = |a: &[DVec3], b: &[DVec3]| {
-                a.iter()
-                    .zip(b)
-                    .map(|(p, q)| (*p - *q).length())
-                    .fold(0.0, f64::max)
-            };
-            let (same, diff) = (err(&ratchet, &iso), err(&ratchet, &other));
-            let what = format!("heading {deg}°, bend {bend}°");
-            assert!(
-                diff > 1e-4 && same < 0.05 * diff,
-                "{what}: {same:.2e} m from the equivalent isotropic foot, {diff:.2e} m from the other"
-            );
+    for contact in &contacts() {
+        for deg in HEADINGS {
+            for (bend, equivalent, other) in [(-20.0, r * mu, mu), (20.0, mu, r * mu)] {
+                let path = |ratchet: f64, ground: f64| {
+                    tips_path(
+                        &mut Sim::new(&table(contact, ground, deg, ratchet, bend, g)),
+                        steps,
+                    )
+                };
+                let (ratchet, iso, other) = (path(r, mu), path(1.0, equivalent), path(1.0, other));
+                let err = |a: &[DVec3], b: &[DVec3]| {
+                    a.iter()
+                        .zip(b)
+                        .map(|(p, q)| (*p - *q).length())
+                        .fold(0.0, f64::max)
+                };
+                let (same, diff) = (err(&ratchet, &iso), err(&ratchet, &other));
+                let what = format!("{}, heading {deg}°, bend {bend}°", contact.name);
+                // The hook reads a foot's direction from the velocities its step starts with,
+                // so a foot that starts at rest grips with μ for its first step (0.5 ms) before
+                // it moves forward: measured 1.6–2.4% of the gap to the other foot with Rapier's
+                // contact and 2.2–5.3% with the quadruped's (whose stiffer contact turns that
+                // step into more slip), and exactly 0 swinging back, where μ is right from the
+                // start.
+                let bound = if bend < 0.0 { 0.08 } else { 0.01 };
+                assert!(
+                    diff > 1e-4 && same < bound * diff,
+                    "{what}: {same:.2e} m from the equivalent isotropic foot, {diff:.2e} m from the other"
+                );
+            }
         }
     }
 }

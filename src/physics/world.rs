@@ -117,6 +117,12 @@ impl World {
         ip.length_unit = LENGTH_UNIT;
         ip.normalized_prediction_distance = PREDICTION_DISTANCE / LENGTH_UNIT;
         ip.normalized_max_linear_velocity = MAX_LINEAR_VELOCITY / LENGTH_UNIT;
+        if let Some(c) = scene.sim.contact {
+            // One regularisation for every contact, against fixed bodies and between moving ones.
+            let soft = SpringCoefficients::new(c.frequency_hz as f32, c.damping_ratio as f32);
+            ip.contact_softness = soft;
+            ip.static_contact_softness = soft;
+        }
         if !part.colliders {
             // Nothing to collide with: no continuous collision detection (Rapier would still
             // check every body for fast motion each step).
@@ -230,6 +236,12 @@ impl World {
 
     pub(crate) fn bodies(&self) -> &RigidBodySet {
         &self.world.bodies
+    }
+
+    /// Rapier's step settings as this world was built with them.
+    #[cfg(test)]
+    pub(crate) fn integration_parameters(&self) -> &IntegrationParameters {
+        &self.world.integration_parameters
     }
 
     /// The state of local actuator `i` now.

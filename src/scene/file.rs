@@ -103,6 +103,11 @@ pub struct SimFile {
     pub solver_iterations: Option<usize>,
     /// Velocity iterations of Rapier's constraint solver inside each substep. Default 1.
     pub pgs_iterations: Option<usize>,
+    /// Natural frequency of every contact's regularisation (Hz). Default: Rapier's (60 Hz
+    /// against fixed bodies and the ground, 30 Hz between moving bodies).
+    pub contact_frequency_hz: Option<f64>,
+    /// Damping ratio of every contact's regularisation. Default: Rapier's (10).
+    pub contact_damping_ratio: Option<f64>,
     /// Air density ρ (kg/m³). Default 1.2.
     pub air_density: Option<f64>,
     /// "rapier" (the segment chain, default) or "rod" (the paper's 1-DOF model, closed form).

@@ -33,6 +33,11 @@ pub const DEFAULT_RIG_SOLVER_ITERATIONS: usize = 4;
 /// Default simulated time (s): 20+ periods of the slowest preset, the first half discarded as
 /// transient by the analysis.
 pub const DEFAULT_DURATION: f64 = 10.0;
+/// Rapier's own contact regularisation against fixed bodies (Hz), what `sim.contact_damping_ratio`
+/// alone keeps: `SpringCoefficients::contact_static_defaults()` of the version in Cargo.lock.
+pub const RAPIER_CONTACT_HZ: f64 = 60.0;
+/// Rapier's own contact damping ratio, what `sim.contact_frequency_hz` alone keeps.
+pub const RAPIER_CONTACT_DAMPING_RATIO: f64 = 10.0;
 /// Default number of segments: enough for a visibly smooth bend, cheap to step.
 pub const DEFAULT_SEGMENTS: usize = 8;
 /// Largest number of segments a scene may ask for (cost grows with N³ in Rapier's multibody).
@@ -121,10 +126,23 @@ pub struct SimParams {
     /// Velocity iterations of the constraint solver in each substep (Rapier's
     /// `num_internal_pgs_iterations`).
     pub pgs_iterations: usize,
+    /// Every contact's regularisation, when the scene sets it; `None`: Rapier's defaults.
+    pub contact: Option<ContactSoftness>,
     /// Air density ρ (kg/m³).
     pub air_density: f64,
     /// The engine.
     pub engine: Engine,
+}
+
+/// How stiffly the solver holds a contact: Rapier's constraint regularisation as a spring of
+/// natural frequency `frequency_hz` and damping ratio `damping_ratio` (MuJoCo's `solref` plays
+/// the same part). One value for every contact of the scene.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactSoftness {
+    /// Natural frequency (Hz).
+    pub frequency_hz: f64,
+    /// Damping ratio (1: critically damped).
+    pub damping_ratio: f64,
 }
 
 impl SimParams {
@@ -456,6 +474,27 @@ impl Scene {
                 format!("must be between 1 and 100 (got {pgs_iterations})"),
             ));
         }
+        let contact = match (s.contact_frequency_hz, s.contact_damping_ratio) {
+            (None, None) => None,
+            (hz, zeta) => Some(ContactSoftness {
+                frequency_hz: c.range(
+                    "sim.contact_frequency_hz",
+                    hz.unwrap_or(RAPIER_CONTACT_HZ),
+                    0.0,
+                    true,
+                    1.0e5,
+                    "give the contact's natural frequency in Hz (Rapier's default is 60)",
+                )?,
+                damping_ratio: c.range(
+                    "sim.contact_damping_ratio",
+                    zeta.unwrap_or(RAPIER_CONTACT_DAMPING_RATIO),
+                    0.0,
+                    false,
+                    1000.0,
+                    "give a damping ratio of 0 or more (1 is critical damping; Rapier's default is 10)",
+                )?,
+            }),
+        };
         let air_density = c.positive(
             "sim.air_density",
             s.air_density.unwrap_or(AIR_DENSITY),
@@ -476,6 +515,7 @@ impl Scene {
             gravity,
             solver_iterations,
             pgs_iterations,
+            contact,
             air_density,
             engine,
         };
@@ -982,6 +1022,41 @@ mod tests {
             msg.starts_with("t.toml:4:1: field `actuator[0].stiffness`"),
             "{msg}"
         );
+    }
+
+    #[test]
+    fn the_contact_fields_set_both_or_keep_rapiers_other_default() {
+        let a = "[[actuator]]\npreset = \"A\"\nflow_lpm = 30\n";
+        assert_eq!(parse(a).unwrap().sim.contact, None);
+        let s = parse(&format!("[sim]\ncontact_frequency_hz = 500\n{a}")).unwrap();
+        assert_eq!(
+            s.sim.contact,
+            Some(ContactSoftness {
+                frequency_hz: 500.0,
+                damping_ratio: RAPIER_CONTACT_DAMPING_RATIO
+            })
+        );
+        let s = parse(&format!("[sim]\ncontact_damping_ratio = 1\n{a}")).unwrap();
+        assert_eq!(s.sim.contact.unwrap().frequency_hz, RAPIER_CONTACT_HZ);
+        // What a field left out keeps is Rapier's own default for contacts with fixed bodies.
+        let rapier = rapier3d::prelude::SpringCoefficients::<f32>::contact_static_defaults();
+        assert_eq!(rapier.natural_frequency as f64, RAPIER_CONTACT_HZ);
+        assert_eq!(rapier.damping_ratio as f64, RAPIER_CONTACT_DAMPING_RATIO);
+        for (field, value) in [
+            ("contact_frequency_hz", "0"),
+            ("contact_frequency_hz", "-5"),
+            ("contact_frequency_hz", "1e9"),
+            ("contact_damping_ratio", "-1"),
+            ("contact_damping_ratio", "nan"),
+        ] {
+            let e = parse(&format!("[sim]\n{field} = {value}\n{a}")).unwrap_err();
+            let msg = e.to_string();
+            assert!(
+                msg.starts_with(&format!("t.toml:2:1: field `sim.{field}`")),
+                "{msg}"
+            );
+            assert!(!msg.contains('\n'), "{msg}");
+        }
     }
 
     #[test]
