@@ -5,7 +5,9 @@
 //! the contact the quadruped walks on) on the same slopes, its tips' friction μN opposite their
 //! slip (the whole robot accelerating at g(sin θ − μ cos θ) straight down the fall line);
 //! and a ratchet foot, whose friction while its tip swings forward relative to its body is that
-//! of an isotropic foot of r·μ, and μ while it swings back.
+//! of an isotropic foot of r·μ, and μ while it swings back. Every case runs twice: on Rapier's
+//! default contact (every rig but the quadruped) and on the quadruped's stiffer one, read from
+//! `scenes/quadruped.toml`.
 
 use std::path::Path;
 
