@@ -687,6 +687,27 @@ fn the_quadruped_matches_its_readme_row() {
     // 0.35 / 0.38, stride 10.8 / 10.4 / 10.8 / 10.8 Hz (jet 9.6 Hz), footfall phase to fl
     // +2 (0.97) / −29 (0.79) / −28 (0.81).
     let r = RigRun::new("quadruped.toml");
+    // summary.json says what the step was solved with: the scene's substeps, PGS iterations
+    // and contact, the same for every contact.
+    let spring =
+        |hz: f64, ratio: f64| serde_json::json!({"frequency_hz": hz, "damping_ratio": ratio});
+    assert_eq!(
+        r.summary["solver"],
+        serde_json::json!({
+            "substeps": 4,
+            "pgs_iterations": 2,
+            "contact": spring(500.0, 1.0),
+            "contact_between_moving_bodies": spring(500.0, 1.0),
+        })
+    );
+    // walker4 sets none of them: Rapier's 60 Hz against the ground, 30 Hz between bodies.
+    let w = RigRun::new("walker4.toml");
+    assert_eq!(w.summary["solver"]["pgs_iterations"], 1);
+    assert_eq!(w.summary["solver"]["contact"], spring(60.0, 10.0));
+    assert_eq!(
+        w.summary["solver"]["contact_between_moving_bodies"],
+        spring(30.0, 10.0)
+    );
     let body = r.solid(0);
     near_fields(body, &[("mean_speed_mm_s", 239.0, "speed")]);
     // Held at the precision printed.

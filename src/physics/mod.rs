@@ -18,4 +18,4 @@ mod world;
 pub use chain::{ActuatorBody, CLAMP_JOINT_HZ, CLAMP_MASS, SEGMENT_FRICTION};
 pub use history::{ActuatorHistory, History, SolidHistory};
 pub use sim::Sim;
-pub use world::{ActuatorState, SolidBody, SolidState};
+pub use world::{ActuatorState, SolidBody, SolidState, contact_softness};

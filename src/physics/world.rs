@@ -33,6 +33,19 @@ const MAX_LINEAR_VELOCITY: f32 = 400.0;
 /// A solid whose speed exceeds this has blown up (m/s).
 const RUNAWAY_SPEED: f64 = 100.0;
 
+/// The contacts' regularisation a scene's worlds step with: `[against fixed bodies and the
+/// ground, between moving bodies]`. The scene's `contact_*` fields set both; without them,
+/// Rapier's own defaults.
+pub fn contact_softness(sim: &crate::scene::SimParams) -> [SpringCoefficients<f32>; 2] {
+    match sim.contact {
+        Some(c) => [SpringCoefficients::new(c.frequency_hz as f32, c.damping_ratio as f32); 2],
+        None => {
+            let d = IntegrationParameters::default();
+            [d.static_contact_softness, d.contact_softness]
+        }
+    }
+}
+
 /// Drops the contacts between a mounted actuator's segments and its own body: a leg starts on
 /// the body's surface and is held there by its clamp, not by contact. Everything else collides,
 /// legs of one body with each other too. Only bodies and mounted segments ask for this hook.
@@ -117,12 +130,7 @@ impl World {
         ip.length_unit = LENGTH_UNIT;
         ip.normalized_prediction_distance = PREDICTION_DISTANCE / LENGTH_UNIT;
         ip.normalized_max_linear_velocity = MAX_LINEAR_VELOCITY / LENGTH_UNIT;
-        if let Some(c) = scene.sim.contact {
-            // One regularisation for every contact, against fixed bodies and between moving ones.
-            let soft = SpringCoefficients::new(c.frequency_hz as f32, c.damping_ratio as f32);
-            ip.contact_softness = soft;
-            ip.static_contact_softness = soft;
-        }
+        [ip.static_contact_softness, ip.contact_softness] = contact_softness(&scene.sim);
         if !part.colliders {
             // Nothing to collide with: no continuous collision detection (Rapier would still
             // check every body for fast motion each step).

@@ -357,6 +357,22 @@ pub fn summary_json(scene: &Scene, result: &RunResult) -> String {
         "actuators": actuators,
     });
     let mut v = v;
+    if scene.sim.engine == Engine::Rapier {
+        // What the step was solved with, so that a figure says how it was made.
+        let [fixed, moving] = crate::physics::contact_softness(&scene.sim);
+        let spring = |c: rapier3d::prelude::SpringCoefficients<f32>| {
+            serde_json::json!({
+                "frequency_hz": c.natural_frequency,
+                "damping_ratio": c.damping_ratio,
+            })
+        };
+        v["solver"] = serde_json::json!({
+            "substeps": scene.sim.solver_iterations,
+            "pgs_iterations": scene.sim.pgs_iterations,
+            "contact": spring(fixed),
+            "contact_between_moving_bodies": spring(moving),
+        });
+    }
     if let Some(rig) = &result.rig {
         v["rig"] = serde_json::to_value(rig).expect("a rig report serialises");
     }
