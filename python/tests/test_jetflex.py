@@ -276,14 +276,31 @@ def test_save_never_replaces_what_jetflex_did_not_write(py_run: jetflex.Result, 
         py_run.gif()
 
 
+def _process_state(pid: int) -> str:
+    """Each thread of process ``pid`` as Linux sees it (state, signal masks, pending signals,
+    where it waits), for a failure message: what a hung child was doing."""
+    lines = []
+    for task in sorted(Path(f"/proc/{pid}/task").glob("*")):
+        try:
+            status = dict(
+                line.split(":\t", 1) for line in (task / "status").read_text().splitlines() if ":\t" in line
+            )
+            wchan = (task / "wchan").read_text().strip()
+        except OSError:
+            continue
+        keys = ["Name", "State", "SigPnd", "ShdPnd", "SigBlk", "SigIgn", "SigCgt"]
+        lines.append(" ".join(f"{k}={status.get(k, '?').strip()}" for k in keys) + f" wchan={wchan}")
+    return "\n".join(lines)
+
+
 def test_sigint_in_a_long_run_raises_keyboard_interrupt_within_a_second(model_d: Path, tmp_path: Path) -> None:
     script = tmp_path / "long.py"
     script.write_text(
         textwrap.dedent(
             f"""
-            import sys, jetflex
+            import signal, sys, jetflex
             s = jetflex.Scene.load({str(model_d)!r})
-            print("started", flush=True)
+            print("started", signal.getsignal(signal.SIGINT) is signal.default_int_handler, flush=True)
             try:
                 jetflex.run(s, duration=3000.0)
             except KeyboardInterrupt:
@@ -295,12 +312,19 @@ def test_sigint_in_a_long_run_raises_keyboard_interrupt_within_a_second(model_d:
     )
     p = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     assert p.stdout is not None
-    assert p.stdout.readline().strip() == "started"
+    # Python turns SIGINT into KeyboardInterrupt only where it inherited SIGINT's default.
+    assert p.stdout.readline().strip() == "started True"
     time.sleep(1.0)  # well inside the run (3000 s simulated take minutes)
     assert p.poll() is None
     sent = time.monotonic()
     p.send_signal(signal.SIGINT)
-    out, err = p.communicate(timeout=30)
+    try:
+        out, err = p.communicate(timeout=30)
+    except subprocess.TimeoutExpired:
+        state = _process_state(p.pid)
+        p.kill()
+        out, err = p.communicate()
+        raise AssertionError(f"still running 30 s after SIGINT: stdout {out!r}, stderr {err[-2000:]!r}\n{state}")
     took = time.monotonic() - sent
     assert "interrupted" in out and "KeyboardInterrupt" in err, (out, err)
     assert p.returncode != 0
