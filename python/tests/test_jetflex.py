@@ -299,8 +299,12 @@ def test_sigint_in_a_long_run_raises_keyboard_interrupt_within_a_second(model_d:
         textwrap.dedent(
             f"""
             import signal, sys, jetflex
+            # What an interactive Python has. A test run started with SIGINT ignored (under
+            # nohup, or as a background job of a script) hands that on, and Python then leaves
+            # SIGINT ignored: the run would go on to the end.
+            signal.signal(signal.SIGINT, signal.default_int_handler)
             s = jetflex.Scene.load({str(model_d)!r})
-            print("started", signal.getsignal(signal.SIGINT) is signal.default_int_handler, flush=True)
+            print("started", flush=True)
             try:
                 jetflex.run(s, duration=3000.0)
             except KeyboardInterrupt:
@@ -312,8 +316,7 @@ def test_sigint_in_a_long_run_raises_keyboard_interrupt_within_a_second(model_d:
     )
     p = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     assert p.stdout is not None
-    # Python turns SIGINT into KeyboardInterrupt only where it inherited SIGINT's default.
-    assert p.stdout.readline().strip() == "started True"
+    assert p.stdout.readline().strip() == "started"
     time.sleep(1.0)  # well inside the run (3000 s simulated take minutes)
     assert p.poll() is None
     sent = time.monotonic()
