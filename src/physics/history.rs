@@ -39,15 +39,19 @@ pub struct History {
     pub solids: Vec<SolidHistory>,
 }
 
+/// A copy of `v[from..]`, empty when `from` is past the end.
+fn tail<T: Clone>(v: &[T], from: usize) -> Vec<T> {
+    v[from.min(v.len())..].to_vec()
+}
+
 impl ActuatorHistory {
     /// A copy of samples `from..` (none past the end).
     pub(crate) fn since(&self, from: usize) -> Self {
-        let tail = |len: usize| from.min(len)..;
         Self {
-            chord_angle: self.chord_angle[tail(self.chord_angle.len())].to_vec(),
-            side: self.side[tail(self.side.len())].to_vec(),
-            tip: self.tip[tail(self.tip.len())].to_vec(),
-            contact: self.contact[tail(self.contact.len())].to_vec(),
+            chord_angle: tail(&self.chord_angle, from),
+            side: tail(&self.side, from),
+            tip: tail(&self.tip, from),
+            contact: tail(&self.contact, from),
         }
     }
 
@@ -64,11 +68,10 @@ impl ActuatorHistory {
 impl SolidHistory {
     /// A copy of samples `from..` (none past the end).
     pub(crate) fn since(&self, from: usize) -> Self {
-        let tail = |len: usize| from.min(len)..;
         Self {
-            position: self.position[tail(self.position.len())].to_vec(),
-            rotation: self.rotation[tail(self.rotation.len())].to_vec(),
-            grounded: self.grounded[tail(self.grounded.len())].to_vec(),
+            position: tail(&self.position, from),
+            rotation: tail(&self.rotation, from),
+            grounded: tail(&self.grounded, from),
         }
     }
 
