@@ -10,16 +10,17 @@ pub fn run_report(s: &Scene, result: &crate::run::RunResult) -> String {
     let mut out = String::new();
     let _ = writeln!(
         out,
-        "  {:<12} {:>4} {:>9} {:>12} {:>13} {:>9}",
-        "actuator", "N", "Q L/min", "f (Hz)", "amplitude °", "sustained"
+        "  {:<12} {:>4} {:>9} {:>12} {:>13} {:>9}  {}",
+        "actuator", "N", "Q L/min", "f (Hz)", "amplitude °", "sustained", "envelope"
     );
-    for (a, o) in s.actuators.iter().zip(&result.oscillations) {
+    let envelope = crate::scene::envelope::envelope(s);
+    for ((a, o), e) in s.actuators.iter().zip(&result.oscillations).zip(&envelope) {
         let f = o
             .frequency_hz
             .map_or_else(|| "—".to_string(), |f| format!("{f:.3}"));
         let _ = writeln!(
             out,
-            "  {:<12} {:>4} {:>9.1} {:>12} {:>13.1} {:>9}",
+            "  {:<12} {:>4} {:>9.1} {:>12} {:>13.1} {:>9}  {}",
             a.name,
             match s.sim.engine {
                 Engine::Rapier => a.segments,
@@ -28,8 +29,12 @@ pub fn run_report(s: &Scene, result: &crate::run::RunResult) -> String {
             m3s_to_lpm(a.flow),
             f,
             o.amplitude_deg,
-            o.sustained.word()
+            o.sustained.word(),
+            e.status.name()
         );
+    }
+    for line in envelope_notes(&envelope) {
+        let _ = writeln!(out, "{line}");
     }
     if let Some(rig) = &result.rig {
         for line in gait_cmd::gait_report(rig) {
@@ -37,6 +42,33 @@ pub fn run_report(s: &Scene, result: &crate::run::RunResult) -> String {
         }
     }
     out
+}
+
+/// The lines under an actuator table for the actuators outside their envelope: what is
+/// extrapolated or stalled, and against which measured range. None when all are inside.
+pub fn envelope_notes(envelope: &[crate::scene::ActuatorEnvelope]) -> Vec<String> {
+    envelope
+        .iter()
+        .filter(|e| e.status != crate::actuator::EnvelopeStatus::Inside)
+        .map(|e| format!("  {:<12} {}: {}", e.name, e.note(), e.range()))
+        .collect()
+}
+
+/// The warning `check` and `run` print on stderr when actuators are outside their envelope.
+fn envelope_warning(s: &Scene) -> Option<String> {
+    let env = crate::scene::envelope::envelope(s);
+    let outside: Vec<&crate::scene::ActuatorEnvelope> = env
+        .iter()
+        .filter(|e| e.status != crate::actuator::EnvelopeStatus::Inside)
+        .collect();
+    let first = outside.first()?;
+    Some(format!(
+        "warning: {} of {} actuator(s) run outside their measured envelope ({}: {}); these numbers are a model's guess, not a measurement (--envelope strict refuses such a scene)",
+        outside.len(),
+        env.len(),
+        first.name,
+        first.note()
+    ))
 }
 
 use std::path::PathBuf;
@@ -96,6 +128,11 @@ pub enum Command {
         /// actuator[*].flow_lpm=90 (repeatable).
         #[arg(long = "set", value_name = "FIELD=VALUE", value_parser = parse_set)]
         set: Vec<SetField>,
+        /// `strict`: refuse (exit 2) an actuator whose flow is outside its model's measured
+        /// range or in the stall band, instead of running it with a warning (overrides
+        /// `sim.envelope`).
+        #[arg(long, value_enum)]
+        envelope: Option<EnvelopeArg>,
     },
     /// Render a still: `--strobe K` composites K poses across one oscillation period.
     Render {
@@ -258,10 +295,14 @@ pub enum Command {
         #[arg(long)]
         flip_map: Option<PathBuf>,
     },
-    /// Validate a scene file and print what it describes, with each jet's load capacity.
+    /// Validate a scene file and print what it describes, with each jet's load capacity and
+    /// where its flow lies against the model's measured envelope.
     Check {
         /// The scene file (TOML).
         scene: PathBuf,
+        /// `strict`: refuse an actuator outside its measured envelope (overrides `sim.envelope`).
+        #[arg(long, value_enum)]
+        envelope: Option<EnvelopeArg>,
         /// Override a scene field: FIELD=VALUE, e.g. ground.friction=0.4 or
         /// actuator[*].flow_lpm=90 (repeatable).
         #[arg(long = "set", value_name = "FIELD=VALUE", value_parser = parse_set)]
@@ -293,6 +334,24 @@ impl StillTweaks {
             ..Default::default()
         };
         Scene::load_with_sets(scene, &ov, &self.set)
+    }
+}
+
+/// `--envelope`.
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+pub enum EnvelopeArg {
+    /// Run flows outside the measured range or in the stall band, with a warning.
+    Warn,
+    /// Refuse them (exit 2): the scene must stay where Ψ was measured.
+    Strict,
+}
+
+impl From<EnvelopeArg> for crate::scene::EnvelopeMode {
+    fn from(e: EnvelopeArg) -> Self {
+        match e {
+            EnvelopeArg::Warn => Self::Warn,
+            EnvelopeArg::Strict => Self::Strict,
+        }
     }
 }
 
@@ -626,8 +685,17 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             );
             Ok(())
         }
-        Command::Check { scene, set } => {
-            let s = Scene::load_with_sets(&scene, &Overrides::default(), &set)?;
+        Command::Check {
+            scene,
+            set,
+            envelope,
+        } => {
+            let ov = Overrides {
+                envelope: envelope.map(Into::into),
+                ..Overrides::default()
+            };
+            let s = Scene::load_with_sets(&scene, &ov, &set)?;
+            let env = crate::scene::envelope::envelope(&s);
             println!(
                 "{}: ok — {} actuator(s), {} s at dt = {} s",
                 scene.display(),
@@ -635,18 +703,26 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                 s.sim.duration,
                 s.sim.dt
             );
-            for a in &s.actuators {
+            for (a, e) in s.actuators.iter().zip(&env) {
                 println!(
-                    "  {:<12} l = {:.0} mm, N = {}, Q = {:.1} L/min, Ψ = {:.1}°, rod f₀ = {:.3} Hz",
+                    "  {:<12} l = {:.0} mm, N = {}, Q = {:.1} L/min, Ψ = {:.1}°, rod f₀ = {:.3} Hz; envelope {}{}",
                     a.name,
                     a.params.length * 1e3,
                     a.segments,
                     m3s_to_lpm(a.flow),
                     a.params.hysteresis.psi(a.flow).to_degrees(),
-                    a.params.natural_frequency()
+                    a.params.natural_frequency(),
+                    e.status.name(),
+                    match e.status {
+                        crate::actuator::EnvelopeStatus::Inside => format!(", {}", e.range()),
+                        _ => format!(": {}; {}", e.note(), e.range()),
+                    }
                 );
             }
             gait_cmd::print_load(&s);
+            if let Some(w) = envelope_warning(&s) {
+                eprintln!("{w}");
+            }
             Ok(())
         }
         Command::Run {
@@ -660,6 +736,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             max_kib,
             spread,
             set,
+            envelope,
         } => {
             if max_kib == Some(0) {
                 return Err(crate::Error::BadArgument {
@@ -673,8 +750,12 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                 flow_lpm: flow,
                 duration,
                 engine: engine.map(Engine::from),
+                envelope: envelope.map(Into::into),
             };
             let s = Scene::load_with_sets(&scene, &ov, &set)?;
+            if let Some(w) = envelope_warning(&s) {
+                eprintln!("{w}");
+            }
             let out = out.unwrap_or_else(|| default_out_dir(&s));
             let bar = progress_bar("simulate");
             let result = run_to_dir(

@@ -306,7 +306,7 @@ fn sweep_writes_csv_and_figures() {
     let mut lines = csv.lines();
     assert_eq!(
         lines.next().unwrap(),
-        "scene,actuator,engine,segments,flow_lpm,frequency_hz,amplitude_deg,sustained"
+        "scene,actuator,engine,segments,flow_lpm,frequency_hz,amplitude_deg,sustained,envelope"
     );
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
     assert_eq!(
@@ -328,6 +328,16 @@ fn sweep_writes_csv_and_figures() {
             .any(|r| r[0] == "model_c" && r[2] == "rod" && r[4] == "40" && r[7] == "false"),
         "stall band at 40 L/min"
     );
+    // The envelope column: Model C was measured at 20 and 60 L/min, Model D at 30 and 60, and
+    // both stop at 40 (the paper's 40–50 L/min band).
+    for r in &rows {
+        let want = match (r[0], r[4]) {
+            (_, "40") => "stall",
+            ("model_d", "20") => "extrapolated",
+            _ => "inside",
+        };
+        assert_eq!(r[8], want, "{r:?}");
+    }
     let png = image::open(tmp.path().join("sw/frequency_vs_flow.png")).unwrap();
     assert!(png.width() >= 800);
     let svg = std::fs::read_to_string(tmp.path().join("sw/frequency_vs_flow.svg")).unwrap();

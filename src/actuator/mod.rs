@@ -6,9 +6,11 @@
 //! [`ChainCalibration`]).
 
 mod calibration;
+mod envelope;
 mod params;
 mod presets;
 
 pub use calibration::{ChainCalibration, ChainMatrices};
+pub use envelope::{Envelope, EnvelopeStatus, FlowVerdict, PAPER_STALL_BAND_LPM};
 pub use params::{ActuatorParams, Hysteresis, lpm_to_m3s, m3s_to_lpm};
 pub use presets::{PRESET_NAMES, Preset, TABLE_II_FLOWS_LPM};

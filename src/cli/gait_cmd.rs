@@ -217,10 +217,11 @@ pub(super) fn gait_lines(rig: &crate::rig::RigReport) -> Vec<String> {
         .iter()
         .map(|b| {
             let mut line = format!(
-                "{:<12} {:<9} {:>7} mm/s  heading {:>6}°  CoT {}",
+                "{:<12} {:<9} {:>7} mm/s ({} BL/s)  heading {:>6}°  CoT {}",
                 b.name,
                 b.regime.map_or(b.kind, |r| r.name()),
                 or_dash(b.mean_speed_mm_s.map(|v| format!("{v:.1}"))),
+                or_dash(b.mean_speed_body_lengths_s.map(|v| format!("{v:.3}"))),
                 or_dash(b.heading_drift_deg.map(|v| format!("{v:+.1}"))),
                 or_dash(b.cost_of_transport.map(|v| format!("{v:.0}"))),
             );

@@ -1,5 +1,6 @@
 //! The gait map: forward speed as a heat map over two swept fields, each cell marked with the
-//! regime's initial, so the stepping band shows at a glance.
+//! regime's initial, so the stepping band shows at a glance; cells whose flows lie outside the
+//! actuators' measured envelope (extrapolated Ψ, or the stall band) are shaded grey.
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -22,6 +23,14 @@ pub struct GaitMap {
     /// Per case, in the order of `cells`: the members of a `--spread` found different regimes
     /// (the cell's letter gets a `*`). Empty without a spread.
     pub mixed: Vec<bool>,
+    /// Per case, in the order of `cells`: some actuator is outside its measured envelope
+    /// (the cell is shaded). Empty: none is.
+    pub outside: Vec<bool>,
+}
+
+/// The shade over a cell outside the envelope.
+fn shade() -> RGBAColor {
+    RGBColor(70, 70, 70).mix(0.5)
 }
 
 /// Blue (backward) – white (0) – red (forward), by speed over the largest |speed|.
@@ -115,6 +124,14 @@ impl Figure for GaitMap {
                     fill.filled(),
                 )))
                 .map_err(msg)?;
+            if self.outside.get(k).copied().unwrap_or(false) {
+                chart
+                    .draw_series(std::iter::once(Rectangle::new(
+                        [(ex[i], ey[j]), (ex[i + 1], ey[j + 1])],
+                        shade().filled(),
+                    )))
+                    .map_err(msg)?;
+            }
             let mut letter = letter(regime);
             if self.mixed.get(k).copied().unwrap_or(false) {
                 letter.push('*');
@@ -162,19 +179,30 @@ impl Figure for GaitMap {
         }
         side.draw(&Text::new("X  diverged", (10, 380 + 30 * 6), font.clone()))
             .map_err(msg)?;
+        let mut row = 7;
         if self.mixed.iter().any(|m| *m) {
             side.draw(&Text::new(
                 "*  regimes differ",
-                (10, 380 + 30 * 7),
+                (10, 380 + 30 * row),
                 font.clone(),
             ))
             .map_err(msg)?;
             side.draw(&Text::new(
                 "   over --spread",
-                (10, 380 + 30 * 8),
+                (10, 380 + 30 * (row + 1)),
                 font.clone(),
             ))
             .map_err(msg)?;
+            row += 2;
+        }
+        if self.outside.iter().any(|m| *m) {
+            let y = 380 + 30 * row;
+            side.draw(&Rectangle::new([(10, y), (30, y + 20)], shade().filled()))
+                .map_err(msg)?;
+            side.draw(&Text::new("outside the", (38, y), font.clone()))
+                .map_err(msg)?;
+            side.draw(&Text::new("   measured envelope", (10, y + 30), font.clone()))
+                .map_err(msg)?;
         }
         Ok(())
     }

@@ -71,6 +71,10 @@ pub struct SolidReport {
     pub net_displacement_mm: Option<f64>,
     /// Net displacement over the run's duration (mm/s).
     pub mean_speed_mm_s: Option<f64>,
+    /// Its length along its forward axis (mm): the extent of its own shape, legs excluded.
+    pub body_length_mm: f64,
+    /// `mean_speed_mm_s` in body lengths per second.
+    pub mean_speed_body_lengths_s: Option<f64>,
     /// Horizontal path length (mm).
     pub path_length_mm: Option<f64>,
     /// Yaw of its forward axis from start to end (degrees, counter-clockwise from above).
@@ -201,6 +205,10 @@ pub fn report(scene: &Scene, trace: &Trace) -> RigReport {
                     .collect(),
                 net_displacement_mm: m.as_ref().map(|m| m.net_displacement_mm),
                 mean_speed_mm_s: m.as_ref().map(|m| m.mean_speed_mm_s),
+                body_length_mm: s.shape.extent_along(s.forward) * 1e3,
+                mean_speed_body_lengths_s: m
+                    .as_ref()
+                    .map(|m| m.mean_speed_mm_s / (s.shape.extent_along(s.forward) * 1e3)),
                 path_length_mm: m.as_ref().map(|m| m.path_length_mm),
                 heading_drift_deg: m.as_ref().map(|m| m.heading_drift_deg),
                 path_angle_deg: m.as_ref().map(|m| m.path_angle_deg),

@@ -321,11 +321,13 @@ pub fn jet_power(scene: &Scene, a: &ActuatorSpec) -> f64 {
 /// `summary.json`: the scene, the engine and each actuator's result, and for a rig its motion.
 pub fn summary_json(scene: &Scene, result: &RunResult) -> String {
     let osc = &result.oscillations;
+    let envelope = crate::scene::envelope::envelope(scene);
     let actuators: Vec<serde_json::Value> = scene
         .actuators
         .iter()
         .zip(osc)
-        .map(|(a, o)| {
+        .zip(&envelope)
+        .map(|((a, o), e)| {
             let jet = jet_of(scene, a);
             serde_json::json!({
                 "name": a.name,
@@ -344,6 +346,7 @@ pub fn summary_json(scene: &Scene, result: &RunResult) -> String {
                 "stiffness_nm_per_rad": a.params.stiffness,
                 "damping_nms_per_rad": a.params.damping,
                 "rod_natural_frequency_hz": a.params.natural_frequency(),
+                "envelope": e,
             })
         })
         .collect();
@@ -354,6 +357,11 @@ pub fn summary_json(scene: &Scene, result: &RunResult) -> String {
         "duration_s": scene.sim.duration,
         "playback": scene.render.playback,
         "transient_s": TRANSIENT_FRACTION * scene.sim.duration,
+        // The worst of the actuators' envelopes ("inside", "stall", "extrapolated"), the mode
+        // the scene ran under, and the largest Ψ extrapolation (degrees).
+        "envelope": crate::scene::envelope::worst(&envelope).name(),
+        "envelope_mode": scene.sim.envelope.name(),
+        "envelope_psi_beyond_deg": crate::scene::envelope::worst_psi_beyond_deg(&envelope),
         "actuators": actuators,
     });
     let mut v = v;

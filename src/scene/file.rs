@@ -112,6 +112,9 @@ pub struct SimFile {
     pub air_density: Option<f64>,
     /// "rapier" (the segment chain, default) or "rod" (the paper's 1-DOF model, closed form).
     pub engine: Option<String>,
+    /// "warn" (default: an actuator whose flow is outside its model's measured range, or in
+    /// the stall band, runs and is reported as such) or "strict" (such a scene is refused).
+    pub envelope: Option<String>,
 }
 
 /// `[[actuator]]`: a Table II preset, or explicit parameters, or a preset with overrides.

@@ -4,6 +4,7 @@
 //! Owns the file format and its checks; knows nothing of Rapier or wgpu.
 
 mod actuator;
+pub mod envelope;
 mod file;
 mod locate;
 mod overlap;
@@ -16,6 +17,7 @@ mod validate;
 pub use file::{
     ActuatorFile, CameraFile, GroundFile, RenderFile, SceneFile, SimFile, SolidFile, SupplyFile,
 };
+pub use envelope::{ActuatorEnvelope, EnvelopeMode};
 pub use render::RenderSpec;
 pub use set::{SetField, apply as apply_sets};
 pub use solid::{Role, Shape, SolidSpec};

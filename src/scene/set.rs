@@ -285,8 +285,13 @@ impl Scene {
         if sets.is_empty() {
             return Self::parse(path, src, overrides);
         }
-        // The file must be valid on its own, so its own errors keep their locations.
-        Self::parse(path, src, &Overrides::default())?;
+        // The file must be valid on its own, so its own errors keep their locations (its
+        // flows may be outside a strict envelope: the sets may be what brings them inside).
+        let alone = Overrides {
+            envelope: Some(super::EnvelopeMode::Warn),
+            ..Overrides::default()
+        };
+        Self::parse(path, src, &alone)?;
         let (text, fields) = apply(path, src, sets)?;
         Self::parse(path, &text, overrides).map_err(|e| match e {
             Error::SceneField {

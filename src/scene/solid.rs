@@ -26,6 +26,20 @@ pub enum Shape {
 }
 
 impl Shape {
+    /// Its length along unit direction `dir` of its own frame (m): the distance between the
+    /// two planes perpendicular to `dir` that touch it. A walker's "body length".
+    pub fn extent_along(&self, dir: DVec3) -> f64 {
+        let d = dir.normalize_or_zero().abs();
+        match *self {
+            Self::Box { half_extents: h } => 2.0 * d.dot(h),
+            Self::Capsule {
+                radius,
+                half_length,
+            } => 2.0 * (d.x * half_length + radius),
+            Self::Sphere { radius } => 2.0 * radius,
+        }
+    }
+
     /// Volume (m³).
     pub fn volume(&self) -> f64 {
         use std::f64::consts::PI;

@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 use glam::DVec3;
 
 use super::actuator::validate_actuator;
+use super::envelope::EnvelopeMode;
 use super::file::{SceneFile, SolidFile, SupplyFile};
 use super::locate::{locate_field, location_of};
 use super::render::{RenderSpec, validate_render};
@@ -110,6 +111,8 @@ pub struct Overrides {
     pub duration: Option<f64>,
     /// `--engine`.
     pub engine: Option<Engine>,
+    /// `--envelope`: replaces `sim.envelope`.
+    pub envelope: Option<EnvelopeMode>,
 }
 
 /// `[sim]`, validated (SI).
@@ -132,6 +135,8 @@ pub struct SimParams {
     pub air_density: f64,
     /// The engine.
     pub engine: Engine,
+    /// Whether an actuator outside its measured envelope is refused ([`super::envelope`]).
+    pub envelope: EnvelopeMode,
 }
 
 /// How stiffly the solver holds a contact: Rapier's constraint regularisation as a spring of
@@ -355,7 +360,11 @@ impl Scene {
         if let Some(e) = ov.engine {
             s.sim.engine = e;
         }
+        if let Some(e) = ov.envelope {
+            s.sim.envelope = e;
+        }
         s.check_limits()?;
+        super::envelope::enforce(&s, None)?;
         Ok(s)
     }
 
@@ -413,7 +422,16 @@ impl Scene {
     /// Parses and validates scene text; `path` names it in errors and gives the scene's name.
     pub fn parse(path: &Path, src: &str, overrides: &Overrides) -> Result<Self> {
         let file: SceneFile = toml::from_str(src).map_err(|e| syntax_error(path, src, &e))?;
-        Self::validate(path, src, file)?.with_overrides(overrides)
+        let scene = Self::validate(path, src, file)?;
+        // The envelope first with the text at hand, so that a refusal names its line.
+        let mut strict = scene.clone();
+        if let Some(e) = overrides.envelope {
+            strict.sim.envelope = e;
+        }
+        if overrides.flow_lpm.is_none() {
+            super::envelope::enforce(&strict, Some(src))?;
+        }
+        scene.with_overrides(overrides)
     }
 
     fn validate(path: &Path, src: &str, file: SceneFile) -> Result<Self> {
@@ -509,6 +527,17 @@ impl Scene {
                 )
             })?,
         };
+        let envelope = match &s.envelope {
+            None => EnvelopeMode::Warn,
+            Some(name) => EnvelopeMode::from_name(name).ok_or_else(|| {
+                c.err(
+                    "sim.envelope",
+                    format!(
+                        "unknown envelope mode `{name}`: use \"warn\" (run outside the measured flows and say so) or \"strict\" (refuse them)"
+                    ),
+                )
+            })?,
+        };
         let sim = SimParams {
             dt,
             duration,
@@ -518,6 +547,7 @@ impl Scene {
             contact,
             air_density,
             engine,
+            envelope,
         };
 
         // [[actuator]]

@@ -127,6 +127,8 @@ pub struct Row {
     pub case: Case,
     /// The result.
     pub oscillation: Oscillation,
+    /// Where the case's flow lies against the actuator's measured envelope.
+    pub envelope: crate::actuator::EnvelopeStatus,
 }
 
 /// What to sweep.
@@ -218,6 +220,7 @@ pub fn run_case(scene: &Scene, case: &Case) -> Result<Vec<Oscillation>> {
         flow_lpm: Some(case.flow_lpm),
         duration: None,
         engine: Some(case.engine),
+        envelope: None,
     };
     let s = scene.with_overrides(&ov)?;
     match case.engine {
@@ -273,21 +276,36 @@ pub fn run(
     let mut rows = Vec::new();
     for (case, result) in cases.into_iter().zip(results) {
         let scene = &spec.scenes[case.scene];
-        for (a, o) in scene.actuators.iter().zip(result?) {
-            rows.push(Row {
-                scene: scene.name.clone(),
-                actuator: a.name.clone(),
-                case: case.clone(),
-                oscillation: o,
-            });
-        }
+        rows.extend(rows_of(scene, &case, result?));
     }
     Ok(rows)
 }
 
+/// The rows of one case: each actuator's oscillation, and where the case's flow lies against
+/// its envelope.
+fn rows_of(scene: &Scene, case: &Case, oscillations: Vec<Oscillation>) -> Vec<Row> {
+    scene
+        .actuators
+        .iter()
+        .zip(oscillations)
+        .map(|(a, o)| {
+            let h = &a.params.hysteresis;
+            Row {
+                scene: scene.name.clone(),
+                actuator: a.name.clone(),
+                case: case.clone(),
+                oscillation: o,
+                envelope: crate::actuator::Envelope::new(h, a.preset, a.stall_band)
+                    .classify(h, case.flow_lpm)
+                    .status,
+            }
+        })
+        .collect()
+}
+
 /// The header of `sweep.csv`.
 pub const CSV_HEADER: &str =
-    "scene,actuator,engine,segments,flow_lpm,frequency_hz,amplitude_deg,sustained";
+    "scene,actuator,engine,segments,flow_lpm,frequency_hz,amplitude_deg,sustained,envelope";
 
 /// `sweep.csv`: [`CSV_HEADER`], then one line per row ([`row_line`]).
 pub fn to_csv(rows: &[Row]) -> String {
@@ -305,7 +323,7 @@ pub fn row_line(r: &Row) -> String {
         .frequency_hz
         .map_or(String::new(), |f| format!("{f:.6}"));
     format!(
-        "{},{},{},{},{},{},{:.4},{}\n",
+        "{},{},{},{},{},{},{:.4},{},{}\n",
         r.scene,
         r.actuator,
         r.case.engine.name(),
@@ -313,7 +331,8 @@ pub fn row_line(r: &Row) -> String {
         r.case.flow_lpm,
         f,
         r.oscillation.amplitude_deg,
-        r.oscillation.sustained
+        r.oscillation.sustained,
+        r.envelope.name()
     )
 }
 
@@ -326,7 +345,7 @@ pub fn rows_from_csv(text: &str) -> std::result::Result<Vec<Row>, String> {
         .map(|(n, line)| {
             let bad = || format!("line {} is not a sweep.csv row: `{line}`", n + 2);
             let c: Vec<&str> = line.split(',').collect();
-            let [scene, actuator, engine, segments, flow, f, amp, sus] = c[..] else {
+            let [scene, actuator, engine, segments, flow, f, amp, sus, env] = c[..] else {
                 return Err(bad());
             };
             let idx = scenes.iter().position(|s| s == scene).unwrap_or_else(|| {
@@ -357,6 +376,7 @@ pub fn rows_from_csv(text: &str) -> std::result::Result<Vec<Row>, String> {
                     },
                     cycles: 0,
                 },
+                envelope: crate::actuator::EnvelopeStatus::from_name(env).ok_or_else(bad)?,
             })
         })
         .collect()
@@ -375,18 +395,9 @@ pub fn run_shard(
     let run = |i: usize| -> Result<String> {
         let c = &cases[i];
         let scene = &spec.scenes[c.scene];
-        Ok(scene
-            .actuators
+        Ok(rows_of(scene, c, run_case(scene, c)?)
             .iter()
-            .zip(run_case(scene, c)?)
-            .map(|(a, o)| {
-                row_line(&Row {
-                    scene: scene.name.clone(),
-                    actuator: a.name.clone(),
-                    case: c.clone(),
-                    oscillation: o,
-                })
-            })
+            .map(row_line)
             .collect())
     };
     let plan = shard::Plan {

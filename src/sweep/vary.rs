@@ -100,6 +100,27 @@ pub struct VaryRow {
     pub values: Vec<f64>,
     /// The result, or the simulation's error.
     pub result: std::result::Result<VaryResult, String>,
+    /// The worst of its actuators' envelopes ([`crate::scene::envelope`]).
+    pub envelope: crate::actuator::EnvelopeStatus,
+    /// Its largest Ψ extrapolation (degrees; 0 when none is extrapolated).
+    pub psi_beyond_deg: f64,
+}
+
+impl VaryRow {
+    /// The row of a case: its values, the scene it ran and what it did.
+    pub fn new(
+        values: Vec<f64>,
+        scene: &Scene,
+        result: std::result::Result<VaryResult, String>,
+    ) -> Self {
+        let env = crate::scene::envelope::envelope(scene);
+        Self {
+            values,
+            result,
+            envelope: crate::scene::envelope::worst(&env),
+            psi_beyond_deg: crate::scene::envelope::worst_psi_beyond_deg(&env),
+        }
+    }
 }
 
 impl VaryRow {
@@ -241,7 +262,7 @@ pub fn run(
             .map(|(values, scene)| {
                 let result = run_case(&scene, spread);
                 progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
-                VaryRow { values, result }
+                VaryRow::new(values, &scene, result)
             })
             .collect()
     }))
@@ -254,7 +275,8 @@ fn opt(v: Option<f64>) -> String {
 
 /// `sweep.csv`: one column per varied field, then `regime`, the first body's
 /// `mean_speed_mm_s,net_displacement_mm,heading_drift_deg,path_angle_deg,cost_of_transport,airborne_fraction`,
-/// then per actuator `<name>_frequency_hz,<name>_sustained,<name>_duty_factor,<name>_stride_hz`
+/// the case's `envelope` (the worst of its actuators': inside, stall, extrapolated) and
+/// `envelope_psi_beyond_deg` (its largest Ψ extrapolation), then per actuator `<name>_frequency_hz,<name>_sustained,<name>_duty_factor,<name>_stride_hz`
 /// (empty where not defined: no rig, no frequency, a diverged case). With `spread`, then
 /// `regime_agrees` and the `_lo`/`_hi` bounds of the first body's speed, heading drift and cost
 /// of transport and of each actuator's duty factor and stride frequency over the members.
@@ -273,7 +295,7 @@ pub fn csv_header(scene: &Scene, vary: &[Vary], spread: bool) -> String {
     for v in vary {
         let _ = write!(out, "{},", v.path);
     }
-    out.push_str("regime,mean_speed_mm_s,net_displacement_mm,heading_drift_deg,path_angle_deg,cost_of_transport,airborne_fraction");
+    out.push_str("regime,mean_speed_mm_s,net_displacement_mm,heading_drift_deg,path_angle_deg,cost_of_transport,airborne_fraction,envelope,envelope_psi_beyond_deg");
     for a in &scene.actuators {
         let n = &a.name;
         let _ = write!(
@@ -319,6 +341,12 @@ pub fn row_line(scene: &Scene, r: &VaryRow, spread: bool) -> String {
         ] {
             let _ = write!(out, ",{}", opt(v));
         }
+        let _ = write!(
+            out,
+            ",{},{}",
+            r.envelope.name(),
+            opt(Some(r.psi_beyond_deg))
+        );
         for i in 0..scene.actuators.len() {
             let osc = res.and_then(|x| x.oscillations.get(i));
             let leg = res
@@ -371,6 +399,10 @@ pub fn gait_map(vary: &[Vary], rows: &[VaryRow]) -> GaitMap {
             .map(|r| (r.values[0], r.values[1], r.speed_mm_s(), r.regime()))
             .collect(),
         mixed: rows.iter().map(VaryRow::regimes_differ).collect(),
+        outside: rows
+            .iter()
+            .map(|r| r.envelope != crate::actuator::EnvelopeStatus::Inside)
+            .collect(),
     }
 }
 
@@ -384,7 +416,9 @@ pub fn gait_map_from_csv(text: &str) -> Option<GaitMap> {
         return None;
     }
     let agrees_col = header.iter().position(|h| *h == "regime_agrees");
+    let envelope_col = header.iter().position(|h| *h == "envelope");
     let mut mixed = Vec::new();
+    let mut outside = Vec::new();
     const WORDS: [&str; 7] = [
         "parked",
         "vibrating",
@@ -417,6 +451,11 @@ pub fn gait_map_from_csv(text: &str) -> Option<GaitMap> {
                 .and_then(|i| c.get(i))
                 .is_some_and(|v| *v == "false"),
         );
+        outside.push(
+            envelope_col
+                .and_then(|i| c.get(i))
+                .is_some_and(|v| *v != "inside"),
+        );
     }
     Some(GaitMap {
         x_label: header[0].to_string(),
@@ -425,6 +464,7 @@ pub fn gait_map_from_csv(text: &str) -> Option<GaitMap> {
         ys,
         cells,
         mixed,
+        outside,
     })
 }
 
@@ -453,10 +493,7 @@ pub fn run_shard(
     }
     let run = |i: usize| -> Result<String> {
         let (values, s) = &cases[i];
-        let row = VaryRow {
-            values: values.clone(),
-            result: run_case(s, spread),
-        };
+        let row = VaryRow::new(values.clone(), s, run_case(s, spread));
         Ok(row_line(scene, &row, spread.is_some()))
     };
     let plan = super::shard::Plan {

@@ -234,6 +234,7 @@ pub fn load(
             flow_lpm,
             duration,
             engine: None,
+            envelope: None,
         },
     )
     .expect("bundled scene loads")

@@ -1,0 +1,253 @@
+//! The measured envelope of an actuator: the flows at which its switch angle Ψ was measured, and
+//! the band where the paper's prototypes stopped. A flow is **inside** (between the lowest and
+//! highest measured flow, out of the stall band), in the **stall** band, or **extrapolated**
+//! (outside the measured flows, where Ψ(Q) is the end segment's straight line and nothing was
+//! measured).
+//!
+//! The measured flows are the actuator's own Ψ table (for a Table II preset, the paper's two
+//! points: 30 and 60 L/min for Models A and D, 20 and 60 L/min for B and C). The stall band is the
+//! actuator's own `stall_band_lpm` where the scene gives one; for a preset without one, the band
+//! the paper observed every model stop in, [`PAPER_STALL_BAND_LPM`] (40–50 L/min, Fig. 11): the
+//! simulation then still vibrates there, but the prototype did not. Pure numbers: no scene, no
+//! Rapier.
+
+use super::{Hysteresis, Preset, m3s_to_lpm};
+
+/// The band (L/min) in which the paper's actuators stopped operating (Fig. 11: "about
+/// 40 ~ 50 L/min"), inclusive.
+pub const PAPER_STALL_BAND_LPM: (f64, f64) = (40.0, 50.0);
+
+/// Where a flow lies against an actuator's measurements.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum EnvelopeStatus {
+    /// Within the measured flows and out of the stall band.
+    Inside,
+    /// In the stall band, where the prototypes stopped.
+    Stall,
+    /// Outside the measured flows: Ψ is extrapolated.
+    Extrapolated,
+}
+
+impl EnvelopeStatus {
+    /// The word written in tables, CSV and JSON.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Inside => "inside",
+            Self::Stall => "stall",
+            Self::Extrapolated => "extrapolated",
+        }
+    }
+
+    /// Parses [`Self::name`].
+    pub fn from_name(s: &str) -> Option<Self> {
+        [Self::Inside, Self::Stall, Self::Extrapolated]
+            .into_iter()
+            .find(|e| e.name() == s)
+    }
+}
+
+/// An actuator's measured envelope.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Envelope {
+    /// The measured Ψ points `(flow (L/min), Ψ (degrees))`, flows increasing.
+    pub measured: Vec<(f64, f64)>,
+    /// The stall band (L/min, inclusive), if any.
+    pub stall_lpm: Option<(f64, f64)>,
+    /// The preset whose Table II row the points are, if the table is a preset's own.
+    pub model: Option<Preset>,
+}
+
+/// One flow read against an [`Envelope`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FlowVerdict {
+    /// The flow (L/min).
+    pub flow_lpm: f64,
+    /// Where it lies.
+    pub status: EnvelopeStatus,
+    /// Ψ there (degrees), as the simulation uses it.
+    pub psi_deg: f64,
+    /// The measured point nearest in flow `(flow (L/min), Ψ (degrees))`.
+    pub nearest: (f64, f64),
+    /// How far outside the measured flows it is (L/min; 0 inside them).
+    pub flow_beyond_lpm: f64,
+    /// |Ψ − Ψ of the nearest measured point| (degrees) when extrapolated; 0 otherwise.
+    pub psi_beyond_deg: f64,
+}
+
+impl Envelope {
+    /// The envelope of an actuator with Ψ table `hysteresis`, started from `preset` (if any),
+    /// with the scene's stall band `stall_band` (m³/s, if any).
+    pub fn new(
+        hysteresis: &Hysteresis,
+        preset: Option<Preset>,
+        stall_band: Option<(f64, f64)>,
+    ) -> Self {
+        let measured: Vec<(f64, f64)> = hysteresis
+            .points()
+            .iter()
+            .map(|&(q, psi)| (round_lpm(m3s_to_lpm(q)), psi.to_degrees()))
+            .collect();
+        // The table is the preset's own (not overridden) when its flows are Table II's.
+        let model = preset.filter(|p| {
+            let own = p.params();
+            own.hysteresis == *hysteresis
+        });
+        let stall_lpm = match stall_band {
+            Some((lo, hi)) => Some((round_lpm(m3s_to_lpm(lo)), round_lpm(m3s_to_lpm(hi)))),
+            None => model.map(|_| PAPER_STALL_BAND_LPM),
+        };
+        Self {
+            measured,
+            stall_lpm,
+            model,
+        }
+    }
+
+    /// The lowest and highest measured flow (L/min).
+    pub fn range_lpm(&self) -> (f64, f64) {
+        let m = &self.measured;
+        (m[0].0, m[m.len() - 1].0)
+    }
+
+    /// Flow `flow_lpm` read against this envelope, Ψ from `hysteresis` (the same table).
+    pub fn classify(&self, hysteresis: &Hysteresis, flow_lpm: f64) -> FlowVerdict {
+        let (lo, hi) = self.range_lpm();
+        let psi_deg = hysteresis
+            .psi(super::lpm_to_m3s(flow_lpm))
+            .to_degrees();
+        let nearest = *self
+            .measured
+            .iter()
+            .min_by(|a, b| (a.0 - flow_lpm).abs().total_cmp(&(b.0 - flow_lpm).abs()))
+            .expect("a Ψ table has at least one point");
+        // A hair of tolerance so that 60 L/min typed as a supply's quarter of 240 is 60.
+        const EPS: f64 = 1e-9;
+        let flow_beyond_lpm = (lo - flow_lpm).max(flow_lpm - hi).max(0.0);
+        let status = if flow_beyond_lpm > EPS * hi.max(1.0) {
+            EnvelopeStatus::Extrapolated
+        } else if self
+            .stall_lpm
+            .is_some_and(|(a, b)| flow_lpm >= a - EPS && flow_lpm <= b + EPS)
+        {
+            EnvelopeStatus::Stall
+        } else {
+            EnvelopeStatus::Inside
+        };
+        FlowVerdict {
+            flow_lpm,
+            status,
+            psi_deg,
+            nearest,
+            flow_beyond_lpm: if status == EnvelopeStatus::Extrapolated {
+                flow_beyond_lpm
+            } else {
+                0.0
+            },
+            psi_beyond_deg: if status == EnvelopeStatus::Extrapolated {
+                (psi_deg - nearest.1).abs()
+            } else {
+                0.0
+            },
+        }
+    }
+
+    /// "Model A's measured 30–60 L/min" or "its Ψ table's 20–80 L/min".
+    pub fn describe_range(&self) -> String {
+        let (lo, hi) = self.range_lpm();
+        let whose = match self.model {
+            Some(p) => format!("Model {}'s measured", p.name()),
+            None => "its Ψ table's".to_string(),
+        };
+        format!("{whose} {}–{} L/min", num(lo), num(hi))
+    }
+
+    /// "40–50 L/min", the stall band, if any.
+    pub fn describe_stall(&self) -> Option<String> {
+        self.stall_lpm
+            .map(|(a, b)| format!("{}–{} L/min", num(a), num(b)))
+    }
+}
+
+/// A flow (L/min) rounded to 1e-9 L/min, so that 30 L/min through m³/s reads back as 30.
+fn round_lpm(x: f64) -> f64 {
+    (x * 1e9).round() / 1e9
+}
+
+/// A number with no trailing zeros: 30, 37.5.
+fn num(x: f64) -> String {
+    let s = format!("{x:.2}");
+    s.trim_end_matches('0').trim_end_matches('.').to_string()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::actuator::lpm_to_m3s;
+
+    fn preset(p: Preset) -> (Envelope, Hysteresis) {
+        let h = p.params().hysteresis;
+        (Envelope::new(&h, Some(p), None), h)
+    }
+
+    #[test]
+    fn table_ii_flows_are_inside_and_the_paper_band_stalls() {
+        for p in Preset::ALL {
+            let (e, h) = preset(p);
+            let [lo, hi] = p.table_flows_lpm();
+            assert_eq!(e.range_lpm(), (lo, hi));
+            assert_eq!(e.stall_lpm, Some(PAPER_STALL_BAND_LPM));
+            for q in [lo, 0.5 * (lo + 40.0), 39.9, 50.1, 55.0, hi] {
+                let v = e.classify(&h, q);
+                assert_eq!(v.status, EnvelopeStatus::Inside, "Model {} at {q}", p.name());
+                assert_eq!((v.flow_beyond_lpm, v.psi_beyond_deg), (0.0, 0.0));
+            }
+            for q in [40.0, 45.0, 50.0] {
+                assert_eq!(e.classify(&h, q).status, EnvelopeStatus::Stall);
+            }
+        }
+    }
+
+    #[test]
+    fn beyond_the_table_it_says_how_far_psi_is_from_a_measured_point() {
+        let (e, h) = preset(Preset::A);
+        // Model A: 6° at 30 and 10° at 60 L/min, so 4° per 30 L/min: 26° at 180 L/min.
+        let v = e.classify(&h, 180.0);
+        assert_eq!(v.status, EnvelopeStatus::Extrapolated);
+        assert!((v.psi_deg - 26.0).abs() < 1e-9, "{}", v.psi_deg);
+        assert_eq!(v.nearest, (60.0, 10.0));
+        assert!((v.flow_beyond_lpm - 120.0).abs() < 1e-9);
+        assert!((v.psi_beyond_deg - 16.0).abs() < 1e-9);
+        // Below the table: 15 L/min extrapolates down to 4°, 2° from the 30 L/min point.
+        let v = e.classify(&h, 15.0);
+        assert_eq!(v.status, EnvelopeStatus::Extrapolated);
+        assert_eq!(v.nearest, (30.0, 6.0));
+        assert!((v.psi_beyond_deg - 2.0).abs() < 1e-9);
+        // A supply's share that lands on the end point in floating point is still inside.
+        let q = crate::actuator::m3s_to_lpm(lpm_to_m3s(240.0) / 4.0);
+        assert_eq!(e.classify(&h, q).status, EnvelopeStatus::Inside);
+        assert_eq!(e.describe_range(), "Model A's measured 30–60 L/min");
+        assert_eq!(e.describe_stall().as_deref(), Some("40–50 L/min"));
+    }
+
+    #[test]
+    fn an_own_table_or_band_replaces_the_papers() {
+        let h = Hysteresis::new(vec![(lpm_to_m3s(20.0), 0.1), (lpm_to_m3s(80.0), 0.2)]).unwrap();
+        // A preset with its Ψ table overridden is not Model A's measurement any more.
+        let e = Envelope::new(&h, Some(Preset::A), None);
+        assert_eq!((e.model, e.stall_lpm), (None, None));
+        assert_eq!(e.classify(&h, 45.0).status, EnvelopeStatus::Inside);
+        assert!(e.describe_range().starts_with("its Ψ table's 20–80 L/min"));
+        let e = Envelope::new(
+            &h,
+            None,
+            Some((lpm_to_m3s(60.0), lpm_to_m3s(70.0))),
+        );
+        assert_eq!(e.classify(&h, 65.0).status, EnvelopeStatus::Stall);
+        assert_eq!(e.classify(&h, 45.0).status, EnvelopeStatus::Inside);
+        assert_eq!(e.classify(&h, 90.0).status, EnvelopeStatus::Extrapolated);
+        assert!(EnvelopeStatus::Inside < EnvelopeStatus::Stall);
+        assert!(EnvelopeStatus::Stall < EnvelopeStatus::Extrapolated);
+        assert_eq!(EnvelopeStatus::from_name("stall"), Some(EnvelopeStatus::Stall));
+    }
+}
