@@ -78,7 +78,7 @@ use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::actuator::m3s_to_lpm;
-use crate::run::{Progress, RunOptions, default_out_dir, run_to_dir};
+use crate::run::{Progress, RunOptions, default_out_dir};
 use crate::scene::{Engine, Overrides, Scene, SetField};
 use crate::sweep::{FlowRange, SweepSpec, Vary, read_measured};
 
@@ -758,14 +758,14 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             }
             let out = out.unwrap_or_else(|| default_out_dir(&s));
             let bar = progress_bar("simulate");
-            let result = run_to_dir(
+            let result = crate::spread::run_to_dir(
                 &s,
                 &RunOptions {
                     out: out.clone(),
                     render: !no_render,
                     gif_max_kib: max_kib,
-                    spread,
                 },
+                spread,
                 &mut |p| match p {
                     Progress::Simulating { done, total } => {
                         bar.set_prefix("simulate");

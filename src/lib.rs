@@ -36,7 +36,9 @@ pub mod run;
 pub mod scene;
 pub mod snapshot;
 pub mod strobe;
+pub mod spread;
 pub mod sweep;
+pub mod trace;
 #[cfg(feature = "view")]
 pub mod view;
 

@@ -485,7 +485,7 @@ fn the_quadruped_walks_the_same_at_every_heading() {
             .par_iter()
             .map(|&deg| {
                 let mut s = base.clone();
-                jetflex::rig::spread::turn(&mut s, deg);
+                jetflex::spread::turn(&mut s, deg);
                 let rig = jetflex::run::simulate(&s, false, &mut |_, _| {})
                     .unwrap()
                     .rig

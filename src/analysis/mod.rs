@@ -27,6 +27,9 @@ pub struct Oscillation {
 /// Amplitude (degrees) below which an oscillation counts as gone.
 pub const SUSTAIN_AMPLITUDE_DEG: f64 = 1.0;
 
+/// Fraction of the run treated as transient by the analysis: the first half.
+pub const TRANSIENT_FRACTION: f64 = 0.5;
+
 /// Full cycles after the transient needed to call an oscillation sustained.
 pub const SUSTAIN_MIN_CYCLES: usize = 2;
 

@@ -183,13 +183,14 @@ fn iv(v: Option<[f64; 3]>, digits: usize, signed: bool) -> String {
 }
 
 /// One line per solid, then one per leg, of a spread.
-pub(super) fn spread_lines(sp: &crate::rig::spread::Spread) -> Vec<String> {
+pub(super) fn spread_lines(sp: &crate::rig::intervals::Spread) -> Vec<String> {
     let mut out = Vec::new();
     for b in &sp.solids {
         out.push(format!(
-            "{:<12} {} mm/s  heading {}°  CoT {}{}",
+            "{:<12} {} mm/s ({} BL/s)  heading {}°  CoT {}{}",
             b.name,
             iv(b.mean_speed_mm_s, 1, false),
+            iv(b.mean_speed_body_lengths_s, 3, false),
             iv(b.heading_drift_deg, 1, true),
             iv(b.cost_of_transport, 0, false),
             if b.regime_agrees {

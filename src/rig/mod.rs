@@ -6,13 +6,14 @@
 //! [`crate::gait`], which knows nothing of scenes.
 
 pub mod load;
-pub mod spread;
+pub mod intervals;
 
 pub use load::{ActuatorLoad, BodyLoad, LoadCapacity, load_capacity};
 
 use crate::gait::{self, GaitInput, GaitSummary, LegSeries, Regime};
 use crate::physics::CLAMP_MASS;
-use crate::run::{TRANSIENT_FRACTION, Trace};
+use crate::analysis::TRANSIENT_FRACTION;
+use crate::trace::Trace;
 use crate::scene::{ActuatorSpec, Role, Scene};
 
 /// Jet kinetic power of actuator `a` at flow `q` (m³/s), in W: ½ρq³/A², the kinetic energy
@@ -124,7 +125,7 @@ pub struct RigReport {
     pub load: LoadCapacity,
     /// With `--spread K`: each number as median [min, max] over the K members.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub spread: Option<spread::Spread>,
+    pub spread: Option<intervals::Spread>,
 }
 
 /// The analysis window of a run ending at `end` (s): from the transient on.

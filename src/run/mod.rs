@@ -18,14 +18,12 @@ use crate::rod::{self, RodSolution};
 use crate::scene::Scene;
 use crate::scene::{ActuatorSpec, Engine};
 
-/// Fraction of the run treated as transient by the analysis: the first half.
-pub const TRANSIENT_FRACTION: f64 = 0.5;
+pub use crate::analysis::TRANSIENT_FRACTION;
 
 mod memory;
-mod trace;
 
 pub use memory::{gif_bytes, render_images, save, simulate_images};
-pub use trace::Trace;
+pub use crate::trace::Trace;
 
 /// What a run produced, in memory.
 #[derive(Debug)]
@@ -396,10 +394,12 @@ pub struct RunOptions {
     pub render: bool,
     /// Largest GIF allowed (KiB): frame rate, then size, are lowered to fit.
     pub gif_max_kib: Option<usize>,
-    /// Run the rig K ways and report each gait number as median [min, max]
-    /// ([`crate::rig::spread`]).
-    pub spread: Option<usize>,
 }
+
+/// The other members of a rig's spread, run by whoever asks for them ([`crate::spread`] is the
+/// orchestrator above this module): called once the output path is known to be replaceable and
+/// before the nominal run, its reports' intervals go into the rig report.
+pub type OtherMembers<'a> = &'a dyn Fn() -> Result<crate::rig::intervals::Members>;
 
 /// Progress reports of [`run_to_dir`].
 pub enum Progress {
@@ -429,6 +429,16 @@ pub fn run_to_dir(
     opts: &RunOptions,
     progress: &mut dyn FnMut(Progress),
 ) -> Result<RunResult> {
+    run_to_dir_with(scene, opts, None, progress)
+}
+
+/// [`run_to_dir`], with the other members of a spread (`others`) folded into the rig report.
+pub fn run_to_dir_with(
+    scene: &Scene,
+    opts: &RunOptions,
+    others: Option<OtherMembers<'_>>,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<RunResult> {
     let want_frames = opts.render && scene.render.frames;
     let want_gif = opts.render && scene.render.gif;
     if want_frames || want_gif {
@@ -440,16 +450,10 @@ pub fn run_to_dir(
     } else {
         None
     };
-    if let Some(k) = opts.spread {
-        crate::rig::spread::check(scene, k)?;
-    }
     // Refuses an output path jetflex did not write before any work is done.
     let stage = StagedDir::new(&opts.out, &format!("jetflex run {}", scene.path.display()))?;
     let dir = stage.path().to_path_buf();
-    let spread = opts
-        .spread
-        .map(|k| crate::rig::spread::run_others(scene, k))
-        .transpose()?;
+    let spread = others.map(|run| run()).transpose()?;
     let spread = spread.as_ref();
     let result = match renderer.as_mut() {
         None => {
@@ -493,7 +497,7 @@ fn write_run_files(
     scene: &Scene,
     mut result: RunResult,
     dir: &Path,
-    spread: Option<&crate::rig::spread::Members>,
+    spread: Option<&crate::rig::intervals::Members>,
 ) -> Result<RunResult> {
     if let (Some(m), Some(rig)) = (spread, result.rig.as_mut()) {
         rig.spread = Some(m.with_nominal(rig));
@@ -537,7 +541,7 @@ fn simulate_and_render(
     frames_dir: Option<&Path>,
     keep: bool,
     dir: &Path,
-    spread: Option<&crate::rig::spread::Members>,
+    spread: Option<&crate::rig::intervals::Members>,
     progress: &mut dyn FnMut(Progress),
 ) -> Result<(RunResult, Vec<image::RgbaImage>)> {
     let total = frame_steps(scene).count();
@@ -701,7 +705,7 @@ pub(crate) fn trail(scene: &Scene, path: &[DVec3], t: f64) -> Vec<Vec3> {
 fn write_rig_plots(
     scene: &Scene,
     trace: &Trace,
-    spread: Option<&crate::rig::spread::Spread>,
+    spread: Option<&crate::rig::intervals::Spread>,
     dir: &Path,
 ) -> Result<()> {
     use crate::plot::{GaitDiagram, Trajectory, save};

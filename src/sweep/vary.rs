@@ -207,13 +207,13 @@ fn read_scene(path: &Path) -> Result<String> {
     })
 }
 
-/// Runs one case; with `spread` K, also its K − 1 other members ([`crate::rig::spread`]), whose
+/// Runs one case; with `spread` K, also its K − 1 other members ([`crate::spread`]), whose
 /// intervals go into the rig report.
 pub fn run_case(scene: &Scene, spread: Option<usize>) -> std::result::Result<VaryResult, String> {
     let run = crate::run::simulate(scene, false, &mut |_, _| {}).map_err(|e| e.to_string())?;
     let mut rig = run.rig;
     if let (Some(k), Some(r)) = (spread, rig.as_mut()) {
-        let members = crate::rig::spread::run_others(scene, k).map_err(|e| e.to_string())?;
+        let members = crate::spread::run_others(scene, k).map_err(|e| e.to_string())?;
         r.spread = Some(members.with_nominal(r));
     }
     Ok(VaryResult {
@@ -240,7 +240,7 @@ pub fn run_grid(
         .map(|c| c.1.clone())
         .expect("a grid has at least one case");
     if let Some(k) = spread {
-        crate::rig::spread::check(&scene, k)?;
+        crate::spread::check(&scene, k)?;
     }
     let rows = run(cases, jobs, spread, progress)?;
     Ok((scene, rows))
@@ -489,7 +489,7 @@ pub fn run_shard(
     let cases = cases(path, &src, base, vary)?;
     let scene = &cases.first().expect("a grid has at least one case").1;
     if let Some(k) = spread {
-        crate::rig::spread::check(scene, k)?;
+        crate::spread::check(scene, k)?;
     }
     let run = |i: usize| -> Result<String> {
         let (values, s) = &cases[i];
