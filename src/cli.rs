@@ -1,6 +1,7 @@
 //! The command line: clap definitions and the subcommands, which call the library and print.
 //! `main.rs` only maps the result to an exit code.
 
+mod design_cmd;
 mod gait_cmd;
 
 /// The table `jetflex run` prints after a run: per actuator its segments, flow, frequency,
@@ -209,15 +210,20 @@ pub enum Command {
         /// A directory written by `jetflex run`.
         dir: PathBuf,
     },
-    /// Find the actuator length whose rod-model frequency at a flow is a target; print the design
-    /// and optionally write it as a runnable scene.
+    /// Design: `design --target-hz F --flow Q` finds the actuator length whose rod-model
+    /// frequency at a flow is a target (and optionally writes it as a scene); `design gait`
+    /// searches a rig's fields for a robot that walks.
+    #[command(args_conflicts_with_subcommands = true)]
     Design {
+        /// What to design (none: the actuator length for --target-hz).
+        #[command(subcommand)]
+        what: Option<DesignCommand>,
         /// Target operating frequency (Hz).
         #[arg(long, allow_negative_numbers = true)]
-        target_hz: f64,
+        target_hz: Option<f64>,
         /// Air flow (L/min).
         #[arg(long, allow_negative_numbers = true)]
-        flow: f64,
+        flow: Option<f64>,
         /// Write the design as a scene file.
         #[arg(long)]
         out: Option<PathBuf>,
@@ -308,6 +314,16 @@ pub enum Command {
         #[arg(long = "set", value_name = "FIELD=VALUE", value_parser = parse_set)]
         set: Vec<SetField>,
     },
+}
+
+/// `jetflex design` subcommands.
+#[derive(Debug, Subcommand)]
+pub enum DesignCommand {
+    /// Search a rig's fields for a robot that walks: CMA-ES over the bounds of --vary, each
+    /// candidate scored on a small spread (speed, penalised for legs not stepping, another
+    /// regime, heading drift and a wide spread; infeasible outside the measured envelope).
+    /// Writes best.toml, convergence.csv/.png, report.md and a resumable journal.
+    Gait(design_cmd::GaitArgs),
 }
 
 /// The overrides of the still-image commands (`render`, `snapshot`).
@@ -538,10 +554,22 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             Ok(())
         }
         Command::Design {
+            what: Some(DesignCommand::Gait(args)),
+            ..
+        } => design_cmd::gait(args),
+        Command::Design {
+            what: None,
             target_hz,
             flow,
             out,
         } => {
+            let (Some(target_hz), Some(flow)) = (target_hz, flow) else {
+                return Err(crate::Error::BadArgument {
+                    arg: "--target-hz",
+                    message: "`jetflex design` needs --target-hz F and --flow Q (the actuator length for a frequency), or a subcommand: `jetflex design gait SCENE --vary … --budget N --out DIR`".into(),
+                }
+                .into());
+            };
             let d = crate::design::design(target_hz, flow)?;
             let p = &d.params;
             println!("design for {target_hz} Hz at {flow} L/min (rod model, from 1 rad):");
@@ -607,6 +635,14 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                 Some(p) => read_measured(p)?,
                 None => Vec::new(),
             };
+            if crate::design::gait::is_design_dir(&dir) {
+                let files = crate::design::gait::outputs::merge(&dir)?;
+                println!("{} → {} files (the best of the design shards)", dir.display(), files.len());
+                for f in files {
+                    println!("  {}", dir.join(f).display());
+                }
+                return Ok(());
+            }
             let files = crate::sweep::merge_to_dir(&dir, &measured)?;
             println!("{} → {} files", dir.display(), files.len());
             for f in files {

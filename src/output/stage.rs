@@ -251,6 +251,42 @@ pub fn may_replace_in(dir: &Path, names: &[&str]) -> Result<()> {
     Ok(())
 }
 
+/// Makes `dir` a fresh, empty jetflex directory written by `command` (its marker in place):
+/// an existing `dir` is removed first, but only when it is empty or provably jetflex's
+/// ([`may_replace_dir`]); anything else is refused, untouched. For outputs that must live in
+/// place while they grow (a search's journal), where [`StagedDir`] cannot be used.
+pub fn fresh_dir(dir: &Path, command: &str) -> Result<()> {
+    may_replace_dir(dir)?;
+    if dir.exists() {
+        std::fs::remove_dir_all(dir).map_err(io(dir, "cannot clear output directory"))?;
+    }
+    std::fs::create_dir_all(dir).map_err(io(dir, "cannot create output directory"))?;
+    Marker::new(command).write(dir)
+}
+
+/// Checks that `dir` is a directory jetflex wrote (it carries jetflex's marker and nothing
+/// unlisted), to go on writing into it (a resumed search).
+pub fn reopen_dir(dir: &Path) -> Result<()> {
+    if Marker::read(dir).is_none() {
+        return Err(Error::NotOurs {
+            path: dir.to_path_buf(),
+            reason: "has no .jetflex marker, so it is not an output of jetflex to resume".into(),
+        });
+    }
+    may_replace_dir(dir)
+}
+
+/// Records the subdirectory `name` of `dir` (just made by jetflex) in `dir`'s marker.
+pub fn record_dir_in(dir: &Path, name: &str) -> Result<()> {
+    let Some(mut marker) = Marker::read(dir) else {
+        return Ok(());
+    };
+    if !marker.dirs.iter().any(|d| d == name) {
+        marker.dirs.push(name.to_string());
+    }
+    marker.write(dir)
+}
+
 /// Records the files `names` (relative to `dir`, just written by jetflex) in `dir`'s marker, so
 /// that a later command may replace them. A directory without a marker is not jetflex's: it gets
 /// none.

@@ -5,11 +5,13 @@
 //!
 //! Reads plain series only; knows nothing of scenes or engines.
 
+mod convergence;
 mod figures;
 mod gait;
 mod gait_map;
 mod run_dir;
 
+pub use convergence::{Convergence, ConvergenceSeries};
 pub use figures::{FrequencyVsFlow, HysteresisLoop, Series, Waveform, ZeroCrossingsPlot};
 pub use gait::{GaitDiagram, Trajectory};
 pub use gait_map::GaitMap;

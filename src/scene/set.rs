@@ -111,8 +111,11 @@ fn value_of(raw: &str) -> Value {
 fn apply_one(doc: &mut DocumentMut, set: &SetField) -> std::result::Result<Vec<String>, String> {
     let steps = steps(&set.path)?;
     let (last, head) = steps.split_last().expect("split gives at least one part");
-    let Step::Key(leaf) = last else {
-        return Err("ends in an index: name a field, e.g. actuator[0].flow_lpm".into());
+    // `position_mm[1]`: one component of an array value (not an array of tables).
+    let (leaf, component) = match last {
+        Step::Key(leaf) => (*leaf, None),
+        Step::Index(leaf, Which::At(k)) if !ARRAYS.contains(leaf) => (*leaf, Some(*k)),
+        _ => return Err("ends in an index: name a field, e.g. actuator[0].flow_lpm".into()),
     };
     // Walk to the tables the leaf lives in (several with `[*]`).
     let mut tables: Vec<(String, &mut dyn TableLike)> =
@@ -214,8 +217,29 @@ fn apply_one(doc: &mut DocumentMut, set: &SetField) -> std::result::Result<Vec<S
         {
             return Err(format!("`{field}` is a table: set one of its fields"));
         }
-        table.insert(leaf, Item::Value(value.clone()));
-        written.push(field);
+        match component {
+            None => {
+                table.insert(leaf, Item::Value(value.clone()));
+            }
+            Some(k) => {
+                let Some(arr) = table.get_mut(leaf).and_then(Item::as_array_mut) else {
+                    return Err(format!(
+                        "`{field}` is not an array in the scene: set the whole field, e.g. {field}=[…]"
+                    ));
+                };
+                if k >= arr.len() {
+                    return Err(format!(
+                        "component {k} is out of range: `{field}` has {} components",
+                        arr.len()
+                    ));
+                }
+                arr.replace(k, value.clone());
+            }
+        }
+        written.push(match component {
+            None => field,
+            Some(k) => format!("{field}[{k}]"),
+        });
     }
     Ok(written)
 }
@@ -361,5 +385,24 @@ mod tests {
         }
         assert!(SetField::parse("noequals").is_err());
         assert!(SetField::parse("=3").is_err());
+    }
+
+    #[test]
+    fn one_component_of_an_array_field() {
+        let p = Path::new("s.toml");
+        let (text, f) = apply(p, SRC, &[set("actuator[1].base_mm[1]=35.5")]).unwrap();
+        assert_eq!(f[0], vec!["actuator[1].base_mm[1]"]);
+        assert!(text.contains("base_mm = [0.0, 35.5, 0.0]"), "{text}");
+        let s = Scene::parse_with_sets(p, SRC, &Overrides::default(), &[set("actuator[1].base_mm[1]=35.5")])
+            .unwrap();
+        assert!((s.actuators[1].base.y - 0.0355).abs() < 1e-12);
+        for (s, needle) in [
+            ("actuator[1].base_mm[3]=1", "component 3 is out of range"),
+            ("actuator[0].base_mm[0]=1", "is not an array in the scene"),
+            ("actuator[0].flow_lpm[0]=1", "is not an array in the scene"),
+        ] {
+            let e = apply(p, SRC, &[set(s)]).unwrap_err().to_string();
+            assert!(e.contains(needle), "{s}: {e}");
+        }
     }
 }
