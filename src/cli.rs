@@ -637,7 +637,11 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             };
             if crate::design::gait::is_design_dir(&dir) {
                 let files = crate::design::gait::outputs::merge(&dir)?;
-                println!("{} → {} files (the best of the design shards)", dir.display(), files.len());
+                println!(
+                    "{} → {} files (the best of the design shards)",
+                    dir.display(),
+                    files.len()
+                );
                 for f in files {
                     println!("  {}", dir.join(f).display());
                 }

@@ -35,8 +35,8 @@ pub mod rod;
 pub mod run;
 pub mod scene;
 pub mod snapshot;
-pub mod strobe;
 pub mod spread;
+pub mod strobe;
 pub mod sweep;
 pub mod trace;
 #[cfg(feature = "view")]

@@ -5,6 +5,8 @@ mod calibration;
 mod chain;
 mod cli;
 mod common;
+mod design;
+mod envelope;
 mod fuzz;
 mod gait;
 mod golden;
@@ -21,6 +23,7 @@ mod shard;
 mod sweep;
 #[cfg(feature = "view")]
 mod view;
+mod walker60;
 
 /// The Slurm variables a test must not inherit from a CI that itself runs under Slurm.
 fn sweep_vars() -> [&'static str; 4] {

@@ -86,7 +86,7 @@ impl Envelope {
         let measured: Vec<(f64, f64)> = hysteresis
             .points()
             .iter()
-            .map(|&(q, psi)| (round_lpm(m3s_to_lpm(q)), psi.to_degrees()))
+            .map(|&(q, psi)| (round_lpm(m3s_to_lpm(q)), round_lpm(psi.to_degrees())))
             .collect();
         // The table is the preset's own (not overridden) when its flows are Table II's.
         let model = preset.filter(|p| {
@@ -113,9 +113,7 @@ impl Envelope {
     /// Flow `flow_lpm` read against this envelope, Ψ from `hysteresis` (the same table).
     pub fn classify(&self, hysteresis: &Hysteresis, flow_lpm: f64) -> FlowVerdict {
         let (lo, hi) = self.range_lpm();
-        let psi_deg = hysteresis
-            .psi(super::lpm_to_m3s(flow_lpm))
-            .to_degrees();
+        let psi_deg = hysteresis.psi(super::lpm_to_m3s(flow_lpm)).to_degrees();
         let nearest = *self
             .measured
             .iter()
@@ -169,7 +167,8 @@ impl Envelope {
     }
 }
 
-/// A flow (L/min) rounded to 1e-9 L/min, so that 30 L/min through m³/s reads back as 30.
+/// A flow (L/min) or angle (degrees) rounded to 10⁻⁹, so that 30 L/min through m³/s (or 6°
+/// through radians) reads back as 30 (6).
 fn round_lpm(x: f64) -> f64 {
     (x * 1e9).round() / 1e9
 }
@@ -199,7 +198,12 @@ mod tests {
             assert_eq!(e.stall_lpm, Some(PAPER_STALL_BAND_LPM));
             for q in [lo, 0.5 * (lo + 40.0), 39.9, 50.1, 55.0, hi] {
                 let v = e.classify(&h, q);
-                assert_eq!(v.status, EnvelopeStatus::Inside, "Model {} at {q}", p.name());
+                assert_eq!(
+                    v.status,
+                    EnvelopeStatus::Inside,
+                    "Model {} at {q}",
+                    p.name()
+                );
                 assert_eq!((v.flow_beyond_lpm, v.psi_beyond_deg), (0.0, 0.0));
             }
             for q in [40.0, 45.0, 50.0] {
@@ -238,16 +242,15 @@ mod tests {
         assert_eq!((e.model, e.stall_lpm), (None, None));
         assert_eq!(e.classify(&h, 45.0).status, EnvelopeStatus::Inside);
         assert!(e.describe_range().starts_with("its Ψ table's 20–80 L/min"));
-        let e = Envelope::new(
-            &h,
-            None,
-            Some((lpm_to_m3s(60.0), lpm_to_m3s(70.0))),
-        );
+        let e = Envelope::new(&h, None, Some((lpm_to_m3s(60.0), lpm_to_m3s(70.0))));
         assert_eq!(e.classify(&h, 65.0).status, EnvelopeStatus::Stall);
         assert_eq!(e.classify(&h, 45.0).status, EnvelopeStatus::Inside);
         assert_eq!(e.classify(&h, 90.0).status, EnvelopeStatus::Extrapolated);
         assert!(EnvelopeStatus::Inside < EnvelopeStatus::Stall);
         assert!(EnvelopeStatus::Stall < EnvelopeStatus::Extrapolated);
-        assert_eq!(EnvelopeStatus::from_name("stall"), Some(EnvelopeStatus::Stall));
+        assert_eq!(
+            EnvelopeStatus::from_name("stall"),
+            Some(EnvelopeStatus::Stall)
+        );
     }
 }

@@ -138,10 +138,7 @@ pub fn gait(args: GaitArgs) -> anyhow::Result<()> {
         o.dir.display()
     );
     println!("best score {:.3}", o.best.score);
-    println!(
-        "  {}",
-        crate::design::gait::outputs::gait_line(&o.best)
-    );
+    println!("  {}", crate::design::gait::outputs::gait_line(&o.best));
     println!(
         "  scene: {} (run it with `jetflex run {}`)",
         o.dir.join("best.toml").display(),

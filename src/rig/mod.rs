@@ -5,16 +5,16 @@
 //! Reads the validated scene and the trace; the series analysis itself lives in
 //! [`crate::gait`], which knows nothing of scenes.
 
-pub mod load;
 pub mod intervals;
+pub mod load;
 
 pub use load::{ActuatorLoad, BodyLoad, LoadCapacity, load_capacity};
 
+use crate::analysis::TRANSIENT_FRACTION;
 use crate::gait::{self, GaitInput, GaitSummary, LegSeries, Regime};
 use crate::physics::CLAMP_MASS;
-use crate::analysis::TRANSIENT_FRACTION;
-use crate::trace::Trace;
 use crate::scene::{ActuatorSpec, Role, Scene};
+use crate::trace::Trace;
 
 /// Jet kinetic power of actuator `a` at flow `q` (m³/s), in W: ½ρq³/A², the kinetic energy
 /// flux of air leaving the channel at q/A; a lower bound on the pneumatic input power.

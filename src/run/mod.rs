@@ -22,8 +22,8 @@ pub use crate::analysis::TRANSIENT_FRACTION;
 
 mod memory;
 
-pub use memory::{gif_bytes, render_images, save, simulate_images};
 pub use crate::trace::Trace;
+pub use memory::{gif_bytes, render_images, save, simulate_images};
 
 /// What a run produced, in memory.
 #[derive(Debug)]

@@ -91,7 +91,10 @@ impl ActuatorEnvelope {
             ),
             EnvelopeStatus::Extrapolated => format!(
                 "Ψ extrapolated to {:.1}°, {:.1}° from the nearest measured point ({:.1}° at {:.0} L/min)",
-                self.psi_deg, self.psi_beyond_deg, self.nearest_measured[1], self.nearest_measured[0]
+                self.psi_deg,
+                self.psi_beyond_deg,
+                self.nearest_measured[1],
+                self.nearest_measured[0]
             ),
         }
     }

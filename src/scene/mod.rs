@@ -14,10 +14,10 @@ mod solid;
 mod supply;
 mod validate;
 
+pub use envelope::{ActuatorEnvelope, EnvelopeMode};
 pub use file::{
     ActuatorFile, CameraFile, GroundFile, RenderFile, SceneFile, SimFile, SolidFile, SupplyFile,
 };
-pub use envelope::{ActuatorEnvelope, EnvelopeMode};
 pub use render::RenderSpec;
 pub use set::{SetField, apply as apply_sets};
 pub use solid::{Role, Shape, SolidSpec};

@@ -393,8 +393,13 @@ mod tests {
         let (text, f) = apply(p, SRC, &[set("actuator[1].base_mm[1]=35.5")]).unwrap();
         assert_eq!(f[0], vec!["actuator[1].base_mm[1]"]);
         assert!(text.contains("base_mm = [0.0, 35.5, 0.0]"), "{text}");
-        let s = Scene::parse_with_sets(p, SRC, &Overrides::default(), &[set("actuator[1].base_mm[1]=35.5")])
-            .unwrap();
+        let s = Scene::parse_with_sets(
+            p,
+            SRC,
+            &Overrides::default(),
+            &[set("actuator[1].base_mm[1]=35.5")],
+        )
+        .unwrap();
         assert!((s.actuators[1].base.y - 0.0355).abs() < 1e-12);
         for (s, needle) in [
             ("actuator[1].base_mm[3]=1", "component 3 is out of range"),

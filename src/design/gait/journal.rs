@@ -82,9 +82,10 @@ impl Journal {
             action: "cannot read the search's journal (nothing to resume: run without --resume)",
             source,
         })?;
-        let bad = |message: String| Error::Shards {
-            path: path.clone(),
-            message,
+        // The user's --resume does not fit what is there: a bad argument (exit 2).
+        let bad = |message: String| Error::BadArgument {
+            arg: "--resume",
+            message: format!("{}: {message}", path.display()),
         };
         let mut lines = text.lines();
         let head: Head = lines
@@ -119,7 +120,10 @@ impl Journal {
 
     /// How many candidates are journaled.
     pub fn len(&self) -> usize {
-        self.entries.lock().expect("no journal writer panicked").len()
+        self.entries
+            .lock()
+            .expect("no journal writer panicked")
+            .len()
     }
 
     /// Whether none is.

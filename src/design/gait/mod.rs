@@ -114,9 +114,11 @@ impl Bound {
             }
             Some(st) => {
                 let k = ((v - self.lo) / st).round();
-                // Rounded to 1e-9 of a step, so that 0.1 steps read 0.3, not 0.30000000000000004.
-                let q = self.lo + k * st;
-                ((q / st * 1e9).round() / 1e9 * st).min(self.hi)
+                // Rounded to 10⁻⁹, so that 0.1 steps read 0.3, not 0.30000000000000004.
+                let q: f64 = format!("{:.9}", self.lo + k * st)
+                    .parse()
+                    .expect("a formatted number parses");
+                q.min(self.hi)
             }
         }
     }
@@ -256,7 +258,10 @@ pub fn check(spec: &DesignSpec) -> Result<(String, Scene)> {
     if !(1..=MAX_BUDGET).contains(&spec.budget) {
         return Err(bad(
             "--budget",
-            format!("must be between 1 and {MAX_BUDGET} evaluations (got {})", spec.budget),
+            format!(
+                "must be between 1 and {MAX_BUDGET} evaluations (got {})",
+                spec.budget
+            ),
         ));
     }
     if !(1..=crate::spread::MAX_MEMBERS).contains(&spec.spread) {
@@ -459,23 +464,86 @@ pub fn run(spec: &DesignSpec, progress: &(dyn Fn(Progress) + Sync)) -> Result<De
     let dim = spec.bounds.len();
     let population = spec.population.unwrap_or_else(|| default_population(dim));
     let k = spec.shard.map_or(1, |s| s.k);
-    let seed = restart_seed(spec.seed, k, 0);
-    let fp = fingerprint(spec, &src, seed, population);
+    let fp = fingerprint(spec, &src, restart_seed(spec.seed, k, 0), population);
     let dir = open_out(spec)?;
     let journal = if spec.resume {
         Journal::open(&dir, &fp)?
     } else {
         Journal::create(&dir, &fp)?
     };
-    let generations = (spec.budget / population).max(1);
-    let total = generations * population;
+    let plan = Plan {
+        dim,
+        population,
+        generations: (spec.budget / population).max(1),
+        seed: |r| restart_seed(spec.seed, k, r),
+        jobs: spec.jobs,
+    };
+    let ran = search(
+        &plan,
+        &journal,
+        &|x, g| evaluate(spec, &src, x, g),
+        progress,
+    )?;
+    let candidates = journal.entries();
+    let best = best_entry(&candidates)
+        .cloned()
+        .expect("a search evaluates at least one generation");
+    let outcome = DesignOutcome {
+        dir: dir.clone(),
+        candidates,
+        best,
+        generations: plan.generations,
+        restarts: ran.restarts,
+        resumed: ran.resumed,
+        population,
+    };
+    outputs::write(spec, &src, &outcome)?;
+    Ok(outcome)
+}
+
+/// The shape of a search: `generations` of `population` candidates in `dim` coordinates, the
+/// seed of each restart, on `jobs` threads.
+pub struct Plan<S: Fn(usize) -> u64> {
+    /// Coordinates.
+    pub dim: usize,
+    /// Candidates per generation.
+    pub population: usize,
+    /// Generations in all.
+    pub generations: usize,
+    /// The seed of restart r.
+    pub seed: S,
+    /// Worker threads.
+    pub jobs: usize,
+}
+
+/// What [`search`] did besides journaling its candidates.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Ran {
+    /// CMA-ES restarts after an early stop.
+    pub restarts: usize,
+    /// Candidates read from the journal instead of evaluated.
+    pub resumed: usize,
+}
+
+/// The seeded CMA-ES search of `plan` (maximising), each candidate scored by `evaluate(x,
+/// generation)` unless `journal` has it, every new one journaled as it finishes. Starts at the
+/// centre of the unit box with step [`INITIAL_STEP`]; when CMA-ES stops on its own tolerances
+/// it restarts from the best point of the generations so far with the next seed. An error of
+/// `evaluate` (an interruption) or of the journal stops the search and is returned.
+pub fn search<S: Fn(usize) -> u64>(
+    plan: &Plan<S>,
+    journal: &Journal,
+    evaluate: &(dyn Fn(&[f64], usize) -> Result<Entry> + Sync),
+    progress: &(dyn Fn(Progress) + Sync),
+) -> Result<Ran> {
+    let total = plan.generations * plan.population;
     let done = AtomicUsize::new(0);
     let resumed = AtomicUsize::new(0);
     let best = Mutex::new(f64::NEG_INFINITY);
     let failure: Mutex<Option<Error>> = Mutex::new(None);
     let generation = AtomicUsize::new(0);
     let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(spec.jobs.max(1))
+        .num_threads(plan.jobs.max(1))
         .build()
         .map_err(|e| bad("--jobs", e.to_string()))?;
     let report = |score: f64| {
@@ -498,7 +566,7 @@ pub fn run(spec: &DesignSpec, progress: &(dyn Fn(Progress) + Sync)) -> Result<De
             return f64::NAN;
         }
         let g = generation.load(Ordering::Relaxed);
-        match evaluate(spec, &src, &x, g).and_then(|e| {
+        match evaluate(&x, g).and_then(|e| {
             let s = e.score;
             journal.add(e)?;
             Ok(s)
@@ -517,16 +585,21 @@ pub fn run(spec: &DesignSpec, progress: &(dyn Fn(Progress) + Sync)) -> Result<De
         }
     };
     let mut restarts = 0;
-    let mut mean = vec![0.5; dim];
+    let mut mean = vec![0.5; plan.dim];
     let mut g = 0;
-    'search: while g < generations {
+    'search: while g < plan.generations {
         let mut es = CMAESOptions::new(mean.clone(), INITIAL_STEP)
             .mode(Mode::Maximize)
-            .population_size(population)
-            .seed(restart_seed(spec.seed, k, restarts))
+            .population_size(plan.population)
+            .seed((plan.seed)(restarts))
             .build(&objective)
-            .map_err(|e| bad("--population", format!("CMA-ES refuses its settings: {e:?}")))?;
-        while g < generations {
+            .map_err(|e| {
+                bad(
+                    "--population",
+                    format!("CMA-ES refuses its settings: {e:?}"),
+                )
+            })?;
+        while g < plan.generations {
             generation.store(g, Ordering::Relaxed);
             crate::interrupt::check()?;
             let stop = pool.install(|| es.next_parallel());
@@ -535,9 +608,9 @@ pub fn run(spec: &DesignSpec, progress: &(dyn Fn(Progress) + Sync)) -> Result<De
                 return Err(e);
             }
             if stop.is_some() {
-                // CMA-ES's own tolerances stopped it: restart from the best point so far.
-                // Only the generations run so far count, so that a resumed search (whose
-                // journal already holds later ones) restarts where the uninterrupted one did.
+                // CMA-ES's own tolerances stopped it: restart from the best point so far. Only
+                // the generations run so far count, so that a resumed search (whose journal
+                // already holds later ones) restarts where the uninterrupted one did.
                 restarts += 1;
                 let so_far: Vec<Entry> = journal
                     .entries()
@@ -551,29 +624,20 @@ pub fn run(spec: &DesignSpec, progress: &(dyn Fn(Progress) + Sync)) -> Result<De
             }
         }
     }
-    let candidates = journal.entries();
-    let best = best_entry(&candidates)
-        .cloned()
-        .expect("a search evaluates at least one generation");
-    let outcome = DesignOutcome {
-        dir: dir.clone(),
-        candidates,
-        best,
-        generations,
+    Ok(Ran {
         restarts,
         resumed: resumed.load(Ordering::Relaxed),
-        population,
-    };
-    outputs::write(spec, &src, &outcome)?;
-    Ok(outcome)
+    })
 }
 
 /// The best of `entries`: highest score, the earliest (generation, key) of equal ones.
 pub fn best_entry(entries: &[Entry]) -> Option<&Entry> {
-    entries.iter().fold(None, |best: Option<&Entry>, e| match best {
-        Some(b) if b.score >= e.score => Some(b),
-        _ => Some(e),
-    })
+    entries
+        .iter()
+        .fold(None, |best: Option<&Entry>, e| match best {
+            Some(b) if b.score >= e.score => Some(b),
+            _ => Some(e),
+        })
 }
 
 /// `jetflex merge DIR` of a sharded search: whether `dir` holds design shards.
@@ -594,8 +658,8 @@ mod tests {
         // Outside the box: the nearest point inside.
         assert_eq!(b.value(-0.3), 40.0);
         assert_eq!(b.value(1.7), 120.0);
-        // Rounded to 10⁻⁴ of the range (0.008 g here, so 2 decimals).
-        assert_eq!(b.value(0.123456789), 49.88);
+        // Rounded to the decimal place of 10⁻⁴ of the range (0.008 g here: 3 decimals).
+        assert_eq!(b.value(0.123456789), 49.877);
         let s = Bound::parse("actuator[*].segments=2:6:1").unwrap();
         assert_eq!(s.value(0.49), 4.0);
         assert_eq!(s.value(0.6), 4.0);
@@ -604,10 +668,101 @@ mod tests {
         assert_eq!(f.value(0.0), 0.3);
         assert_eq!(f.value(0.74), 0.6);
         assert_eq!(f.arg(), "ground.friction=0.3:0.7:0.1");
-        for bad in ["x", "a=1", "a=2:1", "a=1:1", "a=1:2:0", "a=1:2:5", "=1:2", "a=q:2"] {
+        for bad in [
+            "x", "a=1", "a=2:1", "a=1:1", "a=1:2:0", "a=1:2:5", "=1:2", "a=q:2",
+        ] {
             assert!(Bound::parse(bad).is_err(), "{bad}");
         }
         assert_eq!(default_population(1), 4);
         assert_eq!(default_population(3), 7);
+    }
+
+    /// An analytic objective: −|x − x*|² on the box, with a known optimum x* inside it.
+    const OPTIMUM: [f64; 3] = [0.8, 0.25, 0.6];
+
+    fn sphere(x: &[f64], generation: usize) -> Result<Entry> {
+        let v: Vec<f64> = x.iter().map(|u| u.clamp(0.0, 1.0)).collect();
+        let d2: f64 = v.iter().zip(OPTIMUM).map(|(a, b)| (a - b).powi(2)).sum();
+        let out: f64 = x.iter().map(|&u| (u - u.clamp(0.0, 1.0)).powi(2)).sum();
+        Ok(Entry {
+            generation,
+            x: journal::key(x),
+            values: v,
+            score: -d2 - out,
+            infeasible: None,
+            measured: None,
+        })
+    }
+
+    fn plan(generations: usize) -> Plan<impl Fn(usize) -> u64> {
+        Plan {
+            dim: 3,
+            population: 7,
+            generations,
+            seed: |r| restart_seed(42, 1, r),
+            jobs: 2,
+        }
+    }
+
+    #[test]
+    fn the_search_finds_a_known_optimum_and_a_seed_repeats_it() {
+        let dir = tempfile::tempdir().unwrap();
+        let j = Journal::create(dir.path(), "fp").unwrap();
+        search(&plan(40), &j, &sphere, &|_| {}).unwrap();
+        let all = j.entries();
+        assert_eq!(all.len(), 280);
+        let best = best_entry(&all).unwrap();
+        for (v, want) in best.values.iter().zip(OPTIMUM) {
+            assert!(
+                (v - want).abs() < 0.01,
+                "{:?} against {OPTIMUM:?}",
+                best.values
+            );
+        }
+        // The best so far rises: the last generation's best beats the first's by far.
+        let rows = outputs::convergence(&all);
+        assert!(rows.windows(2).all(|w| w[1].4 >= w[0].4));
+        assert!(rows[rows.len() - 1].4 > rows[0].4 + 0.01, "{rows:?}");
+        // The same seed: the same candidates, bit for bit.
+        let dir2 = tempfile::tempdir().unwrap();
+        let j2 = Journal::create(dir2.path(), "fp").unwrap();
+        search(&plan(40), &j2, &sphere, &|_| {}).unwrap();
+        assert_eq!(j2.entries(), all);
+    }
+
+    #[test]
+    fn a_resumed_search_reaches_the_uninterrupted_result() {
+        let whole = tempfile::tempdir().unwrap();
+        let j = Journal::create(whole.path(), "fp").unwrap();
+        search(&plan(12), &j, &sphere, &|_| {}).unwrap();
+        // Killed after 30 evaluations (mid-generation): an evaluation past that fails.
+        let part = tempfile::tempdir().unwrap();
+        let jp = Journal::create(part.path(), "fp").unwrap();
+        let count = AtomicUsize::new(0);
+        let dying = |x: &[f64], g: usize| -> Result<Entry> {
+            if count.fetch_add(1, Ordering::SeqCst) >= 30 {
+                return Err(Error::Interrupted { signal: 2 });
+            }
+            sphere(x, g)
+        };
+        let e = search(&plan(12), &jp, &dying, &|_| {}).unwrap_err();
+        assert!(matches!(e, Error::Interrupted { .. }));
+        let kept = Journal::open(part.path(), "fp").unwrap().len();
+        assert!((28..=30).contains(&kept), "{kept} journaled");
+        // Resumed from the file: the journaled ones are read, the rest run, the end is the same.
+        let jr = Journal::open(part.path(), "fp").unwrap();
+        let ran = search(&plan(12), &jr, &sphere, &|_| {}).unwrap();
+        assert_eq!(ran.resumed, kept);
+        let (a, b) = (jr.entries(), j.entries());
+        assert_eq!(a.len(), b.len());
+        for (x, y) in a.iter().zip(&b) {
+            assert_eq!(x, y, "the first candidate that differs");
+        }
+        // Another search's journal is refused.
+        let e = Journal::open(part.path(), "other")
+            .err()
+            .unwrap()
+            .to_string();
+        assert!(e.contains("another search"), "{e}");
     }
 }

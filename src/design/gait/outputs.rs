@@ -131,10 +131,10 @@ pub fn best_scene(spec: &DesignSpec, src: &str, o: &DesignOutcome) -> Result<Str
         head,
         "# Score {:.3}{} over {} run(s) ({}{}):",
         o.best.score,
-        o.best
-            .measured
-            .as_ref()
-            .map_or(String::new(), |m| format!(" (penalties {:.3})", m.penalties.total())),
+        o.best.measured.as_ref().map_or(String::new(), |m| format!(
+            " (penalties {:.3})",
+            m.penalties.total()
+        )),
         spec.spread,
         members(spec).join(", "),
         spec.duration
@@ -184,13 +184,18 @@ fn series(label: &str, rows: &[(usize, usize, f64, f64, f64)]) -> ConvergenceSer
 
 fn report_md(spec: &DesignSpec, o: &DesignOutcome) -> String {
     let mut md = String::new();
-    let _ = writeln!(md, "# `jetflex design gait` on `{}`\n", spec.scene.display());
+    let _ = writeln!(
+        md,
+        "# `jetflex design gait` on `{}`\n",
+        spec.scene.display()
+    );
     let _ = writeln!(
         md,
         "- objective: {}{}\n- fields: {}\n- budget: {} evaluations ({} generations of {}, {} restart(s)), seed {}\n- each candidate: {} run(s) ({}){}\n- envelope: {}",
         spec.objective.name(),
-        spec.max_flow_lpm
-            .map_or(String::new(), |q| format!(", at most {q} L/min per actuator")),
+        spec.max_flow_lpm.map_or(String::new(), |q| format!(
+            ", at most {q} L/min per actuator"
+        )),
         spec.bounds
             .iter()
             .map(|b| format!("`{}`", b.arg()))
@@ -207,11 +212,7 @@ fn report_md(spec: &DesignSpec, o: &DesignOutcome) -> String {
             .map_or(String::new(), |d| format!(", {d} s each")),
         spec.envelope.name()
     );
-    let feasible = o
-        .candidates
-        .iter()
-        .filter(|c| c.measured.is_some())
-        .count();
+    let feasible = o.candidates.iter().filter(|c| c.measured.is_some()).count();
     let _ = writeln!(
         md,
         "\n{} candidates evaluated, {} feasible.\n\n## Best\n\n{}\n\n{}\n",
@@ -266,7 +267,11 @@ fn top(candidates: &[Candidate]) -> Vec<&Candidate> {
     v
 }
 
-fn design_json(spec: &DesignSpec, o: &DesignOutcome, rows: &[(usize, usize, f64, f64, f64)]) -> String {
+fn design_json(
+    spec: &DesignSpec,
+    o: &DesignOutcome,
+    rows: &[(usize, usize, f64, f64, f64)],
+) -> String {
     let v = serde_json::json!({
         "scene": spec.scene.display().to_string(),
         "objective": spec.objective.name(),
@@ -301,14 +306,20 @@ pub fn write(spec: &DesignSpec, src: &str, o: &DesignOutcome) -> Result<()> {
     let rows = convergence(&o.candidates);
     let dir = &o.dir;
     write_atomic(&dir.join("best.toml"), best_scene(spec, src, o)?.as_bytes())?;
-    write_atomic(&dir.join("convergence.csv"), convergence_csv(&rows).as_bytes())?;
+    write_atomic(
+        &dir.join("convergence.csv"),
+        convergence_csv(&rows).as_bytes(),
+    )?;
     crate::plot::save(
         &figure(spec.objective.unit(), vec![series("", &rows)]),
         dir,
         "convergence",
     )?;
     write_atomic(&dir.join("report.md"), report_md(spec, o).as_bytes())?;
-    write_atomic(&dir.join("design.json"), design_json(spec, o, &rows).as_bytes())?;
+    write_atomic(
+        &dir.join("design.json"),
+        design_json(spec, o, &rows).as_bytes(),
+    )?;
     record_in(dir, &FILES)
 }
 
@@ -354,8 +365,15 @@ pub fn merge(dir: &Path) -> Result<Vec<String>> {
     }
     let score = |v: &serde_json::Value| v["best"]["score"].as_f64().unwrap_or(f64::NEG_INFINITY);
     let objective = runs.first().map(|r| r.1["objective"].clone());
-    if runs.iter().any(|r| Some(r.1["objective"].clone()) != objective) {
-        return Err(bad(dir, "holds shards of searches with different objectives: merge the shards of one search".into()));
+    if runs
+        .iter()
+        .any(|r| Some(r.1["objective"].clone()) != objective)
+    {
+        return Err(bad(
+            dir,
+            "holds shards of searches with different objectives: merge the shards of one search"
+                .into(),
+        ));
     }
     let Some(best) = runs
         .iter()
@@ -365,7 +383,11 @@ pub fn merge(dir: &Path) -> Result<Vec<String>> {
             _ => Some(i),
         })
     else {
-        return Err(bad(dir, "holds no finished design shard (shards/K-of-N/design.json): run the shards first".into()));
+        return Err(bad(
+            dir,
+            "holds no finished design shard (shards/K-of-N/design.json): run the shards first"
+                .into(),
+        ));
     };
     let best_toml = std::fs::read(shards[best].join("best.toml")).map_err(|source| Error::Io {
         path: shards[best].join("best.toml"),

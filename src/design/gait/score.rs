@@ -170,7 +170,9 @@ pub fn score(reports: &[RigReport], objective: Objective, bounds: f64) -> (f64, 
     let heading = headings
         .as_deref()
         .and_then(|h| median_of(&h.iter().map(|x| x.abs()).collect::<Vec<_>>()));
-    p.heading = heading.map_or(1.0, |h| (h - HEADING_LIMIT_DEG).max(0.0) / HEADING_LIMIT_DEG);
+    p.heading = heading.map_or(1.0, |h| {
+        (h - HEADING_LIMIT_DEG).max(0.0) / HEADING_LIMIT_DEG
+    });
     let speed = speeds.as_deref().and_then(interval);
     if let (Some(s), Some(all)) = (speed, speeds.as_deref()) {
         let worst = all.iter().map(|v| (v - s[0]).abs()).fold(0.0, f64::max);
