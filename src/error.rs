@@ -107,6 +107,20 @@ pub enum Error {
         /// The signal number.
         signal: i32,
     },
+    /// A gait search stopped by a signal: what it finished is in its journal.
+    #[error(
+        "interrupted by {}: the {done} candidate(s) finished are in {}; continue with the same command and --resume",
+        crate::interrupt::signal_name(*signal),
+        journal.display()
+    )]
+    SearchInterrupted {
+        /// The signal number.
+        signal: i32,
+        /// The search's journal.
+        journal: PathBuf,
+        /// Candidates in it.
+        done: usize,
+    },
     /// An input image cannot be read or compared (unreadable, not an image, another size).
     #[error("{}: {message}", path.display())]
     BadImage {
@@ -162,6 +176,14 @@ pub enum Error {
 }
 
 impl Error {
+    /// The signal that stopped the work, if a signal did.
+    pub fn signal(&self) -> Option<i32> {
+        match self {
+            Error::Interrupted { signal } | Error::SearchInterrupted { signal, .. } => Some(*signal),
+            _ => None,
+        }
+    }
+
     /// True for errors caused by the user's input (scene, arguments): the CLI exits with 2.
     pub fn is_bad_input(&self) -> bool {
         matches!(

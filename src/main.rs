@@ -30,8 +30,10 @@ fn main() -> std::process::ExitCode {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {}", elide_long_words(&one_line_chain(&e)));
-            if let Some(&jetflex::Error::Interrupted { signal }) =
-                e.chain().find_map(|c| c.downcast_ref::<jetflex::Error>())
+            if let Some(signal) = e
+                .chain()
+                .find_map(|c| c.downcast_ref::<jetflex::Error>())
+                .and_then(jetflex::Error::signal)
             {
                 return std::process::ExitCode::from(jetflex::interrupt::exit_status(signal));
             }

@@ -1,6 +1,7 @@
 //! Contract: `jetflex design gait` through the real binary, as a user checks it. One seed gives
 //! the same search twice (every candidate's score, bit for bit, and the same best); a search
-//! killed with SIGKILL mid-way and rerun with `--resume` reaches the uninterrupted result; the
+//! killed with SIGKILL mid-way and rerun with `--resume` reaches the uninterrupted result (and
+//! Ctrl-C stops it with exit 130 and a line saying how to go on); the
 //! best scene is runnable and its header states its score; candidates outside the measured
 //! envelope are infeasible; shards merge into the best of their restarts; bad arguments are
 //! one-line errors (exit 2) that leave a user's directory untouched. (That CMA-ES finds a known
@@ -150,6 +151,40 @@ fn one_seed_gives_one_search_and_a_killed_search_resumes_to_it() {
 }
 
 #[test]
+fn ctrl_c_leaves_a_resumable_journal_and_says_how_to_go_on() {
+    let tmp = tempfile::tempdir().unwrap();
+    let w = walker60();
+    let i = tmp.path().join("i");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_jetflex"))
+        .args(args(&w, "i", "8", &[]))
+        .current_dir(tmp.path())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    while journal(&i).len() < 2 && start.elapsed() < Duration::from_secs(120) {
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    assert!(child.try_wait().unwrap().is_none(), "finished before the signal");
+    assert_eq!(unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGINT) }, 0);
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
+    let e = error_line(&o);
+    let kept = journal(&i).len();
+    assert!(
+        e.contains("interrupted by SIGINT")
+            && e.contains(&format!("the {kept} candidate(s) finished are in"))
+            && e.contains("--resume"),
+        "{e}"
+    );
+    assert!(kept < 8 && !i.join("best.toml").exists());
+    let out = ok(&jetflex(tmp.path(), &args(&w, "i", "8", &["--resume"])));
+    assert!(out.contains(&format!("{kept} from the journal")), "{out}");
+    assert_eq!(journal(&i).len(), 8);
+}
+
+#[test]
 fn the_outputs_state_the_best_and_the_search_rises() {
     let tmp = tempfile::tempdir().unwrap();
     let w = walker60();
@@ -207,6 +242,40 @@ fn the_outputs_state_the_best_and_the_search_rises() {
     assert!((summary["rig"]["solids"][0]["mass_kg"].as_f64().unwrap() - mass * 1e-3).abs() < 1e-12);
     let report = std::fs::read_to_string(d.join("report.md")).unwrap();
     assert!(report.contains("## Top candidates") && report.contains("speed"));
+}
+
+#[test]
+fn margins_run_each_candidate_off_nominal_and_the_score_is_the_documented_sum() {
+    let tmp = tempfile::tempdir().unwrap();
+    let w = walker60();
+    let mut a = args(&w, "m", "4", &["--margins"]);
+    let s = a.iter().position(|a| *a == "2").unwrap();
+    a[s] = "1";
+    ok(&jetflex(tmp.path(), &a));
+    let design = json(&tmp.path().join("m/design.json"));
+    assert_eq!(design["margins"], true);
+    for c in design["top"].as_array().unwrap() {
+        let m = &c["measured"];
+        let labels: Vec<&str> = m["margins"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|r| r[0].as_str().unwrap())
+            .collect();
+        assert_eq!(
+            labels,
+            ["flow ×0.9", "flow ×1.1", "ground friction ×0.8", "ground friction ×1.2"]
+        );
+        // score = median speed − 1000 × (regime + legs + heading + spread + bounds + margins).
+        let p = &m["penalties"];
+        let total: f64 = ["regime", "legs", "heading", "spread", "bounds", "margins"]
+            .iter()
+            .map(|k| p[k].as_f64().unwrap())
+            .sum();
+        let want = m["objective"].as_f64().unwrap() - 1000.0 * total;
+        assert!((c["score"].as_f64().unwrap() - want).abs() < 1e-6, "{c:#}");
+        assert_eq!(m["speed_mm_s"][0], m["objective"]);
+    }
 }
 
 #[test]

@@ -33,6 +33,10 @@ pub struct GaitArgs {
     /// 2× substeps, turned 90°, …) and is scored on all of them.
     #[arg(long, value_name = "K", default_value_t = 4)]
     pub spread: usize,
+    /// Also run each candidate at flow ×0.9 and ×1.1 and ground friction ×0.8 and ×1.2, and
+    /// penalise a margin run that does not step (its speed may change; its gait should not).
+    #[arg(long)]
+    pub margins: bool,
     /// Simulated time of each candidate's runs (s) [default: the scene's].
     #[arg(long, value_name = "S")]
     pub duration: Option<f64>,
@@ -100,6 +104,7 @@ impl GaitArgs {
             budget: self.budget,
             seed: self.seed,
             spread: self.spread,
+            margins: self.margins,
             duration: self.duration,
             population: self.population,
             envelope: self.envelope.into(),

@@ -55,7 +55,15 @@ impl Figure for Convergence {
             .configure_mesh()
             .x_desc("generation")
             .y_desc(&self.y_label)
-            .x_label_formatter(&|x| format!("{x:.0}"))
+            // Generations are whole: one label each (at most 11), none between them.
+            .x_labels(((x1 as usize) + 1).min(11))
+            .x_label_formatter(&|x| {
+                if (x - x.round()).abs() < 1e-6 && *x >= 0.0 {
+                    format!("{}", x.round() as i64)
+                } else {
+                    String::new()
+                }
+            })
             .label_style((FONT, 24))
             .axis_desc_style((FONT, 28))
             .light_line_style(WHITE)

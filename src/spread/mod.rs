@@ -49,6 +49,11 @@ pub enum Variant {
     Nudged(f64),
     /// dt / 2 and turned (degrees).
     FinerAndTurned(f64),
+    /// Every flow (each actuator's own and every supply's schedule) multiplied by this: a
+    /// margin, not in [`VARIANTS`] (it should change the speed, not the regime).
+    FlowScaled(f64),
+    /// The ground's friction multiplied by this: a margin, not in [`VARIANTS`].
+    GroundFrictionScaled(f64),
 }
 
 /// The members in order.
@@ -78,6 +83,8 @@ impl Variant {
             Variant::Turned(d) => format!("turned {d}°"),
             Variant::Nudged(e) => format!("first leg +{e:e} rad"),
             Variant::FinerAndTurned(d) => format!("dt/2, turned {d}°"),
+            Variant::FlowScaled(f) => format!("flow ×{f}"),
+            Variant::GroundFrictionScaled(f) => format!("ground friction ×{f}"),
         }
     }
 
@@ -93,6 +100,21 @@ impl Variant {
             Variant::Nudged(e) => {
                 if let Some(a) = s.actuators.first_mut() {
                     a.initial_angle += e;
+                }
+            }
+            Variant::FlowScaled(f) => {
+                for a in &mut s.actuators {
+                    a.flow *= f;
+                }
+                for sup in &mut s.supplies {
+                    for p in &mut sup.schedule {
+                        p.1 *= f;
+                    }
+                }
+            }
+            Variant::GroundFrictionScaled(f) => {
+                if let Some(g) = s.ground.as_mut() {
+                    g.friction *= f;
                 }
             }
             Variant::FinerAndTurned(deg) => {
@@ -143,22 +165,33 @@ pub fn run_to_dir(
 /// in member order. `k` must be 1..=[`MAX_MEMBERS`] and the scene a rig.
 pub fn run_members(scene: &Scene, k: usize) -> Result<(Vec<String>, Vec<RigReport>)> {
     let members = &VARIANTS[..k.clamp(1, MAX_MEMBERS)];
-    let reports: Vec<Result<RigReport>> = members
+    Ok((
+        members.iter().map(|v| v.label()).collect(),
+        run_variants(scene, members)?,
+    ))
+}
+
+/// The margins of a design (`design gait --margins`): flow ±10% and ground friction ±20%.
+pub const MARGINS: [Variant; 4] = [
+    Variant::FlowScaled(0.9),
+    Variant::FlowScaled(1.1),
+    Variant::GroundFrictionScaled(0.8),
+    Variant::GroundFrictionScaled(1.2),
+];
+
+/// `variants` of `scene` run in parallel (physics only): their rig reports, in order.
+pub fn run_variants(scene: &Scene, variants: &[Variant]) -> Result<Vec<RigReport>> {
+    let reports: Vec<Result<RigReport>> = variants
         .par_iter()
         .map(|v| {
             let r = crate::run::simulate(&v.apply(scene), false, &mut |_, _| {})?;
             r.rig.ok_or_else(|| Error::BadArgument {
                 arg: "--spread",
-                message:
-                    "the scene is not a rig (no ground, bodies or objects): it has no gait to bound"
-                        .into(),
+                message: "the scene is not a rig (no ground, bodies or objects): it has no gait to bound".into(),
             })
         })
         .collect();
-    Ok((
-        members.iter().map(|v| v.label()).collect(),
-        reports.into_iter().collect::<Result<Vec<_>>>()?,
-    ))
+    reports.into_iter().collect()
 }
 
 /// Runs members 1..`k` of `scene` in parallel (physics only; member 0 is the scene itself,
@@ -166,16 +199,9 @@ pub fn run_members(scene: &Scene, k: usize) -> Result<(Vec<String>, Vec<RigRepor
 pub fn run_others(scene: &Scene, k: usize) -> Result<Members> {
     check(scene, k)?;
     let members = &VARIANTS[..k];
-    let others: Vec<Result<RigReport>> = members[1..]
-        .par_iter()
-        .map(|v| {
-            let r = crate::run::simulate(&v.apply(scene), false, &mut |_, _| {})?;
-            Ok(r.rig.expect("a rig's run reports its gait"))
-        })
-        .collect();
     Ok(Members {
         labels: members.iter().map(|v| v.label()).collect(),
-        others: others.into_iter().collect::<Result<Vec<_>>>()?,
+        others: run_variants(scene, &members[1..])?,
     })
 }
 

@@ -151,6 +151,9 @@ pub struct DesignSpec {
     pub seed: u64,
     /// Members of [`crate::spread`] each candidate runs as (1..=12).
     pub spread: usize,
+    /// Also run each feasible candidate at flow ±10% and ground friction ±20%
+    /// ([`crate::spread::MARGINS`]), penalising a margin run that does not step.
+    pub margins: bool,
     /// Simulated time of each candidate's runs (s), instead of the scene's.
     pub duration: Option<f64>,
     /// Candidates per generation (default CMA-ES's 4 + ⌊3 ln n⌋).
@@ -228,10 +231,11 @@ fn fingerprint(spec: &DesignSpec, src: &str, seed: u64, population: usize) -> St
     parts.extend(spec.sets.iter().map(SetField::arg));
     parts.extend(spec.bounds.iter().map(Bound::arg));
     parts.push(format!(
-        "objective={} max_flow={:?} seed={seed} spread={} duration={:?} population={population} envelope={}",
+        "objective={} max_flow={:?} seed={seed} spread={} margins={} duration={:?} population={population} envelope={}",
         spec.objective.name(),
         spec.max_flow_lpm,
         spec.spread,
+        spec.margins,
         spec.duration,
         spec.envelope.name()
     ));
@@ -395,11 +399,24 @@ fn evaluate(spec: &DesignSpec, src: &str, x: &[f64], generation: usize) -> Resul
         Err(e @ Error::Interrupted { .. }) => return Err(e),
         Err(e) => return Ok(infeasible(format!("does not run: {e}"))),
     };
-    let (s, measured) = score::score(&reports, spec.objective, bounds);
-    Ok(match measured {
-        Some(m) => entry(s, None, Some(m)),
-        None => infeasible("its runs have no solid speed to score".into()),
-    })
+    let (mut s, measured) = score::score(&reports, spec.objective, bounds);
+    let Some(mut m) = measured else {
+        return Ok(infeasible("its runs have no solid speed to score".into()));
+    };
+    if spec.margins {
+        let margins = &crate::spread::MARGINS;
+        let reports = match crate::spread::run_variants(&scene, margins) {
+            Ok(r) => r,
+            Err(e @ Error::Interrupted { .. }) => return Err(e),
+            Err(e) => return Ok(infeasible(format!("a margin run does not run: {e}"))),
+        };
+        let labels: Vec<String> = margins.iter().map(|v| v.label()).collect();
+        let (violation, rows) = score::margins(&labels, &reports);
+        s -= WEIGHT * violation;
+        m.penalties.margins = violation;
+        m.margins = rows;
+    }
+    Ok(entry(s, None, Some(m)))
 }
 
 /// The seed of restart `r` of shard `k` (1-based) for seed `seed`.
@@ -483,7 +500,16 @@ pub fn run(spec: &DesignSpec, progress: &(dyn Fn(Progress) + Sync)) -> Result<De
         &journal,
         &|x, g| evaluate(spec, &src, x, g),
         progress,
-    )?;
+    )
+    .map_err(|e| match e {
+        // What was finished is in the journal: say so, and how to go on.
+        Error::Interrupted { signal } => Error::SearchInterrupted {
+            signal,
+            journal: dir.join(journal::JOURNAL),
+            done: journal.len(),
+        },
+        other => other,
+    })?;
     let candidates = journal.entries();
     let best = best_entry(&candidates)
         .cloned()

@@ -80,8 +80,23 @@ pub fn gait_line(c: &Candidate) -> String {
         .iter()
         .map(|(n, d)| format!("{n} {}", iv(*d, 2)))
         .collect();
+    let margins = if m.margins.is_empty() {
+        String::new()
+    } else {
+        let runs: Vec<String> = m
+            .margins
+            .iter()
+            .map(|(l, r, v)| {
+                format!(
+                    "{l} {r} {}",
+                    v.map_or("—".to_string(), |v| format!("{v:.1}"))
+                )
+            })
+            .collect();
+        format!("; margins (mm/s): {}", runs.join(", "))
+    };
     format!(
-        "{}; speed {} mm/s ({} BL/s); heading {}°; CoT {}; duty {}",
+        "{}; speed {} mm/s ({} BL/s); heading {}°; CoT {}; duty {}{margins}",
         regimes.join(", "),
         iv(m.speed_mm_s, 1),
         iv(m.speed_body_lengths_s, 3),
@@ -191,7 +206,7 @@ fn report_md(spec: &DesignSpec, o: &DesignOutcome) -> String {
     );
     let _ = writeln!(
         md,
-        "- objective: {}{}\n- fields: {}\n- budget: {} evaluations ({} generations of {}, {} restart(s)), seed {}\n- each candidate: {} run(s) ({}){}\n- envelope: {}",
+        "- objective: {}{}\n- fields: {}\n- budget: {} evaluations ({} generations of {}, {} restart(s)), seed {}\n- each candidate: {} run(s) ({}){}{}\n- envelope: {}",
         spec.objective.name(),
         spec.max_flow_lpm.map_or(String::new(), |q| format!(
             ", at most {q} L/min per actuator"
@@ -210,6 +225,11 @@ fn report_md(spec: &DesignSpec, o: &DesignOutcome) -> String {
         members(spec).join(", "),
         spec.duration
             .map_or(String::new(), |d| format!(", {d} s each")),
+        if spec.margins {
+            "; and flow ×0.9, ×1.1, ground friction ×0.8, ×1.2 (margins: must step too)"
+        } else {
+            ""
+        },
         spec.envelope.name()
     );
     let feasible = o.candidates.iter().filter(|c| c.measured.is_some()).count();
@@ -288,6 +308,7 @@ fn design_json(
         "evaluated": o.candidates.len(),
         "resumed": o.resumed,
         "members": members(spec),
+        "margins": spec.margins,
         "duration_s": spec.duration,
         "envelope": spec.envelope.name(),
         "best": o.best,

@@ -9,6 +9,7 @@
 //! | legs | per member and leg of the first solid, the distance of its duty factor from [`DUTY_BAND`] over the band's lower edge (a leg that never touches: 1), plus 1 if its jet stopped switching; mean over members and legs |
 //! | heading | median \|heading drift\| beyond [`HEADING_LIMIT_DEG`], over that limit |
 //! | spread | the largest member's distance from the median speed, as a fraction of the median, beyond [`SPREAD_LIMIT`], over that limit (at most 5) |
+//! | margins | with `--margins`, the regime, legs and heading violations of each margin run (flow ±10%, ground friction ±20%: runs whose speed may change, but not their gait), summed |
 //!
 //! With no violation the score is the objective itself: the median forward speed (mm/s) for
 //! `speed` and `speed-at-flow`, minus the median cost of transport for `cot`. [`WEIGHT`] is
@@ -81,12 +82,15 @@ pub struct Penalties {
     pub spread: f64,
     /// The search point outside the fields' bounds (squared distance, in units of the bounds).
     pub bounds: f64,
+    /// With `--margins`: the margin runs' regime, legs and heading violations, summed.
+    #[serde(default)]
+    pub margins: f64,
 }
 
 impl Penalties {
     /// The sum of the violations.
     pub fn total(&self) -> f64 {
-        self.regime + self.legs + self.heading + self.spread + self.bounds
+        self.regime + self.legs + self.heading + self.spread + self.bounds + self.margins
     }
 }
 
@@ -109,20 +113,99 @@ pub struct Measured {
     pub regimes: Vec<String>,
     /// The violations.
     pub penalties: Penalties,
+    /// With `--margins`: each margin run's label, regime and speed (mm/s).
+    #[serde(default)]
+    pub margins: Vec<(String, String, Option<f64>)>,
 }
 
 fn median_of(xs: &[f64]) -> Option<f64> {
     interval(xs).map(|i| i[0])
 }
 
+/// The legs of the first solid in `reports[0]` (else, a conveyor, every actuator).
+fn legs_of(reports: &[RigReport]) -> Vec<usize> {
+    let Some(first) = reports.first().and_then(|r| r.solids.first()) else {
+        return Vec::new();
+    };
+    let carried: Vec<usize> = reports[0]
+        .actuators
+        .iter()
+        .enumerate()
+        .filter(|(_, a)| first.actuators.contains(&a.name))
+        .map(|(i, _)| i)
+        .collect();
+    if carried.is_empty() {
+        (0..reports[0].actuators.len()).collect()
+    } else {
+        carried
+    }
+}
+
+fn regime_of(r: &RigReport) -> Regime {
+    r.solids[0].regime.unwrap_or(r.regime)
+}
+
+/// The regime, legs and heading violations of `reports` (module docs), legs `legs`.
+fn walking(reports: &[RigReport], legs: &[usize]) -> (f64, f64, f64) {
+    let n = reports.len().max(1) as f64;
+    let regime = reports
+        .iter()
+        .filter(|r| regime_of(r) != Regime::Stepping)
+        .count() as f64
+        / n;
+    let mut legs_p = 0.0;
+    if !legs.is_empty() {
+        let mut sum = 0.0;
+        for r in reports {
+            for &i in legs {
+                let g = &r.actuators[i].leg;
+                let d = g.gait.duty_factor;
+                let out = (DUTY_BAND.0 - d).max(d - DUTY_BAND.1).max(0.0) / DUTY_BAND.0;
+                sum += out + if g.switching { 0.0 } else { 1.0 };
+            }
+        }
+        legs_p = sum / (n * legs.len() as f64);
+    }
+    let headings: Option<Vec<f64>> = reports
+        .iter()
+        .map(|r| r.solids[0].heading_drift_deg.map(f64::abs))
+        .collect();
+    let heading = headings
+        .as_deref()
+        .and_then(median_of)
+        .map_or(1.0, |h| (h - HEADING_LIMIT_DEG).max(0.0) / HEADING_LIMIT_DEG);
+    (regime, legs_p, heading)
+}
+
+/// The margin runs' violations (`--margins`): each run's regime, legs and heading violations,
+/// summed over the runs (one margin run that parks costs as much as every member parking),
+/// and each run's label, regime and speed.
+pub fn margins(labels: &[String], reports: &[RigReport]) -> (f64, Vec<(String, String, Option<f64>)>) {
+    let legs = legs_of(reports);
+    let mut total = 0.0;
+    let mut rows = Vec::new();
+    for (l, r) in labels.iter().zip(reports) {
+        if r.solids.is_empty() {
+            continue;
+        }
+        let (a, b, c) = walking(std::slice::from_ref(r), &legs);
+        total += a + b + c;
+        rows.push((
+            l.clone(),
+            regime_of(r).name().to_string(),
+            r.solids[0].mean_speed_mm_s,
+        ));
+    }
+    (total, rows)
+}
+
 /// Scores the members' `reports` (member order, the nominal first) for `objective`, with
 /// `bounds` the search point's violation of the fields' bounds. Returns the score and what was
 /// measured; `None` for the measure when the reports have no solid to score.
 pub fn score(reports: &[RigReport], objective: Objective, bounds: f64) -> (f64, Option<Measured>) {
-    let Some(first) = reports.first().and_then(|r| r.solids.first()) else {
+    if reports.first().is_none_or(|r| r.solids.is_empty()) {
         return (INFEASIBLE, None);
-    };
-    let n = reports.len() as f64;
+    }
     let series = |f: &dyn Fn(&RigReport) -> Option<f64>| -> Option<Vec<f64>> {
         reports.iter().map(f).collect()
     };
@@ -131,48 +214,15 @@ pub fn score(reports: &[RigReport], objective: Objective, bounds: f64) -> (f64, 
     let headings = series(&|r| r.solids[0].heading_drift_deg);
     let cots = series(&|r| r.solids[0].cost_of_transport);
     // The legs: those the first solid carries, else (a conveyor) every actuator.
-    let legs: Vec<usize> = {
-        let carried: Vec<usize> = reports[0]
-            .actuators
-            .iter()
-            .enumerate()
-            .filter(|(_, a)| first.actuators.contains(&a.name))
-            .map(|(i, _)| i)
-            .collect();
-        if carried.is_empty() {
-            (0..reports[0].actuators.len()).collect()
-        } else {
-            carried
-        }
-    };
-    let regime_of = |r: &RigReport| r.solids[0].regime.unwrap_or(r.regime);
+    let legs = legs_of(reports);
+    let (regime, legs_p, heading) = walking(reports, &legs);
     let mut p = Penalties {
-        regime: reports
-            .iter()
-            .filter(|r| regime_of(r) != Regime::Stepping)
-            .count() as f64
-            / n,
+        regime,
+        legs: legs_p,
+        heading,
         bounds,
         ..Penalties::default()
     };
-    if !legs.is_empty() {
-        let mut sum = 0.0;
-        for r in reports {
-            for &i in &legs {
-                let g = &r.actuators[i].leg;
-                let d = g.gait.duty_factor;
-                let out = (DUTY_BAND.0 - d).max(d - DUTY_BAND.1).max(0.0) / DUTY_BAND.0;
-                sum += out + if g.switching { 0.0 } else { 1.0 };
-            }
-        }
-        p.legs = sum / (n * legs.len() as f64);
-    }
-    let heading = headings
-        .as_deref()
-        .and_then(|h| median_of(&h.iter().map(|x| x.abs()).collect::<Vec<_>>()));
-    p.heading = heading.map_or(1.0, |h| {
-        (h - HEADING_LIMIT_DEG).max(0.0) / HEADING_LIMIT_DEG
-    });
     let speed = speeds.as_deref().and_then(interval);
     if let (Some(s), Some(all)) = (speed, speeds.as_deref()) {
         let worst = all.iter().map(|v| (v - s[0]).abs()).fold(0.0, f64::max);
@@ -214,6 +264,7 @@ pub fn score(reports: &[RigReport], objective: Objective, bounds: f64) -> (f64, 
             .map(|r| regime_of(r).name().to_string())
             .collect(),
         penalties: p,
+        margins: Vec::new(),
     };
     (score, Some(measured))
 }
