@@ -8,6 +8,10 @@ idiom::
     result = jetflex.run(scene)
     t, theta = result.trace["t_s"], result.trace["d_theta_deg"]
     result.summary["actuators"][0]["frequency_hz"]
+    result.envelope_status                      # "inside", "stall" or "extrapolated"
+    design = jetflex.design_gait("scenes/walker60.toml", {"body[0].mass_g": (40, 100)},
+                                 budget=40, out="design")
+    design.best_values, design.best_gait, jetflex.run(design.best_scene)
 
 Units are the CLI's: the trace in seconds, degrees and millimetres (its column names say which),
 ``summary`` as ``summary.json`` (SI, with the paper's units where a key says so, e.g.
@@ -45,10 +49,12 @@ __all__ = [
     "Scene",
     "Result",
     "Comparison",
+    "Design",
     "run",
     "snapshot",
     "sweep",
     "compare",
+    "design_gait",
     "JetflexError",
     "SceneError",
     "ArgumentError",
@@ -158,6 +164,16 @@ class Scene:
         """Simulated time of a run (s)."""
         return self._native.duration
 
+    @property
+    def envelope(self) -> List[Dict[str, Any]]:
+        """Each actuator's flows against its measured envelope, before any run: the dicts a
+        run's :attr:`Result.envelope` holds (``name``, ``model``, ``status`` — ``"inside"``,
+        ``"stall"`` or ``"extrapolated"`` —, ``flow_lpm`` ``[lo, hi]``, ``measured_flow_lpm``,
+        ``stall_band_lpm``, ``worst_flow_lpm``, ``psi_deg``, ``nearest_measured``,
+        ``flow_beyond_lpm``, ``psi_beyond_deg``)."""
+        env: List[Dict[str, Any]] = json.loads(self._native.envelope_json())
+        return env
+
     def __repr__(self) -> str:
         sets = "".join(f" --set {s}" for s in self.sets)
         return f"<jetflex.Scene {self.name!r} from {self.path!r}{sets}>"
@@ -178,6 +194,10 @@ class Result:
         frames: the rendered frames, a uint8 array of shape (n, height, width, 4) (RGBA), or
             ``None`` when the run was not rendered.
         report: the table ``jetflex run`` prints.
+
+    Properties read from ``summary``: :attr:`envelope` and :attr:`envelope_status` (where
+    each actuator's flows lie against the flows its Ψ was measured at), and a rig's
+    :attr:`speed_mm_s` and :attr:`speed_body_lengths_s`.
     """
 
     def __init__(self, native: "_jetflex.NativeResult", rendered: bool) -> None:
@@ -192,6 +212,44 @@ class Result:
             self.frames = np.frombuffer(data, dtype=np.uint8).reshape((n, h, w, 4))
         self.report: str = native.report()
         self._gif: Optional[bytes] = None
+
+    @property
+    def envelope(self) -> List[Dict[str, Any]]:
+        """Per actuator, its flows against its measured envelope (``summary["actuators"][i]
+        ["envelope"]``): ``name``, ``model`` (``"A"``…``"D"`` or ``None``), ``status``
+        (``"inside"``, ``"stall"`` or ``"extrapolated"``), ``flow_lpm`` (``[lo, hi]`` over the
+        run, L/min), ``measured_flow_lpm`` (the measured range), ``stall_band_lpm``,
+        ``worst_flow_lpm``, ``psi_deg`` (Ψ there, degrees), ``nearest_measured`` (``[flow,
+        Ψ]``), ``flow_beyond_lpm`` and ``psi_beyond_deg`` (how far outside; 0 unless
+        extrapolated)."""
+        return [dict(a["envelope"]) for a in self.summary["actuators"]]
+
+    @property
+    def envelope_status(self) -> str:
+        """The worst of the actuators' envelope statuses: ``"inside"``, ``"stall"`` or
+        ``"extrapolated"`` (``summary["envelope"]``; the largest Ψ extrapolation is
+        ``summary["envelope_psi_beyond_deg"]``)."""
+        status: str = self.summary["envelope"]
+        return status
+
+    def _first_solid(self, key: str) -> Optional[float]:
+        solids = (self.summary.get("rig") or {}).get("solids") or []
+        if not solids or solids[0].get(key) is None:
+            return None
+        return float(solids[0][key])
+
+    @property
+    def speed_mm_s(self) -> Optional[float]:
+        """A rig's first body's (or object's) mean forward speed over the gait window (mm/s,
+        ``summary["rig"]["solids"][0]["mean_speed_mm_s"]``); ``None`` without a rig or a
+        measured speed."""
+        return self._first_solid("mean_speed_mm_s")
+
+    @property
+    def speed_body_lengths_s(self) -> Optional[float]:
+        """:attr:`speed_mm_s` in body lengths per second (the solid's extent along its forward
+        axis, ``body_length_mm``); ``None`` without a rig or a measured speed."""
+        return self._first_solid("mean_speed_body_lengths_s")
 
     def gif(self) -> bytes:
         """The animated GIF, the same bytes ``jetflex run`` writes as ``<scene>.gif``.
@@ -342,6 +400,213 @@ def sweep(
     reader = csv.reader(io.StringIO(text))
     header = next(reader)
     return [{k: _cell(v) for k, v in zip(header, row)} for row in reader]
+
+
+def _arg_error(argument: str, message: str) -> ArgumentError:
+    """The :class:`ArgumentError` the native half raises: ``argument NAME: message``."""
+    e = ArgumentError(f"argument {argument}: {message}")
+    e.argument = argument
+    return e
+
+
+def _number(x: Any, what: str) -> str:
+    if isinstance(x, bool) or not isinstance(x, (int, float, np.integer, np.floating)):
+        raise _arg_error("vary", f"{what}: {x!r} is not a number")
+    return repr(float(x))
+
+
+def _bound_arg(field: str, bounds: Any) -> str:
+    """``FIELD=LO:HI[:STEP]`` from a field and ``(lo, hi[, step])`` or ``"LO:HI[:STEP]"``."""
+    if not isinstance(field, str):
+        raise _arg_error("vary", f"the field {field!r} is not a str (e.g. \"body[0].mass_g\")")
+    if isinstance(bounds, str):
+        return f"{field}={bounds}"
+    try:
+        parts = list(bounds)
+    except TypeError:
+        parts = []
+    if len(parts) not in (2, 3):
+        raise _arg_error("vary", f"give {field}'s bounds as (LO, HI) or (LO, HI, STEP) (got {bounds!r})")
+    return f"{field}=" + ":".join(_number(p, field) for p in parts)
+
+
+def _vary_args(vary: Any) -> List[str]:
+    """``design_gait``'s ``vary`` as ``FIELD=LO:HI[:STEP]`` strings."""
+    if isinstance(vary, str):
+        return [vary]
+    if isinstance(vary, Mapping):
+        return [_bound_arg(k, v) for k, v in vary.items()]
+    out: List[str] = []
+    for item in vary:
+        if isinstance(item, str):
+            out.append(item)
+        elif isinstance(item, (tuple, list)) and len(item) == 2 and not isinstance(item[1], (int, float, np.number)):
+            out.append(_bound_arg(item[0], item[1]))
+        elif isinstance(item, (tuple, list)) and len(item) in (3, 4):
+            out.append(_bound_arg(item[0], item[1:]))
+        else:
+            raise _arg_error("vary", f"{item!r} is not \"FIELD=LO:HI[:STEP]\" or (FIELD, (LO, HI[, STEP]))")
+    return out
+
+
+def _count(value: Any, name: str) -> int:
+    """A whole number argument that must not be negative."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise _arg_error(name, f"must be a whole number (got {value!r})")
+    if value < 0:
+        raise _arg_error(name, f"must not be negative (got {value})")
+    return int(value)
+
+
+def _set_args(sets: Union[None, Mapping[str, TomlValue], Sequence[str]]) -> List[str]:
+    if sets is None:
+        return []
+    if isinstance(sets, str):
+        return [sets]
+    if isinstance(sets, Mapping):
+        return [f"{k}={_toml_value(v)}" for k, v in sets.items()]
+    return [str(s) for s in sets]
+
+
+class Design:
+    """What :func:`design_gait` found, and where it wrote it.
+
+    Attributes:
+        dir: the output directory (``best.toml``, ``convergence.csv``/``.png``/``.svg``,
+            ``report.md``, ``design.json``, ``journal.jsonl``).
+        best_score: the best candidate's score (mm/s for ``speed``; infeasible: −10⁶ or less).
+        best_values: its fields' values, ``{field: value}`` in ``vary``'s order.
+        best_gait: its gait line (regimes, speed in mm/s and body lengths/s, heading, cost of
+            transport, duty factors, each median [min, max] over its runs), or
+            ``"infeasible: …"``.
+        best_infeasible: why the best candidate is infeasible, or ``None`` (it was run and
+            scored). Every candidate was infeasible when this is not ``None``.
+        best: the best candidate as ``design.json`` holds it (``values``, ``score``,
+            ``infeasible``, ``measured`` with its intervals and penalties).
+        candidates: evaluations in all; ``feasible``: how many of them were run and scored.
+        generations, population, restarts: the search's shape (CMA-ES restarts after an early
+            stop).
+        resumed: candidates read from the journal instead of run (``resume=True``).
+        report: ``report.md``'s text.
+        summary: ``design.json`` as a dict.
+    """
+
+    def __init__(self, figures: Mapping[str, Any]) -> None:
+        self.dir: Path = Path(figures["dir"])
+        fields: List[str] = list(figures["fields"])
+        self.best_score: float = float(figures["best_score"])
+        self.best_values: Dict[str, float] = dict(zip(fields, (float(v) for v in figures["best_values"])))
+        self.best_gait: str = figures["best_gait"]
+        self.best_infeasible: Optional[str] = figures["best_infeasible"]
+        self.best: Dict[str, Any] = json.loads(figures["best_json"])
+        self.candidates: int = int(figures["candidates"])
+        self.feasible: int = int(figures["feasible"])
+        self.generations: int = int(figures["generations"])
+        self.population: int = int(figures["population"])
+        self.restarts: int = int(figures["restarts"])
+        self.resumed: int = int(figures["resumed"])
+        self.report: str = (self.dir / "report.md").read_text(encoding="utf-8")
+        self.summary: Dict[str, Any] = json.loads((self.dir / "design.json").read_text(encoding="utf-8"))
+        self._best_scene: Optional[Scene] = None
+
+    @property
+    def best_scene(self) -> Scene:
+        """``best.toml``, the scene with the best candidate's fields written in, as a
+        :class:`Scene` (``jetflex.run(design.best_scene)`` runs it). :class:`SceneError` when
+        the best candidate failed the scene's checks (see :attr:`best_infeasible`)."""
+        if self._best_scene is None:
+            self._best_scene = Scene.load(self.dir / "best.toml")
+        return self._best_scene.copy()
+
+    @property
+    def convergence(self) -> List[Dict[str, Any]]:
+        """``convergence.csv``'s rows, one per generation: ``generation``, ``evaluated``,
+        ``best_score``, ``median_score``, ``best_so_far``."""
+        with open(self.dir / "convergence.csv", newline="", encoding="utf-8") as f:
+            return [{k: _cell(v) for k, v in row.items()} for row in csv.DictReader(f)]
+
+    def __repr__(self) -> str:
+        return (
+            f"<jetflex.Design best {self.best_score:.3f} ({self.candidates} candidates, "
+            f"{self.feasible} feasible) in {str(self.dir)!r}>"
+        )
+
+
+def design_gait(
+    scene: Union[Scene, PathLike],
+    vary: Union[str, Mapping[str, Any], Sequence[Any]],
+    budget: int,
+    out: PathLike,
+    objective: str = "speed",
+    seed: int = 1,
+    spread: int = 4,
+    duration: Optional[float] = None,
+    population: Optional[int] = None,
+    max_flow_lpm: Optional[float] = None,
+    envelope: str = "strict",
+    jobs: Optional[int] = None,
+    resume: bool = False,
+    sets: Union[None, Mapping[str, TomlValue], Sequence[str]] = None,
+    margins: bool = False,
+) -> Design:
+    """Searches a rig's fields for a robot that walks, as ``jetflex design gait`` does (CMA-ES,
+    seeded, each generation's candidates in parallel), and returns the :class:`Design`.
+
+    Args:
+        scene: the rig: a :class:`Scene` read from a file (its ``set`` fields apply to every
+            candidate) or a scene file's path. The search reads the file, so a scene made
+            with :meth:`Scene.from_toml` must be saved first.
+        vary: the fields to search and their bounds, as ``--vary``: ``{"body[0].mass_g": (40,
+            100)}``, ``(LO, HI, STEP)`` for values on a grid (an integer field takes step 1),
+            or strings ``["body[0].mass_g=40:100", "actuator[*].segments=2:6:1"]``.
+        budget: evaluations in all, rounded down to whole generations (at least one).
+        out: the output directory; replaced if jetflex wrote it (else :class:`OutputError`).
+        objective: ``"speed"`` (the first body's forward speed), ``"cot"`` (its cost of
+            transport, minimised) or ``"speed-at-flow"`` (speed with every actuator at most
+            ``max_flow_lpm``).
+        seed: the search's seed: the same seed, scene and settings give the same result.
+        spread: each candidate runs as the first ``spread`` members of ``run --spread``
+            (nominal, dt/2, 2× substeps, turned 90°, …), 1 to 12, and is scored on them all.
+        duration: simulated time of each candidate's runs (s) instead of the scene's.
+        population: candidates per generation (default CMA-ES's 4 + ⌊3 ln(fields)⌋).
+        max_flow_lpm: the largest flow an actuator may get (L/min): needed by
+            ``"speed-at-flow"``, a limit for the other objectives.
+        envelope: ``"strict"``: a candidate with an actuator outside its measured envelope is
+            infeasible; ``"warn"``: it runs.
+        jobs: worker threads (default: one per core).
+        resume: continue the search whose journal is in ``out`` (after Ctrl-C or a kill); it
+            reaches the uninterrupted search's result.
+        sets: more fields set on every candidate, ``{field: value}`` or ``["FIELD=VALUE"]``.
+        margins: also run each feasible candidate at flow ×0.9 and ×1.1 and ground friction
+            ×0.8 and ×1.2, penalising a margin run that does not step (as ``--margins``).
+
+    Raises:
+        ArgumentError: an impossible argument (``e.argument`` names it: ``vary``, ``budget``…).
+        SceneError: a bad scene, or a field of ``vary`` or ``sets`` it does not have.
+        OutputError: ``out`` holds something jetflex did not write, or cannot be written.
+        KeyboardInterrupt: Ctrl-C: the search stops within a second; the exception's
+            ``journal`` and ``done`` say where the finished candidates are and how many, and
+            ``resume=True`` goes on from them.
+    """
+    s = scene if isinstance(scene, Scene) else Scene.load(scene)
+    figures = _jetflex.design_gait(
+        s._native,
+        _vary_args(vary),
+        _count(budget, "budget"),
+        os.fspath(out),
+        str(objective).replace("_", "-"),
+        _count(seed, "seed"),
+        _count(spread, "spread"),
+        None if duration is None else float(duration),
+        None if population is None else _count(population, "population"),
+        None if max_flow_lpm is None else float(max_flow_lpm),
+        str(envelope),
+        None if jobs is None else _count(jobs, "jobs"),
+        bool(resume),
+        _set_args(sets),
+        bool(margins),
+    )
+    return Design(figures)
 
 
 class Comparison:

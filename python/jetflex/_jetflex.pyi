@@ -22,6 +22,7 @@ class NativeScene:
     def duration(self) -> float: ...
     @property
     def is_rig(self) -> bool: ...
+    def envelope_json(self) -> str: ...
 
 class NativeResult:
     def summary_json(self) -> str: ...
@@ -45,6 +46,23 @@ def sweep(
     vary: Optional[List[str]],
     spread: Optional[int],
 ) -> str: ...
+def design_gait(
+    scene: NativeScene,
+    vary: List[str],
+    budget: int,
+    out: str,
+    objective: str,
+    seed: int,
+    spread: int,
+    duration: Optional[float],
+    population: Optional[int],
+    max_flow_lpm: Optional[float],
+    envelope: str,
+    jobs: Optional[int],
+    resume: bool,
+    sets: List[str],
+    margins: bool,
+) -> Dict[str, Any]: ...
 def compare(
     reference: Union[str, Tuple[int, int, bytes]],
     new: Union[str, Tuple[int, int, bytes]],

@@ -58,6 +58,12 @@ fn interruptible<T: Send>(
     });
     if let Some(e) = raised {
         jetflex::interrupt::clear();
+        // A search says what it finished (its journal): that message, on a KeyboardInterrupt.
+        if let Ok(Ok(Err(stopped @ Error::SearchInterrupted { .. }))) = &out
+            && e.is_instance_of::<pyo3::exceptions::PyKeyboardInterrupt>(py)
+        {
+            return Err(to_py(py, stopped));
+        }
         return Err(e);
     }
     match out {
@@ -141,6 +147,22 @@ fn build_error(py: Python<'_>, e: &Error) -> PyResult<PyErr> {
         }
         Error::Interrupted { .. } => {
             return Ok(pyo3::exceptions::PyKeyboardInterrupt::new_err(message));
+        }
+        Error::SearchInterrupted {
+            signal,
+            journal,
+            done,
+        } => {
+            let exc = py
+                .get_type::<pyo3::exceptions::PyKeyboardInterrupt>()
+                .call1((format!(
+                    "interrupted by {}: the {done} candidate(s) finished are in {}; continue with the same call and resume=True",
+                    jetflex::interrupt::signal_name(*signal),
+                    journal.display()
+                ),))?;
+            exc.setattr("journal", journal.display().to_string())?;
+            exc.setattr("done", *done)?;
+            return Ok(PyErr::from_value(exc));
         }
         _ => "JetflexError",
     };
@@ -237,6 +259,13 @@ impl NativeScene {
     #[getter]
     fn is_rig(&self) -> bool {
         self.scene.is_rig()
+    }
+
+    /// Each actuator against its measured envelope (`summary.json`'s per-actuator `envelope`),
+    /// as JSON text: `[{name, model, status, flow_lpm, …}]`.
+    fn envelope_json(&self) -> String {
+        serde_json::to_string(&jetflex::scene::envelope::envelope(&self.scene))
+            .expect("an envelope serialises")
     }
 }
 
@@ -437,6 +466,150 @@ fn sweep(
     })
 }
 
+/// A `design gait` argument error named as the Python argument (`budget`, not `--budget`).
+fn python_arg(e: Error) -> Error {
+    match e {
+        Error::BadArgument { arg, message } => Error::BadArgument {
+            arg: match arg {
+                "--vary" => "vary",
+                "--budget" => "budget",
+                "--spread" => "spread",
+                "--population" => "population",
+                "--max-flow-lpm" => "max_flow_lpm",
+                "--duration" => "duration",
+                "--jobs" => "jobs",
+                "--resume" => "resume",
+                other => other,
+            },
+            message,
+        },
+        other => other,
+    }
+}
+
+/// `jetflex design gait`: searches `vary` (`FIELD=LO:HI[:STEP]`) of `scene` (a scene file, with
+/// its sets and `sets`) into `out`; returns the outcome's figures as a dict.
+#[pyfunction]
+#[pyo3(signature = (scene, vary, budget, out, objective, seed, spread, duration, population, max_flow_lpm, envelope, jobs, resume, sets, margins))]
+#[allow(clippy::too_many_arguments)]
+fn design_gait<'py>(
+    py: Python<'py>,
+    scene: &NativeScene,
+    vary: Vec<String>,
+    budget: usize,
+    out: PathBuf,
+    objective: String,
+    seed: u64,
+    spread: usize,
+    duration: Option<f64>,
+    population: Option<usize>,
+    max_flow_lpm: Option<f64>,
+    envelope: String,
+    jobs: Option<usize>,
+    resume: bool,
+    sets: Vec<String>,
+    margins: bool,
+) -> PyResult<Bound<'py, PyDict>> {
+    use jetflex::design::gait::{Bound as Field, DesignSpec, Objective};
+    use jetflex::scene::EnvelopeMode;
+    let bad = |arg: &'static str, message: String| to_py(py, &Error::BadArgument { arg, message });
+    // The search reads the scene's file (and names it in its outputs): it must be the text
+    // this scene was made from.
+    match std::fs::read_to_string(&scene.path) {
+        Ok(text) if text == scene.source => {}
+        Ok(_) => {
+            return Err(bad(
+                "scene",
+                format!(
+                    "{} has changed since the scene was read: load it again (Scene.load), or save this scene to a file and give that",
+                    scene.path.display()
+                ),
+            ));
+        }
+        Err(_) => {
+            return Err(bad(
+                "scene",
+                format!(
+                    "{} is not a file: design_gait searches a scene file; save the scene first (e.g. Path(\"s.toml\").write_text(scene.to_toml())) and give its path",
+                    scene.path.display()
+                ),
+            ));
+        }
+    }
+    let bounds = vary
+        .iter()
+        .map(|v| Field::parse(v).map_err(|m| bad("vary", m)))
+        .collect::<PyResult<Vec<_>>>()?;
+    let objective = Objective::from_name(&objective).ok_or_else(|| {
+        bad(
+            "objective",
+            format!("must be \"speed\", \"cot\" or \"speed-at-flow\" (got {objective:?})"),
+        )
+    })?;
+    let envelope = EnvelopeMode::from_name(&envelope).ok_or_else(|| {
+        bad(
+            "envelope",
+            format!("must be \"strict\" or \"warn\" (got {envelope:?})"),
+        )
+    })?;
+    let mut all_sets = scene.sets.clone();
+    for s in &sets {
+        all_sets.push(SetField::parse(s).map_err(|m| bad("sets", m))?);
+    }
+    let jobs = jetflex::sweep::worker_count(jobs, "jobs").map_err(|e| to_py(py, &e))?;
+    let spec = DesignSpec {
+        scene: scene.path.clone(),
+        sets: all_sets,
+        bounds,
+        objective,
+        max_flow_lpm,
+        budget,
+        seed,
+        spread,
+        margins,
+        duration,
+        population,
+        envelope,
+        jobs,
+        out,
+        resume,
+        shard: None,
+    };
+    let o = interruptible(py, || {
+        jetflex::design::gait::run(&spec, &|_| {}).map_err(python_arg)
+    })?;
+    let d = PyDict::new(py);
+    d.set_item("dir", o.dir.display().to_string())?;
+    d.set_item(
+        "fields",
+        spec.bounds
+            .iter()
+            .map(|b| b.path.clone())
+            .collect::<Vec<_>>(),
+    )?;
+    d.set_item("best_score", o.best.score)?;
+    d.set_item("best_values", o.best.values.clone())?;
+    d.set_item("best_infeasible", o.best.infeasible.clone())?;
+    d.set_item(
+        "best_gait",
+        jetflex::design::gait::outputs::gait_line(&o.best),
+    )?;
+    d.set_item(
+        "best_json",
+        serde_json::to_string(&o.best).expect("a candidate serialises"),
+    )?;
+    d.set_item("candidates", o.candidates.len())?;
+    d.set_item(
+        "feasible",
+        o.candidates.iter().filter(|c| c.measured.is_some()).count(),
+    )?;
+    d.set_item("generations", o.generations)?;
+    d.set_item("restarts", o.restarts)?;
+    d.set_item("resumed", o.resumed)?;
+    d.set_item("population", o.population)?;
+    Ok(d)
+}
+
 /// An image given as a path (read as the CLI reads it) or as `(height, width, RGBA bytes)`.
 fn image_arg(
     py: Python<'_>,
@@ -511,6 +684,7 @@ fn _jetflex(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run, m)?)?;
     m.add_function(wrap_pyfunction!(snapshot, m)?)?;
     m.add_function(wrap_pyfunction!(sweep, m)?)?;
+    m.add_function(wrap_pyfunction!(design_gait, m)?)?;
     m.add_function(wrap_pyfunction!(compare, m)?)?;
     m.add("DEFAULT_TOLERANCE", jetflex::compare::DEFAULT_TOLERANCE)?;
     m.add("DEFAULT_MAX_PIXELS", jetflex::compare::DEFAULT_MAX_PIXELS)?;

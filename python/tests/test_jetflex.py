@@ -363,13 +363,20 @@ def test_help_says_what_every_argument_is() -> None:
         (jetflex.snapshot, ["scene", "at"]),
         (jetflex.sweep, ["scenes", "flow", "engine", "vary", "segments", "spread", "jobs"]),
         (jetflex.compare, ["reference", "new", "tolerance", "max_pixels", "max_mean", "max_p99"]),
+        (
+            jetflex.design_gait,
+            ["scene", "vary", "budget", "out", "objective", "seed", "spread", "duration", "population",
+             "max_flow_lpm", "envelope", "jobs", "resume", "sets", "margins"],
+        ),
         (jetflex.Scene.set, ["field", "value"]),
     ]:
         doc = f.__doc__ or ""
         for a in args:
             assert a in doc, f"{f.__name__}: {a}"
-    for field in ["summary", "trace", "frames", "theta_deg", "mm"]:
+    for field in ["summary", "trace", "frames", "theta_deg", "mm", "envelope", "speed_body_lengths_s"]:
         assert field in (jetflex.Result.__doc__ or "")
+    for field in ["best_score", "best_values", "best_gait", "candidates", "generations", "restarts", "resumed", "dir", "report"]:
+        assert field in (jetflex.Design.__doc__ or "")
 
 
 def test_mypy_accepts_the_stubs_and_the_example(root: Path, tmp_path: Path) -> None:
@@ -383,3 +390,210 @@ def test_mypy_accepts_the_stubs_and_the_example(root: Path, tmp_path: Path) -> N
             cwd=tmp_path,
         )
         assert p.returncode == 0, p.stdout + p.stderr
+
+
+# The envelope and the gait designer.
+
+
+def test_result_envelope_of_the_quadruped_is_extrapolated(root: Path) -> None:
+    r = jetflex.run(root / "scenes" / "quadruped.toml", duration=1.0)
+    env = r.envelope
+    assert [e["name"] for e in env] == ["fl", "fr", "rl", "rr"]
+    for e in env:
+        assert e["status"] == "extrapolated" and e["model"] == "A"
+        assert e["flow_lpm"] == [180.0, 180.0] and e["measured_flow_lpm"] == [30.0, 60.0]
+        assert e["psi_beyond_deg"] == pytest.approx(16.0, abs=1e-6)
+        assert e["psi_deg"] == pytest.approx(26.0, abs=1e-6)
+    assert r.envelope_status == "extrapolated" == r.summary["envelope"]
+    assert r.summary["envelope_psi_beyond_deg"] == pytest.approx(16.0, abs=1e-6)
+    assert r.summary["envelope_mode"] == "warn"
+    # The same verdicts before any run.
+    assert jetflex.Scene.load(root / "scenes" / "quadruped.toml").envelope == env
+    # Speed in body lengths per second: the chassis is 100 mm along +X.
+    solid = r.summary["rig"]["solids"][0]
+    assert solid["body_length_mm"] == pytest.approx(100.0)
+    assert r.speed_mm_s is not None and r.speed_mm_s > 50.0
+    assert r.speed_mm_s == solid["mean_speed_mm_s"]
+    assert r.speed_body_lengths_s == pytest.approx(r.speed_mm_s / 100.0, rel=1e-12)
+
+
+def test_result_envelope_of_walker60_is_inside(root: Path, py_run: jetflex.Result) -> None:
+    r = jetflex.run(root / "scenes" / "walker60.toml", duration=0.5)
+    assert r.envelope_status == "inside"
+    assert [(e["name"], e["status"], e["psi_beyond_deg"]) for e in r.envelope] == [
+        ("left", "inside", 0.0),
+        ("right", "inside", 0.0),
+    ]
+    assert r.speed_body_lengths_s is not None and r.speed_body_lengths_s > 0.0
+    # Not a rig: no speed.
+    assert py_run.speed_mm_s is None and py_run.speed_body_lengths_s is None
+
+
+def test_a_strict_envelope_refuses_the_quadruped_as_the_cli_does(root: Path, cli: Path, tmp_path: Path) -> None:
+    scene = root / "scenes" / "quadruped.toml"
+    p = run_cli(cli, ["run", str(scene), "--no-render", "--set", "sim.envelope=strict"], cwd=tmp_path, check=False)
+    assert p.returncode == 2
+    s = jetflex.Scene.load(scene)
+    with pytest.raises(jetflex.SceneError) as e:
+        jetflex.run(s.set("sim.envelope", "strict"))
+    msg = str(e.value)
+    assert msg == error_line(p) and "\n" not in msg
+    assert "actuator `fl`" in msg and "180.0 L/min" in msg and "30–60 L/min" in msg
+    assert e.value.field == "supply[0].flow_lpm"
+    # The refused set leaves the scene as it was: it runs, with a warning in its summary.
+    assert s.sets == []
+    # 220 L/min over four legs is 55 each: inside Model A's 30–60, out of its 40–50 stall band.
+    ok = s.set("supply[0].flow_lpm", 220.0).set("sim.envelope", "strict")
+    assert [e["status"] for e in ok.envelope] == ["inside"] * 4
+
+
+WALKER_DESIGN = dict(budget=8, population=4, spread=1, duration=0.5, seed=3)
+
+
+def _design_cli_args(scene: Path, out: Path) -> list:
+    return [
+        "design", "gait", str(scene), "--vary", "body[0].mass_g=40:100", "--budget", "8",
+        "--population", "4", "--spread", "1", "--duration", "0.5", "--seed", "3", "--out", str(out),
+    ]
+
+
+def test_design_gait_repeats_and_writes_the_clis_files(root: Path, cli: Path, tmp_path: Path) -> None:
+    scene = root / "scenes" / "walker60.toml"
+    run_cli(cli, _design_cli_args(scene, tmp_path / "cli"), cwd=tmp_path)
+    a = jetflex.design_gait(jetflex.Scene.load(scene), {"body[0].mass_g": (40, 100)}, out=tmp_path / "a", **WALKER_DESIGN)
+    b = jetflex.design_gait(scene, ["body[0].mass_g=40:100"], out=tmp_path / "b", **WALKER_DESIGN)
+    assert a.best_score == b.best_score and a.best_values == b.best_values
+    assert list(a.best_values) == ["body[0].mass_g"] and 40.0 <= a.best_values["body[0].mass_g"] <= 100.0
+    assert a.best_score > 0.0 and a.best_infeasible is None and a.feasible == a.candidates == 8
+    assert (a.generations, a.population, a.restarts, a.resumed) == (2, 4, 0, 0)
+    assert a.convergence == b.convergence and [r["generation"] for r in a.convergence] == [0, 1]
+    assert a.convergence[-1]["best_so_far"] == pytest.approx(a.best_score, abs=1e-6)
+    assert a.dir == tmp_path / "a" and "jetflex.Design" in repr(a) and "\n" not in repr(a)
+    # The CLI's numbers and files, byte for byte.
+    cli_dir = tmp_path / "cli"
+    want = json.loads((cli_dir / "design.json").read_text())
+    assert a.summary == want and want["best"]["score"] == a.best_score
+    assert a.best_gait == want["best_gait"] and "mm/s" in a.best_gait and "BL/s" in a.best_gait
+    for f in ["best.toml", "convergence.csv", "report.md", "design.json"]:
+        assert (a.dir / f).read_bytes() == (cli_dir / f).read_bytes(), f
+    assert a.report == (cli_dir / "report.md").read_text() and "8 candidates evaluated, 8 feasible" in a.report
+    # The best scene runs, with the best mass in it.
+    best = a.best_scene
+    assert isinstance(best, jetflex.Scene) and f"mass_g = {a.best_values['body[0].mass_g']}" in best.to_toml()
+    r = jetflex.run(best, duration=0.5)
+    assert r.speed_mm_s is not None and r.speed_mm_s > 0.0
+    # Resumed over its own finished journal: every candidate read back, the same result.
+    c = jetflex.design_gait(scene, {"body[0].mass_g": (40, 100)}, out=tmp_path / "a", resume=True, **WALKER_DESIGN)
+    assert c.resumed == c.candidates == 8 and (c.best_score, c.best_values) == (a.best_score, a.best_values)
+    # Another search's journal is refused.
+    with pytest.raises(jetflex.ArgumentError) as e:
+        jetflex.design_gait(scene, {"body[0].mass_g": (40, 100)}, out=tmp_path / "a", resume=True, **{**WALKER_DESIGN, "seed": 4})
+    assert e.value.argument == "resume" and "another search" in str(e.value)
+
+
+def test_design_gait_outside_the_envelope_has_no_feasible_candidate(root: Path, tmp_path: Path) -> None:
+    # 130–150 L/min split over two legs: 65–75 L/min each, beyond Model C's measured 20–60.
+    d = jetflex.design_gait(
+        root / "scenes" / "walker60.toml",
+        {"supply[0].flow_lpm": (130, 150)},
+        budget=4,
+        population=4,
+        spread=1,
+        duration=0.5,
+        out=tmp_path / "d",
+    )
+    assert d.feasible == 0 and d.candidates == 4 and d.best_score <= -1e6
+    assert d.best_infeasible is not None and d.best_infeasible.startswith("outside the envelope")
+    assert d.best_gait.startswith("infeasible: outside the envelope")
+    assert d.summary["best"]["infeasible"] == d.best_infeasible and d.summary["envelope"] == "strict"
+    assert "0 feasible" in d.report and "outside the envelope" in d.report
+    assert all(60.0 < v / 2 < 80.0 for v in d.best_values.values())
+
+
+def test_design_gait_errors_are_the_packages_exceptions(root: Path, cli: Path, tmp_path: Path) -> None:
+    scene = root / "scenes" / "walker60.toml"
+    p = run_cli(
+        cli,
+        ["design", "gait", str(scene), "--vary", "body[0].nope=1:2", "--budget", "8", "--out", str(tmp_path / "c")],
+        cwd=tmp_path,
+        check=False,
+    )
+    assert p.returncode == 2
+    with pytest.raises(jetflex.SceneError) as e:
+        jetflex.design_gait(scene, {"body[0].nope": (1, 2)}, budget=8, out=tmp_path / "p")
+    assert str(e.value) == error_line(p) and "\n" not in str(e.value)
+    assert e.value.field == "body[0].nope" and "unknown field `nope`" in str(e.value)
+    assert not (tmp_path / "p").exists()  # checked before anything is written
+    for kwargs, arg, text in [
+        (dict(vary=["body[0].mass_g=100:40"]), "vary", "HI must be above LO"),
+        (dict(vary={"body[0].mass_g": (40,)}), "vary", "(LO, HI)"),
+        (dict(vary=[], budget=8), "vary", "at least one field"),
+        (dict(budget=0), "budget", "between 1 and"),
+        (dict(budget=-1), "budget", "negative"),
+        (dict(spread=13), "spread", "between 1 and 12"),
+        (dict(objective="fast"), "objective", "speed-at-flow"),
+        (dict(objective="speed_at_flow"), "max_flow_lpm", "max-flow-lpm"),
+        (dict(envelope="loose"), "envelope", "strict"),
+        (dict(jobs=0), "jobs", "at least 1"),
+    ]:
+        args = {"vary": {"body[0].mass_g": (40, 100)}, "budget": 4, **kwargs}
+        with pytest.raises(jetflex.ArgumentError) as a:
+            jetflex.design_gait(scene, out=tmp_path / "p", **args)
+        assert a.value.argument == arg and text in str(a.value), (kwargs, str(a.value))
+        assert str(a.value).startswith(f"argument {arg}: ") and "\n" not in str(a.value)
+    # A scene that is no file cannot be searched (the search reads the file).
+    s = jetflex.Scene.from_toml(scene.read_text(), path=tmp_path / "nowhere.toml")
+    with pytest.raises(jetflex.ArgumentError, match="save the scene first"):
+        jetflex.design_gait(s, {"body[0].mass_g": (40, 100)}, budget=4, out=tmp_path / "p")
+    # Not a rig.
+    with pytest.raises(jetflex.ArgumentError, match="not a rig"):
+        jetflex.design_gait(root / "scenes" / "model_d.toml", {"actuator[0].flow_lpm": (30, 60)}, budget=4, out=tmp_path / "p")
+    # An output jetflex did not write is left alone.
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "notes.txt").write_text("keep me")
+    with pytest.raises(jetflex.OutputError):
+        jetflex.design_gait(scene, {"body[0].mass_g": (40, 100)}, budget=4, spread=1, duration=0.1, out=mine)
+    assert sorted(os.listdir(mine)) == ["notes.txt"]
+
+
+def test_sigint_in_design_gait_raises_keyboard_interrupt_within_a_second(root: Path, tmp_path: Path) -> None:
+    script = tmp_path / "design.py"
+    script.write_text(
+        textwrap.dedent(
+            f"""
+            import signal, jetflex
+            signal.signal(signal.SIGINT, signal.default_int_handler)  # as in the run's test
+            print("started", flush=True)
+            try:
+                jetflex.design_gait({str(root / "scenes" / "walker60.toml")!r}, {{"body[0].mass_g": (40, 100)}},
+                                    budget=100000, spread=1, duration=600.0, out={str(tmp_path / "d")!r})
+            except KeyboardInterrupt as e:
+                print("interrupted", getattr(e, "done", None), getattr(e, "journal", None), flush=True)
+                raise
+            print("finished", flush=True)
+            """
+        )
+    )
+    p = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    assert p.stdout is not None
+    assert p.stdout.readline().strip() == "started"
+    time.sleep(1.0)
+    assert p.poll() is None
+    sent = time.monotonic()
+    p.send_signal(signal.SIGINT)
+    try:
+        out, err = p.communicate(timeout=30)
+    except subprocess.TimeoutExpired:
+        state = _process_state(p.pid)
+        p.kill()
+        out, err = p.communicate()
+        raise AssertionError(f"still running 30 s after SIGINT: stdout {out!r}, stderr {err[-2000:]!r}\n{state}")
+    took = time.monotonic() - sent
+    assert "interrupted" in out and "KeyboardInterrupt" in err, (out, err)
+    assert took < 1.0, f"took {took:.2f} s"
+    # The journal is left for resume=True, and the exception says so.
+    journal = tmp_path / "d" / "journal.jsonl"
+    assert journal.is_file()
+    assert out.split() == ["interrupted", "0", str(journal)], out
+    assert f"the 0 candidate(s) finished are in {journal}; continue with the same call and resume=True" in err, err
