@@ -13,6 +13,7 @@ mod golden;
 mod golden_meta;
 mod parallel;
 mod render;
+mod rig_convergence;
 mod rigs;
 mod rod_engine;
 mod rod_reference;

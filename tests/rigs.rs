@@ -210,9 +210,11 @@ fn walker4_crawls_forward_and_its_mirror_image_backward() {
 
 #[test]
 fn conveyor_carries_the_box_forward_and_not_with_the_air_off() {
-    let s = load(&root().join("scenes/conveyor.toml"), None, None, Some(1.0));
+    // The scene's own 0.8 s (the box stays over the array; at 1.2 s, before issue 26, boxes fell
+    // off the far end).
+    let s = load(&root().join("scenes/conveyor.toml"), None, None, None);
     let dx = displacement_x(&s, 0);
-    // Well beyond settling (below): at least one actuator pitch (25 mm) in 1 s.
+    // Well beyond settling (below): at least one actuator pitch (25 mm) in 0.8 s.
     assert!(dx > 25.0, "box moved {dx} mm");
     let back = displacement_x(&mirrored(s.clone()), 0);
     assert!(back < -25.0, "leaning the other way: {back} mm");
@@ -520,27 +522,57 @@ fn check_power_and_load(r: &RigRun, legs: &[usize], q_lpm: f64) {
     );
 }
 
-// The rig rows below are one sample of chaotic contact dynamics (README, "Rigs" and "Time step"):
-// any change to the physics or the step moves them, and then these tests fail until the README
-// rows are rerun with the change. That is their job.
+// The rig rows below are single runs. walker4 and walker6 converge (tests/rig_convergence.rs:
+// the 8 headings, dt/2 and 2 × substeps agree within 0.2%), so their rows are the rig's
+// numbers; the conveyor stays chaotic (README, "Rigs" and "Time step"), its row is one sample
+// and its `--spread` interval is held in tests/rig_convergence.rs. Any change to the physics or
+// the step moves the conveyor's row, and then this test fails until the README row is rerun
+// with the change. That is its job.
+
+/// The jet of `leg` is still switching at the end of the run: its last switch (`<leg>_s`) lies
+/// in the last `within` seconds, and after the transient its bend swings past ±Ψ (10° at
+/// 60 L/min), which a parked leg ringing inside Ψ does not reach.
+fn keeps_switching(r: &RigRun, leg: &str, within: f64) {
+    let s = r.column(&format!("{leg}_s"));
+    let t = r.column("t_s");
+    let theta = r.column(&format!("{leg}_theta_deg"));
+    let end = t[t.len() - 1];
+    let last = (1..s.len()).rev().find(|&i| s[i] != s[i - 1]).unwrap();
+    assert!(
+        t[last] > end - within,
+        "{leg}'s last switch at {} s of {end} s",
+        t[last]
+    );
+    let late = r.summary["transient_s"].as_f64().unwrap();
+    let swing = theta
+        .iter()
+        .zip(&t)
+        .filter(|(_, time)| **time > late)
+        .fold(0.0f64, |m, (th, _)| m.max(th.abs()));
+    assert!(swing > 10.0, "{leg} swings only to {swing}° (parked?)");
+}
 
 #[test]
 fn walker4_matches_its_readme_row() {
-    // README: +180.7 mm in 5 s (36.1 mm/s), heading drift −65°, the switching legs at
-    // 7.16–7.28 Hz, not in phase (0°, −133°, 161°, 27°), the front right leg's jet parked from
-    // 2.6 s on, 7.10 Hz on fixed bases; cost of transport 69.8; gait diagram empty (no leg
-    // touches the ground).
+    // README: +369.5 mm in 5 s (73.9 mm/s), heading drift 0.0°, all four legs switching in
+    // phase at 8.34 Hz (phases within 0.4° of the front left leg's, coherence 1.00; 7.10 Hz on
+    // fixed bases), none parked; cost of transport 34.1; gait diagram empty (no leg touches the
+    // ground).
     let r = RigRun::new("walker4.toml");
     let body = r.solid(0);
     near_fields(
         body,
         &[
-            ("net_displacement_mm", 180.7, "displacement"),
-            ("mean_speed_mm_s", 36.1, "speed"),
-            ("heading_drift_deg", -65.0, "heading drift"),
-            ("cost_of_transport", 69.8, "cost of transport"),
+            ("net_displacement_mm", 369.5, "displacement"),
+            ("mean_speed_mm_s", 73.9, "speed"),
+            ("cost_of_transport", 34.1, "cost of transport"),
         ],
     );
+    // The README's 0.0° at the precision printed (it converged: ≤ 1° at every heading and step,
+    // tests/rig_convergence.rs). Before issue 26 it was −65°.
+    let drift = body["heading_drift_deg"].as_f64().unwrap();
+    assert!(drift.abs() < 0.05, "heading drift {drift}° vs README 0.0°");
+    assert_eq!(body["regime"], "vibrating");
     r.check_solid_against_trace(0);
     check_power_and_load(&r, &[0; 4], 60.0);
     // The row's contrast: the same leg (Model A, N = 4, 60 L/min) on a fixed base, at the
@@ -557,116 +589,105 @@ fn walker4_matches_its_readme_row() {
         .frequency_hz
         .unwrap();
     assert!((f_fixed - 7.10).abs() < 0.005, "fixed base: {f_fixed} Hz");
-    for (name, phase) in [("fl", 0.0), ("fr", -133.0), ("rl", 161.0), ("rr", 27.0)] {
+    for name in ["fl", "fr", "rl", "rr"] {
         let (rig, top) = r.actuator(name);
-        // Parked: its jet stops switching and it rings inside ±Ψ (10° at 60 L/min).
-        let parked = name == "fr";
-        // 1% of the quoted range: 10% would take in the fixed-base 7.10 Hz the row contrasts.
-        let f = top["frequency_hz"].as_f64().unwrap();
-        if !parked {
-            assert!((7.16 * 0.99..=7.28 * 1.01).contains(&f), "{name}: {f} Hz");
-        }
+        // 1%: 10% would take in the fixed-base 7.10 Hz the row contrasts.
+        near(top["frequency_hz"].as_f64().unwrap(), 8.34, 0.01, name);
         assert_eq!(top["sustained"], true, "{name}");
-        near_phase(rig["phase_deg"].as_f64().unwrap(), phase, 10.0, name);
+        // "In phase": within 10° of the front left leg, and coherent.
+        near_phase(rig["phase_deg"].as_f64().unwrap(), 0.0, 10.0, name);
+        let coherence = rig["phase_coherence"].as_f64().unwrap();
+        assert!(coherence > 0.99, "{name}: coherence {coherence}");
         assert_eq!(
             rig["duty_factor"].as_f64().unwrap(),
             0.0,
             "{name} never touches"
         );
         assert_eq!(r.contact_fraction(name), 0.0, "{name}: trace _contact");
-        assert_eq!(rig["switching"], !parked, "{name}");
-        if parked {
-            let s = r.column("fr_s");
-            let t = r.column("t_s");
-            let theta = r.column("fr_theta_deg");
-            let last = (1..s.len()).rev().find(|&i| s[i] != s[i - 1]).unwrap();
-            assert!(
-                (2.5..2.7).contains(&t[last]),
-                "fr's last switch at {} s",
-                t[last]
-            );
-            let settled = t[last] + 0.4;
-            let ring = theta
-                .iter()
-                .zip(&t)
-                .filter(|(_, time)| **time > settled)
-                .fold(0.0f64, |m, (th, _)| m.max(th.abs()));
-            assert!(ring < 10.0, "fr rings inside Ψ: up to {ring}°");
-        }
+        // None parked (before issue 26 the front right leg's jet stopped at 2.6 s): every jet
+        // switches to the end, a switch every half cycle (0.06 s).
+        assert_eq!(rig["switching"], true, "{name}");
+        keeps_switching(&r, name, 0.1);
     }
 }
 
 #[test]
 fn walker6_matches_its_readme_row() {
-    // README: +83.8 mm in 5 s (16.8 mm/s); A legs 7.66–7.74 Hz, B legs 4.54 Hz (phase coherence
-    // 0.03: they drift); B tips brush the ground (duty 0.033–0.036); cost of transport 130.
+    // README: +124.7 mm in 5 s (24.9 mm/s), heading drift 0.0°; A legs 7.82 Hz in phase, B legs
+    // 4.52 Hz (phase coherence 0.035: they drift against the A legs); no tip touches the ground
+    // (before issue 26 the B tips brushed it, duty 0.033–0.036); cost of transport 87.1.
     let r = RigRun::new("walker6.toml");
     let body = r.solid(0);
     near_fields(
         body,
         &[
-            ("net_displacement_mm", 83.8, "displacement"),
-            ("mean_speed_mm_s", 16.8, "speed"),
-            ("cost_of_transport", 130.0, "cost of transport"),
+            ("net_displacement_mm", 124.7, "displacement"),
+            ("mean_speed_mm_s", 24.9, "speed"),
+            ("cost_of_transport", 87.1, "cost of transport"),
         ],
     );
+    let drift = body["heading_drift_deg"].as_f64().unwrap();
+    assert!(drift.abs() < 0.05, "heading drift {drift}° vs README 0.0°");
+    assert_eq!(body["regime"], "vibrating");
     r.check_solid_against_trace(0);
     check_power_and_load(&r, &[0, 0, 1, 1, 0, 0], 60.0);
     for name in ["fl", "fr", "rl", "rr"] {
         let (rig, top) = r.actuator(name);
-        let f = top["frequency_hz"].as_f64().unwrap();
+        near(top["frequency_hz"].as_f64().unwrap(), 7.82, 0.01, name);
+        near_phase(rig["phase_deg"].as_f64().unwrap(), 0.0, 10.0, name);
+        let coherence = rig["phase_coherence"].as_f64().unwrap();
+        assert!(coherence > 0.99, "A leg {name}: coherence {coherence}");
+    }
+    for name in ["ml", "mr"] {
+        let (rig, top) = r.actuator(name);
+        near(top["frequency_hz"].as_f64().unwrap(), 4.52, 0.01, name);
+        // "They drift": coherence at the README's 0.035, ±0.005 as printed before issue 26.
+        let coherence = rig["phase_coherence"].as_f64().unwrap();
         assert!(
-            (7.66 * 0.99..=7.74 * 1.01).contains(&f),
-            "A leg {name}: {f} Hz"
+            (0.03..0.04).contains(&coherence),
+            "{name}: coherence {coherence}"
         );
+    }
+    for name in ["fl", "fr", "ml", "mr", "rl", "rr"] {
+        let (rig, _) = r.actuator(name);
         assert_eq!(
             rig["duty_factor"].as_f64().unwrap(),
             0.0,
             "{name} never touches"
         );
+        // The trace's unmerged contact column agrees with the summary's contact fraction: none.
         assert_eq!(r.contact_fraction(name), 0.0, "{name}: trace _contact");
-    }
-    for name in ["ml", "mr"] {
-        let (rig, top) = r.actuator(name);
-        near(top["frequency_hz"].as_f64().unwrap(), 4.54, 0.01, name);
-        // "They drift": coherence at the README's 0.03, to the precision it is printed at.
-        let coherence = rig["phase_coherence"].as_f64().unwrap();
-        assert!(
-            (0.025..0.035).contains(&coherence),
-            "{name}: coherence {coherence}"
-        );
-        let duty = rig["duty_factor"].as_f64().unwrap();
-        assert!(
-            (0.033 * 0.9..=0.036 * 1.1).contains(&duty),
-            "{name}: duty {duty}"
-        );
-        // The trace's unmerged contact column agrees with the summary's contact fraction.
-        let c = r.contact_fraction(name);
-        let summary = rig["contact_fraction"].as_f64().unwrap();
-        assert!((c - summary).abs() < 1e-3, "{name}: trace {c} vs {summary}");
-        assert!(
-            c > 0.0 && c <= duty + 1e-9,
-            "{name}: contact {c}, duty {duty}"
-        );
+        assert_eq!(rig["contact_fraction"].as_f64().unwrap(), 0.0, "{name}");
+        assert_eq!(rig["switching"], true, "{name}");
+        // A B leg switches every 0.11 s, an A leg every 0.064 s.
+        keeps_switching(&r, name, 0.15);
     }
 }
 
 #[test]
 fn the_conveyor_matches_its_readme_row() {
-    // README: box +184 mm in 1.2 s (153 mm/s), tip duty factors 0–0.36.
+    // README: box +203.5 mm in 0.8 s (254.4 mm/s), heading +5.4°, tip duty factors 0–0.36; one
+    // sample of a chaotic rig, whose `--spread 12` interval (229.3 [141.4, 279.5] mm/s)
+    // tests/rig_convergence.rs holds.
     let r = RigRun::new("conveyor.toml");
-    assert_eq!(r.summary["duration_s"], 1.2);
+    assert_eq!(r.summary["duration_s"], 0.8);
     let the_box = r.solid(0);
     assert_eq!(the_box["name"], "box");
     near_fields(
         the_box,
         &[
-            ("net_displacement_mm", 184.0, "box displacement"),
-            ("mean_speed_mm_s", 153.0, "box speed"),
+            ("net_displacement_mm", 203.5, "box displacement"),
+            ("mean_speed_mm_s", 254.4, "box speed"),
+            ("heading_drift_deg", 5.4, "box heading drift"),
         ],
     );
     assert!(the_box["jet_power_w"].is_null(), "a loose box has no jets");
     r.check_solid_against_trace(0);
+    // The box stays over the array (why the run is 0.8 s): its centre ends short of the last
+    // tips at x = 275 mm.
+    let x = r.column("box_x_mm");
+    let end = x[x.len() - 1];
+    assert!(end < 275.0, "box ends at x = {end} mm");
     let duties: Vec<f64> = r.summary["rig"]["actuators"]
         .as_array()
         .unwrap()
@@ -700,8 +721,10 @@ fn the_quadruped_matches_its_readme_row() {
             "contact_between_moving_bodies": spring(500.0, 1.0),
         })
     );
-    // walker4 sets none of them: Rapier's 60 Hz against the ground, 30 Hz between bodies.
-    let w = RigRun::new("walker4.toml");
+    // array12 sets none of them: Rapier's 60 Hz against fixed bodies, 30 Hz between moving ones,
+    // one PGS iteration. (walker4, walker6 and the conveyor set the quadruped's contact since
+    // issue 26; their rows above are read on it.)
+    let w = RigRun::new("array12.toml");
     assert_eq!(w.summary["solver"]["pgs_iterations"], 1);
     assert_eq!(w.summary["solver"]["contact"], spring(60.0, 10.0));
     assert_eq!(

@@ -304,11 +304,13 @@ mod tests {
     use rapier3d::prelude::Pose;
 
     /// The regularised clamp joint holds each leg where it was mounted. Over 5 s of walker4
-    /// (legs released from 40° bends, then shaking a 60 g body at 7–8 Hz) the clamp stays within
-    /// 10 µm of its mount throughout; it turns by up to 0.5° in the violent first 0.5 s and
-    /// stays bounded after: 0.94°, reached by 2 s and not exceeded in the 3 s after (the rear
-    /// left leg, whose gait is out of phase with the others since the jet switches inside the
-    /// step; with the legs in phase it was below 0.01°). At 3 kHz the turn grows without bound.
+    /// (legs released from 40° bends, then shaking a 60 g body at 8.3 Hz) the clamp stays within
+    /// 10 µm of its mount throughout (3.0 µm measured); it turns by up to 0.5° in the violent
+    /// first 0.5 s (0.14° measured) and stays bounded after. Since issue 26 (stiff contact,
+    /// 0.05 skids) walker4's four legs run in phase and the turn after 0.5 s reads 0, below
+    /// f32's `angle_between` resolution (about 0.04°); the 1.2° bound is from the gait before,
+    /// whose rear left leg ran out of phase and turned its clamp 0.94°, reached by 2 s and not
+    /// exceeded in the 3 s after. At 3 kHz (on that gait) the turn grew without bound.
     #[test]
     fn clamps_stay_on_their_mounts() {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/walker4.toml");
