@@ -179,7 +179,9 @@ impl Error {
     /// The signal that stopped the work, if a signal did.
     pub fn signal(&self) -> Option<i32> {
         match self {
-            Error::Interrupted { signal } | Error::SearchInterrupted { signal, .. } => Some(*signal),
+            Error::Interrupted { signal } | Error::SearchInterrupted { signal, .. } => {
+                Some(*signal)
+            }
             _ => None,
         }
     }

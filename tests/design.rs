@@ -166,8 +166,14 @@ fn ctrl_c_leaves_a_resumable_journal_and_says_how_to_go_on() {
     while journal(&i).len() < 2 && start.elapsed() < Duration::from_secs(120) {
         std::thread::sleep(Duration::from_millis(10));
     }
-    assert!(child.try_wait().unwrap().is_none(), "finished before the signal");
-    assert_eq!(unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGINT) }, 0);
+    assert!(
+        child.try_wait().unwrap().is_none(),
+        "finished before the signal"
+    );
+    assert_eq!(
+        unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGINT) },
+        0
+    );
     let o = child.wait_with_output().unwrap();
     assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
     let e = error_line(&o);
@@ -264,7 +270,12 @@ fn margins_run_each_candidate_off_nominal_and_the_score_is_the_documented_sum() 
             .collect();
         assert_eq!(
             labels,
-            ["flow ×0.9", "flow ×1.1", "ground friction ×0.8", "ground friction ×1.2"]
+            [
+                "flow ×0.9",
+                "flow ×1.1",
+                "ground friction ×0.8",
+                "ground friction ×1.2"
+            ]
         );
         // score = median speed − 1000 × (regime + legs + heading + spread + bounds + margins).
         let p = &m["penalties"];

@@ -420,7 +420,9 @@ fn a_one_second_run_reports_sustained_unknown() {
         .lines()
         .find(|l| l.trim_start().starts_with("model_d"))
         .unwrap();
-    assert!(row.trim_end().ends_with("unknown"), "{row}");
+    // The sustained column, then the envelope's (60 L/min is inside Model D's 30–60 L/min).
+    let cols: Vec<&str> = row.split_whitespace().collect();
+    assert_eq!(cols[cols.len() - 2..], ["unknown", "inside"], "{row}");
     assert!(row.contains('—'), "no frequency either: {row}");
     let summary: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(tmp.path().join("run/summary.json")).unwrap(),
@@ -434,7 +436,8 @@ fn a_one_second_run_reports_sustained_unknown() {
         .lines()
         .find(|l| l.trim_start().starts_with("model_d"))
         .unwrap();
-    assert!(row.trim_end().ends_with("yes"), "{row}");
+    let cols: Vec<&str> = row.split_whitespace().collect();
+    assert_eq!(cols[cols.len() - 2..], ["yes", "inside"], "{row}");
 }
 
 #[test]

@@ -187,7 +187,9 @@ pub fn run_variants(scene: &Scene, variants: &[Variant]) -> Result<Vec<RigReport
             let r = crate::run::simulate(&v.apply(scene), false, &mut |_, _| {})?;
             r.rig.ok_or_else(|| Error::BadArgument {
                 arg: "--spread",
-                message: "the scene is not a rig (no ground, bodies or objects): it has no gait to bound".into(),
+                message:
+                    "the scene is not a rig (no ground, bodies or objects): it has no gait to bound"
+                        .into(),
             })
         })
         .collect();

@@ -28,28 +28,42 @@ pub struct Vary {
     pub values: Vec<f64>,
 }
 
-impl Vary {
-    /// Parses `FIELD=LO:HI:STEP` (inclusive of HI when the steps land on it) or `FIELD=V`.
-    pub fn parse(s: &str) -> std::result::Result<Self, String> {
-        let (path, range) = s.split_once('=').ok_or_else(|| {
-            format!("`{s}` is not FIELD=LO:HI:STEP, e.g. ground.friction=0.3:0.7:0.1")
-        })?;
-        let path = path.trim();
-        if path.is_empty() {
-            return Err(format!("`{s}` names no field"));
-        }
-        let num = |p: &str| -> std::result::Result<f64, String> {
+/// `FIELD=RANGE` split into the field path and the range's `:`-separated numbers, each checked
+/// finite; `usage` ("FIELD=LO:HI:STEP", with `example`) goes into the messages. Shared by
+/// `sweep --vary` and `design gait --vary`.
+pub(crate) fn field_and_numbers(
+    s: &str,
+    usage: &str,
+    example: &str,
+) -> std::result::Result<(String, Vec<f64>), String> {
+    let (path, range) = s
+        .split_once('=')
+        .ok_or_else(|| format!("`{s}` is not {usage}, e.g. {example}"))?;
+    let path = path.trim();
+    if path.is_empty() {
+        return Err(format!("`{s}` names no field"));
+    }
+    let numbers = range
+        .split(':')
+        .map(|p| {
             p.trim()
                 .parse::<f64>()
                 .ok()
                 .filter(|v| v.is_finite())
-                .ok_or_else(|| format!("`{p}` in `{s}` is not a number; use FIELD=LO:HI:STEP"))
-        };
-        let parts: Vec<&str> = range.split(':').collect();
-        let values = match parts.as_slice() {
-            [v] => vec![num(v)?],
+                .ok_or_else(|| format!("`{p}` in `{s}` is not a number; use {usage}"))
+        })
+        .collect::<std::result::Result<Vec<f64>, String>>()?;
+    Ok((path.to_string(), numbers))
+}
+
+impl Vary {
+    /// Parses `FIELD=LO:HI:STEP` (inclusive of HI when the steps land on it) or `FIELD=V`.
+    pub fn parse(s: &str) -> std::result::Result<Self, String> {
+        let (path, parts) =
+            field_and_numbers(s, "FIELD=LO:HI:STEP", "ground.friction=0.3:0.7:0.1")?;
+        let values = match *parts.as_slice() {
+            [v] => vec![v],
             [lo, hi, step] => {
-                let (lo, hi, step) = (num(lo)?, num(hi)?, num(step)?);
                 if step <= 0.0 {
                     return Err(format!("the step in `{s}` must be positive"));
                 }
@@ -68,15 +82,12 @@ impl Vary {
             }
             _ => return Err(format!("`{s}` is not FIELD=LO:HI:STEP")),
         };
-        Ok(Self {
-            path: path.to_string(),
-            values,
-        })
+        Ok(Self { path, values })
     }
 }
 
 /// A number as a TOML value: integers without a decimal point (so integer fields take them).
-fn toml_number(v: f64) -> String {
+pub(crate) fn toml_number(v: f64) -> String {
     if v.fract() == 0.0 && v.abs() < 1e15 {
         format!("{}", v as i64)
     } else {

@@ -38,6 +38,7 @@ use crate::actuator::EnvelopeStatus;
 use crate::error::{Error, Result};
 use crate::scene::{EnvelopeMode, Overrides, Scene, SetField};
 use crate::sweep::shard::Shard;
+use crate::sweep::vary::toml_number;
 
 pub use journal::{Entry, Journal};
 pub use score::{INFEASIBLE, Measured, Objective, Penalties, WEIGHT};
@@ -63,24 +64,14 @@ pub struct Bound {
 impl Bound {
     /// Parses `FIELD=LO:HI` or `FIELD=LO:HI:STEP`.
     pub fn parse(s: &str) -> std::result::Result<Self, String> {
-        let (path, range) = s
-            .split_once('=')
-            .ok_or_else(|| format!("`{s}` is not FIELD=LO:HI, e.g. body[0].mass_g=100:300"))?;
-        let path = path.trim();
-        if path.is_empty() {
-            return Err(format!("`{s}` names no field"));
-        }
-        let num = |p: &str| -> std::result::Result<f64, String> {
-            p.trim()
-                .parse::<f64>()
-                .ok()
-                .filter(|v| v.is_finite())
-                .ok_or_else(|| format!("`{p}` in `{s}` is not a number; use FIELD=LO:HI[:STEP]"))
-        };
-        let parts: Vec<&str> = range.split(':').collect();
-        let (lo, hi, step) = match parts.as_slice() {
-            [lo, hi] => (num(lo)?, num(hi)?, None),
-            [lo, hi, step] => (num(lo)?, num(hi)?, Some(num(step)?)),
+        let (path, parts) = crate::sweep::vary::field_and_numbers(
+            s,
+            "FIELD=LO:HI[:STEP]",
+            "body[0].mass_g=100:300",
+        )?;
+        let (lo, hi, step) = match *parts.as_slice() {
+            [lo, hi] => (lo, hi, None),
+            [lo, hi, step] => (lo, hi, Some(step)),
             _ => return Err(format!("`{s}` is not FIELD=LO:HI[:STEP]")),
         };
         if hi <= lo {
@@ -91,12 +82,7 @@ impl Bound {
                 "the step in `{s}` must be positive and at most HI − LO"
             ));
         }
-        Ok(Self {
-            path: path.to_string(),
-            lo,
-            hi,
-            step,
-        })
+        Ok(Self { path, lo, hi, step })
     }
 
     /// The field's value at scaled coordinate `u` (clamped to [0, 1]), on the step's grid, or
@@ -207,15 +193,6 @@ fn bad(arg: &'static str, message: impl Into<String>) -> Error {
     Error::BadArgument {
         arg,
         message: message.into(),
-    }
-}
-
-/// A number as a TOML value: integers without a decimal point (so integer fields take them).
-fn toml_number(v: f64) -> String {
-    if v.fract() == 0.0 && v.abs() < 1e15 {
-        format!("{}", v as i64)
-    } else {
-        format!("{v}")
     }
 }
 

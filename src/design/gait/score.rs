@@ -170,17 +170,19 @@ fn walking(reports: &[RigReport], legs: &[usize]) -> (f64, f64, f64) {
         .iter()
         .map(|r| r.solids[0].heading_drift_deg.map(f64::abs))
         .collect();
-    let heading = headings
-        .as_deref()
-        .and_then(median_of)
-        .map_or(1.0, |h| (h - HEADING_LIMIT_DEG).max(0.0) / HEADING_LIMIT_DEG);
+    let heading = headings.as_deref().and_then(median_of).map_or(1.0, |h| {
+        (h - HEADING_LIMIT_DEG).max(0.0) / HEADING_LIMIT_DEG
+    });
     (regime, legs_p, heading)
 }
 
 /// The margin runs' violations (`--margins`): each run's regime, legs and heading violations,
 /// summed over the runs (one margin run that parks costs as much as every member parking),
 /// and each run's label, regime and speed.
-pub fn margins(labels: &[String], reports: &[RigReport]) -> (f64, Vec<(String, String, Option<f64>)>) {
+pub fn margins(
+    labels: &[String],
+    reports: &[RigReport],
+) -> (f64, Vec<(String, String, Option<f64>)>) {
     let legs = legs_of(reports);
     let mut total = 0.0;
     let mut rows = Vec::new();
