@@ -201,12 +201,8 @@ impl Figure for GaitMap {
                 .map_err(msg)?;
             side.draw(&Text::new("outside the", (38, y), font.clone()))
                 .map_err(msg)?;
-            side.draw(&Text::new(
-                "   measured envelope",
-                (10, y + 30),
-                font.clone(),
-            ))
-            .map_err(msg)?;
+            side.draw(&Text::new("   envelope", (10, y + 30), font.clone()))
+                .map_err(msg)?;
         }
         Ok(())
     }
