@@ -7,8 +7,8 @@ mod stage;
 
 pub use gif_out::{GifFit, encode_gif, gif_delays_cs, write_gif, write_gif_within};
 pub use stage::{
-    MARKER, StagedDir, fresh_dir, may_replace_dir, may_replace_file, may_replace_in, record_dir_in,
-    record_in, reopen_dir, write_atomic,
+    MARKER, StagedDir, fresh_dir, marked_dir, may_replace_dir, may_replace_file, may_replace_in,
+    record_dir_in, record_growing_in, record_in, reopen_dir, write_atomic,
 };
 
 use std::path::Path;

@@ -106,6 +106,11 @@ struct Marker {
     files: BTreeMap<String, u64>,
     /// Every subdirectory jetflex made.
     dirs: Vec<String>,
+    /// Files jetflex rewrites while it works (a search's journal), whose size the marker cannot
+    /// follow (a kill may land between the file's rename and the marker's): name → the text the
+    /// file must start with to be jetflex's.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    growing: BTreeMap<String, String>,
 }
 
 impl Marker {
@@ -187,7 +192,13 @@ fn not_ours_reason(dir: &Path) -> std::io::Result<Option<String>> {
     let foreign: Vec<&str> = entries
         .iter()
         .filter(|(path, e)| match e {
-            Entry::File(len) => marker.files.get(*path) != Some(len),
+            Entry::File(len) => {
+                marker.files.get(*path) != Some(len)
+                    && !marker
+                        .growing
+                        .get(*path)
+                        .is_some_and(|head| starts_with(&dir.join(path), head))
+            }
             Entry::Dir => !marker.dirs.iter().any(|d| d == *path),
             Entry::Other => true,
         })
@@ -264,6 +275,22 @@ pub fn fresh_dir(dir: &Path, command: &str) -> Result<()> {
     Marker::new(command).write(dir)
 }
 
+/// Makes sure `dir` is a jetflex directory (written by `command`) that other processes may be
+/// writing into too (the shards of one job array): a directory that already carries jetflex's
+/// marker is taken as it is; otherwise it must be absent or empty (or provably jetflex's), and
+/// it is created with a marker of its own. Nothing else is touched.
+pub fn marked_dir(dir: &Path, command: &str) -> Result<()> {
+    if Marker::read(dir).is_some() {
+        return Ok(());
+    }
+    may_replace_dir(dir)?;
+    std::fs::create_dir_all(dir).map_err(io(dir, "cannot create output directory"))?;
+    if Marker::read(dir).is_none() {
+        Marker::new(command).write(dir)?;
+    }
+    Ok(())
+}
+
 /// Checks that `dir` is a directory jetflex wrote (it carries jetflex's marker and nothing
 /// unlisted), to go on writing into it (a resumed search).
 pub fn reopen_dir(dir: &Path) -> Result<()> {
@@ -274,6 +301,25 @@ pub fn reopen_dir(dir: &Path) -> Result<()> {
         });
     }
     may_replace_dir(dir)
+}
+
+/// Whether the file at `path` starts with `head`.
+fn starts_with(path: &Path, head: &str) -> bool {
+    use std::io::Read as _;
+    let mut buf = vec![0u8; head.len()];
+    std::fs::File::open(path)
+        .and_then(|mut f| f.read_exact(&mut buf))
+        .is_ok_and(|()| buf == head.as_bytes())
+}
+
+/// Records in `dir`'s marker that jetflex keeps rewriting the file `name` (a journal): it is
+/// jetflex's whatever its size, as long as it starts with `head`.
+pub fn record_growing_in(dir: &Path, name: &str, head: &str) -> Result<()> {
+    let Some(mut marker) = Marker::read(dir) else {
+        return Ok(());
+    };
+    marker.growing.insert(name.to_string(), head.to_string());
+    marker.write(dir)
 }
 
 /// Records the subdirectory `name` of `dir` (just made by jetflex) in `dir`'s marker.

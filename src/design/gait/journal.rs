@@ -12,7 +12,7 @@ use std::sync::Mutex;
 
 use super::score::Measured;
 use crate::error::{Error, Result};
-use crate::output::{record_in, write_atomic};
+use crate::output::{record_growing_in, write_atomic};
 
 /// The journal's file name.
 pub const JOURNAL: &str = "journal.jsonl";
@@ -70,6 +70,9 @@ impl Journal {
             head: head_line(fingerprint),
             entries: Mutex::new(BTreeMap::new()),
         };
+        // Its size changes with every write, and a kill may land between a write and a marker's
+        // update: the marker knows it by its first line instead (recorded before it exists).
+        record_growing_in(dir, JOURNAL, &j.head)?;
         j.write(&j.entries.lock().expect("no journal writer panicked"))?;
         Ok(j)
     }
@@ -159,8 +162,7 @@ impl Journal {
             text.push_str(&serde_json::to_string(e).expect("an entry serialises"));
             text.push('\n');
         }
-        write_atomic(&self.dir.join(JOURNAL), text.as_bytes())?;
-        record_in(&self.dir, &[JOURNAL])
+        write_atomic(&self.dir.join(JOURNAL), text.as_bytes())
     }
 }
 
