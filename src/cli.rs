@@ -55,9 +55,9 @@ pub fn envelope_notes(envelope: &[crate::scene::ActuatorEnvelope]) -> Vec<String
         .collect()
 }
 
-/// The warning `check` and `run` print on stderr when actuators are outside their envelope.
-fn envelope_warning(s: &Scene) -> Option<String> {
-    let env = crate::scene::envelope::envelope(s);
+/// The warning `check` and `run` print on stderr when actuators (`env`, a scene's envelope)
+/// are outside their envelope.
+fn envelope_warning(env: &[crate::scene::ActuatorEnvelope]) -> Option<String> {
     let outside: Vec<&crate::scene::ActuatorEnvelope> = env
         .iter()
         .filter(|e| e.status != crate::actuator::EnvelopeStatus::Inside)
@@ -760,7 +760,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                 );
             }
             gait_cmd::print_load(&s);
-            if let Some(w) = envelope_warning(&s) {
+            if let Some(w) = envelope_warning(&env) {
                 eprintln!("{w}");
             }
             Ok(())
@@ -793,7 +793,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                 envelope: envelope.map(Into::into),
             };
             let s = Scene::load_with_sets(&scene, &ov, &set)?;
-            if let Some(w) = envelope_warning(&s) {
+            if let Some(w) = envelope_warning(&crate::scene::envelope::envelope(&s)) {
                 eprintln!("{w}");
             }
             let out = out.unwrap_or_else(|| default_out_dir(&s));

@@ -293,6 +293,27 @@ def _process_state(pid: int) -> str:
     return "\n".join(lines)
 
 
+def _interrupt(script: Path) -> "tuple[subprocess.Popen[str], str, str, float]":
+    """Starts `script`, waits for its "started" line and a second more (well inside its long
+    call), sends SIGINT, and returns the process, its stdout and stderr and how long it took to
+    end after the signal (fails with each thread's state if it is still running 30 s later)."""
+    p = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    assert p.stdout is not None
+    assert p.stdout.readline().strip() == "started"
+    time.sleep(1.0)
+    assert p.poll() is None
+    sent = time.monotonic()
+    p.send_signal(signal.SIGINT)
+    try:
+        out, err = p.communicate(timeout=30)
+    except subprocess.TimeoutExpired:
+        state = _process_state(p.pid)
+        p.kill()
+        out, err = p.communicate()
+        raise AssertionError(f"still running 30 s after SIGINT: stdout {out!r}, stderr {err[-2000:]!r}\n{state}")
+    return p, out, err, time.monotonic() - sent
+
+
 def test_sigint_in_a_long_run_raises_keyboard_interrupt_within_a_second(model_d: Path, tmp_path: Path) -> None:
     script = tmp_path / "long.py"
     script.write_text(
@@ -314,21 +335,7 @@ def test_sigint_in_a_long_run_raises_keyboard_interrupt_within_a_second(model_d:
             """
         )
     )
-    p = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    assert p.stdout is not None
-    assert p.stdout.readline().strip() == "started"
-    time.sleep(1.0)  # well inside the run (3000 s simulated take minutes)
-    assert p.poll() is None
-    sent = time.monotonic()
-    p.send_signal(signal.SIGINT)
-    try:
-        out, err = p.communicate(timeout=30)
-    except subprocess.TimeoutExpired:
-        state = _process_state(p.pid)
-        p.kill()
-        out, err = p.communicate()
-        raise AssertionError(f"still running 30 s after SIGINT: stdout {out!r}, stderr {err[-2000:]!r}\n{state}")
-    took = time.monotonic() - sent
+    p, out, err, took = _interrupt(script)  # the run: 3000 s simulated take minutes
     assert "interrupted" in out and "KeyboardInterrupt" in err, (out, err)
     assert p.returncode != 0
     assert took < 1.0, f"took {took:.2f} s"
@@ -575,21 +582,7 @@ def test_sigint_in_design_gait_raises_keyboard_interrupt_within_a_second(root: P
             """
         )
     )
-    p = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    assert p.stdout is not None
-    assert p.stdout.readline().strip() == "started"
-    time.sleep(1.0)
-    assert p.poll() is None
-    sent = time.monotonic()
-    p.send_signal(signal.SIGINT)
-    try:
-        out, err = p.communicate(timeout=30)
-    except subprocess.TimeoutExpired:
-        state = _process_state(p.pid)
-        p.kill()
-        out, err = p.communicate()
-        raise AssertionError(f"still running 30 s after SIGINT: stdout {out!r}, stderr {err[-2000:]!r}\n{state}")
-    took = time.monotonic() - sent
+    p, out, err, took = _interrupt(script)
     assert "interrupted" in out and "KeyboardInterrupt" in err, (out, err)
     assert took < 1.0, f"took {took:.2f} s"
     # The journal is left for resume=True, and the exception says so.

@@ -22,20 +22,16 @@ pub struct Convergence {
     pub y_label: String,
     /// The restarts.
     pub series: Vec<ConvergenceSeries>,
-    /// Medians below this are drawn at it (the infeasible candidates' floor would flatten the
-    /// figure): `None` draws them as they are.
-    pub floor: Option<f64>,
 }
 
 impl Figure for Convergence {
     fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), String> {
         area.fill(&WHITE).map_err(msg)?;
-        let floor = |v: f64| self.floor.map_or(v, |f| v.max(f));
         let pts = self.series.iter().flat_map(|s| s.points.iter());
         let (mut x1, mut ylo, mut yhi) = (1.0f64, f64::INFINITY, f64::NEG_INFINITY);
         for &(g, b, m) in pts {
             x1 = x1.max(g);
-            for v in [floor(b), floor(m)] {
+            for v in [b, m] {
                 ylo = ylo.min(v);
                 yhi = yhi.max(v);
             }
@@ -71,8 +67,8 @@ impl Figure for Convergence {
             .map_err(msg)?;
         for (k, s) in self.series.iter().enumerate() {
             let c = PALETTE[k % PALETTE.len()];
-            let best: Vec<(f64, f64)> = s.points.iter().map(|p| (p.0, floor(p.1))).collect();
-            let median: Vec<(f64, f64)> = s.points.iter().map(|p| (p.0, floor(p.2))).collect();
+            let best: Vec<(f64, f64)> = s.points.iter().map(|p| (p.0, p.1)).collect();
+            let median: Vec<(f64, f64)> = s.points.iter().map(|p| (p.0, p.2)).collect();
             let name = |what: &str| {
                 if s.label.is_empty() {
                     what.to_string()

@@ -315,6 +315,12 @@ impl Scene {
 
     /// The scene with command-line overrides applied, each checked like the file's own field.
     pub fn with_overrides(&self, ov: &Overrides) -> Result<Self> {
+        self.with_overrides_in(ov, None)
+    }
+
+    /// [`Self::with_overrides`], with the scene's text `src` (when at hand) to name the line of
+    /// a strict envelope's refusal.
+    fn with_overrides_in(&self, ov: &Overrides, src: Option<&str>) -> Result<Self> {
         let mut s = self.clone();
         if let Some(n) = ov.segments {
             if !(1..=MAX_SEGMENTS).contains(&n) {
@@ -364,7 +370,8 @@ impl Scene {
             s.sim.envelope = e;
         }
         s.check_limits()?;
-        super::envelope::enforce(&s, None)?;
+        // A `--flow` replaces the file's flows: its fields' lines are not where the flow came from.
+        super::envelope::enforce(&s, src.filter(|_| ov.flow_lpm.is_none()))?;
         Ok(s)
     }
 
@@ -422,16 +429,7 @@ impl Scene {
     /// Parses and validates scene text; `path` names it in errors and gives the scene's name.
     pub fn parse(path: &Path, src: &str, overrides: &Overrides) -> Result<Self> {
         let file: SceneFile = toml::from_str(src).map_err(|e| syntax_error(path, src, &e))?;
-        let scene = Self::validate(path, src, file)?;
-        // The envelope first with the text at hand, so that a refusal names its line.
-        let mut strict = scene.clone();
-        if let Some(e) = overrides.envelope {
-            strict.sim.envelope = e;
-        }
-        if overrides.flow_lpm.is_none() {
-            super::envelope::enforce(&strict, Some(src))?;
-        }
-        scene.with_overrides(overrides)
+        Self::validate(path, src, file)?.with_overrides_in(overrides, Some(src))
     }
 
     fn validate(path: &Path, src: &str, file: SceneFile) -> Result<Self> {

@@ -415,31 +415,14 @@ fn open_out(spec: &DesignSpec) -> Result<PathBuf> {
         return Ok(spec.out.clone());
     };
     // The parent: absent, empty or jetflex's (other shards may be writing into it).
-    if !spec.out.join(crate::output::MARKER).is_file() {
-        crate::output::may_replace_dir(&spec.out)?;
-        std::fs::create_dir_all(&spec.out).map_err(|source| Error::Io {
-            path: spec.out.clone(),
-            action: "cannot create output directory",
-            source,
-        })?;
-        let marker = serde_json::json!({
-            "tool": "jetflex",
-            "version": env!("CARGO_PKG_VERSION"),
-            "command": "jetflex design gait --shard",
-            "files": {},
-            "dirs": ["shards"],
-        });
-        crate::output::write_atomic(
-            &spec.out.join(crate::output::MARKER),
-            format!("{marker:#}\n").as_bytes(),
-        )?;
-    }
+    crate::output::marked_dir(&spec.out, "jetflex design gait --shard")?;
     let shards = spec.out.join("shards");
     std::fs::create_dir_all(&shards).map_err(|source| Error::Io {
         path: shards.clone(),
         action: "cannot create shard directory",
         source,
     })?;
+    crate::output::record_dir_in(&spec.out, "shards")?;
     let name = shard.file_name().trim_end_matches(".csv").to_string();
     let dir = shards.join(&name);
     if spec.resume {

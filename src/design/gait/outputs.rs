@@ -175,12 +175,11 @@ fn figure(y_label: &str, series: Vec<ConvergenceSeries>) -> Convergence {
     Convergence {
         y_label: y_label.to_string(),
         series,
-        // Infeasible candidates score −10⁶: draw them at the floor of the feasible ones.
-        floor: None,
     }
 }
 
-/// The figure's series for one search: best so far and medians above the infeasible floor.
+/// The figure's series for one search: best so far and medians, infeasible candidates' −10⁶
+/// drawn at the lowest feasible score (it would flatten the figure).
 fn series(label: &str, rows: &[(usize, usize, f64, f64, f64)]) -> ConvergenceSeries {
     let floor = rows
         .iter()
@@ -410,6 +409,8 @@ pub fn merge(dir: &Path) -> Result<Vec<String>> {
                 .into(),
         ));
     };
+    // Refuses, touching nothing, a file in DIR with one of these names that jetflex did not write.
+    crate::output::may_replace_in(dir, &FILES)?;
     let best_toml = std::fs::read(shards[best].join("best.toml")).map_err(|source| Error::Io {
         path: shards[best].join("best.toml"),
         action: crate::error::READ_INPUT,
