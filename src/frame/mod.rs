@@ -90,6 +90,38 @@ pub struct SolidView {
     pub role: SolidRole,
 }
 
+/// What a piece of terrain is, for its colour and fading.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TerrainKind {
+    /// Part of the ground (a tilted plane, a heightfield, a stair): the ground's colour, grid
+    /// and fading into the background with distance, like the ground plane.
+    Ground,
+    /// A static obstacle (box, cylinder, ramp): its own colour, grid lines on its faces.
+    Obstacle,
+}
+
+/// One static piece of terrain as triangles in the world frame (m), wound counter-clockwise
+/// seen from outside.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TerrainPiece {
+    /// Vertex positions (m), world frame.
+    pub positions: Vec<Vec3>,
+    /// Triangles, indices into `positions`.
+    pub triangles: Vec<[u32; 3]>,
+    /// Shade with normals averaged over the triangles sharing a vertex (a heightfield);
+    /// `false` shades each triangle flat (boxes, steps, ramps).
+    pub smooth: bool,
+    /// Ground or obstacle.
+    pub kind: TerrainKind,
+}
+
+/// Every static piece of terrain of a scene.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct TerrainView {
+    /// The pieces, in scene order.
+    pub pieces: Vec<TerrainPiece>,
+}
+
 /// Everything drawn in one image.
 #[derive(Clone, Debug, PartialEq, Default)]
 pub struct Frame {
@@ -107,6 +139,9 @@ pub struct Frame {
     pub trail: Vec<Vec3>,
     /// Height of the ground (reference) plane, y (m); `None` draws no plane.
     pub ground_y: Option<f32>,
+    /// Static terrain: tilted ground, heightfields, steps and obstacles, drawn with the
+    /// ground's look. Shared by every frame of a run (it does not move).
+    pub terrain: Option<std::sync::Arc<TerrainView>>,
     /// Lines of text drawn in the image's top-left corner, top to bottom (e.g. `"t = 1.250 s"`);
     /// empty draws none.
     pub overlay: Vec<String>,

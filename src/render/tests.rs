@@ -90,6 +90,7 @@ fn frame_with(bend_deg: f32, jet_side: Option<f32>) -> Frame {
         solids: Vec::new(),
         trail: Vec::new(),
         ground_y: Some(0.0),
+        terrain: None,
         overlay: Vec::new(),
     }
 }
