@@ -38,6 +38,7 @@ pub mod snapshot;
 pub mod spread;
 pub mod strobe;
 pub mod sweep;
+pub mod terrain;
 pub mod trace;
 #[cfg(feature = "view")]
 pub mod view;

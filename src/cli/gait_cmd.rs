@@ -187,12 +187,15 @@ pub(super) fn spread_lines(sp: &crate::rig::intervals::Spread) -> Vec<String> {
     let mut out = Vec::new();
     for b in &sp.solids {
         out.push(format!(
-            "{:<12} {} mm/s ({} BL/s)  heading {}°  CoT {}{}",
+            "{:<12} {} mm/s ({} BL/s)  heading {}°  CoT {}{}{}",
             b.name,
             iv(b.mean_speed_mm_s, 1, false),
             iv(b.mean_speed_body_lengths_s, 3, false),
             iv(b.heading_drift_deg, 1, true),
             iv(b.cost_of_transport, 0, false),
+            b.uphill_speed_mm_s
+                .map(|v| format!("  uphill {} mm/s", iv(Some(v), 1, false)))
+                .unwrap_or_default(),
             if b.regime_agrees {
                 String::new()
             } else {
@@ -211,6 +214,16 @@ pub(super) fn spread_lines(sp: &crate::rig::intervals::Spread) -> Vec<String> {
     out
 }
 
+/// An angle in degrees as a person writes it: `10`, `12.5`.
+pub(super) fn degrees(v: f64) -> String {
+    let r = (v * 10.0).round() / 10.0;
+    if r.fract() == 0.0 {
+        format!("{r:.0}")
+    } else {
+        format!("{r:.1}")
+    }
+}
+
 /// One line per solid: see [`print_gait`].
 pub(super) fn gait_lines(rig: &crate::rig::RigReport) -> Vec<String> {
     let or_dash = |v: Option<String>| v.unwrap_or_else(|| "—".into());
@@ -226,6 +239,9 @@ pub(super) fn gait_lines(rig: &crate::rig::RigReport) -> Vec<String> {
                 or_dash(b.heading_drift_deg.map(|v| format!("{v:+.1}"))),
                 or_dash(b.cost_of_transport.map(|v| format!("{v:.0}"))),
             );
+            if let (Some(v), Some(slope)) = (b.uphill_speed_mm_s, b.slope_deg) {
+                line += &format!("  uphill {v:.1} mm/s on {}°", degrees(slope));
+            }
             let legs: Vec<_> = b
                 .actuators
                 .iter()

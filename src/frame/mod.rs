@@ -7,8 +7,10 @@
 //! actuator's spec and state.
 
 pub mod build;
+pub mod terrain;
 
 pub use build::{actuator_frame, base_cuboid, jet_view};
+pub use terrain::terrain_view;
 
 use glam::{Quat, Vec3};
 

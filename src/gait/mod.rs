@@ -30,6 +30,59 @@ pub struct Motion {
     pub heading_drift_deg: f64,
     /// Angle of the net horizontal displacement from the initial forward axis (degrees).
     pub path_angle_deg: f64,
+    /// Rise of its centre against gravity, end minus start (mm).
+    pub climb_mm: f64,
+    /// On ground not level with gravity: the net displacement along the surface's uphill
+    /// direction over the duration (mm/s, negative downhill); `None` on level ground.
+    pub uphill_speed_mm_s: Option<f64>,
+}
+
+/// The frame motion is measured in: the ground's own surface (its unit `normal`) and the
+/// direction against gravity (`up`). On level ground both are +Y; on a slope, speed, path and
+/// heading are read in the tilted surface and the uphill direction is `up` projected on it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SurfaceFrame {
+    /// Unit normal of the ground's mean surface.
+    pub normal: DVec3,
+    /// Unit vector against gravity.
+    pub up: DVec3,
+}
+
+impl SurfaceFrame {
+    /// Horizontal ground under vertical gravity.
+    pub const LEVEL: Self = Self {
+        normal: DVec3::Y,
+        up: DVec3::Y,
+    };
+
+    /// The part of `v` in the surface (for level ground exactly the horizontal part).
+    pub fn along(&self, v: DVec3) -> DVec3 {
+        if self.normal == DVec3::Y {
+            horizontal(v)
+        } else {
+            v - self.normal * v.dot(self.normal)
+        }
+    }
+
+    /// Signed angle (rad) from `a` to `b` about the normal, of their parts in the surface.
+    pub fn yaw_between(&self, a: DVec3, b: DVec3) -> f64 {
+        if self.normal == DVec3::Y {
+            return yaw_between(a, b);
+        }
+        let (a, b) = (self.along(a), self.along(b));
+        a.cross(b).dot(self.normal).atan2(a.dot(b))
+    }
+
+    /// Angle between the surface and the level (rad).
+    pub fn slope(&self) -> f64 {
+        self.normal.dot(self.up).clamp(-1.0, 1.0).acos()
+    }
+
+    /// The unit uphill direction in the surface, `None` when it is level with gravity.
+    pub fn uphill(&self) -> Option<DVec3> {
+        let u = self.along(self.up);
+        (u.length() > 1e-9).then(|| u.normalize())
+    }
 }
 
 /// Horizontal (XZ-plane) part of `v`.
@@ -47,29 +100,43 @@ pub fn yaw_between(a: DVec3, b: DVec3) -> f64 {
 /// The motion of a solid whose centre went through `pos` with orientation `rot` at times `t`;
 /// `forward` is its travel direction in its own frame. `None` with fewer than two samples.
 pub fn motion(t: &[f64], pos: &[DVec3], rot: &[DQuat], forward: DVec3) -> Option<Motion> {
+    motion_on(t, pos, rot, forward, &SurfaceFrame::LEVEL)
+}
+
+/// [`motion`] read in the ground's surface `s`: displacement, path and heading in the surface,
+/// climbing against gravity, and the speed uphill on a slope.
+pub fn motion_on(
+    t: &[f64],
+    pos: &[DVec3],
+    rot: &[DQuat],
+    forward: DVec3,
+    s: &SurfaceFrame,
+) -> Option<Motion> {
     let n = t.len().min(pos.len()).min(rot.len());
     if n < 2 {
         return None;
     }
-    let f0 = horizontal(rot[0] * forward);
-    let f1 = horizontal(rot[n - 1] * forward);
+    let f0 = s.along(rot[0] * forward);
+    let f1 = s.along(rot[n - 1] * forward);
     let f0n = f0.try_normalize()?;
-    let d = horizontal(pos[n - 1] - pos[0]);
+    let full = pos[n - 1] - pos[0];
+    let d = s.along(full);
     let net = d.dot(f0n);
     let duration = t[n - 1] - t[0];
     let path: f64 = pos[..n]
         .windows(2)
-        .map(|w| horizontal(w[1] - w[0]).length())
+        .map(|w| s.along(w[1] - w[0]).length())
         .sum();
     let heading = match f1.try_normalize() {
-        Some(f1n) => yaw_between(f0n, f1n),
+        Some(f1n) => s.yaw_between(f0n, f1n),
         None => f64::NAN,
     };
     let path_angle = if d.length() > 0.0 {
-        yaw_between(f0n, d.normalize())
+        s.yaw_between(f0n, d.normalize())
     } else {
         0.0
     };
+    let per_s = |mm: f64| if duration > 0.0 { mm / duration } else { 0.0 };
     Some(Motion {
         net_displacement_mm: net * 1e3,
         mean_speed_mm_s: if duration > 0.0 {
@@ -80,6 +147,8 @@ pub fn motion(t: &[f64], pos: &[DVec3], rot: &[DQuat], forward: DVec3) -> Option
         path_length_mm: path * 1e3,
         heading_drift_deg: heading.to_degrees(),
         path_angle_deg: path_angle.to_degrees(),
+        climb_mm: full.dot(s.up) * 1e3,
+        uphill_speed_mm_s: s.uphill().map(|u| per_s(d.dot(u) * 1e3)),
     })
 }
 

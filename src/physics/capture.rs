@@ -16,6 +16,7 @@ impl Sim {
         let mut frame = Frame {
             time: self.time() as f32,
             ground_y: self.plane_y().map(|y| y as f32),
+            terrain: self.terrain_view(),
             ..Default::default()
         };
         for (i, (a, bodies)) in self.actuators_in_worlds().enumerate() {

@@ -17,17 +17,17 @@ use super::Sim;
 use crate::scene::{Overrides, Scene};
 
 /// The 8 headings (degrees about +Y).
-const HEADINGS: [f64; 8] = [0.0, 30.0, 45.0, 60.0, 90.0, 135.0, 180.0, 270.0];
+pub(super) const HEADINGS: [f64; 8] = [0.0, 30.0, 45.0, 60.0, 90.0, 135.0, 180.0, 270.0];
 
-const G: f64 = 9.81;
+pub(super) const G: f64 = 9.81;
 
-fn scene(src: &str) -> Scene {
+pub(super) fn scene(src: &str) -> Scene {
     Scene::parse(Path::new("contact.toml"), src, &Overrides::default())
         .unwrap_or_else(|e| panic!("{e:#}\n{src}"))
 }
 
 /// The horizontal unit vector at heading `deg` (0: +X, 90: −Z, turning about +Y).
-fn heading(deg: f64) -> DVec3 {
+pub(super) fn heading(deg: f64) -> DVec3 {
     let a = deg.to_radians();
     DVec3::new(a.cos(), 0.0, -a.sin())
 }
@@ -35,15 +35,15 @@ fn heading(deg: f64) -> DVec3 {
 /// A contact model every case runs under: its name, the `[sim]` fields that set it, and the
 /// substeps per 0.5 ms step (the rigs' 4).
 #[derive(Clone)]
-struct Contact {
-    name: &'static str,
-    sim: String,
-    substeps: usize,
+pub(super) struct Contact {
+    pub(super) name: &'static str,
+    pub(super) sim: String,
+    pub(super) substeps: usize,
 }
 
 /// Rapier's default contact (every rig but the quadruped), and the quadruped's stiffer one, read
 /// from `scenes/quadruped.toml` (its contact fields and PGS iterations).
-fn contacts() -> [Contact; 2] {
+pub(super) fn contacts() -> [Contact; 2] {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/quadruped.toml");
     let q = Scene::load(&path, &Overrides::default()).expect("the bundled quadruped loads");
     let c = q.sim.contact.expect("the quadruped sets its contact");
@@ -120,7 +120,7 @@ rotation_deg = [0.0, {rot_deg}, 0.0]
 }
 
 /// A scene needs an actuator: one standing up, air off, 5 m away from everything.
-const FAR_ACTUATOR: &str = r#"
+pub(super) const FAR_ACTUATOR: &str = r#"
 [[actuator]]
 name = "far"
 preset = "A"
@@ -171,7 +171,7 @@ fn slide(sim: &mut Sim, limit: f64) -> (DVec3, f64) {
     (sim.solid_states()[0].position - p0, since)
 }
 
-fn near(x: f64, want: f64, rel: f64, what: &str) {
+pub(super) fn near(x: f64, want: f64, rel: f64, what: &str) {
     assert!(
         (x - want).abs() <= rel * want.abs(),
         "{what}: {x:.5} against {want:.5} (±{:.1}%)",

@@ -13,6 +13,8 @@ mod feet;
 mod history;
 mod partition;
 mod sim;
+#[cfg(test)]
+mod terrain_tests;
 mod world;
 
 pub use chain::{ActuatorBody, CLAMP_JOINT_HZ, CLAMP_MASS, SEGMENT_FRICTION};

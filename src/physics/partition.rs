@@ -49,7 +49,7 @@ pub(crate) fn partition(scene: &Scene) -> Vec<WorldSpec> {
         return vec![WorldSpec {
             actuators: (0..n).collect(),
             solids: true,
-            ground: scene.ground.is_some(),
+            ground: scene.ground.is_some() || !scene.terrain.is_empty(),
             colliders: true,
         }];
     }
@@ -87,8 +87,11 @@ pub(crate) fn partition(scene: &Scene) -> Vec<WorldSpec> {
         let w = &mut worlds[world_of_root[r]];
         w.actuators.push(i);
         if let Some(g) = scene.ground {
-            w.ground |= reach.lowest() < g.y + MARGIN;
+            // A tilted ground or terrain may rise anywhere: every world has it.
+            w.ground |=
+                g.slope != 0.0 || !scene.terrain.is_empty() || reach.lowest() < g.y + MARGIN;
         }
+        w.ground |= !scene.terrain.is_empty();
     }
     for w in &mut worlds {
         w.colliders = w.ground || w.actuators.len() > 1;

@@ -21,6 +21,12 @@ pub struct Sim {
     actuator_at: Vec<(usize, usize)>,
     dt: f64,
     plane_y: Option<f64>,
+    /// The scene's ground and terrain, drawn into frames (built on the first frame).
+    terrain_src: (
+        Option<crate::scene::GroundSpec>,
+        Vec<crate::terrain::TerrainPiece>,
+    ),
+    terrain: std::sync::OnceLock<Option<std::sync::Arc<crate::frame::TerrainView>>>,
     /// The scene's supplies' names, in order (to lift a schedule a live flow replaces).
     supplies: Vec<String>,
     /// Each actuator's supply and share, in scene order.
@@ -44,6 +50,8 @@ impl Sim {
             actuator_at,
             dt: scene.sim.dt,
             plane_y: scene.render.plane_y,
+            terrain_src: (scene.ground, scene.terrain.clone()),
+            terrain: std::sync::OnceLock::new(),
             supplies: scene.supplies.iter().map(|s| s.name.clone()).collect(),
             feeds: scene.actuators.iter().map(|a| a.feed).collect(),
         }
@@ -128,6 +136,15 @@ impl Sim {
     /// Height of the scene's reference plane (m), if any.
     pub fn plane_y(&self) -> Option<f64> {
         self.plane_y
+    }
+
+    /// The scene's terrain as drawn (shared by every frame).
+    pub fn terrain_view(&self) -> Option<std::sync::Arc<crate::frame::TerrainView>> {
+        self.terrain
+            .get_or_init(|| {
+                crate::frame::terrain::view_of(self.terrain_src.0.as_ref(), &self.terrain_src.1)
+            })
+            .clone()
     }
 
     /// The state of every actuator now.

@@ -13,6 +13,7 @@ use super::partition::WorldSpec;
 use crate::error::{Error, Result};
 use crate::jet::JetSide;
 use crate::scene::{Scene, SupplySpec};
+use crate::terrain::Surface;
 
 /// A bent actuator whose chord angle leaves ±(this) has blown up (rad): 170°.
 const RUNAWAY_ANGLE: f64 = 170.0 * std::f64::consts::PI / 180.0;
@@ -114,8 +115,8 @@ pub(crate) struct World {
     /// Local index of the actuator whose divergence stopped this world (0 for a solid's: a
     /// scene with solids is one world).
     pub(crate) failed: Option<usize>,
-    /// The ground's collider, if this world has the ground.
-    ground: Option<ColliderHandle>,
+    /// The colliders of the ground and its terrain (the slab first), if this world has them.
+    ground: Vec<ColliderHandle>,
 }
 
 impl World {
@@ -136,23 +137,56 @@ impl World {
             // check every body for fast motion each step).
             ip.max_ccd_substeps = 0;
         }
-        let mut ground = None;
+        let mut ground = Vec::new();
         if let (Some(g), true) = (scene.ground, part.ground) {
             // A 100 m slab whose top face is the ground plane.
-            let slab = world.insert_body(RigidBodyBuilder::fixed().translation(Vec3::new(
-                0.0,
-                g.y as f32 - 0.5,
-                0.0,
-            )));
-            ground = Some(
+            let slab = if g.slope == 0.0 {
+                RigidBodyBuilder::fixed().translation(Vec3::new(0.0, g.y as f32 - 0.5, 0.0))
+            } else {
+                let (centre, rotation) = g.plane().slab_pose();
+                RigidBodyBuilder::fixed()
+                    .pose(Pose::from_parts(centre.as_vec3(), rotation.as_quat()))
+            };
+            let slab = world.insert_body(slab);
+            let h = crate::terrain::GroundPlane::slab_shape().half_extents;
+            ground.push(
                 world.insert_collider(
-                    ColliderBuilder::cuboid(50.0, 0.5, 50.0)
+                    ColliderBuilder::cuboid(h.x, h.y, h.z)
                         .friction(g.friction as f32)
                         .friction_combine_rule(CoefficientCombineRule::Min)
                         .restitution(g.restitution as f32),
                     Some(slab),
                 ),
             );
+        }
+        if part.ground {
+            // The terrain on it: fixed, with the ground's friction or an obstacle's own.
+            for piece in &scene.terrain {
+                let (friction, restitution) = match (piece.surface, scene.ground) {
+                    (
+                        Surface::Obstacle {
+                            friction,
+                            restitution,
+                        },
+                        _,
+                    ) => (friction, restitution),
+                    (Surface::Ground, Some(g)) => (g.friction, g.restitution),
+                    (Surface::Ground, None) => continue,
+                };
+                let body = world.insert_body(RigidBodyBuilder::fixed().pose(Pose::from_parts(
+                    piece.position.as_vec3(),
+                    piece.rotation.as_quat(),
+                )));
+                ground.push(
+                    world.insert_collider(
+                        ColliderBuilder::new(piece.parry_shape())
+                            .friction(friction as f32)
+                            .friction_combine_rule(CoefficientCombineRule::Min)
+                            .restitution(restitution as f32),
+                        Some(body),
+                    ),
+                );
+            }
         }
         let solids: Vec<SolidBody> = if part.solids {
             scene
@@ -279,22 +313,21 @@ impl World {
     /// impulse). All false without a ground.
     pub(crate) fn grounded(&self) -> Vec<bool> {
         let mut out = vec![false; self.solids.len()];
-        let Some(g) = self.ground else {
-            return out;
-        };
-        for p in self.world.narrow_phase.contact_pairs_with(g) {
-            if p.total_impulse().length() <= 0.0 {
-                continue;
-            }
-            let other = if p.collider1 == g {
-                p.collider2
-            } else {
-                p.collider1
-            };
-            if let Some(s) = super::chain::carrier_of(self.world.colliders[other].user_data)
-                && let Some(o) = out.get_mut(s)
-            {
-                *o = true;
+        for &g in &self.ground {
+            for p in self.world.narrow_phase.contact_pairs_with(g) {
+                if p.total_impulse().length() <= 0.0 {
+                    continue;
+                }
+                let other = if p.collider1 == g {
+                    p.collider2
+                } else {
+                    p.collider1
+                };
+                if let Some(s) = super::chain::carrier_of(self.world.colliders[other].user_data)
+                    && let Some(o) = out.get_mut(s)
+                {
+                    *o = true;
+                }
             }
         }
         out

@@ -24,6 +24,9 @@ pub struct SolidSpread {
     pub mean_speed_mm_s: Option<[f64; 3]>,
     /// The same in body lengths per second.
     pub mean_speed_body_lengths_s: Option<[f64; 3]>,
+    /// Speed uphill along the surface (mm/s); absent on level ground.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub uphill_speed_mm_s: Option<[f64; 3]>,
     /// Heading drift (degrees).
     pub heading_drift_deg: Option<[f64; 3]>,
     /// Cost of transport.
@@ -84,6 +87,7 @@ pub fn spread(labels: Vec<String>, reports: &[RigReport]) -> Spread {
                 name: b.name.clone(),
                 mean_speed_mm_s: of(&|r| r.solids[i].mean_speed_mm_s),
                 mean_speed_body_lengths_s: of(&|r| r.solids[i].mean_speed_body_lengths_s),
+                uphill_speed_mm_s: of(&|r| r.solids[i].uphill_speed_mm_s),
                 heading_drift_deg: of(&|r| r.solids[i].heading_drift_deg),
                 cost_of_transport: of(&|r| r.solids[i].cost_of_transport),
                 regime_agrees: regimes.iter().all(|g| *g == regimes[0]),

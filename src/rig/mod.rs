@@ -15,6 +15,7 @@ use crate::gait::{self, GaitInput, GaitSummary, LegSeries, Regime};
 use crate::physics::CLAMP_MASS;
 use crate::scene::{ActuatorSpec, Role, Scene};
 use crate::trace::Trace;
+use glam::DVec3;
 
 /// Jet kinetic power of actuator `a` at flow `q` (m³/s), in W: ½ρq³/A², the kinetic energy
 /// flux of air leaving the channel at q/A; a lower bound on the pneumatic input power.
@@ -86,6 +87,19 @@ pub struct SolidReport {
     pub jet_power_w: Option<f64>,
     /// Mean jet power / (moving mass · g · |mean speed|).
     pub cost_of_transport: Option<f64>,
+    /// Rise of its centre against gravity over the run (mm).
+    pub climb_mm: Option<f64>,
+    /// The ground's slope against gravity (degrees); absent on level ground.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub slope_deg: Option<f64>,
+    /// Net displacement along the surface's uphill direction over the run (mm/s); absent on
+    /// level ground.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub uphill_speed_mm_s: Option<f64>,
+    /// The share of the cost of transport that is work against gravity: climb rate / |mean
+    /// speed| (the work m·g·ḣ over m·g·|v|); absent on level ground.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub climb_cost_of_transport: Option<f64>,
     /// Fraction of the analysis window it was off the ground (bodies carrying legs on a ground).
     pub airborne_fraction: Option<f64>,
     /// Its regime (bodies carrying legs).
@@ -150,6 +164,16 @@ fn gait_of(trace: &Trace, legs: &[usize], grounded: Option<&[bool]>, w: (f64, f6
     })
 }
 
+/// The frame a rig's motion is read in: the ground plane's surface (horizontal without a
+/// ground, or for a heightfield or stairs, whose mean surface is the plane), and up against the
+/// scene's gravity.
+pub fn surface(scene: &Scene) -> gait::SurfaceFrame {
+    gait::SurfaceFrame {
+        normal: scene.ground.map_or(DVec3::Y, |g| g.plane().normal()),
+        up: (-scene.sim.gravity).try_normalize().unwrap_or(DVec3::Y),
+    }
+}
+
 /// Reads a rig's run: motion, cost of transport, gait, regime.
 pub fn report(scene: &Scene, trace: &Trace) -> RigReport {
     let end = trace.t.last().copied().unwrap_or(0.0);
@@ -158,16 +182,19 @@ pub fn report(scene: &Scene, trace: &Trace) -> RigReport {
     let load = load_capacity(scene);
     let all: Vec<usize> = (0..scene.actuators.len()).collect();
     let mut run_regime = None;
+    let frame = surface(scene);
+    let sloped = frame.uphill().is_some();
     let solids: Vec<SolidReport> = scene
         .solids
         .iter()
         .enumerate()
         .map(|(k, s)| {
-            let m = gait::motion(
+            let m = gait::motion_on(
                 &trace.t,
                 &trace.solid_pos[k],
                 &trace.solid_rot[k],
                 s.forward,
+                &frame,
             );
             let legs: Vec<usize> = all
                 .iter()
@@ -215,6 +242,14 @@ pub fn report(scene: &Scene, trace: &Trace) -> RigReport {
                 path_angle_deg: m.as_ref().map(|m| m.path_angle_deg),
                 jet_power_w: power,
                 cost_of_transport: cot,
+                climb_mm: m.as_ref().map(|m| m.climb_mm),
+                slope_deg: sloped.then_some(frame.slope().to_degrees()),
+                uphill_speed_mm_s: m.as_ref().and_then(|m| m.uphill_speed_mm_s),
+                climb_cost_of_transport: m.as_ref().filter(|_| sloped).and_then(|m| {
+                    let duration = trace.t.last()? - trace.t.first()?;
+                    (duration > 0.0 && m.mean_speed_mm_s != 0.0)
+                        .then(|| m.climb_mm / duration / m.mean_speed_mm_s.abs())
+                }),
                 airborne_fraction: summary.as_ref().and_then(|s| s.airborne_fraction),
                 regime: summary.map(|s| s.regime),
             }

@@ -228,7 +228,11 @@ fn simulate_rod(scene: &Scene, times: &[f64]) -> RunResult {
             trace.tip[i].push(rod_tip(a, theta));
         }
     }
-    let frames = times.iter().map(|&t| rod_frame(scene, &sols, t)).collect();
+    let terrain = frame::terrain_view(scene);
+    let frames = times
+        .iter()
+        .map(|&t| rod_frame(scene, &sols, t, &terrain))
+        .collect();
     let transient = TRANSIENT_FRACTION * scene.sim.duration;
     let oscillations = sols
         .iter()
@@ -271,10 +275,16 @@ fn rod_tip(a: &ActuatorSpec, theta: f64) -> DVec3 {
     a.base + a.params.length * (theta.cos() * a.axis + theta.sin() * a.lateral())
 }
 
-fn rod_frame(scene: &Scene, sols: &[RodSolution], t: f64) -> Frame {
+fn rod_frame(
+    scene: &Scene,
+    sols: &[RodSolution],
+    t: f64,
+    terrain: &Option<std::sync::Arc<frame::TerrainView>>,
+) -> Frame {
     let mut frame = Frame {
         time: t as f32,
         ground_y: scene.render.plane_y.map(|y| y as f32),
+        terrain: terrain.clone(),
         ..Default::default()
     };
     for (a, sol) in scene.actuators.iter().zip(sols) {

@@ -17,8 +17,12 @@ pub struct SceneFile {
     /// `[render]`: image size, frame rate, camera.
     #[serde(default)]
     pub render: RenderFile,
-    /// `[ground]`: a plane the actuators and bodies collide with.
+    /// `[ground]`: a plane the actuators and bodies collide with: flat, tilted, a
+    /// heightfield (from a PNG or rough ground from a seed) or stairs.
     pub ground: Option<GroundFile>,
+    /// `[[obstacle]]`: static boxes, cylinders and ramps placed anywhere.
+    #[serde(default, rename = "obstacle")]
+    pub obstacles: Vec<ObstacleFile>,
     /// `[[supply]]`: one air input split among actuators by a manifold.
     #[serde(default, rename = "supply")]
     pub supplies: Vec<SupplyFile>,
@@ -60,15 +64,109 @@ pub struct SolidFile {
     pub forward: Option<[f64; 3]>,
 }
 
-/// `[ground]`: an infinite horizontal plane.
+/// `[ground]`: an infinite plane, horizontal or tilted, with at most one of a heightfield
+/// (`[ground.heightfield]` from a PNG, `[ground.rough]` generated) or stairs
+/// (`[ground.stairs]`) on it.
 #[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct GroundFile {
-    /// Height of the plane (mm). Default 0.
+    /// Height of the plane where it passes over the origin (mm). Default 0.
     pub y_mm: Option<f64>,
     /// Coulomb friction coefficient. Default 0.8 (soft silicone on a table).
     pub friction: Option<f64>,
     /// Restitution (0 = no bounce). Default 0.1.
+    pub restitution: Option<f64>,
+    /// Tilt of the plane (degrees, 0 ≤ slope < 60), rising along `uphill`. Default 0.
+    pub slope_deg: Option<f64>,
+    /// The horizontal direction the ground rises in: a tilted plane's uphill, the way stairs
+    /// climb. `[x, 0, z]`, not vertical. Default [1, 0, 0] (+X).
+    pub uphill: Option<[f64; 3]>,
+    /// On a tilted ground, the scene as written stands on the slope (default true): actuators,
+    /// bodies, objects and obstacles are placed as on a level ground and tilted with it about
+    /// (0, `y_mm`, 0), so one scene runs at any `slope_deg`. `false`: they are placed in world
+    /// coordinates. Gravity stays vertical either way, the camera stays where it is written.
+    pub scene_on_slope: Option<bool>,
+    /// A heightfield read from a grayscale PNG.
+    pub heightfield: Option<HeightfieldFile>,
+    /// Rough ground: a Gaussian random heightfield generated from a seed.
+    pub rough: Option<RoughFile>,
+    /// Stairs or a single step, climbing along `uphill`.
+    pub stairs: Option<StairsFile>,
+}
+
+/// `[ground.heightfield]`: a grayscale PNG as a heightfield: black at the ground's height,
+/// white `height_mm` above it (8- or 16-bit; colour images are read as their luma). Pixel
+/// columns run along +X, rows along +Z. The plane stays under it, at the ground's height.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HeightfieldFile {
+    /// The PNG, relative to the scene file. 2 to 1024 pixels a side.
+    pub png: Option<String>,
+    /// Extent along X and Z (mm).
+    pub size_mm: Option<[f64; 2]>,
+    /// Height of a white pixel above the ground (mm).
+    pub height_mm: Option<f64>,
+    /// Centre of the heightfield, X and Z (mm). Default [0, 0].
+    pub center_mm: Option<[f64; 2]>,
+}
+
+/// `[ground.rough]`: rough ground, a Gaussian random heightfield with an RMS height and a
+/// correlation length (heights correlate as exp(−r²/ℓ²)), reproducible from its seed. Its mean
+/// is at the ground's height; the plane is under its lowest point.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RoughFile {
+    /// RMS height about the mean (mm).
+    pub rms_mm: Option<f64>,
+    /// Correlation length ℓ (mm).
+    pub correlation_mm: Option<f64>,
+    /// Seed of the generator (an integer ≥ 0). Default 1.
+    pub seed: Option<i64>,
+    /// Extent along X and Z (mm). Default [1000, 1000].
+    pub size_mm: Option<[f64; 2]>,
+    /// Centre, X and Z (mm). Default [0, 0].
+    pub center_mm: Option<[f64; 2]>,
+}
+
+/// `[ground.stairs]`: `count` steps of `rise_mm` each `tread_mm` deep, climbing along the
+/// ground's `uphill`; the top landing runs on to the ground's edge. `count = 1` is one step.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StairsFile {
+    /// Height of each step (mm).
+    pub rise_mm: Option<f64>,
+    /// Depth of each step along `uphill` (mm). Default 50.
+    pub tread_mm: Option<f64>,
+    /// Number of steps (1 to 100). Default 1.
+    pub count: Option<i64>,
+    /// Distance from the origin along `uphill` to the first riser (mm). Default 100.
+    pub start_mm: Option<f64>,
+    /// Width across `uphill` (mm). Default 2000.
+    pub width_mm: Option<f64>,
+}
+
+/// `[[obstacle]]`: a static box, vertical cylinder or ramp (a wedge rising along its local +X).
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObstacleFile {
+    /// Name, for messages. Default `obstacle<i>`.
+    pub name: Option<String>,
+    /// "box" (default), "cylinder" or "ramp".
+    pub shape: Option<String>,
+    /// Box: full side lengths along local x, y, z. Ramp: length along its rise (x), height
+    /// (y), width (z) (mm).
+    pub size_mm: Option<[f64; 3]>,
+    /// Cylinder radius (mm).
+    pub radius_mm: Option<f64>,
+    /// Cylinder height, along its local y (mm).
+    pub height_mm: Option<f64>,
+    /// Centre of its bounding box (mm), world frame.
+    pub position_mm: Option<[f64; 3]>,
+    /// Rotations about the world x, then y, then z axes (degrees). Default 0.
+    pub rotation_deg: Option<[f64; 3]>,
+    /// Coulomb friction coefficient. Default: the ground's, or 0.8 without a ground.
+    pub friction: Option<f64>,
+    /// Restitution. Default 0.1.
     pub restitution: Option<f64>,
 }
 

@@ -12,16 +12,20 @@ mod render;
 mod set;
 mod solid;
 mod supply;
+mod terrain;
 mod validate;
 
 pub use envelope::{ActuatorEnvelope, EnvelopeMode};
 pub use file::{
-    ActuatorFile, CameraFile, GroundFile, RenderFile, SceneFile, SimFile, SolidFile, SupplyFile,
+    ActuatorFile, CameraFile, GroundFile, HeightfieldFile, ObstacleFile, RenderFile, RoughFile,
+    SceneFile, SimFile, SolidFile, StairsFile, SupplyFile,
 };
 pub use render::RenderSpec;
 pub use set::{SetField, apply as apply_sets};
 pub use solid::{Role, Shape, SolidSpec};
-pub use supply::{Feed, GroundSpec, SupplySpec};
+pub use supply::{Feed, SupplySpec};
+pub(crate) use terrain::rotate_contents;
+pub use terrain::{GroundSpec, MAX_OBSTACLES, MAX_SLOPE_DEG, MAX_STEPS};
 pub use validate::{
     ActuatorSpec, Engine, MAX_COORDINATE_MM, MAX_SEGMENTS, Overrides, Scene, SimParams, limits,
 };

@@ -11,10 +11,11 @@ use parry3d::math::Pose;
 use parry3d::shape::{Ball, Capsule, Cuboid, Shape as ParryShape};
 
 use super::solid::{Shape, SolidSpec};
-use super::supply::GroundSpec;
+use super::terrain::GroundSpec;
 use super::validate::{ActuatorSpec, Checker};
 use crate::actuator::ChainCalibration;
 use crate::error::Result;
+use crate::terrain::TerrainPiece;
 
 /// Interpenetration allowed at the start (m): resting contact is fine, overlap is not.
 const TOLERANCE: f64 = 1.0e-4;
@@ -157,6 +158,7 @@ pub(crate) fn check_start(
     actuators: &[ActuatorSpec],
     solids: &[SolidSpec],
     ground: Option<&GroundSpec>,
+    terrain: &[TerrainPiece],
 ) -> Result<()> {
     let mut items = Vec::new();
     for (i, a) in actuators.iter().enumerate() {
@@ -182,7 +184,7 @@ pub(crate) fn check_start(
         items.push(solid_item(i, s));
     }
 
-    if let Some(g) = ground {
+    if let Some(g) = ground.filter(|g| g.slope == 0.0) {
         for it in &items {
             if matches!(it.owner, Owner::Base(_)) {
                 continue;
@@ -196,6 +198,48 @@ pub(crate) fn check_start(
                         "{what} starts {:.1} mm below the ground (y = {:.1} mm): raise it",
                         depth * 1e3,
                         g.y * 1e3
+                    ),
+                ));
+            }
+        }
+    }
+    // A tilted ground: the slab under it, as a shape like any other.
+    let slab = ground.filter(|g| g.slope != 0.0).map(|g| {
+        let (centre, rotation) = g.plane().slab_pose();
+        (
+            format!("the ground (tilted {:.1}°)", g.slope.to_degrees()),
+            centre,
+            rotation,
+            parry3d::shape::SharedShape::new(crate::terrain::GroundPlane::slab_shape()),
+        )
+    });
+    let pieces = slab.into_iter().chain(
+        terrain
+            .iter()
+            .map(|p| (p.what.clone(), p.position, p.rotation, p.parry_shape())),
+    );
+    for (what_piece, centre, rotation, shape) in pieces {
+        for it in &items {
+            if matches!(it.owner, Owner::Base(_)) {
+                continue;
+            }
+            // In a frame centred on the item, as for pairs of items.
+            let hit = parry3d::query::contact(
+                &pose(it.centre, it.rotation, it.centre),
+                it.shape.as_ref(),
+                &pose(centre, rotation, it.centre),
+                shape.as_ref(),
+                0.0,
+            )
+            .ok()
+            .flatten();
+            if let Some(hit) = hit.filter(|h| (h.dist as f64) < -TOLERANCE) {
+                let (field, what) = field_of(it.owner, actuators, solids);
+                return Err(c.err(
+                    &field,
+                    format!(
+                        "{what} starts {:.1} mm inside {what_piece}: move it clear (a body starting inside terrain would be thrown out explosively)",
+                        -hit.dist * 1e3
                     ),
                 ));
             }

@@ -5,7 +5,7 @@ use glam::DVec3;
 
 use super::file::RenderFile;
 use super::solid::SolidSpec;
-use super::supply::GroundSpec;
+use super::terrain::GroundSpec;
 use super::validate::{ActuatorSpec, Checker};
 use crate::error::Result;
 use crate::frame::{Camera, Projection};
@@ -135,6 +135,8 @@ pub(super) fn validate_render(
     let plane_y = match r.plane_y_mm {
         Some(y) if y.is_finite() => Some(y * 1e-3),
         Some(y) => return Err(c.err("render.plane_y_mm", format!("must be finite (got {y})"))),
+        // A tilted ground is drawn as terrain, not as the horizontal plane.
+        None if ground.is_some_and(|g| g.slope != 0.0) => None,
         None => Some(match ground {
             Some(g) => g.y,
             None => {

@@ -51,7 +51,7 @@ impl SetField {
 }
 
 /// The arrays of tables a path may index, with the default name of element `i`.
-const ARRAYS: [&str; 4] = ["actuator", "supply", "body", "object"];
+const ARRAYS: [&str; 5] = ["actuator", "supply", "body", "object", "obstacle"];
 
 /// One step of a path: a key, and for an array of tables which of its elements.
 #[derive(Debug)]

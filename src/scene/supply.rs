@@ -1,5 +1,5 @@
 //! Supplies (one air input, a manifold splitting it by weights among actuators, a flow that may
-//! follow a schedule) and the ground plane, validated, in SI units.
+//! follow a schedule), validated, in SI units.
 
 /// An actuator's share of a supply.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -40,17 +40,6 @@ impl SupplySpec {
     pub fn is_scheduled(&self) -> bool {
         self.schedule.windows(2).any(|w| w[0].1 != w[1].1)
     }
-}
-
-/// The ground plane, validated.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct GroundSpec {
-    /// Height (m).
-    pub y: f64,
-    /// Friction coefficient.
-    pub friction: f64,
-    /// Restitution.
-    pub restitution: f64,
 }
 
 #[cfg(test)]

@@ -10,7 +10,8 @@ use super::file::{SceneFile, SolidFile, SupplyFile};
 use super::locate::{locate_field, location_of};
 use super::render::{RenderSpec, validate_render};
 use super::solid::{Role, Shape, SolidSpec, rotation_from_deg};
-use super::supply::{Feed, GroundSpec, SupplySpec};
+use super::supply::{Feed, SupplySpec};
+use super::terrain::GroundSpec;
 use crate::actuator::{ActuatorParams, Preset, lpm_to_m3s, m3s_to_lpm};
 use crate::error::{Error, READ_SCENE, Result};
 use crate::jet::AIR_DENSITY;
@@ -218,6 +219,8 @@ pub struct Scene {
     pub supplies: Vec<SupplySpec>,
     /// The ground plane, if any.
     pub ground: Option<GroundSpec>,
+    /// Static terrain: the ground's heightfield or steps, then the obstacles.
+    pub terrain: Vec<crate::terrain::TerrainPiece>,
     /// Free rigid bodies (`[[body]]`, in file order), then loose objects (`[[object]]`).
     pub solids: Vec<SolidSpec>,
 }
@@ -226,7 +229,7 @@ impl Scene {
     /// The scene has free bodies, objects or a ground: a rig whose motion the gait and
     /// transport analysis describes.
     pub fn is_rig(&self) -> bool {
-        !self.solids.is_empty() || self.ground.is_some()
+        !self.solids.is_empty() || self.ground.is_some() || !self.terrain.is_empty()
     }
 }
 
@@ -441,7 +444,10 @@ impl Scene {
 
         // [sim]
         let s = &file.sim;
-        let rig = file.ground.is_some() || !file.bodies.is_empty() || !file.objects.is_empty();
+        let rig = file.ground.is_some()
+            || !file.bodies.is_empty()
+            || !file.objects.is_empty()
+            || !file.obstacles.is_empty();
         let (default_dt, default_substeps) = if rig {
             (DEFAULT_RIG_DT, DEFAULT_RIG_SOLVER_ITERATIONS)
         } else {
@@ -625,33 +631,29 @@ impl Scene {
             actuators.push(spec);
         }
 
-        let ground = match &file.ground {
-            None => None,
-            Some(g) => Some(GroundSpec {
-                y: {
-                    let y = g.y_mm.unwrap_or(0.0);
-                    c.coordinates("ground.y_mm", [0.0, y, 0.0])?;
-                    y * 1e-3
-                },
-                friction: c.range(
-                    "ground.friction",
-                    g.friction.unwrap_or(0.8),
-                    0.0,
-                    false,
-                    10.0,
-                    "a Coulomb coefficient, e.g. 0.8",
-                )?,
-                restitution: c.range(
-                    "ground.restitution",
-                    g.restitution.unwrap_or(0.1),
-                    0.0,
-                    false,
-                    1.0,
-                    "0 = no bounce, 1 = elastic",
-                )?,
-            }),
-        };
-        super::overlap::check_start(&c, &actuators, &solids, ground.as_ref())?;
+        let (ground, terrain) = super::terrain::validate(
+            &c,
+            path.parent().unwrap_or(Path::new(".")),
+            file.ground.as_ref(),
+            &file.obstacles,
+            &names
+                .iter()
+                .cloned()
+                .chain(solids.iter().map(|s| s.name.clone()))
+                .collect::<Vec<_>>(),
+        )?;
+        let (mut actuators, mut solids, mut terrain) = (actuators, solids, terrain);
+        if let Some(g) = ground.filter(|g| g.slope != 0.0 && g.scene_on_slope) {
+            // The scene as written, stood on the slope.
+            super::terrain::rotate_contents(
+                &mut actuators,
+                &mut solids,
+                &mut terrain,
+                g.plane().rotation(),
+                DVec3::new(0.0, g.y, 0.0),
+            );
+        }
+        super::overlap::check_start(&c, &actuators, &solids, ground.as_ref(), &terrain)?;
         let render = validate_render(&c, &file.render, &actuators, &solids, ground.as_ref())?;
         Ok(Scene {
             name,
@@ -661,6 +663,7 @@ impl Scene {
             render,
             supplies,
             ground,
+            terrain,
             solids,
         })
     }

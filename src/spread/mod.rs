@@ -21,7 +21,7 @@
 //! | 10 | dt / 2 and turned 135° |
 //! | 11 | turned 60° |
 
-use glam::DQuat;
+use glam::{DQuat, DVec3};
 use rayon::prelude::*;
 
 use crate::error::{Error, Result};
@@ -132,14 +132,15 @@ impl Variant {
 /// and turns with it.
 pub fn turn(scene: &mut Scene, deg: f64) {
     let r = DQuat::from_rotation_y(deg.to_radians());
-    for a in &mut scene.actuators {
-        a.base = r * a.base;
-        a.axis = r * a.axis;
-        a.normal = r * a.normal;
-    }
-    for b in &mut scene.solids {
-        b.position = r * b.position;
-        b.rotation = r * b.rotation;
+    crate::scene::rotate_contents(
+        &mut scene.actuators,
+        &mut scene.solids,
+        &mut scene.terrain,
+        r,
+        DVec3::ZERO,
+    );
+    if let Some(g) = scene.ground.as_mut() {
+        g.uphill = r * g.uphill;
     }
 }
 
