@@ -759,6 +759,9 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                     }
                 );
             }
+            for line in crate::scene::describe_terrain(s.ground.as_ref(), &s.terrain) {
+                println!("  {line}");
+            }
             gait_cmd::print_load(&s);
             if let Some(w) = envelope_warning(&env) {
                 eprintln!("{w}");

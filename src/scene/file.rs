@@ -111,8 +111,9 @@ pub struct HeightfieldFile {
 }
 
 /// `[ground.rough]`: rough ground, a Gaussian random heightfield with an RMS height and a
-/// correlation length (heights correlate as exp(−r²/ℓ²)), reproducible from its seed. Its mean
-/// is at the ground's height; the plane is under its lowest point.
+/// correlation length (heights correlate as exp(−r²/ℓ²)), reproducible from its seed. Its
+/// lowest point is at the ground's height (the plane runs on around it), and it fades to that
+/// height over one correlation length at its edges.
 #[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RoughFile {

@@ -25,7 +25,9 @@ pub use set::{SetField, apply as apply_sets};
 pub use solid::{Role, Shape, SolidSpec};
 pub use supply::{Feed, SupplySpec};
 pub(crate) use terrain::rotate_contents;
-pub use terrain::{GroundSpec, MAX_OBSTACLES, MAX_SLOPE_DEG, MAX_STEPS};
+pub use terrain::{
+    GroundSpec, MAX_OBSTACLES, MAX_SLOPE_DEG, MAX_STEPS, describe as describe_terrain,
+};
 pub use validate::{
     ActuatorSpec, Engine, MAX_COORDINATE_MM, MAX_SEGMENTS, Overrides, Scene, SimParams, limits,
 };

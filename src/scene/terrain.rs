@@ -153,7 +153,7 @@ fn validate_ground(
 ) -> Result<GroundSpec> {
     let y_mm = g.y_mm.unwrap_or(0.0);
     c.coordinates("ground.y_mm", [0.0, y_mm, 0.0])?;
-    let mut y = y_mm * 1e-3;
+    let y = y_mm * 1e-3;
     let friction = c.range(
         "ground.friction",
         g.friction.unwrap_or(0.8),
@@ -320,8 +320,7 @@ fn validate_ground(
             ));
         }
         let [cx, cz] = centre("ground.rough.center_mm", r.center_mm)?;
-        let grid = rough::generate(rms, corr, seed as u64, sx, sz);
-        let (lo, _) = grid.range();
+        let grid = rough::ground(rms, corr, seed as u64, sx, sz);
         pieces.push(TerrainPiece {
             what: "the rough ground".into(),
             field: "ground.rough".into(),
@@ -330,8 +329,6 @@ fn validate_ground(
             rotation: DQuat::IDENTITY,
             surface: Surface::Ground,
         });
-        // The plane under the rough patch's lowest point.
-        y += lo;
     }
     if let Some(s) = &g.stairs {
         let rise = s.rise_mm.ok_or_else(|| {
@@ -515,4 +512,84 @@ fn validate_obstacle(
             )?,
         },
     })
+}
+
+/// What `jetflex check` says of a scene's ground and terrain, one line each (none without).
+pub fn describe(ground: Option<&GroundSpec>, terrain: &[TerrainPiece]) -> Vec<String> {
+    let mut out = Vec::new();
+    if let Some(g) = ground {
+        let tilt = if g.slope == 0.0 {
+            "level".to_string()
+        } else {
+            format!(
+                "tilted {:.1}° rising toward [{:.2}, 0, {:.2}]{}",
+                g.slope.to_degrees(),
+                g.uphill.x,
+                g.uphill.z,
+                if g.scene_on_slope {
+                    ", the scene standing on it"
+                } else {
+                    ", the scene in world coordinates"
+                }
+            )
+        };
+        out.push(format!(
+            "ground       y = {:.1} mm, {tilt}, friction {}, restitution {}",
+            g.y * 1e3,
+            g.friction,
+            g.restitution
+        ));
+    }
+    for p in terrain {
+        let (lo, hi) = p.y_range();
+        let size = match &p.shape {
+            TerrainShape::Box { half_extents: h } | TerrainShape::Ramp { half_extents: h } => {
+                format!(
+                    "{} × {} × {} mm",
+                    mm(2.0 * h.x),
+                    mm(2.0 * h.y),
+                    mm(2.0 * h.z)
+                )
+            }
+            TerrainShape::Cylinder {
+                radius,
+                half_height,
+            } => format!(
+                "radius {} mm, {} mm high",
+                mm(*radius),
+                mm(2.0 * half_height)
+            ),
+            TerrainShape::Heightfield(g) => format!(
+                "{} × {} points over {:.0} × {:.0} mm",
+                g.ncols,
+                g.nrows,
+                g.size_x * 1e3,
+                g.size_z * 1e3
+            ),
+        };
+        let friction = match p.surface {
+            Surface::Ground => String::new(),
+            Surface::Obstacle { friction, .. } => format!(", friction {friction}"),
+        };
+        out.push(format!(
+            "terrain      {}: {size}, y {} to {} mm{friction}",
+            p.what,
+            mm(lo),
+            mm(hi)
+        ));
+    }
+    out
+}
+
+/// A length (m) in millimetres with the decimals it needs: `49700`, `12.5`, `0.25`.
+fn mm(v: f64) -> String {
+    let x = v * 1e3;
+    let d = if x.abs() >= 100.0 {
+        0
+    } else if x.abs() >= 1.0 {
+        1
+    } else {
+        2
+    };
+    format!("{:.*}", d, x + 0.0)
 }

@@ -116,7 +116,9 @@ impl HeightGrid {
     }
 
     /// The parry3d heightfield (its columns are parry's, its rows parry's rows: i along Z, j
-    /// along X; parry stores them column-major).
+    /// along X; parry stores them column-major), with parry's internal-edge fix on: without it
+    /// a box sliding over the grid catches on the edges between its triangles (a quadruped's
+    /// belly stopped dead on 0.05 mm RMS rough ground).
     pub fn parry(&self) -> HeightField {
         let mut data = Vec::with_capacity(self.heights.len());
         for j in 0..self.ncols {
@@ -124,9 +126,10 @@ impl HeightGrid {
                 data.push(self.at(i, j) as f32);
             }
         }
-        HeightField::new(
+        HeightField::with_flags(
             parry3d::utils::Array2::new(self.nrows, self.ncols, data),
             Vec3::new(self.size_x as f32, 1.0, self.size_z as f32),
+            parry3d::shape::HeightFieldFlags::FIX_INTERNAL_EDGES,
         )
     }
 }

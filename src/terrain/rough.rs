@@ -4,7 +4,12 @@
 //! White noise on a grid of spacing ℓ/4 (ChaCha8 seeded from the scene's seed, standard normal
 //! samples) is smoothed by the separable kernel exp(−2r²/ℓ²), whose self-convolution is
 //! exp(−r²/ℓ²); the grid wraps around (the field is periodic over its size). The result is
-//! shifted to zero mean and scaled to exactly the stated RMS.
+//! shifted to zero mean and scaled to exactly the stated RMS ([`generate`]).
+//!
+//! As ground ([`ground`]) it is lifted so that its lowest point is at the ground's height, as a
+//! heightfield image's black is (and as MuJoCo's heightfields stand on their base), and faded to
+//! that height over one correlation length at its edges, so that it meets the plane around it
+//! without a cliff.
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -84,6 +89,32 @@ pub fn generate(rms: f64, corr: f64, seed: u64, size_x: f64, size_z: f64) -> Hei
     }
 }
 
+/// The rough patch as ground: [`generate`]d, lifted so that its lowest point is at 0, and faded
+/// over one correlation length at its edges (a smoothstep in each direction) to one RMS height
+/// *below* 0: its border lies under the plane around it, so that a body sliding from the plane
+/// onto the patch meets the patch's rising surface, not the edge of its outer triangles (where
+/// two colliders meet at one height, a box catches on the seam and stops).
+pub fn ground(rms: f64, corr: f64, seed: u64, size_x: f64, size_z: f64) -> HeightGrid {
+    let mut g = generate(rms, corr, seed, size_x, size_z);
+    let (lo, _) = g.range();
+    let fade = |d: f64| {
+        let t = (d / corr).clamp(0.0, 1.0);
+        t * t * (3.0 - 2.0 * t)
+    };
+    let (nx, nz) = (g.ncols, g.nrows);
+    for i in 0..nz {
+        let z = size_z * i as f64 / (nz - 1) as f64;
+        let wz = fade(z.min(size_z - z));
+        for j in 0..nx {
+            let x = size_x * j as f64 / (nx - 1) as f64;
+            let w = wz * fade(x.min(size_x - x));
+            let h = &mut g.heights[i * nx + j];
+            *h = (*h - lo) * w - (1.0 - w) * rms;
+        }
+    }
+    g
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -135,6 +166,27 @@ mod tests {
                     "lag {r} ℓ along {}: {got:.3}, analytic {want:.3}",
                     if along_x { "x" } else { "z" }
                 );
+            }
+        }
+    }
+
+    #[test]
+    fn as_ground_it_stands_on_the_plane_and_meets_it_at_its_edges() {
+        let (rms, corr) = (1.0e-3, 0.02);
+        let field = generate(rms, corr, 9, 0.4, 0.3);
+        let g = ground(rms, corr, 9, 0.4, 0.3);
+        let (lo, _) = field.range();
+        assert!(g.heights.iter().all(|h| *h >= -rms));
+        for i in 0..g.nrows {
+            for j in 0..g.ncols {
+                let edge = i == 0 || j == 0 || i == g.nrows - 1 || j == g.ncols - 1;
+                let inner = (4..g.nrows - 4).contains(&i) && (4..g.ncols - 4).contains(&j);
+                if edge {
+                    assert_eq!(g.at(i, j), -rms);
+                } else if inner {
+                    // Beyond a correlation length (4 cells) from the edges: the field, lifted.
+                    assert!((g.at(i, j) - (field.at(i, j) - lo)).abs() < 1e-15);
+                }
             }
         }
     }
