@@ -22,6 +22,7 @@ mod safety;
 mod scenes;
 mod shard;
 mod sweep;
+mod terrain;
 #[cfg(feature = "view")]
 mod view;
 mod walker60;
