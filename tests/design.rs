@@ -290,6 +290,67 @@ fn margins_run_each_candidate_off_nominal_and_the_score_is_the_documented_sum() 
 }
 
 #[test]
+fn a_terrain_scores_each_candidate_on_it_too_and_the_worst_score_counts() {
+    let tmp = tempfile::tempdir().unwrap();
+    let w = walker60();
+    let mut a = args(&w, "t", "4", &["--terrain", "ground.slope_deg=2"]);
+    let s = a.iter().position(|a| *a == "2").unwrap();
+    a[s] = "1";
+    ok(&jetflex(tmp.path(), &a));
+    let design = json(&tmp.path().join("t/design.json"));
+    assert_eq!(
+        design["terrains"],
+        serde_json::json!(["ground.slope_deg=2"])
+    );
+    for c in design["top"].as_array().unwrap() {
+        let m = &c["measured"];
+        let p = &m["penalties"];
+        let total: f64 = ["regime", "legs", "heading", "spread", "bounds", "margins"]
+            .iter()
+            .map(|k| p[k].as_f64().unwrap())
+            .sum();
+        let flat = m["objective"].as_f64().unwrap() - 1000.0 * total;
+        let t = &m["terrains"][0];
+        assert_eq!(t["terrain"], "ground.slope_deg=2");
+        let want = flat.min(t["score"].as_f64().unwrap());
+        assert!((c["score"].as_f64().unwrap() - want).abs() < 1e-6, "{c:#}");
+    }
+    // The terrain's numbers are a plain run's: the best scene on 2°, one member, 1 s.
+    let best = &design["best"]["measured"]["terrains"][0];
+    let o = jetflex(
+        tmp.path(),
+        &[
+            "run",
+            "t/best.toml",
+            "--set",
+            "ground.slope_deg=2",
+            "--duration",
+            "1",
+            "--no-render",
+            "--out",
+            "r",
+        ],
+    );
+    ok(&o);
+    let r = json(&tmp.path().join("r/summary.json"));
+    let v = r["rig"]["solids"][0]["mean_speed_mm_s"].as_f64().unwrap();
+    assert!(
+        (best["speed_mm_s"][0].as_f64().unwrap() - v).abs() < 1e-6,
+        "{best} against {v}"
+    );
+    let report = std::fs::read_to_string(tmp.path().join("t/report.md")).unwrap();
+    assert!(
+        report.contains("on terrain `ground.slope_deg=2`"),
+        "{report}"
+    );
+    assert!(report.contains("on ground.slope_deg=2: speed"), "{report}");
+    // A terrain that names no field is refused before anything runs.
+    let o = jetflex(tmp.path(), &args(&w, "u", "4", &["--terrain", ";"]));
+    assert_eq!(o.status.code(), Some(2));
+    assert!(!tmp.path().join("u").exists());
+}
+
+#[test]
 fn outside_the_envelope_is_infeasible_unless_asked() {
     let tmp = tempfile::tempdir().unwrap();
     let w = walker60();

@@ -62,6 +62,7 @@ def design_gait(
     resume: bool,
     sets: List[str],
     margins: bool,
+    terrains: List[List[str]],
 ) -> Dict[str, Any]: ...
 def compare(
     reference: Union[str, Tuple[int, int, bytes]],

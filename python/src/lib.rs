@@ -490,7 +490,7 @@ fn python_arg(e: Error) -> Error {
 /// `jetflex design gait`: searches `vary` (`FIELD=LO:HI[:STEP]`) of `scene` (a scene file, with
 /// its sets and `sets`) into `out`; returns the outcome's figures as a dict.
 #[pyfunction]
-#[pyo3(signature = (scene, vary, budget, out, objective, seed, spread, duration, population, max_flow_lpm, envelope, jobs, resume, sets, margins))]
+#[pyo3(signature = (scene, vary, budget, out, objective, seed, spread, duration, population, max_flow_lpm, envelope, jobs, resume, sets, margins, terrains))]
 #[allow(clippy::too_many_arguments)]
 fn design_gait<'py>(
     py: Python<'py>,
@@ -509,6 +509,7 @@ fn design_gait<'py>(
     resume: bool,
     sets: Vec<String>,
     margins: bool,
+    terrains: Vec<Vec<String>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     use jetflex::design::gait::{Bound as Field, DesignSpec, Objective};
     use jetflex::scene::EnvelopeMode;
@@ -556,6 +557,14 @@ fn design_gait<'py>(
     for s in &sets {
         all_sets.push(SetField::parse(s).map_err(|m| bad("sets", m))?);
     }
+    let terrains = terrains
+        .iter()
+        .map(|t| {
+            t.iter()
+                .map(|s| SetField::parse(s).map_err(|m| bad("terrains", m)))
+                .collect::<PyResult<Vec<_>>>()
+        })
+        .collect::<PyResult<Vec<_>>>()?;
     let jobs = jetflex::sweep::worker_count(jobs, "jobs").map_err(|e| to_py(py, &e))?;
     let spec = DesignSpec {
         scene: scene.path.clone(),
@@ -567,6 +576,7 @@ fn design_gait<'py>(
         seed,
         spread,
         margins,
+        terrains,
         duration,
         population,
         envelope,

@@ -37,6 +37,11 @@ pub struct GaitArgs {
     /// penalise a margin run that does not step (its speed may change; its gait should not).
     #[arg(long)]
     pub margins: bool,
+    /// Also score each candidate on a terrain: FIELD=VALUE[;FIELD=VALUE…] set on top of the
+    /// candidate, e.g. 'ground.slope_deg=3' (repeatable). Its score is the worst of the scene's
+    /// and each terrain's.
+    #[arg(long = "terrain", value_name = "FIELD=VALUE[;…]", value_parser = crate::design::gait::parse_terrain)]
+    pub terrain: Vec<Vec<SetField>>,
     /// Simulated time of each candidate's runs (s) [default: the scene's].
     #[arg(long, value_name = "S")]
     pub duration: Option<f64>,
@@ -105,6 +110,7 @@ impl GaitArgs {
             seed: self.seed,
             spread: self.spread,
             margins: self.margins,
+            terrains: self.terrain,
             duration: self.duration,
             population: self.population,
             envelope: self.envelope.into(),

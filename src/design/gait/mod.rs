@@ -140,6 +140,10 @@ pub struct DesignSpec {
     /// Also run each feasible candidate at flow ±10% and ground friction ±20%
     /// ([`crate::spread::MARGINS`]), penalising a margin run that does not step.
     pub margins: bool,
+    /// Terrains each candidate is also scored on (`--terrain`): each a list of `--set`
+    /// overrides applied on top of the candidate's (e.g. `ground.slope_deg=3`). The candidate's
+    /// score is the worst of its score on the scene as given and on each terrain.
+    pub terrains: Vec<Vec<SetField>>,
     /// Simulated time of each candidate's runs (s), instead of the scene's.
     pub duration: Option<f64>,
     /// Candidates per generation (default CMA-ES's 4 + ⌊3 ln n⌋).
@@ -207,6 +211,8 @@ fn fingerprint(spec: &DesignSpec, src: &str, seed: u64, population: usize) -> St
     let mut parts: Vec<String> = vec![src.to_string()];
     parts.extend(spec.sets.iter().map(SetField::arg));
     parts.extend(spec.bounds.iter().map(Bound::arg));
+    // Absent terrains leave the fingerprint (and older journals) as they were.
+    parts.extend(spec.terrains.iter().map(|t| terrain_arg(t)));
     parts.push(format!(
         "objective={} max_flow={:?} seed={seed} spread={} margins={} duration={:?} population={population} envelope={}",
         spec.objective.name(),
@@ -326,6 +332,29 @@ fn sets_at(spec: &DesignSpec, x: &[f64]) -> (Vec<f64>, Vec<SetField>) {
     (values, sets)
 }
 
+/// A terrain as `--terrain` takes it: `FIELD=VALUE;FIELD=VALUE`.
+pub fn terrain_arg(sets: &[SetField]) -> String {
+    sets.iter()
+        .map(|s| format!("{}={}", s.path, s.value))
+        .collect::<Vec<_>>()
+        .join(";")
+}
+
+/// Parses `--terrain FIELD=VALUE[;FIELD=VALUE…]`.
+pub fn parse_terrain(s: &str) -> std::result::Result<Vec<SetField>, String> {
+    let sets: Vec<SetField> = s
+        .split(';')
+        .filter(|p| !p.trim().is_empty())
+        .map(SetField::parse)
+        .collect::<std::result::Result<_, _>>()?;
+    if sets.is_empty() {
+        return Err(format!(
+            "`{s}` names no field: give FIELD=VALUE[;FIELD=VALUE…], e.g. ground.slope_deg=3"
+        ));
+    }
+    Ok(sets)
+}
+
 /// Evaluates the candidate at `x` (generation `generation`): `Err` only for an interruption.
 fn evaluate(spec: &DesignSpec, src: &str, x: &[f64], generation: usize) -> Result<Entry> {
     let (values, sets) = sets_at(spec, x);
@@ -392,6 +421,40 @@ fn evaluate(spec: &DesignSpec, src: &str, x: &[f64], generation: usize) -> Resul
         s -= WEIGHT * violation;
         m.penalties.margins = violation;
         m.margins = rows;
+    }
+    // Each terrain: the same members on the candidate with the terrain's sets; the worst of
+    // the scores counts.
+    for t in &spec.terrains {
+        let label = terrain_arg(t);
+        let mut sets = sets.clone();
+        sets.extend(t.iter().cloned());
+        let on = match Scene::parse_with_sets(&spec.scene, src, &ov, &sets) {
+            Ok(s) => s,
+            Err(e) => {
+                return Ok(infeasible(format!(
+                    "fails the scene's checks on terrain {label}: {e}"
+                )));
+            }
+        };
+        let reports = match crate::spread::run_members(&on, spec.spread) {
+            Ok((_, r)) => r,
+            Err(e @ Error::Interrupted { .. }) => return Err(e),
+            Err(e) => return Ok(infeasible(format!("does not run on terrain {label}: {e}"))),
+        };
+        let (st, mt) = score::score(&reports, spec.objective, bounds);
+        let Some(mt) = mt else {
+            return Ok(infeasible(format!(
+                "its runs on terrain {label} have no solid speed to score"
+            )));
+        };
+        s = s.min(st - WEIGHT * m.penalties.margins);
+        m.terrains.push(score::TerrainScore {
+            terrain: label,
+            score: st,
+            objective: mt.objective,
+            speed_mm_s: mt.speed_mm_s,
+            regimes: mt.regimes,
+        });
     }
     Ok(entry(s, None, Some(m)))
 }

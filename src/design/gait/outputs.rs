@@ -95,8 +95,13 @@ pub fn gait_line(c: &Candidate) -> String {
             .collect();
         format!("; margins (mm/s): {}", runs.join(", "))
     };
+    let terrains: String = m
+        .terrains
+        .iter()
+        .map(|t| format!("; on {}: speed {} mm/s", t.terrain, iv(t.speed_mm_s, 1)))
+        .collect();
     format!(
-        "{}; speed {} mm/s ({} BL/s); heading {}°; CoT {}; duty {}{margins}",
+        "{}; speed {} mm/s ({} BL/s); heading {}°; CoT {}; duty {}{margins}{terrains}",
         regimes.join(", "),
         iv(m.speed_mm_s, 1),
         iv(m.speed_body_lengths_s, 3),
@@ -224,11 +229,21 @@ fn report_md(spec: &DesignSpec, o: &DesignOutcome) -> String {
         members(spec).join(", "),
         spec.duration
             .map_or(String::new(), |d| format!(", {d} s each")),
-        if spec.margins {
-            "; and flow ×0.9, ×1.1, ground friction ×0.8, ×1.2 (margins: must step too)"
-        } else {
-            ""
-        },
+        format!(
+            "{}{}",
+            if spec.margins {
+                "; and flow ×0.9, ×1.1, ground friction ×0.8, ×1.2 (margins: must step too)"
+            } else {
+                ""
+            },
+            spec.terrains
+                .iter()
+                .map(|t| format!(
+                    "; and on terrain `{}` (the worst score counts)",
+                    super::terrain_arg(t)
+                ))
+                .collect::<String>()
+        ),
         spec.envelope.name()
     );
     let feasible = o.candidates.iter().filter(|c| c.measured.is_some()).count();
@@ -308,6 +323,7 @@ fn design_json(
         "resumed": o.resumed,
         "members": members(spec),
         "margins": spec.margins,
+        "terrains": spec.terrains.iter().map(|t| super::terrain_arg(t)).collect::<Vec<_>>(),
         "duration_s": spec.duration,
         "envelope": spec.envelope.name(),
         "best": o.best,

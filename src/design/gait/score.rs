@@ -11,6 +11,9 @@
 //! | spread | the largest member's distance from the median speed, as a fraction of the median, beyond [`SPREAD_LIMIT`], over that limit (at most 5) |
 //! | margins | with `--margins`, the regime, legs and heading violations of each margin run (flow ±10%, ground friction ±20%: runs whose speed may change, but not their gait), summed |
 //!
+//! With `--terrain`, the candidate is also run (the same members) on each terrain, and its
+//! score is the worst of its score as given and its score on each terrain (margins included).
+//!
 //! With no violation the score is the objective itself: the median forward speed (mm/s) for
 //! `speed` and `speed-at-flow`, minus the median cost of transport for `cot`. [`WEIGHT`] is
 //! large enough that any walking design outscores any non-walking one. A candidate that fails
@@ -116,6 +119,24 @@ pub struct Measured {
     /// With `--margins`: each margin run's label, regime and speed (mm/s).
     #[serde(default)]
     pub margins: Vec<(String, String, Option<f64>)>,
+    /// With `--terrain`: what the members did on each terrain.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub terrains: Vec<TerrainScore>,
+}
+
+/// A candidate's members on one `--terrain`.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct TerrainScore {
+    /// The terrain's sets, `FIELD=VALUE;…`.
+    pub terrain: String,
+    /// The score there (before the margins).
+    pub score: f64,
+    /// The objective's median there.
+    pub objective: f64,
+    /// The first solid's speed there, median [min, max] (mm/s).
+    pub speed_mm_s: Option<[f64; 3]>,
+    /// Each member's regime there.
+    pub regimes: Vec<String>,
 }
 
 fn median_of(xs: &[f64]) -> Option<f64> {
@@ -267,6 +288,7 @@ pub fn score(reports: &[RigReport], objective: Objective, bounds: f64) -> (f64, 
             .collect(),
         penalties: p,
         margins: Vec::new(),
+        terrains: Vec::new(),
     };
     (score, Some(measured))
 }
