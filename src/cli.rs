@@ -159,7 +159,8 @@ pub enum Command {
         #[arg(long, value_parser = parse_flow_range, allow_hyphen_values = true)]
         flow: Option<FlowRange>,
         /// Vary any scene field instead: FIELD=LO:HI:STEP (repeatable; one scene). Writes
-        /// sweep.csv with the rig's numbers and regime, and with two fields gait_map.png/.svg.
+        /// sweep.csv with the rig's numbers and regime, and gait_map.png/.svg: with one field the
+        /// speed and regime against it, with two a map over both.
         #[arg(long, value_name = "FIELD=LO:HI:STEP", value_parser = parse_vary, allow_hyphen_values = true)]
         vary: Vec<Vary>,
         /// Override a scene field: FIELD=VALUE applied to every case, e.g. ground.friction=0.4 or

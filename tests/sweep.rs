@@ -3,7 +3,8 @@
 //! shorter actuators (mean strictly increasing from D to A), no sustained operation inside the
 //! 40–50 L/min stall band and sustained just outside it, on the rod and on the Rapier engine
 //! (every model); the binary's sweep of a rig writes byte-identical files with `--jobs 1` and
-//! `--jobs 2`; and inverse design round-trips.
+//! `--jobs 2`; a one-field `--vary` sweep draws its gait curve, and its merged shards the same
+//! bytes; and inverse design round-trips.
 
 use crate::common::{SCENES, load, scene};
 use jetflex::scene::Engine;
@@ -159,6 +160,105 @@ fn a_rig_sweep_writes_the_same_bytes_with_one_job_or_two() {
         assert_eq!(n1, n2);
         assert!(b1 == b2, "{n1} differs between --jobs 1 and --jobs 2");
     }
+}
+
+/// `jetflex ARGS` in `dir`, without the Slurm variables of a CI that runs under Slurm; must
+/// succeed.
+fn jetflex_ok(dir: &std::path::Path, args: &[&str]) {
+    let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_jetflex"));
+    c.args(args).current_dir(dir);
+    for v in crate::sweep_vars() {
+        c.env_remove(v);
+    }
+    let o = c.output().unwrap();
+    assert!(o.status.success(), "{args:?}: {}", crate::cli::stderr(&o));
+}
+
+#[test]
+fn a_one_field_sweep_draws_its_gait_curve_and_merged_shards_draw_the_same() {
+    // walker4 on a 0°, 5° and 10° slope for 0.3 s, each case 2 ways: the speed against the slope
+    // with the spread's bars, as gait_map.png/.svg; two shards merged draw the same bytes.
+    let tmp = tempfile::tempdir().unwrap();
+    let walker = scene("walker4.toml");
+    let args = |out: &'static str| {
+        vec![
+            "sweep",
+            walker.to_str().unwrap(),
+            "--vary",
+            "ground.slope_deg=0:10:5",
+            "--set",
+            "sim.duration=0.3",
+            "--spread",
+            "2",
+            "--jobs",
+            "2",
+            "--out",
+            out,
+        ]
+    };
+    jetflex_ok(tmp.path(), &args("full"));
+    for k in ["1/2", "2/2"] {
+        let mut a = args("sharded");
+        a.extend(["--shard", k]);
+        jetflex_ok(tmp.path(), &a);
+    }
+    jetflex_ok(tmp.path(), &["merge", "sharded"]);
+    let (full, sharded) = (tmp.path().join("full"), tmp.path().join("sharded"));
+
+    let csv = std::fs::read_to_string(full.join("sweep.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let col = |c: &str| header.iter().position(|h| *h == c).unwrap();
+    assert_eq!(col("uphill_speed_mm_s"), col("airborne_fraction") + 1);
+    assert_eq!(col("climb_mm"), col("airborne_fraction") + 2);
+    assert_eq!(col("uphill_speed_mm_s_lo"), col("cost_of_transport_hi") + 1);
+    let rows: Vec<Vec<&str>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    assert_eq!(rows.len(), 3);
+    for r in &rows {
+        assert_eq!(r.len(), header.len(), "{r:?}");
+        // Uphill speed on the slopes only.
+        assert_eq!(r[col("uphill_speed_mm_s")].is_empty(), r[0] == "0", "{r:?}");
+    }
+    let curve = jetflex::sweep::vary::gait_curve_from_csv(&csv).unwrap();
+    assert_eq!(curve.x_label, "ground.slope_deg");
+    let xs: Vec<f64> = curve.points.iter().map(|p| p.x).collect();
+    assert_eq!(xs, [0.0, 5.0, 10.0]);
+    assert!(
+        curve.points.iter().all(|p| p.bounds_mm_s.is_some()),
+        "{curve:?}"
+    );
+
+    let png = image::open(full.join("gait_map.png")).unwrap().to_rgb8();
+    assert_eq!(png.dimensions(), jetflex::plot::SIZE);
+    let first = *png.get_pixel(0, 0);
+    let differing = png.pixels().filter(|p| **p != first).count();
+    assert!(
+        differing > png.len() / 3 / 50,
+        "{differing} pixels not the background's"
+    );
+    // Coloured pixels: the regimes' markers, not only black text on white.
+    assert!(png.pixels().any(|p| {
+        let [r, g, b] = p.0;
+        r.max(g).max(b) - r.min(g).min(b) > 80
+    }));
+    for name in ["sweep.csv", "gait_map.png", "gait_map.svg"] {
+        assert!(
+            std::fs::read(full.join(name)).unwrap() == std::fs::read(sharded.join(name)).unwrap(),
+            "{name}: merged shards differ from the unsharded sweep"
+        );
+    }
+    // Both directories record the figure as jetflex's: a second merge may replace it.
+    for dir in [&full, &sharded] {
+        let marker = std::fs::read_to_string(dir.join(".jetflex")).unwrap();
+        assert!(
+            marker.contains("gait_map.png") && marker.contains("gait_map.svg"),
+            "{marker}"
+        );
+    }
+    jetflex_ok(tmp.path(), &["merge", "sharded"]);
 }
 
 #[test]

@@ -92,7 +92,7 @@ pub(super) fn vary(
         summary.join(", "),
         started.elapsed().as_secs_f64(),
         out.display(),
-        if vary.len() == 2 {
+        if vary.len() <= 2 {
             " (sweep.csv, gait_map.png/.svg)"
         } else {
             " (sweep.csv)"

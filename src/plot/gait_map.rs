@@ -29,7 +29,7 @@ pub struct GaitMap {
 }
 
 /// The shade over a cell outside the envelope.
-fn shade() -> RGBAColor {
+pub(super) fn shade() -> RGBAColor {
     RGBColor(70, 70, 70).mix(0.5)
 }
 
@@ -53,7 +53,7 @@ fn colour(v: f64, vmax: f64) -> RGBColor {
 }
 
 /// Cell edges around sorted centres: midpoints, the ends half a step out.
-fn edges(c: &[f64]) -> Vec<f64> {
+pub(super) fn edges(c: &[f64]) -> Vec<f64> {
     match c {
         [] => vec![0.0, 1.0],
         [x] => vec![x - 0.5, x + 0.5],

@@ -1,19 +1,22 @@
 //! Figures with plotters, each written as PNG and SVG (atomically): frequency against flow
-//! (Fig. 11 style), waveform and torques (Fig. 5), the jet-torque hysteresis loop (Fig. 2), and
-//! zero crossings with 1/T per cycle (Fig. 10). Fonts are embedded (DejaVu Sans), so figures look
-//! the same on every machine and need no system fonts.
+//! (Fig. 11 style), waveform and torques (Fig. 5), the jet-torque hysteresis loop (Fig. 2), zero
+//! crossings with 1/T per cycle (Fig. 10), and a `--vary` sweep's gait map (two fields) or gait
+//! curve (one field). Fonts are embedded (DejaVu Sans), so figures look the same on every
+//! machine and need no system fonts.
 //!
 //! Reads plain series only; knows nothing of scenes or engines.
 
 mod convergence;
 mod figures;
 mod gait;
+mod gait_curve;
 mod gait_map;
 mod run_dir;
 
 pub use convergence::{Convergence, ConvergenceSeries};
 pub use figures::{FrequencyVsFlow, HysteresisLoop, Series, Waveform, ZeroCrossingsPlot};
 pub use gait::{GaitDiagram, Trajectory};
+pub use gait_curve::{CurvePoint, GaitCurve};
 pub use gait_map::GaitMap;
 pub use run_dir::plot_run_dir;
 

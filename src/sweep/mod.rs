@@ -549,9 +549,13 @@ pub fn run_to_dir(
 /// everything in the directory's marker, so that a later sweep may replace the directory.
 pub fn merge_to_dir(dir: &Path, measured: &[Measured]) -> Result<Vec<std::path::PathBuf>> {
     let (kind, csv) = shard::merge(dir)?;
+    let vary_figure = match kind.as_str() {
+        "flow" => None,
+        _ => vary::figure_from_csv(&csv),
+    };
     let figure_stem = match kind.as_str() {
         "flow" => Some("frequency_vs_flow"),
-        _ => vary::gait_map_from_csv(&csv).map(|_| "gait_map"),
+        _ => vary_figure.as_ref().map(|_| vary::VaryFigure::STEM),
     };
     let mut names = vec!["sweep.csv".to_string()];
     if let Some(stem) = figure_stem {
@@ -569,8 +573,8 @@ pub fn merge_to_dir(dir: &Path, measured: &[Measured]) -> Result<Vec<std::path::
             crate::plot::save(&figure(&rows, measured), dir, "frequency_vs_flow")?;
         }
         _ => {
-            if let Some(map) = vary::gait_map_from_csv(&csv) {
-                crate::plot::save(&map, dir, "gait_map")?;
+            if let Some(figure) = &vary_figure {
+                figure.save(dir)?;
             }
         }
     }

@@ -1,7 +1,9 @@
 //! `jetflex sweep SCENE --vary FIELD=LO:HI:STEP [--vary …]`: any scene field over a grid, every
 //! case run without rendering, in parallel, read into the rig's numbers and its regime; then
 //! `sweep.csv` and, with two fields, the gait map (forward speed over the two fields, the regime
-//! in each cell).
+//! in each cell), with one field the gait curve (forward speed against the field, the regime at
+//! each case, the `--spread` as error bars). Both figures are drawn from `sweep.csv`'s text, so
+//! that `jetflex merge` redraws them byte for byte.
 //!
 //! Each case is the scene's text with `--set` overrides written in ([`crate::scene::SetField`]),
 //! so a case is validated exactly as a file would be. Every case is validated before any runs:
@@ -16,7 +18,7 @@ use rayon::prelude::*;
 
 use crate::error::{Error, Result};
 use crate::output::{StagedDir, write_atomic};
-use crate::plot::GaitMap;
+use crate::plot::{CurvePoint, GaitCurve, GaitMap};
 use crate::scene::{Overrides, Scene, SetField};
 
 /// One `--vary FIELD=LO:HI:STEP`.
@@ -285,12 +287,16 @@ fn opt(v: Option<f64>) -> String {
 }
 
 /// `sweep.csv`: one column per varied field, then `regime`, the first body's
-/// `mean_speed_mm_s,net_displacement_mm,heading_drift_deg,path_angle_deg,cost_of_transport,airborne_fraction`,
-/// the case's `envelope` (the worst of its actuators': inside, stall, extrapolated) and
-/// `envelope_psi_beyond_deg` (its largest Ψ extrapolation), then per actuator `<name>_frequency_hz,<name>_sustained,<name>_duty_factor,<name>_stride_hz`
-/// (empty where not defined: no rig, no frequency, a diverged case). With `spread`, then
-/// `regime_agrees` and the `_lo`/`_hi` bounds of the first body's speed, heading drift and cost
-/// of transport and of each actuator's duty factor and stride frequency over the members.
+/// `mean_speed_mm_s,net_displacement_mm,heading_drift_deg,path_angle_deg,cost_of_transport,airborne_fraction,uphill_speed_mm_s,climb_mm`
+/// (the speed up a tilted ground's slope, empty on level ground, and the rise of its centre
+/// against gravity), the case's `envelope` (the worst of its actuators': inside, stall,
+/// extrapolated) and `envelope_psi_beyond_deg` (its largest Ψ extrapolation), then per actuator
+/// `<name>_frequency_hz,<name>_sustained,<name>_duty_factor,<name>_stride_hz` (empty where not
+/// defined: no rig, no frequency, a diverged case). With `spread`, then `regime_agrees` and the
+/// `_lo`/`_hi` bounds over the members of the first body's speed, heading drift, cost of
+/// transport and uphill speed, and of each actuator's duty factor and stride frequency.
+///
+/// Readers ([`gait_map_from_csv`], [`gait_curve_from_csv`]) find the columns by name.
 pub fn to_csv(scene: &Scene, vary: &[Vary], rows: &[VaryRow], spread: bool) -> String {
     let mut out = csv_header(scene, vary, spread);
     out.push('\n');
@@ -306,7 +312,7 @@ pub fn csv_header(scene: &Scene, vary: &[Vary], spread: bool) -> String {
     for v in vary {
         let _ = write!(out, "{},", v.path);
     }
-    out.push_str("regime,mean_speed_mm_s,net_displacement_mm,heading_drift_deg,path_angle_deg,cost_of_transport,airborne_fraction,envelope,envelope_psi_beyond_deg");
+    out.push_str("regime,mean_speed_mm_s,net_displacement_mm,heading_drift_deg,path_angle_deg,cost_of_transport,airborne_fraction,uphill_speed_mm_s,climb_mm,envelope,envelope_psi_beyond_deg");
     for a in &scene.actuators {
         let n = &a.name;
         let _ = write!(
@@ -316,7 +322,12 @@ pub fn csv_header(scene: &Scene, vary: &[Vary], spread: bool) -> String {
     }
     if spread {
         out.push_str(",regime_agrees");
-        for c in ["mean_speed_mm_s", "heading_drift_deg", "cost_of_transport"] {
+        for c in [
+            "mean_speed_mm_s",
+            "heading_drift_deg",
+            "cost_of_transport",
+            "uphill_speed_mm_s",
+        ] {
             let _ = write!(out, ",{c}_lo,{c}_hi");
         }
         for a in &scene.actuators {
@@ -349,6 +360,8 @@ pub fn row_line(scene: &Scene, r: &VaryRow, spread: bool) -> String {
             body.and_then(|b| b.path_angle_deg),
             body.and_then(|b| b.cost_of_transport),
             body.and_then(|b| b.airborne_fraction),
+            body.and_then(|b| b.uphill_speed_mm_s),
+            body.and_then(|b| b.climb_mm),
         ] {
             let _ = write!(out, ",{}", opt(v));
         }
@@ -387,6 +400,7 @@ pub fn row_line(scene: &Scene, r: &VaryRow, spread: bool) -> String {
             out.push_str(&bounds(solid.and_then(|b| b.mean_speed_mm_s)));
             out.push_str(&bounds(solid.and_then(|b| b.heading_drift_deg)));
             out.push_str(&bounds(solid.and_then(|b| b.cost_of_transport)));
+            out.push_str(&bounds(solid.and_then(|b| b.uphill_speed_mm_s)));
             for i in 0..scene.actuators.len() {
                 let leg = sp.and_then(|s| s.actuators.get(i));
                 out.push_str(&bounds(leg.and_then(|l| l.duty_factor)));
@@ -398,7 +412,8 @@ pub fn row_line(scene: &Scene, r: &VaryRow, spread: bool) -> String {
     out
 }
 
-/// The gait map of a two-field sweep.
+/// The gait map of a two-field sweep from its rows (the sweep itself draws the map from its
+/// CSV's text, as `merge` does: [`figure_from_csv`]).
 pub fn gait_map(vary: &[Vary], rows: &[VaryRow]) -> GaitMap {
     GaitMap {
         x_label: vary[0].path.clone(),
@@ -417,66 +432,164 @@ pub fn gait_map(vary: &[Vary], rows: &[VaryRow]) -> GaitMap {
     }
 }
 
-/// The gait map of a two-field sweep read back from its `sweep.csv` text (for merged shards):
+/// A `--vary` sweep's `sweep.csv` read back for its figure: the varied fields (the columns
+/// before `regime`) and per row what the figures draw, every other column found by its name.
+struct CsvCases {
+    fields: Vec<String>,
+    cases: Vec<CsvCase>,
+}
+
+/// One row of [`CsvCases`].
+struct CsvCase {
+    values: Vec<f64>,
+    speed: Option<f64>,
+    bounds: Option<(f64, f64)>,
+    regime: &'static str,
+    mixed: bool,
+    outside: bool,
+}
+
+/// The regime words `sweep.csv` holds, as `'static` strings (`?`: a word jetflex does not
+/// write).
+fn regime_word(w: &str) -> &'static str {
+    crate::gait::Regime::ALL
+        .iter()
+        .map(|r| r.name())
+        .chain(["diverged"])
+        .find(|n| *n == w)
+        .unwrap_or("?")
+}
+
+impl CsvCases {
+    /// `None` for a text without a `regime` column, a varied field, or a row whose varied values
+    /// are not numbers.
+    fn parse(text: &str) -> Option<Self> {
+        let mut lines = text.lines();
+        let header: Vec<&str> = lines.next()?.split(',').collect();
+        let col = |name: &str| header.iter().position(|h| *h == name);
+        let n = col("regime")?;
+        if n == 0 {
+            return None;
+        }
+        let (speed, lo, hi) = (
+            col("mean_speed_mm_s"),
+            col("mean_speed_mm_s_lo"),
+            col("mean_speed_mm_s_hi"),
+        );
+        let (agrees, envelope) = (col("regime_agrees"), col("envelope"));
+        let mut cases = Vec::new();
+        for line in lines.filter(|l| !l.is_empty()) {
+            let c: Vec<&str> = line.split(',').collect();
+            let cell = |i: Option<usize>| i.and_then(|i| c.get(i)).copied();
+            let number = |i: Option<usize>| {
+                cell(i)
+                    .and_then(|v| v.parse::<f64>().ok())
+                    .filter(|v| v.is_finite())
+            };
+            let values = c
+                .get(..n)?
+                .iter()
+                .map(|v| v.parse::<f64>().ok())
+                .collect::<Option<Vec<f64>>>()?;
+            cases.push(CsvCase {
+                values,
+                speed: number(speed),
+                bounds: number(lo).zip(number(hi)),
+                regime: regime_word(cell(Some(n))?),
+                mixed: cell(agrees) == Some("false"),
+                outside: cell(envelope).is_some_and(|v| v != "inside"),
+            });
+        }
+        Some(Self {
+            fields: header[..n].iter().map(|h| h.to_string()).collect(),
+            cases,
+        })
+    }
+}
+
+/// The gait map of a two-field sweep read back from its `sweep.csv` text (columns by name):
 /// `None` unless exactly two fields were varied.
 pub fn gait_map_from_csv(text: &str) -> Option<GaitMap> {
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next()?.split(',').collect();
-    let regime_col = header.iter().position(|h| *h == "regime")?;
-    if regime_col != 2 {
-        return None;
-    }
-    let agrees_col = header.iter().position(|h| *h == "regime_agrees");
-    let envelope_col = header.iter().position(|h| *h == "envelope");
-    let mut mixed = Vec::new();
-    let mut outside = Vec::new();
-    const WORDS: [&str; 7] = [
-        "parked",
-        "vibrating",
-        "stepping",
-        "hopping",
-        "lifted",
-        "dragging",
-        "diverged",
-    ];
-    let mut cells = Vec::new();
+    let t = CsvCases::parse(text)?;
+    let [x_label, y_label] = <[String; 2]>::try_from(t.fields).ok()?;
     let (mut xs, mut ys): (Vec<f64>, Vec<f64>) = (Vec::new(), Vec::new());
-    for line in lines {
-        let c: Vec<&str> = line.split(',').collect();
-        let (x, y) = (
-            c.first()?.parse::<f64>().ok()?,
-            c.get(1)?.parse::<f64>().ok()?,
-        );
-        let word = c.get(2)?;
-        let regime = WORDS.iter().find(|w| *w == word).copied().unwrap_or("?");
-        let speed = c.get(3).and_then(|v| v.parse::<f64>().ok());
-        if !xs.contains(&x) {
-            xs.push(x);
+    for c in &t.cases {
+        if !xs.contains(&c.values[0]) {
+            xs.push(c.values[0]);
         }
-        if !ys.contains(&y) {
-            ys.push(y);
+        if !ys.contains(&c.values[1]) {
+            ys.push(c.values[1]);
         }
-        cells.push((x, y, speed, regime));
-        mixed.push(
-            agrees_col
-                .and_then(|i| c.get(i))
-                .is_some_and(|v| *v == "false"),
-        );
-        outside.push(
-            envelope_col
-                .and_then(|i| c.get(i))
-                .is_some_and(|v| *v != "inside"),
-        );
     }
+    xs.sort_by(f64::total_cmp);
+    ys.sort_by(f64::total_cmp);
     Some(GaitMap {
-        x_label: header[0].to_string(),
-        y_label: header[1].to_string(),
+        x_label,
+        y_label,
         xs,
         ys,
-        cells,
-        mixed,
-        outside,
+        cells: t
+            .cases
+            .iter()
+            .map(|c| (c.values[0], c.values[1], c.speed, c.regime))
+            .collect(),
+        mixed: t.cases.iter().map(|c| c.mixed).collect(),
+        outside: t.cases.iter().map(|c| c.outside).collect(),
     })
+}
+
+/// The gait curve of a one-field sweep read back from its `sweep.csv` text (columns by name;
+/// the error bars from `mean_speed_mm_s_lo`/`_hi` where the sweep had a `--spread`): `None`
+/// unless exactly one field was varied.
+pub fn gait_curve_from_csv(text: &str) -> Option<GaitCurve> {
+    let t = CsvCases::parse(text)?;
+    let [x_label] = <[String; 1]>::try_from(t.fields).ok()?;
+    Some(GaitCurve {
+        x_label,
+        points: t
+            .cases
+            .iter()
+            .map(|c| CurvePoint {
+                x: c.values[0],
+                speed_mm_s: c.speed,
+                bounds_mm_s: c.bounds,
+                regime: c.regime,
+                mixed: c.mixed,
+                outside: c.outside,
+            })
+            .collect(),
+    })
+}
+
+/// The figure of a `--vary` sweep, `gait_map.png/.svg`: the map of two fields or the curve of
+/// one.
+#[derive(Clone, Debug)]
+pub enum VaryFigure {
+    /// Two fields.
+    Map(GaitMap),
+    /// One field.
+    Curve(GaitCurve),
+}
+
+impl VaryFigure {
+    /// The figure's file stem.
+    pub const STEM: &'static str = "gait_map";
+
+    /// Writes `dir/gait_map.png` and `.svg`.
+    pub fn save(&self, dir: &Path) -> Result<()> {
+        match self {
+            Self::Map(m) => crate::plot::save(m, dir, Self::STEM),
+            Self::Curve(c) => crate::plot::save(c, dir, Self::STEM),
+        }
+    }
+}
+
+/// The figure of a `--vary` sweep from its `sweep.csv` text: `None` for three fields or more.
+/// The sweep and `jetflex merge` both draw from the text, so their figures are the same bytes.
+pub fn figure_from_csv(text: &str) -> Option<VaryFigure> {
+    gait_curve_from_csv(text)
+        .map(VaryFigure::Curve)
+        .or_else(|| gait_map_from_csv(text).map(VaryFigure::Map))
 }
 
 /// Validates every case and runs shard `shard` of them into `dir/shards/` (see
@@ -529,8 +642,9 @@ pub fn run_shard(
     super::shard::run_shard(&plan, shard, resume, jobs, dir, progress)
 }
 
-/// Validates every case, runs them, and writes `sweep.csv` (and with two fields
-/// `gait_map.png/.svg`) into `out`, all or nothing.
+/// Validates every case, runs them, and writes `sweep.csv` (and with one or two fields
+/// `gait_map.png/.svg`, drawn from the CSV's text: [`figure_from_csv`]) into `out`, all or
+/// nothing.
 pub fn run_to_dir(
     path: &Path,
     base: &[SetField],
@@ -543,12 +657,10 @@ pub fn run_to_dir(
     let src = read_scene(path)?;
     let (scene, rows) = run_grid(path, &src, base, vary, jobs, spread, progress)?;
     let stage = StagedDir::new(out, "jetflex sweep --vary")?;
-    write_atomic(
-        &stage.path().join("sweep.csv"),
-        to_csv(&scene, vary, &rows, spread.is_some()).as_bytes(),
-    )?;
-    if vary.len() == 2 {
-        crate::plot::save(&gait_map(vary, &rows), stage.path(), "gait_map")?;
+    let csv = to_csv(&scene, vary, &rows, spread.is_some());
+    write_atomic(&stage.path().join("sweep.csv"), csv.as_bytes())?;
+    if let Some(figure) = figure_from_csv(&csv) {
+        figure.save(stage.path())?;
     }
     stage.commit()?;
     Ok(rows)
@@ -572,6 +684,130 @@ mod tests {
         let at = keep.as_deref().unwrap_or(dir.path());
         crate::plot::save(&map, at, "gait_map").unwrap();
         assert!(at.join("gait_map.png").exists());
+    }
+
+    #[test]
+    fn a_one_field_csv_reads_back_into_its_curve_by_column_name() {
+        // Columns in another order than the sweep writes them, and ones the curve ignores: each
+        // is found by its name.
+        let csv = "ground.slope_deg,regime,envelope,mean_speed_mm_s_hi,mean_speed_mm_s,regime_agrees,mean_speed_mm_s_lo,climb_mm\n\
+                   0,stepping,inside,12.5,10,true,9.5,0.1\n\
+                   2.5,hopping,extrapolated,6,5,false,-1,3\n\
+                   5,diverged,inside,,,,,\n\
+                   7.5,parked,stall,0.2,0.0000,true,-0.1,\n";
+        let curve = gait_curve_from_csv(csv).unwrap();
+        assert_eq!(curve.x_label, "ground.slope_deg");
+        let p = |x, speed, bounds, regime, mixed, outside| CurvePoint {
+            x,
+            speed_mm_s: speed,
+            bounds_mm_s: bounds,
+            regime,
+            mixed,
+            outside,
+        };
+        assert_eq!(
+            curve.points,
+            vec![
+                p(0.0, Some(10.0), Some((9.5, 12.5)), "stepping", false, false),
+                p(2.5, Some(5.0), Some((-1.0, 6.0)), "hopping", true, true),
+                p(5.0, None, None, "diverged", false, false),
+                p(7.5, Some(0.0), Some((-0.1, 0.2)), "parked", false, true),
+            ]
+        );
+        assert!(gait_map_from_csv(csv).is_none(), "one field has no map");
+        assert!(matches!(figure_from_csv(csv), Some(VaryFigure::Curve(_))));
+        // Without a spread: no bars, no stars.
+        let plain = gait_curve_from_csv("f,regime,mean_speed_mm_s\n1,stepping,3\n").unwrap();
+        assert_eq!(plain.points[0].bounds_mm_s, None);
+        assert!(!plain.points[0].mixed);
+        // Three fields: neither figure.
+        assert!(figure_from_csv("a,b,c,regime\n1,2,3,stepping\n").is_none());
+        // The curve draws (JETFLEX_KEEP_MAP=DIR keeps it there to look at, as gait_curve.png).
+        let dir = tempfile::tempdir().unwrap();
+        let keep = std::env::var_os("JETFLEX_KEEP_MAP").map(std::path::PathBuf::from);
+        let at = keep.as_deref().unwrap_or(dir.path());
+        crate::plot::save(&curve, at, "gait_curve").unwrap();
+        let png = image::open(at.join("gait_curve.png")).unwrap();
+        assert_eq!((png.width(), png.height()), crate::plot::SIZE);
+    }
+
+    #[test]
+    fn the_map_reads_its_columns_by_name_too() {
+        // The varied fields are the columns before `regime`; the others in any order.
+        let csv =
+            "a,b,regime,envelope,mean_speed_mm_s\n1,1,stepping,stall,10\n1,2,diverged,inside,\n";
+        let map = gait_map_from_csv(csv).unwrap();
+        assert_eq!(
+            map.cells,
+            vec![
+                (1.0, 1.0, Some(10.0), "stepping"),
+                (1.0, 2.0, None, "diverged")
+            ]
+        );
+        assert_eq!(map.outside, vec![true, false]);
+        assert_eq!((map.xs, map.ys), (vec![1.0], vec![1.0, 2.0]));
+    }
+
+    #[test]
+    fn a_row_has_the_headers_columns_with_and_without_spread() {
+        // walker4 for 0.2 s on level ground and on a 5° slope, plain and 2 ways.
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/walker4.toml");
+        let src = std::fs::read_to_string(&path).unwrap();
+        let base = [SetField::parse("sim.duration=0.2").unwrap()];
+        let vary = [Vary::parse("ground.slope_deg=0:5:5").unwrap()];
+        let cases = cases(&path, &src, &base, &vary).unwrap();
+        let scene = &cases[0].1;
+        let diverged = VaryRow::new(vec![5.0], scene, Err("blew up".into()));
+        for spread in [false, true] {
+            let header = csv_header(scene, &vary, spread);
+            let names: Vec<&str> = header.split(',').collect();
+            let at = |c: &str| {
+                names
+                    .iter()
+                    .position(|h| *h == c)
+                    .unwrap_or_else(|| panic!("no {c} in {header}"))
+            };
+            assert_eq!(at("uphill_speed_mm_s"), at("airborne_fraction") + 1);
+            assert_eq!(at("climb_mm"), at("airborne_fraction") + 2);
+            if spread {
+                assert_eq!(at("uphill_speed_mm_s_lo"), at("cost_of_transport_hi") + 1);
+                assert_eq!(at("uphill_speed_mm_s_hi"), at("cost_of_transport_hi") + 2);
+            }
+            let k = spread.then_some(2);
+            let rows: Vec<VaryRow> = cases
+                .iter()
+                .map(|(v, s)| VaryRow::new(v.clone(), s, run_case(s, k)))
+                .chain([diverged.clone()])
+                .collect();
+            for r in &rows {
+                let line = row_line(scene, r, spread);
+                let cells: Vec<&str> = line.trim_end_matches('\n').split(',').collect();
+                assert_eq!(cells.len(), names.len(), "{header}\n{line}");
+            }
+            // Level ground has no uphill speed; the slope has one (and its bounds with spread).
+            let cell = |r: &VaryRow, c: &str| {
+                row_line(scene, r, spread)
+                    .trim_end_matches('\n')
+                    .split(',')
+                    .nth(at(c))
+                    .unwrap()
+                    .to_string()
+            };
+            assert_eq!(cell(&rows[0], "uphill_speed_mm_s"), "");
+            assert!(cell(&rows[1], "uphill_speed_mm_s").parse::<f64>().is_ok());
+            assert!(cell(&rows[1], "climb_mm").parse::<f64>().is_ok());
+            assert_eq!(cell(&rows[2], "climb_mm"), "");
+            if spread {
+                assert_eq!(cell(&rows[0], "uphill_speed_mm_s_lo"), "");
+                let lo: f64 = cell(&rows[1], "uphill_speed_mm_s_lo").parse().unwrap();
+                let hi: f64 = cell(&rows[1], "uphill_speed_mm_s_hi").parse().unwrap();
+                assert!(lo <= hi, "{lo} {hi}");
+            }
+            // The whole CSV reads back into the curve, bars with the spread.
+            let curve = gait_curve_from_csv(&to_csv(scene, &vary, &rows[..2], spread)).unwrap();
+            assert_eq!(curve.points.len(), 2);
+            assert_eq!(curve.points[1].bounds_mm_s.is_some(), spread);
+        }
     }
 
     #[test]
