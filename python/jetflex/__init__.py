@@ -246,6 +246,13 @@ class Result:
         return self._first_solid("mean_speed_mm_s")
 
     @property
+    def uphill_speed_mm_s(self) -> Optional[float]:
+        """On ground not level with gravity (a tilted ground), the first body's net speed along
+        the surface's uphill direction (mm/s, negative downhill,
+        ``summary["rig"]["solids"][0]["uphill_speed_mm_s"]``); ``None`` on level ground."""
+        return self._first_solid("uphill_speed_mm_s")
+
+    @property
     def speed_body_lengths_s(self) -> Optional[float]:
         """:attr:`speed_mm_s` in body lengths per second (the solid's extent along its forward
         axis, ``body_length_mm``); ``None`` without a rig or a measured speed."""

@@ -229,6 +229,44 @@ def test_a_set_flow_gives_the_clis_numbers(model_d: Path, cli: Path, tmp_path: P
     assert got == want and got["actuators"][0]["flow_lpm"] == pytest.approx(30.0)
 
 
+def test_every_terrain_field_is_set_as_the_clis_set(root: Path, cli: Path, tmp_path: Path) -> None:
+    q = root / "scenes" / "quadruped.toml"
+    sets = {
+        "ground.slope_deg": 2.0,
+        "ground.uphill": [1.0, 0.0, 0.0],
+        "sim.duration": 1.0,
+    }
+    args = ["run", str(q), "--no-render", "--out", "o"]
+    for k, v in sets.items():
+        args += ["--set", f"{k}={json.dumps(v)}"]
+    run_cli(cli, args, cwd=tmp_path)
+    want = json.loads((tmp_path / "o" / "summary.json").read_text())
+    scene = jetflex.Scene.load(q)
+    for k, v in sets.items():
+        scene = scene.set(k, v)
+    r = jetflex.run(scene)
+    assert r.summary == want
+    assert r.uphill_speed_mm_s == pytest.approx(want["rig"]["solids"][0]["uphill_speed_mm_s"])
+    assert jetflex.run(jetflex.Scene.load(q).set("sim.duration", 0.2)).uphill_speed_mm_s is None
+    # Rough ground, stairs and obstacles take their fields the same way, and are checked as the
+    # CLI checks them.
+    rough = (
+        jetflex.Scene.load(q)
+        .set("ground.y_mm", -5.0)
+        .set("ground.rough.rms_mm", 0.5)
+        .set("ground.rough.correlation_mm", 20.0)
+        .set("ground.rough.size_mm", [400.0, 400.0])
+        .set("sim.duration", 0.2)
+    )
+    assert jetflex.run(rough).summary["rig"]["solids"][0]["climb_mm"] is not None
+    with pytest.raises(jetflex.SceneError) as e:
+        jetflex.Scene.load(q).set("ground.stairs.count", 0).set("ground.stairs.rise_mm", 1.0)
+    assert "ground.stairs.count" in str(e.value) and "1 to 100 steps" in str(e.value)
+    with pytest.raises(jetflex.SceneError) as e:
+        jetflex.Scene.load(q).set("obstacle[0].shape", "box")
+    assert "no [[obstacle]] table" in str(e.value)
+
+
 def test_a_blow_up_raises_simulation_error_naming_the_actuator() -> None:
     s = jetflex.Scene.from_toml(
         '[sim]\nduration = 1\n[[actuator]]\nname = "wild"\npreset = "A"\nflow_lpm = 900\nchannel_area = 1e-7\n',
