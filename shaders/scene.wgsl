@@ -14,6 +14,9 @@
 //   4: trail (translucent ribbon just above the ground, drawn before the plumes)
 //   5: free body or loose object (box, capsule, sphere): lit like 0, shadow lookup off the
 //      surface by the filter radius
+//   6: static terrain (tilted ground, heightfield, steps, obstacles; its own buffers, built
+//      once per run): lit with its own normals, shadowed, a grid on every face; extra.y 1 for
+//      ground (fades with distance like the plane), 0 for an obstacle
 
 struct Globals {
     view_proj: mat4x4<f32>,
@@ -33,9 +36,11 @@ struct Globals {
     // x: 1 shadows on, 0 off; y: direct light left in full shadow; z: PCF radius (shadow-map
     // uv); w: normal offset of the lookup (m)
     shadow: vec4<f32>,
-    // x: 1 where solids and plumes are drawn apart from the ground (the multisampled pass of a
-    // split frame) and the ground, seen from above, would hide what lies below it; y: the
-    // ground's height (m)
+    // x: 1 where solids, terrain and plumes are drawn apart from the ground (the multisampled
+    // pass of a split frame) and the ground, seen from above, would hide what lies below it;
+    // y: the ground's height (m); z: width of the band at the shadow map's edge (uv) over which
+    // shadows fade out, 0 for none (frames with terrain, whose shadows the map does not hold
+    // everywhere: they fade out instead of ending at a line)
     clip: vec4<f32>,
 };
 
@@ -106,8 +111,21 @@ const TAPS: array<vec2<f32>, 12> = array<vec2<f32>, 12>(
 );
 
 // Share of the direct light reaching `world` (1 lit, 0 fully shadowed), PCF over up to 12
-// taps, each a bilinear 2x2 comparison. No derivatives: safe in any control flow.
+// taps, each a bilinear 2x2 comparison, the shadow fading out near the map's edge where
+// `g.clip.z` asks. No derivatives: safe in any control flow.
 fn sun_visibility(world: vec3<f32>, n: vec3<f32>) -> f32 {
+    let vis = sun_visibility_map(world, n);
+    if (g.clip.z <= 0.0 || vis >= 1.0) {
+        return vis;
+    }
+    let p = g.light_view_proj * vec4<f32>(world, 1.0);
+    let uv = vec2<f32>(p.x / p.w * 0.5 + 0.5, 0.5 - p.y / p.w * 0.5);
+    let inside = min(min(uv.x, uv.y), min(1.0 - uv.x, 1.0 - uv.y));
+    return mix(1.0, vis, smoothstep(0.0, g.clip.z, inside));
+}
+
+// The shadow map's share of the direct light at `world` (see `sun_visibility`).
+fn sun_visibility_map(world: vec3<f32>, n: vec3<f32>) -> f32 {
     if (g.shadow.x < 0.5) {
         return 1.0;
     }
@@ -148,6 +166,17 @@ fn free_lift() -> f32 {
     let uv_per_m = 0.5 * length(vec3<f32>(m[0].x, m[1].x, m[2].x));
     let filter_m = g.shadow.z / max(uv_per_m, 1e-12);
     return filter_m + g.shadow.w;
+}
+
+// How far terrain's shadow lookup stands off its surface of normal `n` (m): like a free body's
+// (`free_lift`), more where the light grazes the surface. Terrain casts shadows, so its own
+// faces are in the map; on a face tilted by φ from the light, the PCF taps at the filter
+// radius r reach r·tan φ nearer the light, and a lift h along the normal gains h·cos φ: h =
+// r·sin φ / cos² φ (at least r, at most 4r) clears them.
+fn terrain_lift(n: vec3<f32>) -> f32 {
+    let c = clamp(dot(n, g.light_dir.xyz), 0.2, 1.0);
+    let s = sqrt(1.0 - c * c);
+    return free_lift() * clamp(s / (c * c), 1.0, 4.0);
 }
 
 fn shade(base: vec3<f32>, n: vec3<f32>, v: vec3<f32>, spec_strength: f32, sun: f32) -> vec3<f32> {
@@ -241,6 +270,46 @@ fn fs_ground(in: VsOut) -> @location(0) vec4<f32> {
     let lit = lit_floor(in.world, in.color.rgb, minor * 0.3, major * 0.55);
     if (transparent) {
         // Transparent background: fade out instead of into a colour (premultiplied).
+        let a = 1.0 - fog;
+        return vec4<f32>(lit * a, a);
+    }
+    return vec4<f32>(mix(lit, g.background.rgb, fog), 1.0);
+}
+
+// Terrain (kind 6): the ground's colour and grid (extra.y = 1, fading into the background
+// with distance like the plane) or an obstacle's colour with the same grid (extra.y = 0, no
+// fading), lit with the mesh's normals and shadowed. The grid is projected along the world axis
+// the face is most nearly perpendicular to (triplanar, one plane per triangle: the geometric
+// normal from the derivatives is the same over a triangle, so a smooth heightfield's lines do
+// not break inside one), so slopes, risers and the sides of obstacles all get grid lines that
+// meet the ground's at the floor.
+@fragment
+fn fs_terrain(in: VsOut) -> @location(0) vec4<f32> {
+    // Derivatives first, in uniform control flow.
+    let face = abs(cross(dpdx(in.world), dpdy(in.world)));
+    let sideways = select(in.world.xy, in.world.zy, face.x >= face.z);
+    let q = select(sideways, in.world.xz, face.y >= face.x && face.y >= face.z);
+    let minor = grid_lines(q, g.ground.x, 1.0);
+    let major = grid_lines(q, g.ground.y, 1.6);
+    if (below_ground(in.world)) {
+        discard;
+    }
+    let ground = in.extra.y > 0.5;
+    let fog = select(0.0, ground_fog(in.world), ground);
+    let transparent = g.background.a < 0.5;
+    if (fog >= 1.0) {
+        return select(vec4<f32>(g.background.rgb, 1.0), vec4<f32>(0.0), transparent);
+    }
+    let n = normalize(in.normal);
+    var base = mix(in.color.rgb, g.grid_color.rgb, minor * 0.3);
+    base = mix(base, g.grid_color.rgb, major * 0.55);
+    var p = in.world;
+    if (g.shadow.x > 0.5) {
+        p = p + n * terrain_lift(n);
+    }
+    let sun = sun_visibility(p, n);
+    let lit = shade(base, n, view_vector(in.world), select(0.12, 0.0, ground), sun);
+    if (transparent) {
         let a = 1.0 - fog;
         return vec4<f32>(lit * a, a);
     }

@@ -52,6 +52,9 @@ pub(super) struct ThemeLook {
     pub(super) grid: [f32; 3],
     /// The trail on the ground.
     pub(super) trail: [f32; 3],
+    /// Static obstacles (terrain of kind `Obstacle`): a muted slate blue, apart from the
+    /// ground, the bases' grey, the bodies' warm grey, the objects' amber and the actuators.
+    pub(super) obstacle: [f32; 3],
     pub(super) ambient: f32,
     pub(super) overlay: OverlayLook,
 }
@@ -64,6 +67,7 @@ impl Theme {
                 ground: [0.90, 0.90, 0.89],
                 grid: [0.72, 0.72, 0.72],
                 trail: [0.78, 0.10, 0.36],
+                obstacle: [0.56, 0.63, 0.73],
                 ambient: 0.32,
                 overlay: OverlayLook {
                     text: [0x1c, 0x1e, 0x22],
@@ -76,6 +80,7 @@ impl Theme {
                 ground: [0.15, 0.16, 0.18],
                 grid: [0.34, 0.36, 0.40],
                 trail: [0.98, 0.42, 0.64],
+                obstacle: [0.34, 0.39, 0.47],
                 ambient: 0.36,
                 overlay: OverlayLook {
                     text: [0xec, 0xee, 0xf2],

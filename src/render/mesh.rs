@@ -23,6 +23,9 @@ pub(crate) const KIND_TRAIL: f32 = 4.0;
 /// lookup stands off the surface by the filter radius, so the soft filter does not shadow the
 /// surface itself (blotches on curved surfaces, mottling on faces the light grazes).
 pub(crate) const KIND_FREE: f32 = 5.0;
+/// Static terrain (see [`super::terrain`]): lit with its own normals, shadowed, with a grid
+/// projected on each face; `extra.y` 1 for ground (fades with distance), 0 for an obstacle.
+pub(crate) const KIND_TERRAIN: f32 = 6.0;
 
 /// One mesh vertex, world space.
 #[repr(C)]

@@ -3,7 +3,8 @@
 //! This module owns everything graphical: the wgpu instance, adapter, device and queue, the
 //! render pipelines and `shaders/scene.wgsl`, the meshes built on the CPU every frame (each
 //! actuator as one smooth swept body, boxes for the bases, boxes, capsules and spheres for free
-//! bodies and loose objects, translucent jet plumes, the ground and a fading trail on it),
+//! bodies and loose objects, translucent jet plumes, the ground and a fading trail on it), the
+//! static terrain (built and uploaded once per run, see `terrain`),
 //! the shadow map, the [`Camera`] maths and presets, reading the finished image back from the
 //! GPU and drawing the overlay text on it. It renders headlessly (no window, no surface) on
 //! any Vulkan or GL adapter, including Mesa's lavapipe software driver on machines with no
@@ -27,11 +28,13 @@ mod scene_mesh;
 mod settings;
 mod shadow;
 mod split;
+mod terrain;
 #[cfg(test)]
 mod tests;
 
 pub use crate::frame::{
     ActuatorView, Camera, Cuboid, Frame, JetView, Projection, SolidRole, SolidShape, SolidView,
+    TerrainKind, TerrainPiece, TerrainView,
 };
 pub use camera::CameraPreset;
 pub use error::RenderError;

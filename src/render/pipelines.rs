@@ -20,8 +20,10 @@ pub(super) struct Globals {
     pub(super) ground: [f32; 4],
     pub(super) grid_color: [f32; 4],
     pub(super) shadow: [f32; 4],
-    /// x: 1 to drop solids and plumes below the ground (the multisampled pass of a split
-    /// frame, ground seen from above), else 0; y: the ground's height (m).
+    /// x: 1 to drop solids, terrain and plumes below the ground (the multisampled pass of a
+    /// split frame, ground seen from above), else 0; y: the ground's height (m); z: width of
+    /// the band at the shadow map's edge over which shadows fade out (shadow-map uv; 0 none,
+    /// frames without terrain).
     pub(super) clip: [f32; 4],
 }
 
@@ -29,6 +31,8 @@ pub(super) struct Globals {
 pub(super) struct ScenePipelines {
     /// Bases, free bodies and objects, actuator bodies (opaque).
     pub(super) solid: wgpu::RenderPipeline,
+    /// Static terrain (opaque), from its own buffers.
+    pub(super) terrain: wgpu::RenderPipeline,
     /// The ground plane (opaque).
     pub(super) ground: wgpu::RenderPipeline,
     /// The trail on the ground (translucent).
@@ -279,6 +283,7 @@ impl Pipelines {
             };
         let pipelines = ScenePipelines {
             solid: make_pipeline("solid", "fs_solid", false, sample_count, true),
+            terrain: make_pipeline("terrain", "fs_terrain", false, sample_count, true),
             ground: make_pipeline("ground", "fs_ground", false, sample_count, true),
             trail: make_pipeline("trail", "fs_trail", true, sample_count, true),
             jet: make_pipeline("jet", "fs_jet", true, sample_count, true),

@@ -15,17 +15,19 @@ use super::pipelines::{Globals, Pipelines};
 use super::readback;
 use super::scene_mesh::{MeshRanges, build_mesh};
 use super::settings::{MAX_SIDE, RenderSettings, check_size};
-use super::shadow::{self, fit_shadow};
+use super::shadow::{self, TerrainShadow, fit_shadow};
 use super::split::{Region, RegionTargets, overlay_region, record_split_passes, region_view_proj};
+use super::terrain::{TerrainColors, TerrainGpu, Visible};
 use crate::frame::{Camera, Frame, Projection};
 
 /// An off-screen renderer for [`Frame`]s.
 ///
-/// Owns the wgpu instance, adapter, device and queue, the pipelines (shadow; solids, ground, trail, jets),
-/// the shadow map, a multisampled colour target with a matching depth target, the
-/// single-sample resolve target, the readback buffer and the dynamic vertex and index
-/// buffers that hold each frame's meshes (built on the CPU). It knows nothing about physics:
-/// give it plain [`Frame`] data.
+/// Owns the wgpu instance, adapter, device and queue, the pipelines (shadow; solids, terrain,
+/// ground, trail, jets), the shadow map, a multisampled colour target with a matching depth
+/// target, the single-sample resolve target, the readback buffer, the dynamic vertex and index
+/// buffers that hold each frame's meshes (built on the CPU) and the last terrain's buffers
+/// (built once for all the frames that share its [`Arc`](std::sync::Arc)). It knows nothing
+/// about physics: give it plain [`Frame`] data.
 ///
 /// Rendering is deterministic: the same frame, camera and settings give the same bytes on
 /// the same machine and driver.
@@ -40,6 +42,12 @@ pub struct Renderer {
     /// Whether a multisampled frame with a ground is split (see [`super::split`]); tests turn
     /// it off to compare with one multisampled pass.
     pub(super) split_frames: bool,
+    /// The terrain last drawn, on the GPU, kept while frames bring the same `Arc`.
+    pub(super) terrain: Option<TerrainGpu>,
+    /// The terrain's tiles the camera sees, this frame.
+    seen: Visible,
+    /// The terrain's tiles in the shadow map's view, this frame.
+    lit: Visible,
     targets: Targets,
     pipelines: Pipelines,
     shadow_size: u32,
@@ -118,6 +126,9 @@ impl Renderer {
             region_targets: None,
             last_region: None,
             split_frames: true,
+            terrain: None,
+            seen: Visible::default(),
+            lit: Visible::default(),
             targets,
             pipelines,
             shadow_size,
@@ -163,8 +174,8 @@ impl Renderer {
     /// # Errors
     ///
     /// [`RenderError::BadCamera`] for an unusable camera, [`RenderError::BadFrame`] for
-    /// non-finite frame data, [`RenderError::Gpu`] or [`RenderError::Readback`] when the GPU
-    /// fails.
+    /// non-finite frame data or a terrain triangle indexing past its piece's vertices,
+    /// [`RenderError::Gpu`] or [`RenderError::Readback`] when the GPU fails.
     pub fn render(
         &mut self,
         frame: &Frame,
@@ -188,6 +199,33 @@ impl Renderer {
             &look,
             self.settings.channel_tint,
         )?;
+        let max_bytes = self.gpu.device.limits().max_buffer_size;
+        let terrain = match &frame.terrain {
+            Some(view) => {
+                if !self.terrain.as_ref().is_some_and(|t| t.is(view)) {
+                    // Static: built and uploaded once for every frame sharing this `Arc`.
+                    self.terrain = None;
+                    let colors = TerrainColors {
+                        ground: linear3(look.ground),
+                        obstacle: linear3(look.obstacle),
+                    };
+                    let scopes = Scopes::push(&self.gpu.device);
+                    let built = TerrainGpu::new(
+                        &self.gpu.device,
+                        &self.gpu.queue,
+                        view,
+                        &colors,
+                        max_bytes,
+                    );
+                    scopes.pop("uploading the terrain", &self.gpu.errors)?;
+                    self.terrain = Some(built?);
+                }
+                // A terrain with no triangles draws as none.
+                self.terrain.as_ref().filter(|t| t.index_count > 0)
+            }
+            None => None,
+        };
+        let terrain_corners = terrain.map_or(&[][..], |t| &t.corners[..]);
 
         // Clip planes: near at 1/100 of the viewing distance, far beyond everything drawn.
         let near = distance * 0.01;
@@ -199,19 +237,31 @@ impl Renderer {
                 far = far.max(reach * 1.01);
             }
         }
+        for &p in terrain_corners {
+            far = far.max((p - camera.position).length() * 1.01);
+        }
         if !far.is_finite() {
             return Err(RenderError::BadFrame {
                 reason: "the scene is too large to draw".to_string(),
             });
         }
         let view_proj = camera.view_proj_with_depth(aspect, near, far)?;
+        if let Some(t) = terrain {
+            self.seen.fill(&t.tiles, view_proj);
+        }
         let light = Vec3::from(LIGHT_TOWARDS).normalize();
-        let shadow_fit = if self.settings.shadows && ranges.casters > 0 {
+        let terrain_shadow = terrain.map(|_| TerrainShadow {
+            corners: terrain_corners,
+            target: camera.target,
+            view_scale,
+        });
+        let shadow_fit = if self.settings.shadows && (ranges.casters > 0 || terrain.is_some()) {
             fit_shadow(
                 &self.mesh.vertices[..ranges.caster_vertices],
                 light,
                 frame.ground_y,
                 self.shadow_size,
+                terrain_shadow.as_ref(),
             )
         } else {
             None
@@ -220,6 +270,9 @@ impl Renderer {
         let grid = linear3(look.grid);
         let transparent = self.settings.transparent;
         let (light_view_proj, shadow) = shadow::uniforms(shadow_fit.as_ref());
+        if let Some(t) = terrain.filter(|_| shadow_fit.is_some()) {
+            self.lit.fill(&t.tiles, light_view_proj);
+        }
         // Multisampled with a ground: the ground single-sampled, the rest
         // multisampled on its own and laid over them (see `record_split_passes`).
         let split = self
@@ -227,6 +280,27 @@ impl Renderer {
             .split
             .as_ref()
             .filter(|_| self.split_frames && ranges.ground > ranges.casters);
+        // The region of the frame the multisampled pass covers. Terrain goes in that pass (it
+        // must be depth-tested against the solids, and `below_ground` only knows the plane),
+        // so the region holds it too: steps or obstacles beside the robot leave the split
+        // worth its while, but terrain across most of the frame (a heightfield, a long
+        // stair) would make it the whole frame, where the single-sampled ground under it and
+        // the composite are pure cost: such frames are drawn in one multisampled pass.
+        let region = split.and_then(|_| {
+            overlay_region(
+                &self.mesh,
+                &ranges,
+                terrain.map_or(&[][..], |_| &self.seen.corners[..]),
+                view_proj,
+                width,
+                height,
+            )
+        });
+        let split = split.filter(|_| {
+            terrain.is_none()
+                || region.is_none_or(|r| 2 * u64::from(r.w * r.h) <= u64::from(width * height))
+        });
+        let region = region.filter(|_| split.is_some());
         let clip = match (split, frame.ground_y) {
             (Some(_), Some(gy)) => {
                 let from_above = match camera.projection {
@@ -237,6 +311,8 @@ impl Renderer {
             }
             _ => [0.0; 4],
         };
+        let edge_fade = shadow_fit.as_ref().map_or(0.0, |f| f.edge_fade);
+        let clip = [clip[0], clip[1], edge_fade, clip[3]];
         let globals = Globals {
             view_proj: view_proj.to_cols_array_2d(),
             light_view_proj: light_view_proj.to_cols_array_2d(),
@@ -258,10 +334,8 @@ impl Renderer {
             clip,
         };
 
-        let limits = self.gpu.device.limits();
         let vertex_bytes: &[u8] = bytemuck::cast_slice(&self.mesh.vertices);
         let index_bytes: &[u8] = bytemuck::cast_slice(&self.mesh.indices);
-        let max_bytes = limits.max_buffer_size;
         if vertex_bytes.len() as u64 > max_bytes || index_bytes.len() as u64 > max_bytes {
             return Err(RenderError::BadFrame {
                 reason: format!(
@@ -274,8 +348,7 @@ impl Renderer {
 
         let scopes = Scopes::push(&self.gpu.device);
         // A split frame's region: its targets, its sub-frustum's globals, its corner.
-        let region = split.and_then(|split| {
-            let region = overlay_region(&self.mesh, &ranges, view_proj, width, height)?;
+        let region = split.zip(region).map(|(split, region)| {
             self.region_targets = Some(RegionTargets::fit(
                 self.region_targets.take(),
                 &self.gpu.device,
@@ -295,7 +368,7 @@ impl Renderer {
             );
             let origin = [region.x as i32, region.y as i32, 0, 0];
             queue.write_buffer(&split.origin, 0, bytemuck::cast_slice(&origin));
-            Some(region)
+            region
         });
         self.last_region = region;
         self.vertices
@@ -319,6 +392,7 @@ impl Renderer {
                 &self.vertices.buffer,
                 &self.indices.buffer,
                 ranges.casters,
+                terrain.map(|t| (&t.vertices, &t.indices, &self.lit.ranges[..])),
             );
         }
         let clear = if transparent {
@@ -335,6 +409,7 @@ impl Renderer {
             vertices: &self.vertices.buffer,
             indices: &self.indices.buffer,
             ranges: &ranges,
+            terrain: terrain.map(|t| (t, &self.seen.ranges[..])),
         };
         match split {
             Some(split) => record_split_passes(
@@ -372,11 +447,14 @@ impl Renderer {
     }
 }
 
-/// A frame's uploaded meshes and what their index ranges hold.
+/// A frame's uploaded meshes and what their index ranges hold, and its terrain (with
+/// triangles) in its own buffers.
 pub(super) struct Meshes<'a> {
     pub(super) vertices: &'a wgpu::Buffer,
     pub(super) indices: &'a wgpu::Buffer,
     pub(super) ranges: &'a MeshRanges,
+    /// The terrain and the index ranges of its tiles in view.
+    pub(super) terrain: Option<(&'a TerrainGpu, &'a [std::ops::Range<u32>])>,
 }
 
 /// Begins a render pass on `view` (resolving into `resolve` where given), loading or
@@ -430,9 +508,29 @@ pub(super) fn draw<'p>(
     }
 }
 
+/// Draws the terrain of `meshes` in view, if any, from its own buffers with `pipeline` (the
+/// dynamic buffers must be bound again after it).
+pub(super) fn draw_terrain(
+    pass: &mut wgpu::RenderPass<'_>,
+    pipeline: &wgpu::RenderPipeline,
+    bind_group: &wgpu::BindGroup,
+    meshes: &Meshes<'_>,
+) {
+    let Some((t, ranges)) = meshes.terrain.filter(|(_, r)| !r.is_empty()) else {
+        return;
+    };
+    pass.set_bind_group(0, bind_group, &[]);
+    pass.set_vertex_buffer(0, t.vertices.slice(..));
+    pass.set_index_buffer(t.indices.slice(..), wgpu::IndexFormat::Uint32);
+    pass.set_pipeline(pipeline);
+    for range in ranges {
+        pass.draw_indexed(range.clone(), 0, 0..1);
+    }
+}
+
 /// Records the scene pass into `encoder`: clears the targets to `clear` and draws each of
-/// `meshes`' passes with its pipeline, resolving into the single-sample target where
-/// multisampled.
+/// `meshes`' passes with its pipeline (the solids, the terrain, the ground, the trail, the
+/// plumes), resolving into the single-sample target where multisampled.
 fn record_scene_pass(
     encoder: &mut wgpu::CommandEncoder,
     t: &Targets,
@@ -452,8 +550,25 @@ fn record_scene_pass(
         wgpu::LoadOp::Clear(clear),
         Some(&t.depth_view),
     );
-    if meshes.ranges.total > 0 {
-        let draws = meshes.ranges.passes(&pipelines.scene);
-        draw(&mut pass, &pipelines.bind_group, meshes, draws);
+    let (r, p) = (meshes.ranges, &pipelines.scene);
+    let nonempty = |(_, range): &(_, std::ops::Range<u32>)| !range.is_empty();
+    if r.casters > 0 {
+        let solids = std::iter::once((&p.solid, 0..r.casters));
+        draw(&mut pass, &pipelines.bind_group, meshes, solids);
+    }
+    // After the solids, before the ground (which it mostly hides from the depth test).
+    draw_terrain(&mut pass, &p.terrain, &pipelines.bind_group, meshes);
+    if r.total > r.casters {
+        let rest = [
+            (&p.ground, r.casters..r.ground),
+            (&p.trail, r.ground..r.trail),
+            (&p.jet, r.trail..r.total),
+        ];
+        draw(
+            &mut pass,
+            &pipelines.bind_group,
+            meshes,
+            rest.into_iter().filter(nonempty),
+        );
     }
 }

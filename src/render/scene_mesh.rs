@@ -10,7 +10,6 @@ use super::look::{
     ThemeLook, linear3,
 };
 use super::mesh::{self, BodyLook, BodyScratch, MeshData};
-use super::pipelines::ScenePipelines;
 use crate::frame::{Camera, Cuboid, Frame, SolidRole, SolidShape, SolidView};
 
 /// What one frame's mesh holds, as index ranges in draw order.
@@ -29,23 +28,6 @@ pub(super) struct MeshRanges {
     /// Vertices of the ground: `caster_vertices..ground_vertices`; the trail's and the plumes'
     /// follow.
     pub(super) ground_vertices: usize,
-}
-
-impl MeshRanges {
-    /// Each pass's pipeline with its index range, in draw order, empty ones left out.
-    pub(super) fn passes<'a>(
-        &self,
-        p: &'a ScenePipelines,
-    ) -> impl Iterator<Item = (&'a wgpu::RenderPipeline, std::ops::Range<u32>)> {
-        [
-            (&p.solid, 0..self.casters),
-            (&p.ground, self.casters..self.ground),
-            (&p.trail, self.ground..self.trail),
-            (&p.jet, self.trail..self.total),
-        ]
-        .into_iter()
-        .filter(|(_, r)| !r.is_empty())
-    }
 }
 
 fn finite_cuboid(c: &Cuboid, what: &dyn Fn() -> String) -> Result<(), RenderError> {

@@ -19,8 +19,8 @@ pub struct RenderSettings {
     /// own opacity. The ground is still drawn when the frame has one (set
     /// [`Frame::ground_y`](crate::frame::Frame::ground_y) to `None` to leave it out).
     pub transparent: bool,
-    /// Soft directional shadows (a shadow map) on the ground, the bases, the free bodies and
-    /// objects and the actuators;
+    /// Soft directional shadows (a shadow map) on the ground, the terrain, the bases, the free
+    /// bodies and objects and the actuators;
     /// `false` skips the shadow pass entirely.
     pub shadows: bool,
     /// Multisampling: 1 (none) or 4; 4 falls back to 1 where the adapter cannot do it.

@@ -9,12 +9,12 @@
 //! projection followed by the map that takes the region's rectangle of the frame to the whole
 //! of its target, so every sample lands where it lands in the full frame.
 
-use glam::{Mat4, Vec4};
+use glam::{Mat4, Vec3};
 
 use super::gpu::{COLOR_FORMAT, DEPTH_FORMAT, Targets, target_texture};
-use super::mesh::{MeshData, Vertex};
+use super::mesh::MeshData;
 use super::pipelines::{Pipelines, SplitPipelines};
-use super::renderer::{Meshes, begin_pass, draw};
+use super::renderer::{Meshes, begin_pass, draw, draw_terrain};
 use super::scene_mesh::MeshRanges;
 
 /// A rectangle of the frame (pixels, y down): `x..x + w`, `y..y + h`.
@@ -34,13 +34,15 @@ const STEP: u32 = 32;
 const MARGIN: f32 = 2.0;
 
 /// The rectangle of a `width` × `height` frame that the overlaid parts of `mesh` (every vertex
-/// but the ground's) can cover, seen through `view_proj`: the bounding box of their projections,
-/// `MARGIN` pixels wider all round, its sides rounded up to [`STEP`] and kept inside the frame.
-/// The whole frame where a vertex is at or behind the eye's plane (its projection would not
-/// bound the triangles through it) or is not finite; `None` where the box misses the frame.
+/// but the ground's) and the terrain (the corners of its tiles' boxes in view, `terrain`) can cover,
+/// seen through `view_proj`: the bounding box of their projections, `MARGIN` pixels wider all
+/// round, its sides rounded up to [`STEP`] and kept inside the frame. The whole frame where a
+/// point is at or behind the eye's plane (its projection would not bound the triangles through
+/// it) or is not finite; `None` where the box misses the frame.
 pub(super) fn overlay_region(
     mesh: &MeshData,
     ranges: &MeshRanges,
+    terrain: &[Vec3],
     view_proj: Mat4,
     width: u32,
     height: u32,
@@ -54,12 +56,13 @@ pub(super) fn overlay_region(
     // Vertices are laid out casters, ground, trail, plumes: skip the ground's.
     let overlaid = mesh.vertices[..ranges.caster_vertices]
         .iter()
-        .chain(&mesh.vertices[ranges.ground_vertices..]);
+        .chain(&mesh.vertices[ranges.ground_vertices..])
+        .map(|v| Vec3::from(v.position))
+        .chain(terrain.iter().copied());
     let (mut lo_x, mut lo_y) = (f32::INFINITY, f32::INFINITY);
     let (mut hi_x, mut hi_y) = (f32::NEG_INFINITY, f32::NEG_INFINITY);
-    for v in overlaid {
-        let Vertex { position: p, .. } = *v;
-        let c = view_proj * Vec4::new(p[0], p[1], p[2], 1.0);
+    for p in overlaid {
+        let c = view_proj * p.extend(1.0);
         if !(c.w > 1e-6 && c.is_finite()) {
             return Some(whole);
         }
@@ -208,15 +211,10 @@ pub(super) fn record_split_passes(
         draw(&mut pass, &pipelines.bind_group, meshes, draws);
     }
     let scene = &pipelines.scene;
-    let overlaid = [
-        (&scene.solid, 0..r.casters),
-        (&scene.trail, r.ground..r.trail),
-        (&scene.jet, r.trail..r.total),
-    ];
     let (Some(rt), Some(region)) = (rt, region) else {
         return;
     };
-    if overlaid.iter().all(|(_, range)| range.is_empty()) {
+    if r.casters == 0 && r.ground == r.total && meshes.terrain.is_none_or(|(_, t)| t.is_empty()) {
         return;
     }
     {
@@ -229,8 +227,25 @@ pub(super) fn record_split_passes(
             Some(&rt.depth_view),
         );
         pass.set_viewport(0.0, 0.0, region.w as f32, region.h as f32, 0.0, 1.0);
-        let draws = overlaid.into_iter().filter(|(_, range)| !range.is_empty());
-        draw(&mut pass, &split.region_bind_group, meshes, draws);
+        let bind_group = &split.region_bind_group;
+        let solids = std::iter::once((&scene.solid, 0..r.casters));
+        draw(
+            &mut pass,
+            bind_group,
+            meshes,
+            solids.filter(|(_, r)| !r.is_empty()),
+        );
+        // Terrain is depth-tested with the solids, so it is drawn here, not with the ground
+        // (below the ground's plane it is dropped like them).
+        draw_terrain(&mut pass, &scene.terrain, bind_group, meshes);
+        let translucent = [
+            (&scene.trail, r.ground..r.trail),
+            (&scene.jet, r.trail..r.total),
+        ];
+        let draws = translucent
+            .into_iter()
+            .filter(|(_, range)| !range.is_empty());
+        draw(&mut pass, bind_group, meshes, draws);
     }
     let mut pass = begin_pass(
         encoder,
@@ -256,6 +271,7 @@ pub(super) fn record_split_passes(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::render::mesh::Vertex;
     use bytemuck::Zeroable;
     use glam::{Vec2, Vec3};
 
@@ -334,7 +350,7 @@ mod tests {
     fn the_region_bounds_the_overlaid_vertices_but_not_the_ground() {
         let region = |px, plume| {
             let (m, r) = mesh(px, plume);
-            overlay_region(&m, &r, Mat4::IDENTITY, 640, 480)
+            overlay_region(&m, &r, &[], Mat4::IDENTITY, 640, 480)
         };
         // 200.5..260.5 × 100.5..130.5, 2 px wider: 198..263 × 98..133, sides up to 32s.
         let tri = [v(200.5, 100.5), v(260.5, 100.5), v(230.0, 130.5)];
@@ -375,7 +391,10 @@ mod tests {
         ground.indices = vec![0, 1, 2, 0, 2, 3];
         (r.casters, r.ground, r.trail, r.total) = (0, 6, 6, 6);
         (r.caster_vertices, r.ground_vertices) = (0, 4);
-        assert_eq!(overlay_region(&ground, &r, Mat4::IDENTITY, 640, 480), None);
+        assert_eq!(
+            overlay_region(&ground, &r, &[], Mat4::IDENTITY, 640, 480),
+            None
+        );
         // Wholly off the frame: nothing to draw.
         assert_eq!(
             region([v(700.0, 10.0), v(720.0, 10.0), v(710.0, 30.0)], None),
@@ -408,10 +427,10 @@ mod tests {
         for p in &mut m.vertices {
             p.position[2] = -1.0;
         }
-        assert_ne!(overlay_region(&m, &r, proj, 640, 480), whole);
+        assert_ne!(overlay_region(&m, &r, &[], proj, 640, 480), whole);
         m.vertices[1].position = Vec3::new(0.0, 0.0, 1.0).to_array();
-        assert_eq!(overlay_region(&m, &r, proj, 640, 480), whole);
+        assert_eq!(overlay_region(&m, &r, &[], proj, 640, 480), whole);
         m.vertices[1].position = [f32::NAN; 3];
-        assert_eq!(overlay_region(&m, &r, proj, 640, 480), whole);
+        assert_eq!(overlay_region(&m, &r, &[], proj, 640, 480), whole);
     }
 }
