@@ -1279,3 +1279,749 @@ fn save_figures() {
             .expect("save");
     }
 }
+
+// ---- Terrain: tilted ground, steps, heightfields, obstacles ----
+
+use std::sync::Arc;
+
+/// A square of half side `half` centred at `center`, tilted by `deg` about the world X axis
+/// (rising towards −Z), counter-clockwise from above.
+fn tilted_quad(center: Vec3, half: f32, deg: f32) -> TerrainPiece {
+    let q = Quat::from_rotation_x(deg.to_radians());
+    let corners = [(-1.0, -1.0), (-1.0, 1.0), (1.0, 1.0), (1.0, -1.0)];
+    TerrainPiece {
+        positions: corners
+            .iter()
+            .map(|&(x, z)| center + q * Vec3::new(x * half, 0.0, z * half))
+            .collect(),
+        triangles: vec![[0, 1, 2], [0, 2, 3]],
+        smooth: false,
+        kind: TerrainKind::Ground,
+    }
+}
+
+/// An axis-aligned box from `lo` to `hi`: 8 shared corners, 12 triangles wound outwards.
+fn box_piece(lo: Vec3, hi: Vec3, kind: TerrainKind) -> TerrainPiece {
+    let positions = super::terrain::corners((lo, hi)).to_vec();
+    // Corner i has x from bit 0, y from bit 1, z from bit 2; each face as (a, b, c, d)
+    // counter-clockwise from outside.
+    let faces = [
+        [1, 3, 7, 5], // +x
+        [0, 4, 6, 2], // −x
+        [2, 6, 7, 3], // +y
+        [0, 1, 5, 4], // −y
+        [4, 5, 7, 6], // +z
+        [0, 2, 3, 1], // −z
+    ];
+    TerrainPiece {
+        positions,
+        triangles: faces
+            .iter()
+            .flat_map(|&[a, b, c, d]| [[a, b, c], [a, c, d]])
+            .collect(),
+        smooth: false,
+        kind,
+    }
+}
+
+/// `n` box steps standing on y = 0, climbing along +X from `x0`: step `i` covers
+/// `x0 + i·run .. x0 + (i + 1)·run`, `(i + 1)·rise` high, `z0..z1` wide.
+fn stairs(n: usize, x0: f32, run: f32, rise: f32, (z0, z1): (f32, f32)) -> Vec<TerrainPiece> {
+    (0..n)
+        .map(|i| {
+            let x = x0 + i as f32 * run;
+            box_piece(
+                Vec3::new(x, 0.0, z0),
+                Vec3::new(x + run, (i + 1) as f32 * rise, z1),
+                TerrainKind::Ground,
+            )
+        })
+        .collect()
+}
+
+/// A vertical cylinder standing on `base`: its side smooth (one piece), its caps flat (another).
+fn cylinder(base: Vec3, radius: f32, height: f32, kind: TerrainKind) -> [TerrainPiece; 2] {
+    let n = 32u32;
+    let ring = |y: f32| {
+        (0..n).map(move |i| {
+            let a = std::f32::consts::TAU * i as f32 / n as f32;
+            base + Vec3::new(radius * a.cos(), y, -radius * a.sin())
+        })
+    };
+    // Bottom ring 0..n, top ring n..2n; angle grows counter-clockwise seen from above.
+    let positions: Vec<Vec3> = ring(0.0).chain(ring(height)).collect();
+    let side = (0..n)
+        .flat_map(|i| {
+            let j = (i + 1) % n;
+            [[i, j, n + j], [i, n + j, n + i]]
+        })
+        .collect();
+    let mut caps_pos = positions.clone();
+    caps_pos.push(base + Vec3::Y * height);
+    caps_pos.push(base);
+    let (top, bottom) = (2 * n, 2 * n + 1);
+    let caps = (0..n)
+        .flat_map(|i| {
+            let j = (i + 1) % n;
+            [[top, n + i, n + j], [bottom, j, i]]
+        })
+        .collect();
+    [
+        TerrainPiece {
+            positions,
+            triangles: side,
+            smooth: true,
+            kind,
+        },
+        TerrainPiece {
+            positions: caps_pos,
+            triangles: caps,
+            smooth: false,
+            kind,
+        },
+    ]
+}
+
+/// A heightfield of `n` × `n` vertices over the square of half side `half` around `center`,
+/// bumps of about `amp` (m) on it, counter-clockwise from above.
+fn heightfield(center: Vec3, half: f32, n: u32, amp: f32, smooth: bool) -> TerrainPiece {
+    let step = 2.0 * half / (n - 1) as f32;
+    let mut positions = Vec::with_capacity((n * n) as usize);
+    for i in 0..n {
+        for j in 0..n {
+            let (x, z) = (-half + i as f32 * step, -half + j as f32 * step);
+            let (u, v) = (x / half, z / half);
+            let y = amp
+                * (0.55 * (7.0 * u + 0.3).sin() * (5.0 * v - 0.4).cos()
+                    + 0.3 * (13.0 * u - 11.0 * v).sin()
+                    + 0.15 * (23.0 * u + 17.0 * v + 1.0).sin());
+            positions.push(center + Vec3::new(x, y, z));
+        }
+    }
+    let at = |i: u32, j: u32| i * n + j;
+    let mut triangles = Vec::new();
+    for i in 0..n - 1 {
+        for j in 0..n - 1 {
+            let (a, b, c, d) = (at(i, j), at(i, j + 1), at(i + 1, j + 1), at(i + 1, j));
+            triangles.push([a, b, c]);
+            triangles.push([a, c, d]);
+        }
+    }
+    TerrainPiece {
+        positions,
+        triangles,
+        smooth,
+        kind: TerrainKind::Ground,
+    }
+}
+
+fn with_terrain(f: Frame, pieces: Vec<TerrainPiece>) -> Frame {
+    Frame {
+        terrain: Some(Arc::new(TerrainView { pieces })),
+        ..f
+    }
+}
+
+/// The tilted-ground scene: the actuator above a 8 m × 8 m plane tilted by `deg`, no flat
+/// ground.
+fn slope_frame(deg: f32) -> Frame {
+    let mut f = frame(Some(1.0));
+    f.ground_y = None;
+    with_terrain(f, vec![tilted_quad(Vec3::new(0.045, 0.0, -0.01), 4.0, deg)])
+}
+
+/// Where the light ray through `p` meets the plane through `o` with unit normal `n`.
+fn shadow_on_plane(p: Vec3, o: Vec3, n: Vec3) -> Vec3 {
+    let light = Vec3::from(LIGHT_TOWARDS).normalize();
+    p - light * ((p - o).dot(n) / light.dot(n))
+}
+
+/// The stair scene: three steps of 10 mm beside the actuator, on the ground plane.
+fn stair_frame() -> Frame {
+    with_terrain(frame(None), stairs(3, 0.02, 0.02, 0.01, (0.02, 0.06)))
+}
+
+/// From above, in front and behind the stair's foot (−X): the risers face it, and the steps'
+/// shadows fall towards it.
+fn stair_camera() -> Camera {
+    let target = Vec3::new(0.045, 0.01, 0.02);
+    Camera {
+        position: target + Vec3::new(-0.11, 0.13, 0.15),
+        target,
+        up: Vec3::Y,
+        fov_deg: 35.0,
+        projection: Projection::Perspective,
+    }
+}
+
+/// The obstacle scene: a box and a cylinder on the ground beside the actuator.
+fn obstacle_pieces() -> Vec<TerrainPiece> {
+    let mut pieces = vec![box_piece(
+        Vec3::new(0.06, 0.0, 0.02),
+        Vec3::new(0.085, 0.03, 0.045),
+        TerrainKind::Obstacle,
+    )];
+    pieces.extend(cylinder(
+        Vec3::new(0.0, 0.0, 0.04),
+        0.012,
+        0.025,
+        TerrainKind::Obstacle,
+    ));
+    pieces
+}
+
+fn obstacle_camera() -> Camera {
+    Camera::preset(
+        CameraPreset::ThreeQuarter,
+        Vec3::new(0.04, 0.01, 0.02),
+        0.075,
+        Vec3::Y,
+    )
+}
+
+/// Writes the terrain scenes (light and dark, 640x480) to /tmp/terrain_*.png; run with
+/// `--ignored`.
+#[test]
+#[ignore]
+fn save_terrain_look() {
+    let bumps = {
+        let mut f = frame(Some(1.0));
+        f.ground_y = None;
+        with_terrain(
+            f,
+            vec![heightfield(
+                Vec3::new(0.045, 0.0, -0.01),
+                0.12,
+                60,
+                0.004,
+                true,
+            )],
+        )
+    };
+    let rough = {
+        let mut f = frame(Some(1.0));
+        f.ground_y = None;
+        with_terrain(
+            f,
+            vec![heightfield(
+                Vec3::new(0.045, -0.004, -0.01),
+                0.12,
+                90,
+                0.01,
+                true,
+            )],
+        )
+    };
+    let row = with_terrain(
+        frame(Some(1.0)),
+        (0..10)
+            .map(|i| {
+                let x = -0.12 + 0.04 * i as f32;
+                box_piece(
+                    Vec3::new(x, 0.0, 0.03),
+                    Vec3::new(x + 0.015, 0.02, 0.045),
+                    TerrainKind::Obstacle,
+                )
+            })
+            .collect(),
+    );
+    let wide = Camera::preset(
+        CameraPreset::ThreeQuarter,
+        Vec3::new(0.045, 0.0, 0.0),
+        0.16,
+        Vec3::Y,
+    );
+    let wide_back = Camera {
+        position: wide.target + Vec3::new(-0.3, 0.35, -0.35),
+        ..wide
+    };
+    let scenes = [
+        ("row", row.clone(), wide),
+        ("row_back", row, wide_back),
+        ("slope10", slope_frame(10.0), camera()),
+        ("slope30_away", slope_frame(-30.0), camera()),
+        ("rough", rough, camera()),
+        ("slope30", slope_frame(30.0), camera()),
+        ("stairs", stair_frame(), stair_camera()),
+        ("bumps", bumps, camera()),
+        (
+            "obstacles",
+            with_terrain(frame(Some(1.0)), obstacle_pieces()),
+            obstacle_camera(),
+        ),
+    ];
+    for theme in [Theme::Light, Theme::Dark] {
+        let mut r = renderer_with(RenderSettings {
+            theme,
+            ..settings(640, 480)
+        });
+        for (name, f, cam) in &scenes {
+            let suffix = if theme == Theme::Dark { "_dark" } else { "" };
+            r.render(f, cam)
+                .expect("render")
+                .save(format!("/tmp/terrain_{name}{suffix}.png"))
+                .expect("save");
+        }
+    }
+}
+
+fn red(p: &image::Rgba<u8>) -> i32 {
+    i32::from(p[0])
+}
+
+#[test]
+fn a_tilted_ground_draws_where_it_lies_and_takes_the_actuators_shadow() {
+    let mut on = renderer(W, H);
+    let mut off = renderer_with(RenderSettings {
+        shadows: false,
+        ..settings(W, H)
+    });
+    let f = slope_frame(10.0);
+    let a = on.render(&f, &camera()).expect("slope");
+    let b = off.render(&f, &camera()).expect("slope, no shadows");
+    let bare = on
+        .render(
+            &Frame {
+                terrain: None,
+                ..f.clone()
+            },
+            &camera(),
+        )
+        .expect("no terrain");
+    let _ = a.save(std::env::temp_dir().join("render_test_slope.png"));
+    let o = Vec3::new(0.045, 0.0, -0.01);
+    let tilt = Quat::from_rotation_x(10f32.to_radians());
+    let n = tilt * Vec3::Y;
+    // Points of the plane clear of the actuator: the ground's light grey there, the
+    // background without the terrain.
+    for (x, z) in [(0.07, 0.04), (-0.03, 0.04), (0.09, -0.05), (0.0, -0.06)] {
+        let (px, py) = project(o + tilt * Vec3::new(x, 0.0, z));
+        let (p, q) = (a.get_pixel(px, py), bare.get_pixel(px, py));
+        assert_eq!(*q, WHITE, "({x}, {z}) without terrain");
+        assert!(
+            (15..120).contains(&diff(p, &WHITE)) && (i32::from(p[0]) - i32::from(p[2])).abs() < 12,
+            "plane point ({x}, {z}) at ({px},{py}) is {p:?}"
+        );
+    }
+    // The actuator's shadow falls on the plane.
+    let mut darker = 0;
+    for s in 2..6 {
+        let g = shadow_on_plane(f.actuators[0].segments[s].center, o, n);
+        let (x, y) = project(g);
+        if red(b.get_pixel(x, y)) - red(a.get_pixel(x, y)) > 25 {
+            darker += 1;
+        }
+    }
+    assert!(darker >= 3, "only {darker} of 4 shadow points are darker");
+    // And the actuator is drawn over it.
+    let (x, y) = project(segment_top(&f, 3));
+    let p = a.get_pixel(x, y);
+    assert!(p[0] > p[2] + 30, "{p:?}");
+}
+
+#[test]
+fn steps_show_grid_lines_on_their_risers_and_cast_shadows() {
+    let (w, h) = (320, 240);
+    let mut on = renderer(w, h);
+    let mut off = renderer_with(RenderSettings {
+        shadows: false,
+        ..settings(w, h)
+    });
+    let (f, cam) = (stair_frame(), stair_camera());
+    let a = on.render(&f, &cam).expect("stairs");
+    let b = off.render(&f, &cam).expect("stairs, no shadows");
+    let ground = on.render(&frame(None), &cam).expect("no stairs");
+    let _ = a.save(std::env::temp_dir().join("render_test_stairs.png"));
+    let project = |p: Vec3| project_with(&cam, w, h, p);
+    // The top step's riser (facing −X, towards the camera), between the tread below it
+    // (y = 0.02) and its own (0.03), across the stair (z = 0.02..0.06): unlit by the sun, far
+    // darker than the background and the ground it stands on, and crossed by the grid's
+    // lines at z = 0.03, 0.04, 0.05 (seen as dips in a row across it).
+    let row: Vec<i32> = (0..=72)
+        .map(|k| {
+            let z = 0.022 + 0.036 * k as f32 / 72.0;
+            let (x, y) = project(Vec3::new(0.0599, 0.025, z));
+            let p = a.get_pixel(x, y);
+            assert!(diff(p, &WHITE) > 120, "riser at z = {z}: {p:?}");
+            assert!(
+                diff(p, ground.get_pixel(x, y)) > 60,
+                "riser at z = {z}: {p:?}"
+            );
+            red(p)
+        })
+        .collect();
+    let (lo, hi) = (row.iter().min().unwrap(), row.iter().max().unwrap());
+    assert!(hi - lo >= 10, "no grid lines on the riser: {row:?}");
+    // A cell's middle against the major line at z = 0.05.
+    let at = |z: f32| {
+        red(a.get_pixel(
+            project(Vec3::new(0.0599, 0.025, z)).0,
+            project(Vec3::new(0.0599, 0.025, z)).1,
+        ))
+    };
+    assert!(at(0.045) - at(0.05) >= 8, "{} vs {}", at(0.045), at(0.05));
+    // Each riser's shadow: on the ground before the first step, on the treads before the
+    // others (the light comes from +X), only with shadows on.
+    for step in 0..3 {
+        let x = 0.02 + 0.02 * step as f32;
+        let riser_middle = Vec3::new(x, 0.01 * step as f32 + 0.005, 0.045);
+        let floor = Vec3::new(0.0, 0.01 * step as f32, 0.0);
+        let g = shadow_on_plane(riser_middle, floor, Vec3::Y);
+        let (px, py) = project(g);
+        let (pa, pb) = (a.get_pixel(px, py), b.get_pixel(px, py));
+        assert!(
+            red(pb) - red(pa) > 25,
+            "step {step}: shadowed {pa:?}, unshadowed {pb:?}"
+        );
+    }
+}
+
+#[test]
+fn a_smooth_heightfield_covers_its_ground_and_differs_from_a_faceted_one() {
+    let mut r = renderer(W, H);
+    let center = Vec3::new(0.045, 0.0, -0.01);
+    let mut f = frame(None);
+    f.ground_y = None;
+    let smooth = with_terrain(f.clone(), vec![heightfield(center, 0.06, 24, 0.004, true)]);
+    let faceted = with_terrain(f, vec![heightfield(center, 0.06, 24, 0.004, false)]);
+    let a = r.render(&smooth, &camera()).expect("smooth");
+    let b = r.render(&faceted, &camera()).expect("faceted");
+    let _ = a.save(std::env::temp_dir().join("render_test_bumps.png"));
+    let _ = b.save(std::env::temp_dir().join("render_test_bumps_faceted.png"));
+    // Inside the field, clear of the actuator: terrain; outside it: the background.
+    let piece = &smooth.terrain.as_ref().unwrap().pieces[0];
+    for (i, j) in [(3, 3), (3, 20), (20, 20), (12, 20)] {
+        let p = piece.positions[i * 24 + j];
+        let (x, y) = project(p);
+        let px = a.get_pixel(x, y);
+        assert!(diff(px, &WHITE) > 12 && px[3] == 255, "{p}: {px:?}");
+    }
+    let (x, y) = project(center + Vec3::new(-0.075, 0.0, -0.075));
+    assert_eq!(*a.get_pixel(x, y), WHITE);
+    // Faceted, each triangle shades flat: many pixels differ.
+    let (_, over) = max_diff(&a, &b, 3);
+    assert!(
+        over > 300,
+        "only {over} pixels differ between smooth and faceted"
+    );
+}
+
+#[test]
+fn obstacles_have_their_own_colour_and_cast_shadows_on_the_ground() {
+    let cam = Camera::preset(
+        CameraPreset::Top,
+        Vec3::new(0.045, 0.0, 0.02),
+        0.06,
+        Vec3::Y,
+    );
+    let project = |p: Vec3| project_with(&cam, W, H, p);
+    let f = with_terrain(ground_frame(), obstacle_pieces());
+    // Points of the box's top (0.06..0.085 × 0.02..0.045, 30 mm high) and the cylinder's (at
+    // (0, 0.04), r 12 mm, 25 mm high), clear of the grid's lines.
+    // With each, a point whose shadow falls on the ground clear of it: the box's top centre,
+    // and a point halfway up the cylinder's side away from the light.
+    let tops = [
+        (
+            Vec3::new(0.0725, 0.03, 0.0325),
+            Vec3::new(0.0725, 0.03, 0.0325),
+        ),
+        (
+            Vec3::new(0.004, 0.025, 0.045),
+            Vec3::new(-0.0072, 0.0125, 0.0304),
+        ),
+    ];
+    for theme in [Theme::Light, Theme::Dark] {
+        let mut on = renderer_with(RenderSettings {
+            theme,
+            ..settings(W, H)
+        });
+        let mut off = renderer_with(RenderSettings {
+            theme,
+            shadows: false,
+            ..settings(W, H)
+        });
+        let a = on.render(&f, &cam).expect("obstacles");
+        let b = off.render(&f, &cam).expect("obstacles, no shadows");
+        let ground = on.render(&ground_frame(), &cam).expect("ground");
+        let _ = a.save(std::env::temp_dir().join(format!("render_test_obstacles_{theme:?}.png")));
+        for (top, caster) in tops {
+            let (x, y) = project(top);
+            let (p, g) = (a.get_pixel(x, y), ground.get_pixel(x, y));
+            assert!(
+                diff(p, g) > 40,
+                "{theme:?} {top}: {p:?} looks like the ground {g:?}"
+            );
+            // Slate blue: blue above red.
+            assert!(
+                i32::from(p[2]) > i32::from(p[0]) + 15,
+                "{theme:?} {top}: {p:?}"
+            );
+            // Its shadow on the ground, only with shadows on.
+            let (sx, sy) = project(shadow_on_plane(caster, Vec3::ZERO, Vec3::Y));
+            let (pa, pb) = (a.get_pixel(sx, sy), b.get_pixel(sx, sy));
+            let by = if theme == Theme::Light { 25 } else { 6 };
+            assert!(
+                red(pb) - red(pa) > by,
+                "{theme:?} {top}: shadowed {pa:?}, unshadowed {pb:?}"
+            );
+        }
+        // Far from them, the ground is untouched.
+        let (x, y) = project(Vec3::new(0.03, 0.0, -0.02));
+        assert!(diff(a.get_pixel(x, y), ground.get_pixel(x, y)) <= 3);
+    }
+}
+
+#[test]
+fn bad_terrain_is_a_bad_frame_not_a_panic() {
+    let mut r = renderer(32, 24);
+    let good = obstacle_pieces();
+    let mut out_of_range = good.clone();
+    out_of_range[1].triangles[5][2] = out_of_range[1].positions.len() as u32;
+    let mut nan = good.clone();
+    nan[2].positions[7].y = f32::NAN;
+    let mut inf = good.clone();
+    inf[0].positions[0].x = f32::INFINITY;
+    for (pieces, want) in [
+        (out_of_range, "terrain piece 1: triangle 5"),
+        (nan, "terrain piece 2: vertex 7"),
+        (inf, "terrain piece 0: vertex 0"),
+    ] {
+        match r.render(&with_terrain(frame(None), pieces), &camera()) {
+            Err(RenderError::BadFrame { reason }) => {
+                assert!(reason.contains(want) && !reason.contains('\n'), "{reason}")
+            }
+            other => panic!("{want}: {other:?}"),
+        }
+    }
+    // The renderer goes on: with good terrain, and with none.
+    r.render(&with_terrain(frame(None), good), &camera())
+        .expect("good terrain");
+    r.render(&frame(None), &camera()).expect("no terrain");
+}
+
+#[test]
+fn terrain_is_built_once_per_arc_and_renders_deterministically() {
+    let mut r = renderer(W, H);
+    let plain = r.render(&frame(Some(1.0)), &camera()).expect("plain");
+    let f = with_terrain(frame(Some(1.0)), obstacle_pieces());
+    let first = r.render(&f, &camera()).expect("first");
+    let arc = f.terrain.clone().unwrap();
+    assert!(r.terrain.as_ref().is_some_and(|t| t.is(&arc)));
+    // Another frame sharing the Arc reuses the buffers; the same bytes.
+    let again = r.render(&f.clone(), &camera()).expect("again");
+    assert!(r.terrain.as_ref().is_some_and(|t| t.is(&arc)));
+    assert!(again.as_raw() == first.as_raw());
+    // Equal terrain in a new Arc is rebuilt, to the same bytes.
+    let copy = with_terrain(frame(Some(1.0)), obstacle_pieces());
+    let rebuilt = r.render(&copy, &camera()).expect("copy");
+    assert!(!r.terrain.as_ref().unwrap().is(&arc));
+    assert!(rebuilt.as_raw() == first.as_raw());
+    assert!(first.as_raw() != plain.as_raw());
+    // A frame without terrain, or with an empty one, draws as before the terrain came.
+    let after = r.render(&frame(Some(1.0)), &camera()).expect("after");
+    assert!(after.as_raw() == plain.as_raw());
+    let empty = with_terrain(frame(Some(1.0)), Vec::new());
+    assert!(r.render(&empty, &camera()).unwrap().as_raw() == plain.as_raw());
+    let hollow = with_terrain(
+        frame(Some(1.0)),
+        vec![TerrainPiece {
+            positions: vec![Vec3::ZERO],
+            triangles: Vec::new(),
+            smooth: true,
+            kind: TerrainKind::Obstacle,
+        }],
+    );
+    assert!(r.render(&hollow, &camera()).unwrap().as_raw() == plain.as_raw());
+    // Another renderer gives the same bytes.
+    let mut other = renderer(W, H);
+    assert!(other.render(&f, &camera()).unwrap().as_raw() == first.as_raw());
+}
+
+#[test]
+fn transparent_background_keeps_terrain_opaque_and_fades_it_out() {
+    let mut r = renderer_with(RenderSettings {
+        transparent: true,
+        ..settings(W, H)
+    });
+    // A level ground quad of 8 m fades out as the ground plane does: seen low, towards the
+    // horizon, the same alpha everywhere, and the same colours but for the shadow lookup's
+    // lift (a level or so).
+    let o = Vec3::new(0.045, 0.0, -0.01);
+    let cam = Camera {
+        position: o + Vec3::new(0.0, 0.03, 0.2),
+        target: o,
+        up: Vec3::Y,
+        fov_deg: 35.0,
+        projection: Projection::Perspective,
+    };
+    let mut plane = frame(None);
+    let level = with_terrain(
+        Frame {
+            ground_y: None,
+            ..plane.clone()
+        },
+        vec![tilted_quad(o, 4.0, 0.0)],
+    );
+    plane.ground_y = Some(0.0);
+    let a = r.render(&level, &cam).expect("transparent level quad");
+    let b = r.render(&plane, &cam).expect("transparent ground plane");
+    let _ = a.save(std::env::temp_dir().join("render_test_level_transparent.png"));
+    let (mut fading, mut other) = (0, 0);
+    for (p, q) in a.pixels().zip(b.pixels()) {
+        assert!(
+            (i32::from(p[3]) - i32::from(q[3])).abs() <= 1,
+            "{p:?} vs {q:?}"
+        );
+        fading += usize::from(p[3] > 0 && p[3] < 250);
+        // The shadow map is fitted wider with terrain: soft edges move a little.
+        other += usize::from(p[3] == 255 && diff(p, q) > 9);
+    }
+    assert!(fading > 200, "only {fading} pixels fade");
+    assert!(other < (W * H / 50) as usize, "{other} pixels differ");
+    assert_eq!(a.get_pixel(0, 0)[3], 0, "the sky");
+    let (x, y) = project_with(&cam, W, H, o + Vec3::new(0.0, 0.0, 0.05));
+    assert_eq!(a.get_pixel(x, y)[3], 255);
+    // Obstacles are opaque too.
+    let g = with_terrain(ground_frame(), obstacle_pieces());
+    let img = r.render(&g, &camera()).expect("transparent obstacles");
+    let (x, y) = project(Vec3::new(0.0725, 0.03, 0.0325));
+    assert_eq!(img.get_pixel(x, y)[3], 255);
+}
+
+#[test]
+fn terrain_in_a_split_frame_matches_one_multisampled_pass() {
+    // An obstacle beside the actuator and one sunk half into the ground (the ground's depth
+    // hides its lower half in one pass, the split pass drops it in the shader): drawn in the
+    // split frame's multisampled region, which holds them.
+    let mut pieces = vec![box_piece(
+        Vec3::new(0.05, 0.0, 0.015),
+        Vec3::new(0.065, 0.012, 0.03),
+        TerrainKind::Obstacle,
+    )];
+    pieces.push(box_piece(
+        Vec3::new(0.02, -0.006, 0.01),
+        Vec3::new(0.03, 0.006, 0.02),
+        TerrainKind::Ground,
+    ));
+    let f = with_terrain(frame_with(40.0, Some(1.0)), pieces);
+    let (w, h) = (320, 240);
+    let cam = Camera::preset(
+        CameraPreset::ThreeQuarter,
+        Vec3::new(0.045, HEIGHT, -0.01),
+        0.12,
+        Vec3::Y,
+    );
+    for transparent in [false, true] {
+        let mut r = renderer_with(RenderSettings {
+            transparent,
+            ..settings(w, h)
+        });
+        let split = r.render(&f, &cam).unwrap();
+        let region = r.last_region.expect("split");
+        assert!(region.w * region.h <= w * h / 2, "{region:?}");
+        r.split_frames = false;
+        let one = r.render(&f, &cam).unwrap();
+        let (_, over1) = max_diff(&split, &one, 1);
+        let (worst, over6) = max_diff(&split, &one, 6);
+        assert!(
+            over1 <= (w * h / 100) as usize && over6 <= 24,
+            "transparent {transparent}: {over1} pixels differ by more than 1, {over6} by more than 6 (worst {worst})"
+        );
+    }
+    // Terrain over most of the frame: one multisampled pass.
+    let mut r = renderer(w, h);
+    let field = with_terrain(
+        frame(Some(1.0)),
+        vec![heightfield(
+            Vec3::new(0.045, 0.0, -0.01),
+            0.3,
+            40,
+            0.003,
+            true,
+        )],
+    );
+    r.render(&field, &cam).unwrap();
+    assert_eq!(r.last_region, None);
+}
+
+/// Times 640x480 renders of the actuator over a 200 × 200 heightfield (79 202 triangles)
+/// against the same frame on the flat ground; run with `--ignored --nocapture`.
+#[test]
+#[ignore]
+fn time_terrain() {
+    let mut r = renderer(640, 480);
+    let mut flat = frame(Some(1.0));
+    flat.overlay = vec!["t = 1.250 s".into()];
+    let mut field = flat.clone();
+    field.ground_y = None;
+    let field = with_terrain(
+        field,
+        vec![heightfield(
+            Vec3::new(0.045, 0.0, -0.01),
+            0.5,
+            200,
+            0.004,
+            true,
+        )],
+    );
+    time(&mut r, &flat, &camera(), "1 actuator on the flat ground");
+    let colors = super::terrain::TerrainColors {
+        ground: [0.8; 3],
+        obstacle: [0.3; 3],
+    };
+    let start = std::time::Instant::now();
+    let built = super::terrain::build(field.terrain.as_ref().unwrap(), &colors);
+    eprintln!(
+        "building its {} vertices, {} triangles and {} tiles on the CPU (once per Arc): {:.1} ms",
+        built.mesh.vertices.len(),
+        built.mesh.indices.len() / 3,
+        built.tiles.len(),
+        start.elapsed().as_secs_f64() * 1000.0
+    );
+    let start = std::time::Instant::now();
+    r.render(&field, &camera()).expect("first terrain frame");
+    eprintln!(
+        "first frame with the 200x200 heightfield (built, uploaded): {:.1} ms",
+        start.elapsed().as_secs_f64() * 1000.0
+    );
+    time(
+        &mut r,
+        &field,
+        &camera(),
+        "1 actuator on a 200x200 heightfield",
+    );
+    let _ = r
+        .render(&field, &camera())
+        .map(|img| img.save("/tmp/terrain_heightfield_200.png"));
+    time(
+        &mut r,
+        &flat,
+        &camera(),
+        "1 actuator on the flat ground (again)",
+    );
+    let level = with_terrain(
+        Frame {
+            ground_y: None,
+            ..flat.clone()
+        },
+        vec![tilted_quad(Vec3::new(0.045, 0.0, -0.01), 4.0, 0.0)],
+    );
+    time(
+        &mut r,
+        &level,
+        &camera(),
+        "1 actuator on a level 8 m quad (2 triangles)",
+    );
+    let mut no_shadow = renderer_with(RenderSettings {
+        shadows: false,
+        ..settings(640, 480)
+    });
+    time(&mut no_shadow, &field, &camera(), "heightfield, no shadows");
+    time(&mut no_shadow, &level, &camera(), "level quad, no shadows");
+    let mut one = renderer_with(RenderSettings {
+        msaa: 1,
+        ..settings(640, 480)
+    });
+    time(&mut one, &field, &camera(), "heightfield, no MSAA");
+    time(&mut one, &flat, &camera(), "flat ground, no MSAA");
+}
