@@ -166,7 +166,7 @@ fn check(name: &str, settings: RenderSettings, frame: &Frame, camera: &Camera) {
 /// Compares `img`, rendered on the adapter `info` describes, with `screenshots/golden/<name>.png`
 /// (or rewrites the reference under `JETFLEX_UPDATE_GOLDEN`). One set of bounds for every
 /// adapter: the library's defaults.
-fn hold(name: &str, img: &image::RgbaImage, info: &str) {
+pub(crate) fn hold(name: &str, img: &image::RgbaImage, info: &str) {
     let dir = golden_dir();
     let reference = dir.join(format!("{name}.png"));
     if std::env::var_os("JETFLEX_UPDATE_GOLDEN").is_some() {

@@ -11,6 +11,7 @@ mod fuzz;
 mod gait;
 mod golden;
 mod golden_meta;
+mod golden_terrain;
 mod parallel;
 mod render;
 mod rig_convergence;
