@@ -83,7 +83,7 @@ fn ok(o: &Output) -> String {
 fn view_equals_snapshot(scene: &str, at: &str) {
     let x = Xvfb::start();
     let tmp = tempfile::tempdir().unwrap();
-    let scene = root().join("scenes").join(scene);
+    let scene = root().join(scene);
     let s = scene.to_str().unwrap();
     ok(&jetflex(
         tmp.path(),
@@ -108,12 +108,20 @@ fn view_equals_snapshot(scene: &str, at: &str) {
 
 #[test]
 fn the_views_screenshot_of_model_d_is_the_snapshot() {
-    view_equals_snapshot("model_d.toml", "1.0");
+    view_equals_snapshot("scenes/model_d.toml", "1.0");
 }
 
 #[test]
 fn the_views_screenshot_of_the_quadruped_is_the_snapshot() {
-    view_equals_snapshot("quadruped.toml", "1.0");
+    view_equals_snapshot("scenes/quadruped.toml", "1.0");
+}
+
+#[test]
+fn the_view_draws_terrain_as_the_snapshot_does() {
+    // A tilted ground (the conveyor on its incline), then stairs and the three obstacle shapes.
+    view_equals_snapshot("scenes/conveyor_incline.toml", "0.3");
+    view_equals_snapshot("tests/data/terrain/obstacles.toml", "0.3");
+    view_equals_snapshot("tests/data/terrain/stairs.toml", "0.3");
 }
 
 #[test]
