@@ -248,19 +248,21 @@ def test_every_terrain_field_is_set_as_the_clis_set(root: Path, cli: Path, tmp_p
     assert r.summary == want
     assert r.uphill_speed_mm_s == pytest.approx(want["rig"]["solids"][0]["uphill_speed_mm_s"])
     assert jetflex.run(jetflex.Scene.load(q).set("sim.duration", 0.2)).uphill_speed_mm_s is None
-    # Rough ground, stairs and obstacles take their fields the same way, and are checked as the
-    # CLI checks them.
+    # Rough ground, stairs and obstacles take their fields the same way (a table at once, as its
+    # fields need one another), then one by one, and are checked as the CLI checks them.
     rough = (
         jetflex.Scene.load(q)
         .set("ground.y_mm", -5.0)
-        .set("ground.rough.rms_mm", 0.5)
-        .set("ground.rough.correlation_mm", 20.0)
-        .set("ground.rough.size_mm", [400.0, 400.0])
+        .set("ground.rough", {"rms_mm": 0.5, "correlation_mm": 20.0, "size_mm": [400.0, 400.0]})
+        .set("ground.rough.seed", 3)
         .set("sim.duration", 0.2)
     )
     assert jetflex.run(rough).summary["rig"]["solids"][0]["climb_mm"] is not None
     with pytest.raises(jetflex.SceneError) as e:
-        jetflex.Scene.load(q).set("ground.stairs.count", 0).set("ground.stairs.rise_mm", 1.0)
+        jetflex.Scene.load(q).set("ground.rough.rms_mm", 0.5)
+    assert "ground.rough.correlation_mm" in str(e.value) and "is missing" in str(e.value)
+    with pytest.raises(jetflex.SceneError) as e:
+        jetflex.Scene.load(q).set("ground.stairs", {"rise_mm": 1.0, "count": 0})
     assert "ground.stairs.count" in str(e.value) and "1 to 100 steps" in str(e.value)
     with pytest.raises(jetflex.SceneError) as e:
         jetflex.Scene.load(q).set("obstacle[0].shape", "box")
