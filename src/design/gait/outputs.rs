@@ -203,6 +203,16 @@ fn series(label: &str, rows: &[(usize, usize, f64, f64, f64)]) -> ConvergenceSer
 
 fn report_md(spec: &DesignSpec, o: &DesignOutcome) -> String {
     let mut md = String::new();
+    let terrains: String = spec
+        .terrains
+        .iter()
+        .map(|t| {
+            format!(
+                "; and on terrain `{}` (the worst score counts)",
+                super::terrain_arg(t)
+            )
+        })
+        .collect();
     let _ = writeln!(
         md,
         "# `jetflex design gait` on `{}`\n",
@@ -210,7 +220,7 @@ fn report_md(spec: &DesignSpec, o: &DesignOutcome) -> String {
     );
     let _ = writeln!(
         md,
-        "- objective: {}{}\n- fields: {}\n- budget: {} evaluations ({} generations of {}, {} restart(s)), seed {}\n- each candidate: {} run(s) ({}){}{}\n- envelope: {}",
+        "- objective: {}{}\n- fields: {}\n- budget: {} evaluations ({} generations of {}, {} restart(s)), seed {}\n- each candidate: {} run(s) ({}){}{}{}\n- envelope: {}",
         spec.objective.name(),
         spec.max_flow_lpm.map_or(String::new(), |q| format!(
             ", at most {q} L/min per actuator"
@@ -229,21 +239,12 @@ fn report_md(spec: &DesignSpec, o: &DesignOutcome) -> String {
         members(spec).join(", "),
         spec.duration
             .map_or(String::new(), |d| format!(", {d} s each")),
-        format!(
-            "{}{}",
-            if spec.margins {
-                "; and flow ×0.9, ×1.1, ground friction ×0.8, ×1.2 (margins: must step too)"
-            } else {
-                ""
-            },
-            spec.terrains
-                .iter()
-                .map(|t| format!(
-                    "; and on terrain `{}` (the worst score counts)",
-                    super::terrain_arg(t)
-                ))
-                .collect::<String>()
-        ),
+        if spec.margins {
+            "; and flow ×0.9, ×1.1, ground friction ×0.8, ×1.2 (margins: must step too)"
+        } else {
+            ""
+        },
+        terrains,
         spec.envelope.name()
     );
     let feasible = o.candidates.iter().filter(|c| c.measured.is_some()).count();
