@@ -9,7 +9,9 @@
 use crate::common::{load, root};
 
 fn check(name: &str) {
-    let path = root().join("tests/data/terrain").join(format!("{name}.toml"));
+    let path = root()
+        .join("tests/data/terrain")
+        .join(format!("{name}.toml"));
     let s = load(&path, None, None, None);
     let run = jetflex::run::simulate(&s, true, &mut |_, _| {}).unwrap();
     let f = run.frames.last().unwrap();

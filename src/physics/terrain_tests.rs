@@ -303,3 +303,91 @@ position_mm = [{}, {}, {}]
         }
     }
 }
+
+#[test]
+fn a_box_slides_from_the_plane_onto_a_heightfield_at_its_height_as_on_the_plane() {
+    // A 150 g box (the quadruped's chassis) sent at 0.6 m/s on μ = 0.2 slides 91.7 mm to rest;
+    // 10 mm ahead of its front lies the border of an all-black heightfield, level with the
+    // plane. Without the heightfield's skirt it stopped dead at the seam (9.3 mm); over the
+    // skirt it slides on within 10% of the plane's distance, in every direction across the
+    // border.
+    let dir = std::env::temp_dir().join(format!("jetflex-seam-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    image::GrayImage::from_pixel(64, 64, image::Luma([0]))
+        .save(dir.join("black.png"))
+        .unwrap();
+    let (mu, v0) = (0.2, 0.6);
+    let free = v0 * v0 / (2.0 * mu * G);
+    for contact in &contacts() {
+        for deg in HEADINGS {
+            let u = heading(deg);
+            // The patch's border crosses the heading's line 60 mm out (at a corner of its 400 mm
+            // square for the diagonal headings, obliquely for the others).
+            let c = u * (0.06 + 0.2 / u.x.abs().max(u.z.abs()));
+            let src = format!(
+                "{}[ground]\nfriction = {mu}\nrestitution = 0.0\n[ground.heightfield]\npng = \"black.png\"\nsize_mm = [400.0, 400.0]\nheight_mm = 1.0\ncenter_mm = [{}, {}]\n[[object]]\nname = \"block\"\nsize_mm = [100.0, 20.0, 40.0]\nmass_g = 150.0\nfriction = {mu}\nrestitution = 0.0\nposition_mm = [0.0, 10.0, 0.0]\nrotation_deg = [0.0, {deg}, 0.0]\n{FAR_ACTUATOR}",
+                sim_table(contact),
+                c.x * 1e3,
+                c.z * 1e3
+            );
+            let s = crate::scene::Scene::parse(&dir.join("c.toml"), &src, &Default::default())
+                .unwrap_or_else(|e| panic!("heading {deg}°: {e:#}"));
+            let mut sim = Sim::new(&s);
+            {
+                let w = sim
+                    .worlds
+                    .iter_mut()
+                    .find(|w| !w.solids.is_empty())
+                    .unwrap();
+                let h = w.solids[0].handle;
+                w.bodies_mut()[h].set_linvel((u * v0).as_vec3(), true);
+            }
+            sim.advance(1000).unwrap();
+            let d = sim.solid_states()[0].position.dot(u);
+            eprintln!(
+                "{}, heading {deg}°: {:.1} mm (plane: {:.1})",
+                contact.name,
+                d * 1e3,
+                free * 1e3
+            );
+            near(
+                d,
+                free,
+                0.10,
+                &format!(
+                    "{}, heading {deg}°: distance slid across the seam (m)",
+                    contact.name
+                ),
+            );
+        }
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_box_flush_on_a_flat_heightfield_is_on_it_not_inside_it() {
+    // parry3d reads a face lying exactly on a heightfield's flat cells (here a plateau 5 mm up)
+    // as the box's whole height inside it; the start check must not refuse a box resting there,
+    // and must refuse one sunk 1 mm into it.
+    let dir = std::env::temp_dir().join(format!("jetflex-flush-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    image::GrayImage::from_pixel(16, 16, image::Luma([255]))
+        .save(dir.join("white.png"))
+        .unwrap();
+    let src = |y_mm: f64, deg: f64| {
+        format!(
+            "[ground]\n[ground.heightfield]\npng = \"white.png\"\nsize_mm = [300.0, 300.0]\nheight_mm = 5.0\n[[object]]\nname = \"block\"\nsize_mm = [100.0, 20.0, 40.0]\nmass_g = 150.0\nposition_mm = [0.0, {y_mm}, 0.0]\nrotation_deg = [0.0, {deg}, 0.0]\n{FAR_ACTUATOR}"
+        )
+    };
+    let parse =
+        |s: String| crate::scene::Scene::parse(&dir.join("c.toml"), &s, &Default::default());
+    for deg in HEADINGS {
+        assert!(parse(src(15.0, deg)).is_ok(), "flush at {deg}°");
+        let e = parse(src(14.0, deg)).unwrap_err().to_string();
+        assert!(
+            e.contains("starts 1.0 mm inside the ground's heightfield"),
+            "{deg}°: {e}"
+        );
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

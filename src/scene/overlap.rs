@@ -219,13 +219,22 @@ pub(crate) fn check_start(
             .map(|p| (p.what.clone(), p.position, p.rotation, p.parry_shape())),
     );
     for (what_piece, centre, rotation, shape) in pieces {
+        // A face lying flush on a heightfield's cells is a degenerate contact for parry3d (a
+        // box resting exactly on a flat heightfield reads as the box's whole height inside it):
+        // heightfields are tested with the item lifted by the tolerance instead.
+        let lift = if shape.as_heightfield().is_some() {
+            DVec3::Y * TOLERANCE
+        } else {
+            DVec3::ZERO
+        };
+        let allowed = if lift == DVec3::ZERO { TOLERANCE } else { 0.0 };
         for it in &items {
             if matches!(it.owner, Owner::Base(_)) {
                 continue;
             }
             // In a frame centred on the item, as for pairs of items.
             let hit = parry3d::query::contact(
-                &pose(it.centre, it.rotation, it.centre),
+                &pose(it.centre + lift, it.rotation, it.centre),
                 it.shape.as_ref(),
                 &pose(centre, rotation, it.centre),
                 shape.as_ref(),
@@ -233,13 +242,41 @@ pub(crate) fn check_start(
             )
             .ok()
             .flatten();
-            if let Some(hit) = hit.filter(|h| (h.dist as f64) < -TOLERANCE) {
+            if let Some(hit) = hit.filter(|h| (h.dist as f64) < -allowed) {
                 let (field, what) = field_of(it.owner, actuators, solids);
+                // A heightfield's depth, by bisection on how far up the item must go to be
+                // clear (parry's depth there is unreliable, as above); others, parry's.
+                let depth = if lift == DVec3::ZERO {
+                    -hit.dist as f64
+                } else {
+                    let touches = |up: f64| {
+                        parry3d::query::contact(
+                            &pose(it.centre + DVec3::Y * up, it.rotation, it.centre),
+                            it.shape.as_ref(),
+                            &pose(centre, rotation, it.centre),
+                            shape.as_ref(),
+                            0.0,
+                        )
+                        .ok()
+                        .flatten()
+                        .is_some_and(|h| h.dist < 0.0)
+                    };
+                    let (mut lo, mut hi) = (TOLERANCE, TOLERANCE + 2.0 * it.radius + 1.0);
+                    for _ in 0..40 {
+                        let mid = 0.5 * (lo + hi);
+                        if touches(mid) {
+                            lo = mid;
+                        } else {
+                            hi = mid;
+                        }
+                    }
+                    hi
+                };
                 return Err(c.err(
                     &field,
                     format!(
                         "{what} starts {:.1} mm inside {what_piece}: move it clear (a body starting inside terrain would be thrown out explosively)",
-                        -hit.dist * 1e3
+                        depth * 1e3
                     ),
                 ));
             }

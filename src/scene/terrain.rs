@@ -21,6 +21,11 @@ pub const MAX_OBSTACLES: usize = 256;
 pub const MAX_STEPS: i64 = 100;
 /// Steepest ground (degrees, exclusive).
 pub const MAX_SLOPE_DEG: f64 = 60.0;
+/// How far a heightfield's skirt reaches under its border (m): see
+/// [`crate::terrain::HeightGrid::with_skirt`].
+pub const SKIRT_DEPTH: f64 = 2.0e-3;
+/// Cells the skirt descends over.
+pub const SKIRT_RINGS: usize = 16;
 /// Largest terrain extent along a side (mm): the ground slab's side.
 const MAX_EXTENT_MM: f64 = 2.0 * SLAB_HALF_SIDE * 1e3;
 
@@ -254,7 +259,8 @@ fn validate_ground(
         )? * 1e-3;
         let [cx, cz] = centre("ground.heightfield.center_mm", h.center_mm)?;
         let grid = heightmap::from_png(&dir.join(png), sx, sz, height)
-            .map_err(|e| c.err("ground.heightfield.png", e))?;
+            .map_err(|e| c.err("ground.heightfield.png", e))?
+            .with_skirt(SKIRT_DEPTH, SKIRT_RINGS);
         pieces.push(TerrainPiece {
             what: "the ground's heightfield".into(),
             field: "ground.heightfield".into(),
@@ -320,7 +326,8 @@ fn validate_ground(
             ));
         }
         let [cx, cz] = centre("ground.rough.center_mm", r.center_mm)?;
-        let grid = rough::ground(rms, corr, seed as u64, sx, sz);
+        let grid =
+            rough::ground(rms, corr, seed as u64, sx, sz).with_skirt(SKIRT_DEPTH, SKIRT_RINGS);
         pieces.push(TerrainPiece {
             what: "the rough ground".into(),
             field: "ground.rough".into(),

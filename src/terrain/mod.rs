@@ -106,6 +106,51 @@ impl HeightGrid {
         self.heights[i * self.ncols + j]
     }
 
+    /// The grid with a skirt: `rings` more rows and columns of cells on every side, descending
+    /// from the border to `depth` (m) below the border's lowest point, so that the heightfield's
+    /// outer edge lies under the plane it stands on, deeper than the contact prediction reaches. Where a heightfield's border met the plane at one
+    /// height, a box sliding from the plane onto it caught on the seam between the two
+    /// colliders and stopped dead (`physics::terrain_tests`); over the skirt it meets the
+    /// heightfield's surface instead.
+    pub fn with_skirt(&self, depth: f64, rings: usize) -> Self {
+        if rings == 0 {
+            return self.clone();
+        }
+        let (nr, nc) = (self.nrows, self.ncols);
+        let border = (0..nr)
+            .flat_map(|i| [self.at(i, 0), self.at(i, nc - 1)])
+            .chain((0..nc).flat_map(|j| [self.at(0, j), self.at(nr - 1, j)]))
+            .fold(f64::INFINITY, f64::min);
+        let k = rings;
+        let mut heights = Vec::with_capacity((nr + 2 * k) * (nc + 2 * k));
+        for i in 0..nr + 2 * k {
+            for j in 0..nc + 2 * k {
+                // Cells outside the grid, along each axis (0 inside).
+                let oi = k.saturating_sub(i).max((i + 1).saturating_sub(nr + k));
+                let oj = k.saturating_sub(j).max((j + 1).saturating_sub(nc + k));
+                let out = oi.max(oj);
+                heights.push(if out == 0 {
+                    self.at(i - k, j - k)
+                } else {
+                    // The nearest border point's height, descending linearly to `depth` below
+                    // the border's lowest over the rings.
+                    let (ii, jj) = (i.clamp(k, nr + k - 1) - k, j.clamp(k, nc + k - 1) - k);
+                    let from = self.at(ii, jj);
+                    let t = out as f64 / k as f64;
+                    from + (border - depth - from) * t
+                });
+            }
+        }
+        let (dx, dz) = (self.size_x / (nc - 1) as f64, self.size_z / (nr - 1) as f64);
+        Self {
+            nrows: nr + 2 * k,
+            ncols: nc + 2 * k,
+            heights,
+            size_x: self.size_x + 2.0 * k as f64 * dx,
+            size_z: self.size_z + 2.0 * k as f64 * dz,
+        }
+    }
+
     /// Lowest and highest height (m).
     pub fn range(&self) -> (f64, f64) {
         self.heights
