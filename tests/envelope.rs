@@ -8,15 +8,8 @@
 use std::path::Path;
 
 use crate::cli::{error_line, jetflex, stderr};
-use crate::common::root;
 
-fn scene(name: &str) -> String {
-    root()
-        .join("scenes")
-        .join(name)
-        .to_string_lossy()
-        .into_owned()
-}
+use crate::common::scene_arg as scene;
 
 fn json(path: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()

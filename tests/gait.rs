@@ -484,12 +484,7 @@ fn the_quadruped_walks_the_same_at_every_heading() {
         [0.0, 30.0, 45.0, 60.0, 90.0, 135.0, 180.0, 270.0]
             .par_iter()
             .map(|&deg| {
-                let mut s = base.clone();
-                jetflex::spread::turn(&mut s, deg);
-                let rig = jetflex::run::simulate(&s, false, &mut |_, _| {})
-                    .unwrap()
-                    .rig
-                    .unwrap();
+                let rig = crate::common::turned_rig(&base, deg);
                 let speed = rig.solids[0].mean_speed_mm_s.unwrap();
                 let duty = rig
                     .actuators

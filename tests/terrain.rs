@@ -8,13 +8,7 @@
 use crate::cli::{error_line, jetflex, stderr};
 use crate::common::root;
 
-fn scene(name: &str) -> String {
-    root()
-        .join("scenes")
-        .join(name)
-        .to_string_lossy()
-        .into_owned()
-}
+use crate::common::scene_arg as scene;
 
 /// The bundled quadruped with its `[ground]` table replaced by `ground` (and `extra` tables
 /// appended), written as `q.toml` in `dir`.
@@ -227,12 +221,7 @@ fn turning_a_slope_scene_keeps_its_uphill_speed() {
     let speeds: Vec<(f64, f64)> = [0.0, 90.0, 225.0]
         .iter()
         .map(|&deg| {
-            let mut s = base.clone();
-            jetflex::spread::turn(&mut s, deg);
-            let rig = jetflex::run::simulate(&s, false, &mut |_, _| {})
-                .unwrap()
-                .rig
-                .unwrap();
+            let rig = crate::common::turned_rig(&base, deg);
             (deg, rig.solids[0].uphill_speed_mm_s.unwrap())
         })
         .collect();

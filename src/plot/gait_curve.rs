@@ -287,27 +287,7 @@ impl Figure for GaitCurve {
                     && cy - h / 2.0 >= f64::from(py.start)
                     && cy + h / 2.0 <= f64::from(py.end)
             };
-            let up = [
-                (0, -1),
-                (0, 1),
-                (1, -1),
-                (-1, -1),
-                (1, 1),
-                (-1, 1),
-                (1, 0),
-                (-1, 0),
-            ];
-            let down = [
-                (0, 1),
-                (0, -1),
-                (1, 1),
-                (-1, 1),
-                (1, -1),
-                (-1, -1),
-                (1, 0),
-                (-1, 0),
-            ];
-            let prefer = if v < 0.0 { &down } else { &up };
+            let prefer = if v < 0.0 { &BELOW_FIRST } else { &ABOVE_FIRST };
             let (dx, dy) = offset(letter_side(&blocked, prefer, inside));
             chart
                 .draw_series(std::iter::once(
@@ -318,6 +298,30 @@ impl Figure for GaitCurve {
         legend(&side, self)
     }
 }
+
+/// The sides a letter may take around its marker, in order of preference, for a point at or
+/// above zero (above it first) …
+const ABOVE_FIRST: [(i32, i32); 8] = [
+    (0, -1),
+    (0, 1),
+    (1, -1),
+    (-1, -1),
+    (1, 1),
+    (-1, 1),
+    (1, 0),
+    (-1, 0),
+];
+/// … and below zero (below it first).
+const BELOW_FIRST: [(i32, i32); 8] = [
+    (0, 1),
+    (0, -1),
+    (1, 1),
+    (-1, 1),
+    (1, -1),
+    (-1, -1),
+    (1, 0),
+    (-1, 0),
+];
 
 /// The side panel: the regime letters in their colours, then what a star, a bar and a band
 /// mean where the figure has them.
@@ -410,16 +414,7 @@ mod tests {
         // (up-left to down-right) and a bar: a side across the curve.
         let all = |_| true;
         assert_eq!(letter_side(&[], &[(0, -1), (0, 1)], all), (0, -1));
-        let up = [
-            (0, -1),
-            (0, 1),
-            (1, -1),
-            (-1, -1),
-            (1, 1),
-            (-1, 1),
-            (1, 0),
-            (-1, 0),
-        ];
+        let up = ABOVE_FIRST;
         let side = letter_side(
             &[(-1.0, -1.0), (1.0, 1.0), (0.0, -1.0), (0.0, 1.0)],
             &up,

@@ -96,7 +96,8 @@ pub struct GroundFile {
 
 /// `[ground.heightfield]`: a grayscale PNG as a heightfield: black at the ground's height,
 /// white `height_mm` above it (8- or 16-bit; colour images are read as their luma). Pixel
-/// columns run along +X, rows along +Z. The plane stays under it, at the ground's height.
+/// columns run along +X, rows along +Z. The plane stays under it, at the ground's height; a
+/// skirt of 16 cells outside `size_mm` takes its border down under the plane.
 #[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct HeightfieldFile {
@@ -112,8 +113,9 @@ pub struct HeightfieldFile {
 
 /// `[ground.rough]`: rough ground, a Gaussian random heightfield with an RMS height and a
 /// correlation length (heights correlate as exp(−r²/ℓ²)), reproducible from its seed. Its
-/// lowest point is at the ground's height (the plane runs on around it), and it fades to that
-/// height over one correlation length at its edges.
+/// lowest point is at the ground's height (the plane runs on around it), and it fades to one RMS
+/// height below that over one correlation length at its edges (then, as every heightfield, a
+/// skirt takes it under the plane).
 #[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RoughFile {

@@ -8,7 +8,6 @@ use std::sync::Arc;
 use glam::{DQuat, DVec3};
 
 use super::file::{GroundFile, ObstacleFile};
-use super::solid::rotation_from_deg;
 use super::validate::{Checker, check_name};
 use crate::error::Result;
 use crate::terrain::{
@@ -159,22 +158,8 @@ fn validate_ground(
     let y_mm = g.y_mm.unwrap_or(0.0);
     c.coordinates("ground.y_mm", [0.0, y_mm, 0.0])?;
     let y = y_mm * 1e-3;
-    let friction = c.range(
-        "ground.friction",
-        g.friction.unwrap_or(0.8),
-        0.0,
-        false,
-        10.0,
-        "a Coulomb coefficient, e.g. 0.8",
-    )?;
-    let restitution = c.range(
-        "ground.restitution",
-        g.restitution.unwrap_or(0.1),
-        0.0,
-        false,
-        1.0,
-        "0 = no bounce, 1 = elastic",
-    )?;
+    let friction = c.friction("ground.friction", g.friction, 0.8)?;
+    let restitution = c.restitution("ground.restitution", g.restitution)?;
     let slope_deg = g.slope_deg.unwrap_or(0.0);
     if !(slope_deg.is_finite() && (0.0..MAX_SLOPE_DEG).contains(&slope_deg)) {
         return Err(c.err(
@@ -482,41 +467,23 @@ fn validate_obstacle(
             ));
         }
     };
-    let position = o.position_mm.ok_or_else(|| {
-        c.err(
-            &f("position_mm"),
-            "is missing: give the centre [x, y, z] in mm (Y up)",
-        )
-    })?;
-    c.coordinates(&f("position_mm"), position)?;
-    let rotation_deg = o.rotation_deg.unwrap_or([0.0; 3]);
-    if !rotation_deg.iter().all(|v| v.is_finite()) {
-        return Err(c.err(&f("rotation_deg"), "must be finite"));
-    }
     Ok(TerrainPiece {
         what: format!("obstacle `{name}`"),
         field: f("position_mm"),
         shape,
-        position: DVec3::from_array(position) * 1e-3,
-        rotation: rotation_from_deg(rotation_deg),
+        position: c.position_mm(
+            &f("position_mm"),
+            o.position_mm,
+            "is missing: give the centre [x, y, z] in mm (Y up)",
+        )?,
+        rotation: c.rotation_deg(&f("rotation_deg"), o.rotation_deg)?,
         surface: Surface::Obstacle {
-            friction: c.range(
+            friction: c.friction(
                 &f("friction"),
-                o.friction
-                    .unwrap_or_else(|| ground.map_or(0.8, |g| g.friction)),
-                0.0,
-                false,
-                10.0,
-                "a Coulomb coefficient, e.g. 0.8",
+                o.friction,
+                ground.map_or(0.8, |g| g.friction),
             )?,
-            restitution: c.range(
-                &f("restitution"),
-                o.restitution.unwrap_or(0.1),
-                0.0,
-                false,
-                1.0,
-                "0 = no bounce, 1 = elastic",
-            )?,
+            restitution: c.restitution(&f("restitution"), o.restitution)?,
         },
     })
 }

@@ -2,7 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
-use glam::DVec3;
+use glam::{DQuat, DVec3};
 
 use super::actuator::validate_actuator;
 use super::envelope::EnvelopeMode;
@@ -286,6 +286,51 @@ impl Checker<'_> {
             )),
             _ => Ok(()),
         }
+    }
+
+    /// A Coulomb coefficient in [0, 10], `default` when absent.
+    pub(super) fn friction(&self, field: &str, v: Option<f64>, default: f64) -> Result<f64> {
+        self.range(
+            field,
+            v.unwrap_or(default),
+            0.0,
+            false,
+            10.0,
+            &format!("a Coulomb coefficient, e.g. {default}"),
+        )
+    }
+
+    /// A restitution in [0, 1], 0.1 when absent.
+    pub(super) fn restitution(&self, field: &str, v: Option<f64>) -> Result<f64> {
+        self.range(
+            field,
+            v.unwrap_or(0.1),
+            0.0,
+            false,
+            1.0,
+            "0 = no bounce, 1 = elastic",
+        )
+    }
+
+    /// A required centre `[x, y, z]` (mm) in range, in metres; `missing` says what to give.
+    pub(super) fn position_mm(
+        &self,
+        field: &str,
+        v: Option<[f64; 3]>,
+        missing: &str,
+    ) -> Result<DVec3> {
+        let v = v.ok_or_else(|| self.err(field, missing.to_string()))?;
+        self.coordinates(field, v)?;
+        Ok(DVec3::from_array(v) * 1e-3)
+    }
+
+    /// `rotation_deg = [x, y, z]` (about world x, then y, then z), identity when absent.
+    pub(super) fn rotation_deg(&self, field: &str, v: Option<[f64; 3]>) -> Result<DQuat> {
+        let deg = v.unwrap_or([0.0; 3]);
+        if !deg.iter().all(|v| v.is_finite()) {
+            return Err(self.err(field, "must be finite"));
+        }
+        Ok(rotation_from_deg(deg))
     }
 
     pub(super) fn positive(&self, field: &str, v: f64, why: &str) -> Result<f64> {
@@ -892,41 +937,20 @@ fn validate_solids(
             )
         })?;
         let mass = c.range(&f("mass_g"), mass_g, 0.0, true, 1.0e6, "the mass in grams")? * 1e-3;
-        let position = sf.position_mm.ok_or_else(|| {
-            c.err(
-                &f("position_mm"),
-                "is missing: give the initial centre [x, y, z] in mm (Y up)",
-            )
-        })?;
-        c.coordinates(&f("position_mm"), position)?;
-        let rotation_deg = sf.rotation_deg.unwrap_or([0.0; 3]);
-        if !rotation_deg.iter().all(|v| v.is_finite()) {
-            return Err(c.err(&f("rotation_deg"), "must be finite"));
-        }
         out.push(SolidSpec {
             name,
             role,
             index: i,
             shape,
             mass,
-            position: DVec3::from_array(position) * 1e-3,
-            rotation: rotation_from_deg(rotation_deg),
-            friction: c.range(
-                &f("friction"),
-                sf.friction.unwrap_or(0.6),
-                0.0,
-                false,
-                10.0,
-                "a Coulomb coefficient, e.g. 0.6",
+            position: c.position_mm(
+                &f("position_mm"),
+                sf.position_mm,
+                "is missing: give the initial centre [x, y, z] in mm (Y up)",
             )?,
-            restitution: c.range(
-                &f("restitution"),
-                sf.restitution.unwrap_or(0.1),
-                0.0,
-                false,
-                1.0,
-                "0 = no bounce, 1 = elastic",
-            )?,
+            rotation: c.rotation_deg(&f("rotation_deg"), sf.rotation_deg)?,
+            friction: c.friction(&f("friction"), sf.friction, 0.6)?,
+            restitution: c.restitution(&f("restitution"), sf.restitution)?,
             forward: c.direction(&f("forward"), sf.forward.unwrap_or([1.0, 0.0, 0.0]))?,
         });
     }

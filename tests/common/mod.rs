@@ -220,6 +220,21 @@ pub fn scene(name: &str) -> PathBuf {
     root().join("scenes").join(name)
 }
 
+/// A bundled scene's path as a command-line argument.
+pub fn scene_arg(name: &str) -> String {
+    scene(name).to_string_lossy().into_owned()
+}
+
+/// The rig report of `scene` turned by `deg` about the vertical (`spread::turn`), run whole.
+pub fn turned_rig(scene: &jetflex::scene::Scene, deg: f64) -> jetflex::rig::RigReport {
+    let mut s = scene.clone();
+    jetflex::spread::turn(&mut s, deg);
+    jetflex::run::simulate(&s, false, &mut |_, _| {})
+        .unwrap()
+        .rig
+        .unwrap()
+}
+
 /// Loads a scene with overrides.
 pub fn load(
     path: &Path,
