@@ -86,12 +86,11 @@ pub(crate) fn partition(scene: &Scene) -> Vec<WorldSpec> {
         }
         let w = &mut worlds[world_of_root[r]];
         w.actuators.push(i);
-        if let Some(g) = scene.ground {
-            // A tilted ground or terrain may rise anywhere: every world has it.
-            w.ground |=
-                g.slope != 0.0 || !scene.terrain.is_empty() || reach.lowest() < g.y + MARGIN;
-        }
-        w.ground |= !scene.terrain.is_empty();
+        // A tilted ground or terrain may rise anywhere: every world has it.
+        w.ground |= !scene.terrain.is_empty()
+            || scene
+                .ground
+                .is_some_and(|g| g.slope != 0.0 || reach.lowest() < g.y + MARGIN);
     }
     for w in &mut worlds {
         w.colliders = w.ground || w.actuators.len() > 1;
