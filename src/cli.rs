@@ -95,7 +95,7 @@ pub struct Cli {
 /// Subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
-    /// Simulate a scene; write summary.json, trace.csv, PNG frames and a GIF.
+    /// Simulate a scene; write summary.json, trace.csv, PNG frames and a GIF or MP4.
     Run {
         /// The scene file (TOML).
         scene: PathBuf,
@@ -114,10 +114,15 @@ pub enum Command {
         /// Engine (overrides the scene's `sim.engine`).
         #[arg(long, value_enum)]
         engine: Option<EngineArg>,
-        /// Skip frames and GIF (no graphics adapter needed).
+        /// Skip frames and videos (no graphics adapter needed).
         #[arg(long)]
         no_render: bool,
-        /// Largest GIF allowed, in KiB: the frame rate, then the size, are lowered to fit.
+        /// Which videos to write: `<scene>.gif`, `<scene>.mp4` (H.264, at the full frame rate),
+        /// both or none (overrides the scene's `render.video`; default gif).
+        #[arg(long, value_enum)]
+        video: Option<VideoArg>,
+        /// Largest video allowed, in KiB: a GIF's frame rate, then its size, are lowered to
+        /// fit; an MP4 keeps every frame and lowers its bitrate.
         #[arg(long)]
         max_kib: Option<usize>,
         /// For a rig: also run it K−1 other ways that should not matter (dt/2, 2× substeps,
@@ -268,9 +273,14 @@ pub enum Command {
         /// Size of the 3D view, WxH pixels [default: the scene's render.width × render.height].
         #[arg(long, value_name = "WxH", value_parser = parse_size)]
         size: Option<(u32, u32)>,
-        /// Simulated seconds a recording (G) takes.
+        /// Simulated seconds a recording (G) takes. G writes `<scene>_view_NNN.mp4` when the
+        /// scene's `render.video` includes mp4, else `.gif`.
         #[arg(long, value_name = "S", default_value_t = 2.0)]
         record_s: f64,
+        /// Scripted: record the run from its start to --until into FILE, a GIF or an MP4 as
+        /// its name ends (.gif, .mp4).
+        #[arg(long, value_name = "FILE")]
+        record: Option<PathBuf>,
     },
     /// Compare a new image with a reference: count the pixels whose colour differs by more than
     /// a tolerance, print where they are and the FLIP perceptual error beside them; exit 0 when
@@ -351,6 +361,30 @@ impl StillTweaks {
             ..Default::default()
         };
         Scene::load_with_sets(scene, &ov, &self.set)
+    }
+}
+
+/// `--video`.
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+pub enum VideoArg {
+    /// `<scene>.gif`.
+    Gif,
+    /// `<scene>.mp4` (H.264).
+    Mp4,
+    /// Both.
+    Both,
+    /// Neither.
+    None,
+}
+
+impl From<VideoArg> for crate::scene::VideoFormat {
+    fn from(v: VideoArg) -> Self {
+        match v {
+            VideoArg::Gif => Self::Gif,
+            VideoArg::Mp4 => Self::Mp4,
+            VideoArg::Both => Self::Both,
+            VideoArg::None => Self::None,
+        }
     }
 }
 
@@ -703,8 +737,9 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             window_screenshot,
             size,
             record_s,
+            record,
         } => {
-            let shot = screenshot.clone();
+            let shot = screenshot.clone().or_else(|| record.clone());
             let stats = crate::view::view(crate::view::ViewOptions {
                 scene: scene.clone(),
                 sets: set,
@@ -713,6 +748,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                 window_screenshot,
                 size,
                 record_s,
+                record,
             })?;
             println!(
                 "view {}: {:.2} s simulated in {:.1} s: ×{:.2} real time while running, {} frames drawn ({:.1} fps){}",
@@ -777,6 +813,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             duration,
             engine,
             no_render,
+            video,
             max_kib,
             spread,
             set,
@@ -795,6 +832,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                 duration,
                 engine: engine.map(Engine::from),
                 envelope: envelope.map(Into::into),
+                video: video.map(Into::into),
             };
             let s = Scene::load_with_sets(&scene, &ov, &set)?;
             if let Some(w) = envelope_warning(&crate::scene::envelope::envelope(&s)) {
@@ -807,7 +845,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                 &RunOptions {
                     out: out.clone(),
                     render: !no_render,
-                    gif_max_kib: max_kib,
+                    max_kib,
                 },
                 spread,
                 &mut |p| match p {
@@ -821,8 +859,8 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                         bar.set_length(total as u64);
                         bar.set_position(done as u64);
                     }
-                    Progress::Encoding => {
-                        bar.set_prefix("gif");
+                    Progress::Encoding(format) => {
+                        bar.set_prefix(format);
                         bar.set_message("encoding");
                     }
                 },
@@ -836,6 +874,12 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                 s.sim.engine.name()
             );
             print!("{}", run_report(&s, &result));
+            for ext in ["gif", "mp4"] {
+                let path = out.join(format!("{}.{ext}", s.name));
+                if let Ok(m) = std::fs::metadata(&path) {
+                    println!("  {}: {} KiB", path.display(), m.len().div_ceil(1024));
+                }
+            }
             Ok(())
         }
     }

@@ -24,6 +24,7 @@ mod scenes;
 mod shard;
 mod sweep;
 mod terrain;
+mod video;
 #[cfg(feature = "view")]
 mod view;
 mod walker60;

@@ -193,3 +193,75 @@ fn a_bad_edit_shows_its_error_and_the_run_goes_on_until_the_fix_reloads_it() {
     let out = String::from_utf8_lossy(&o.stdout).to_string();
     assert!(out.contains("3.00 s simulated"), "{out}");
 }
+
+#[test]
+fn a_scripted_recording_is_the_run_as_mp4_or_gif_and_never_replaces_a_foreign_file() {
+    let x = Xvfb::start();
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = root().join("scenes/model_d.toml");
+    let s = scene.to_str().unwrap();
+    let d = Some(x.display.as_str());
+    ok(&jetflex(
+        tmp.path(),
+        d,
+        &["view", s, "--until", "1", "--record", "rec.mp4"],
+    ));
+    ok(&jetflex(
+        tmp.path(),
+        d,
+        &["view", s, "--until", "1", "--record", "rec.gif"],
+    ));
+    ok(&jetflex(
+        tmp.path(),
+        None,
+        &["snapshot", s, "--at", "1", "--out", "s.png"],
+    ));
+    let mp4 = crate::video::read_mp4(&tmp.path().join("rec.mp4"));
+    // 1 s at the scene's 20 fps, captured after each step from the start.
+    assert!(
+        (20..=21).contains(&mp4.frames.len()),
+        "{} frames",
+        mp4.frames.len()
+    );
+    let last = image::open(tmp.path().join("s.png")).unwrap().to_rgba8();
+    let db = crate::video::psnr(&last, mp4.frames.last().unwrap());
+    assert!(
+        db >= crate::video::MIN_PSNR_DB,
+        "last frame against the snapshot: {db:.1} dB"
+    );
+    let gif = gif::DecodeOptions::new()
+        .read_info(std::fs::File::open(tmp.path().join("rec.gif")).unwrap())
+        .unwrap()
+        .into_iter()
+        .count();
+    assert_eq!(gif, mp4.frames.len());
+    // Recorded again over its own files: allowed.
+    ok(&jetflex(
+        tmp.path(),
+        d,
+        &["view", s, "--until", "0.2", "--record", "rec.mp4"],
+    ));
+    // A file jetflex did not write, a name that is no video, no --until: refused before any
+    // window opens, nothing touched.
+    std::fs::write(tmp.path().join("mine.mp4"), b"my holiday").unwrap();
+    for (args, says) in [
+        (
+            vec!["--until", "1", "--record", "mine.mp4"],
+            "not a video jetflex wrote",
+        ),
+        (vec!["--until", "1", "--record", "rec.avi"], ".gif or .mp4"),
+        (vec!["--record", "new.mp4"], "--until"),
+    ] {
+        let mut all = vec!["view", s];
+        all.extend(args);
+        let o = jetflex(tmp.path(), d, &all);
+        let err = String::from_utf8_lossy(&o.stderr).to_string();
+        assert_eq!(o.status.code(), Some(2), "{all:?}: {err}");
+        assert!(err.contains(says), "{all:?}: {err}");
+    }
+    assert_eq!(
+        std::fs::read(tmp.path().join("mine.mp4")).unwrap(),
+        b"my holiday"
+    );
+    assert!(!tmp.path().join("rec.avi").exists() && !tmp.path().join("new.mp4").exists());
+}

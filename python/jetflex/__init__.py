@@ -211,7 +211,7 @@ class Result:
             n, h, w, data = native.frames()
             self.frames = np.frombuffer(data, dtype=np.uint8).reshape((n, h, w, 4))
         self.report: str = native.report()
-        self._gif: Optional[bytes] = None
+        self._videos: Dict[str, bytes] = {}
 
     @property
     def envelope(self) -> List[Dict[str, Any]]:
@@ -264,14 +264,28 @@ class Result:
         Raises :class:`ArgumentError` when the run was not rendered (``run(scene,
         render=True)``).
         """
-        if self._gif is None:
-            data = self._native.gif()
+        return self.video("gif")
+
+    def video(self, format: str = "mp4") -> bytes:
+        """The run's video as bytes: ``"mp4"`` (H.264, every frame at the scene's fps and
+        ``render.video_bitrate_kbps``; the bytes ``jetflex run --video mp4`` writes as
+        ``<scene>.mp4``) or ``"gif"`` (as :meth:`gif`). Show an MP4 in Jupyter with
+        ``IPython.display.Video(r.video(), embed=True, mimetype="video/mp4")``, or save it with
+        ``Path("walk.mp4").write_bytes(r.video())``.
+
+        Raises :class:`ArgumentError` for another format, or when the run was not rendered
+        (``run(scene, render=True)``).
+        """
+        if format not in ("mp4", "gif"):
+            raise ArgumentError(f'argument format: unknown video format {format!r}: use "mp4" or "gif"')
+        if format not in self._videos:
+            data = self._native.mp4() if format == "mp4" else self._native.gif()
             if data is None:
                 raise ArgumentError(
                     "argument render: the run was not rendered: run it with jetflex.run(scene, render=True)"
                 )
-            self._gif = data
-        return self._gif
+            self._videos[format] = data
+        return self._videos[format]
 
     def trace_csv(self) -> str:
         """``trace.csv``'s text, byte for byte."""
@@ -280,7 +294,7 @@ class Result:
     def save(self, directory: PathLike) -> Path:
         """Writes the run's files into ``directory`` as ``jetflex run --out`` does:
         ``summary.json``, ``trace.csv``, a rig's plots and, when rendered, ``frames/`` and
-        ``<scene>.gif`` as the scene asks. All or nothing; ``directory`` is replaced only if
+        ``<scene>.gif`` or ``<scene>.mp4`` as the scene's ``render.video`` asks. All or nothing; ``directory`` is replaced only if
         jetflex wrote it (or it is empty or absent), else :class:`OutputError` and nothing is
         touched. Returns the directory.
         """
@@ -293,8 +307,13 @@ class Result:
         table = f"<pre>{html.escape(self.report)}</pre>"
         if self.frames is None or len(self.frames) == 0:
             return table
+        alt = html.escape(self.summary["scene"])
+        if self._native.video_format in ("mp4", "both"):
+            b64 = base64.b64encode(self.video("mp4")).decode("ascii")
+            video = f'<video controls autoplay loop muted playsinline title="{alt}" src="data:video/mp4;base64,{b64}"></video>'
+            return video + table
         b64 = base64.b64encode(self.gif()).decode("ascii")
-        return f'<img src="data:image/gif;base64,{b64}" alt="{html.escape(self.summary["scene"])}"/>' + table
+        return f'<img src="data:image/gif;base64,{b64}" alt="{alt}"/>' + table
 
 
 def run(scene: Union[Scene, PathLike], render: bool = False, duration: Optional[float] = None) -> Result:

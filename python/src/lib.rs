@@ -332,6 +332,27 @@ impl NativeResult {
         Ok(Some(PyBytes::new(py, &bytes)))
     }
 
+    /// The MP4 `run --video mp4` writes, as bytes (`None` when nothing was rendered).
+    fn mp4<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyBytes>>> {
+        if self.images.is_empty() {
+            return Ok(None);
+        }
+        let bytes = interruptible(py, || jetflex::run::mp4_bytes(&self.scene, &self.images))?;
+        Ok(Some(PyBytes::new(py, &bytes)))
+    }
+
+    /// The scene's `render.video`: "gif", "mp4", "both" or "none".
+    #[getter]
+    fn video_format(&self) -> &'static str {
+        use jetflex::scene::VideoFormat;
+        match self.scene.render.video {
+            VideoFormat::Gif => "gif",
+            VideoFormat::Mp4 => "mp4",
+            VideoFormat::Both => "both",
+            VideoFormat::None => "none",
+        }
+    }
+
     /// Writes the run's files into `out` as `jetflex run` does; returns the directory.
     fn save(&self, py: Python<'_>, out: PathBuf) -> PyResult<String> {
         let command = format!("jetflex.run (Python) {}", self.scene.path.display());

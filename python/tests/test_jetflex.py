@@ -304,6 +304,42 @@ def test_a_rendered_run_gives_the_clis_gif_frames_and_files(model_d: Path, cli: 
     r.save(tmp_path / "py")
 
 
+def test_the_mp4_decodes_in_ffmpeg_to_the_runs_frames(model_d: Path, cli: Path, tmp_path: Path) -> None:
+    """The MP4 read by FFmpeg (PyAV), a decoder and demuxer independent of the ones that wrote
+    it: H.264 Constrained Baseline, yuv420p, limited range, BT.601 (SMPTE 170M) at this size,
+    every frame at 20 fps, each within 33 dB PSNR of the frame jetflex drew (the bound of
+    tests/video.rs); the same bytes as the CLI's ``<scene>.mp4``."""
+    av = pytest.importorskip("av")
+    import io
+
+    run_cli(cli, ["run", str(model_d), "--duration", "1", "--video", "mp4", "--out", "cli"], cwd=tmp_path)
+    r = jetflex.run(jetflex.Scene.load(model_d).set("render.video", "mp4"), render=True, duration=1.0)
+    data = r.video()
+    assert data == (tmp_path / "cli" / "model_d.mp4").read_bytes()
+    assert not (tmp_path / "cli" / "model_d.gif").exists()
+    assert 'src="data:video/mp4;base64,' in r._repr_html_()
+    assert r.frames is not None
+    with av.open(io.BytesIO(data)) as container:
+        assert container.metadata["title"].startswith("jetflex: model_d, playback 1× real time")
+        stream = container.streams.video[0]
+        cc = stream.codec_context
+        assert (cc.name, cc.profile, cc.format.name) == ("h264", "Constrained Baseline", "yuv420p")
+        assert (cc.width, cc.height) == (360, 270)
+        assert stream.average_rate == 20
+        assert int(cc.color_range) == 1, "MPEG (limited) range"
+        assert (int(cc.colorspace), int(cc.color_primaries), int(cc.color_trc)) == (6, 6, 6), "SMPTE 170M"
+        decoded = [f.to_ndarray(format="rgb24") for f in container.decode(stream)]
+        duration = float(stream.duration * stream.time_base)
+    assert len(decoded) == len(r.frames) == 21
+    assert abs(duration - 21 / 20) < 1e-3
+    for k, (got, want) in enumerate(zip(decoded, r.frames)):
+        mse = np.mean((got.astype(np.float64) - want[:, :, :3].astype(np.float64)) ** 2)
+        psnr = 10 * np.log10(255.0**2 / max(mse, 1e-12))
+        assert psnr >= 33.0, f"frame {k}: {psnr:.1f} dB"
+    with pytest.raises(jetflex.ArgumentError, match="webm"):
+        r.video("webm")
+
+
 def test_save_never_replaces_what_jetflex_did_not_write(py_run: jetflex.Result, tmp_path: Path) -> None:
     mine = tmp_path / "mine"
     mine.mkdir()
@@ -314,6 +350,8 @@ def test_save_never_replaces_what_jetflex_did_not_write(py_run: jetflex.Result, 
     assert sorted(os.listdir(mine)) == ["notes.txt"] and (mine / "notes.txt").read_text() == "keep me"
     with pytest.raises(jetflex.ArgumentError, match="render=True"):
         py_run.gif()
+    with pytest.raises(jetflex.ArgumentError, match="render=True"):
+        py_run.video()
 
 
 def _process_state(pid: int) -> str:

@@ -15,6 +15,28 @@ use rayon::prelude::*;
 use super::write_atomic;
 use crate::error::{Error, Result};
 
+/// The comment every GIF jetflex writes carries, right after its palette and loop block: how
+/// jetflex recognises its own GIFs before replacing one ([`gif_is_ours`]).
+const GIF_COMMENT: &[u8] = b"jetflex";
+
+/// Whether the file at `path` is a GIF that jetflex wrote: its comment block, among the first
+/// blocks of the file, says so.
+pub fn gif_is_ours(path: &Path) -> bool {
+    use std::io::Read as _;
+    let Ok(file) = std::fs::File::open(path) else {
+        return false;
+    };
+    let mut head = Vec::new();
+    // Header, screen descriptor, a palette of up to 768 bytes, the loop block, the comment.
+    if file.take(1024).read_to_end(&mut head).is_err() || !head.starts_with(b"GIF89a") {
+        return false;
+    }
+    let mut comment = vec![0x21, 0xFE, GIF_COMMENT.len() as u8];
+    comment.extend_from_slice(GIF_COMMENT);
+    comment.push(0);
+    head.windows(comment.len()).any(|w| w == comment)
+}
+
 /// Palette index reserved for "unchanged from the previous frame".
 const TRANSPARENT: u8 = 255;
 
@@ -316,6 +338,8 @@ pub fn encode_gif(path: &Path, frames: &[image::RgbaImage], fps: f64) -> Result<
             .map_err(|e| encode_err(e.to_string()))?;
         enc.set_repeat(gif::Repeat::Infinite)
             .map_err(|e| encode_err(e.to_string()))?;
+        enc.write_raw_extension(gif::AnyExtension(0xFE), &[GIF_COMMENT])
+            .map_err(|e| encode_err(e.to_string()))?;
         for frame in &lzw {
             crate::interrupt::check()?;
             enc.write_lzw_pre_encoded_frame(frame)
@@ -328,6 +352,27 @@ pub fn encode_gif(path: &Path, frames: &[image::RgbaImage], fps: f64) -> Result<
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn only_gifs_jetflex_wrote_are_ours() {
+        let tmp = tempfile::tempdir().unwrap();
+        let frames = vec![image::RgbaImage::from_pixel(8, 8, image::Rgba([9, 80, 200, 255])); 2];
+        let ours = tmp.path().join("ours.gif");
+        write_gif(&ours, &frames, 10.0).unwrap();
+        assert!(gif_is_ours(&ours));
+        // The same frames through the gif crate alone: no comment.
+        let theirs = tmp.path().join("theirs.gif");
+        {
+            let mut f = std::fs::File::create(&theirs).unwrap();
+            let mut enc = gif::Encoder::new(&mut f, 8, 8, &[0, 0, 0, 255, 255, 255]).unwrap();
+            enc.write_frame(&gif::Frame::from_indexed_pixels(8, 8, vec![1; 64], None))
+                .unwrap();
+        }
+        assert!(!gif_is_ours(&theirs));
+        std::fs::write(tmp.path().join("t.gif"), b"GIF89a jetflex").unwrap();
+        assert!(!gif_is_ours(&tmp.path().join("t.gif")));
+        assert!(!gif_is_ours(&tmp.path().join("missing.gif")));
+    }
 
     #[test]
     fn cached_indices_equal_a_search_of_every_pixel() {
@@ -376,7 +421,8 @@ mod tests {
         vec![a, b, c]
     }
 
-    /// The GIF written the plain way: every pixel of every frame searched in the palette, each
+    /// The GIF written the plain way (with jetflex's comment): every pixel of every frame
+    /// searched in the palette, each
     /// frame after the first cut to the rectangle where its indices differ from the frame
     /// before's, unchanged ones transparent.
     fn plain_gif(frames: &[image::RgbaImage], fps: f64) -> Vec<u8> {
@@ -397,6 +443,8 @@ mod tests {
         let mut bytes = Vec::new();
         let mut enc = gif::Encoder::new(&mut bytes, w as u16, h as u16, &pal).unwrap();
         enc.set_repeat(gif::Repeat::Infinite).unwrap();
+        enc.write_raw_extension(gif::AnyExtension(0xFE), &[GIF_COMMENT])
+            .unwrap();
         let wu = w as usize;
         for i in 0..frames.len() {
             let (x0, y0, x1, y1) = match i {

@@ -1,11 +1,17 @@
-//! Everything jetflex writes: trace CSV, summary JSON, PNG frames, GIF. Writes are atomic: a run
+//! Everything jetflex writes: trace CSV, summary JSON, PNG frames, GIF and MP4. Writes are atomic: a run
 //! stages its whole output directory and renames it into place only when everything succeeded,
 //! and single files go through a temporary name, so a failed run leaves nothing half-written.
 
 mod gif_out;
+mod mp4_out;
 mod stage;
 
-pub use gif_out::{GifFit, encode_gif, gif_delays_cs, write_gif, write_gif_within};
+pub use gif_out::{GifFit, encode_gif, gif_delays_cs, gif_is_ours, write_gif, write_gif_within};
+pub use mp4_out::{
+    DEFAULT_BITS_PER_PIXEL, MAX_BITRATE_KBPS, MIN_BITRATE_KBPS, MP4_TITLE_PREFIX, Matrix, Mp4Fit,
+    Mp4Settings, default_bitrate_kbps, encode_mp4, mp4_is_ours, mp4_title, rgba_to_i420, write_mp4,
+    write_mp4_within,
+};
 pub use stage::{
     MARKER, StagedDir, fresh_dir, marked_dir, may_replace_dir, may_replace_file, may_replace_in,
     record_dir_in, record_growing_in, record_in, reopen_dir, write_atomic,

@@ -1,5 +1,5 @@
 //! A run kept in memory, for programs that embed jetflex (the Python package): its frames drawn
-//! into images, its GIF as bytes, and its files saved later, with the same bytes and the same
+//! into images, its GIF or MP4 as bytes, and its files saved later, with the same bytes and the same
 //! rules as [`super::run_to_dir`] (staged, all or nothing, never over what jetflex did not
 //! write).
 
@@ -7,17 +7,17 @@ use std::path::{Path, PathBuf};
 
 use crate::error::{Error, Result};
 use crate::frame::Frame;
-use crate::output::{StagedDir, encode_gif, write_atomic, write_png};
+use crate::output::{StagedDir, encode_gif, encode_mp4, write_png};
 use crate::render::Renderer;
 use crate::scene::Scene;
 
-use super::{RunResult, frame_name, render_frames, write_result_files};
+use super::{RunResult, frame_name, mp4_settings, render_frames, write_result_files, write_videos};
 
 /// Simulates `scene` as [`super::run_to_dir`] does, keeping everything in memory: with
-/// `render` (and a scene that asks for frames or a GIF) its frames drawn, after the same checks
+/// `render` (and a scene that asks for frames or a video) its frames drawn, after the same checks
 /// (the frame budget, then the adapter, before any simulating).
 pub fn simulate_images(scene: &Scene, render: bool) -> Result<(RunResult, Vec<image::RgbaImage>)> {
-    let render = render && (scene.render.frames || scene.render.gif);
+    let render = render && (scene.render.frames || scene.render.video.any());
     if render {
         scene.check_render_limits(scene.render.frame_count(scene.sim.duration))?;
         drop(Renderer::new(scene.render.settings())?);
@@ -44,7 +44,8 @@ pub fn render_images(
     render_frames(scene, frames, &mut renderer, None, true, done)
 }
 
-/// The GIF `run` writes for these images, as bytes (`<scene>.gif` at the scene's fps).
+/// The GIF `run` writes for these images, as bytes (`<scene>.gif` at the scene's fps),
+/// whatever `render.video` says.
 pub fn gif_bytes(scene: &Scene, images: &[image::RgbaImage]) -> Result<Vec<u8>> {
     encode_gif(
         Path::new(&format!("{}.gif", scene.name)),
@@ -53,8 +54,15 @@ pub fn gif_bytes(scene: &Scene, images: &[image::RgbaImage]) -> Result<Vec<u8>> 
     )
 }
 
+/// The MP4 `run` writes for these images, as bytes (`<scene>.mp4` at the scene's fps and
+/// bitrate), whatever `render.video` says.
+pub fn mp4_bytes(scene: &Scene, images: &[image::RgbaImage]) -> Result<Vec<u8>> {
+    let name = format!("{}.mp4", scene.name);
+    Ok(encode_mp4(Path::new(&name), images, &mp4_settings(scene))?.0)
+}
+
 /// Writes a run's files into `out` as `jetflex run` does: `summary.json`, `trace.csv`, a rig's
-/// plots and, when `images` were drawn, `frames/` and `<scene>.gif` as the scene asks. `out` is
+/// plots and, when `images` were drawn, `frames/` and `<scene>.gif`/`.mp4` as the scene asks. `out` is
 /// replaced only if jetflex wrote it (or it is empty), and only once everything is written.
 /// Returns the directory written.
 pub fn save(
@@ -80,10 +88,7 @@ pub fn save(
                 write_png(img, &frames_dir.join(frame_name(k)))?;
             }
         }
-        if scene.render.gif {
-            let gif = dir.join(format!("{}.gif", scene.name));
-            write_atomic(&gif, &encode_gif(&gif, images, scene.render.fps)?)?;
-        }
+        write_videos(scene, images, &dir, None, &mut |_| {})?;
     }
     stage.commit()
 }

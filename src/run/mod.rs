@@ -11,7 +11,10 @@ use crate::analysis::{Oscillation, Signal, analyse, analyse_events};
 use crate::error::{Error, Result};
 use crate::frame::{self, ActuatorView, Cuboid, Frame};
 use crate::jet::Jet;
-use crate::output::{StagedDir, write_atomic, write_gif, write_gif_within, write_png};
+use crate::output::{
+    Mp4Settings, StagedDir, write_atomic, write_gif, write_gif_within, write_mp4, write_mp4_within,
+    write_png,
+};
 use crate::physics::Sim;
 use crate::render::{RenderError, Renderer};
 use crate::rod::{self, RodSolution};
@@ -23,7 +26,7 @@ pub use crate::analysis::TRANSIENT_FRACTION;
 mod memory;
 
 pub use crate::trace::Trace;
-pub use memory::{gif_bytes, render_images, save, simulate_images};
+pub use memory::{gif_bytes, mp4_bytes, render_images, save, simulate_images};
 
 /// What a run produced, in memory.
 #[derive(Debug)]
@@ -400,10 +403,11 @@ pub fn summary_json(scene: &Scene, result: &RunResult) -> String {
 pub struct RunOptions {
     /// Output directory (replaced if it exists).
     pub out: PathBuf,
-    /// Render frames and GIF as the scene asks (false: `--no-render`).
+    /// Render frames and videos as the scene asks (false: `--no-render`).
     pub render: bool,
-    /// Largest GIF allowed (KiB): frame rate, then size, are lowered to fit.
-    pub gif_max_kib: Option<usize>,
+    /// Largest video allowed (KiB), each file: a GIF's frame rate, then its size, are lowered
+    /// to fit; an MP4's bitrate is.
+    pub max_kib: Option<usize>,
 }
 
 /// The other members of a rig's spread, run by whoever asks for them ([`crate::spread`] is the
@@ -427,11 +431,12 @@ pub enum Progress {
         /// All frames.
         total: usize,
     },
-    /// Encoding the GIF.
-    Encoding,
+    /// Encoding a video: "gif" or "mp4".
+    Encoding(&'static str),
 }
 
-/// Runs a scene and writes `summary.json`, `trace.csv`, `frames/` and `<scene>.gif` into
+/// Runs a scene and writes `summary.json`, `trace.csv`, `frames/` and `<scene>.gif` (or
+/// `.mp4`, as `render.video` says) into
 /// `opts.out`, all or nothing. The renderer is created first, so a machine without a graphics
 /// adapter fails before simulating.
 pub fn run_to_dir(
@@ -450,12 +455,12 @@ pub fn run_to_dir_with(
     progress: &mut dyn FnMut(Progress),
 ) -> Result<RunResult> {
     let want_frames = opts.render && scene.render.frames;
-    let want_gif = opts.render && scene.render.gif;
-    if want_frames || want_gif {
+    let want_video = opts.render && scene.render.video.any();
+    if want_frames || want_video {
         // Counted, not iterated: an absurd fps must not hang the check.
         scene.check_render_limits(scene.render.frame_count(scene.sim.duration))?;
     }
-    let mut renderer = if want_frames || want_gif {
+    let mut renderer = if want_frames || want_video {
         Some(Renderer::new(scene.render.settings())?)
     } else {
         None
@@ -483,22 +488,58 @@ pub fn run_to_dir_with(
             }
             let frames_dir = want_frames.then_some(frames_dir.as_path());
             let (result, images) =
-                simulate_and_render(scene, r, frames_dir, want_gif, &dir, spread, progress)?;
-            if want_gif {
-                progress(Progress::Encoding);
-                let gif = dir.join(format!("{}.gif", scene.name));
-                match opts.gif_max_kib {
-                    Some(kib) => {
-                        write_gif_within(&gif, &images, scene.render.fps, kib * 1024)?;
-                    }
-                    None => write_gif(&gif, &images, scene.render.fps)?,
-                }
+                simulate_and_render(scene, r, frames_dir, want_video, &dir, spread, progress)?;
+            if want_video {
+                write_videos(scene, &images, &dir, opts.max_kib, &mut |f| {
+                    progress(Progress::Encoding(f))
+                })?;
             }
             result
         }
     };
     stage.commit()?;
     Ok(result)
+}
+
+/// The MP4 settings of `scene`'s video: its fps, bitrate, playback and name.
+pub fn mp4_settings(scene: &Scene) -> Mp4Settings {
+    Mp4Settings {
+        fps: scene.render.fps,
+        bitrate_kbps: scene.render.video_bitrate_kbps,
+        playback: scene.render.playback,
+        name: scene.name.clone(),
+    }
+}
+
+/// Writes the videos `scene.render.video` asks for, of `images`, into `dir`: `<scene>.gif`
+/// and/or `<scene>.mp4`, each within `max_kib` when given (a GIF by lowering its frame rate,
+/// then its size; an MP4 by lowering its bitrate). `encoding(format)` is called before each.
+pub fn write_videos(
+    scene: &Scene,
+    images: &[image::RgbaImage],
+    dir: &Path,
+    max_kib: Option<usize>,
+    encoding: &mut dyn FnMut(&'static str),
+) -> Result<()> {
+    let fps = scene.render.fps;
+    if scene.render.video.gif() {
+        encoding("gif");
+        let gif = dir.join(format!("{}.gif", scene.name));
+        match max_kib {
+            Some(kib) => drop(write_gif_within(&gif, images, fps, kib * 1024)?),
+            None => write_gif(&gif, images, fps)?,
+        }
+    }
+    if scene.render.video.mp4() {
+        encoding("mp4");
+        let mp4 = dir.join(format!("{}.mp4", scene.name));
+        let settings = mp4_settings(scene);
+        match max_kib {
+            Some(kib) => drop(write_mp4_within(&mp4, images, &settings, kib * 1024)?),
+            None => drop(write_mp4(&mp4, images, &settings)?),
+        }
+    }
+    Ok(())
 }
 
 /// `summary.json`, `trace.csv` and, for a rig, its plots, into `dir`; a spread's members
@@ -542,7 +583,7 @@ const PNG_QUEUE: usize = 4;
 /// Simulates `scene`, rendering its frames on a second thread as they are captured (through a
 /// bounded channel, so the simulation runs at most [`FRAME_QUEUE`] frames ahead), and writes
 /// the run's files into `dir` while the last frames render; returns the result and, when
-/// `keep`, the images in order (for the GIF). PNGs go into `frames_dir` as in
+/// `keep`, the images in order (for the videos). PNGs go into `frames_dir` as in
 /// [`render_frames`]. Each image depends only on its frame, so the bytes are the same whatever
 /// the timing. A failure of the renderer stops the simulation and is the one returned.
 fn simulate_and_render(
@@ -592,7 +633,7 @@ fn simulate_and_render(
     })
 }
 
-/// Renders `frames` in order and returns the images when `keep` (for the GIF); `done(k)` after
+/// Renders `frames` in order and returns the images when `keep` (for the videos); `done(k)` after
 /// the k-th. With `frames_dir`, each frame is also encoded and written there as a PNG on a
 /// second thread while the next ones render, through a bounded channel; each PNG depends only
 /// on its own image, so the bytes are the same whatever the timing.

@@ -276,7 +276,8 @@ pub struct RenderFile {
     pub width: Option<i64>,
     /// Image height (px). Default 360.
     pub height: Option<i64>,
-    /// Frames per second of the GIF (and, at `playback` 1, per simulated second). Default 25.
+    /// Frames per second of the GIF and MP4 (and, at `playback` 1, per simulated second).
+    /// Default 25.
     pub fps: Option<f64>,
     /// Playback speed of the frames and GIF against real time: frames are captured every
     /// `playback / fps` simulated seconds and shown at `fps`, so 0.1 plays ten times slower than
@@ -284,8 +285,14 @@ pub struct RenderFile {
     pub playback: Option<f64>,
     /// Write `frames/frame_00000.png …`. Default true.
     pub frames: Option<bool>,
-    /// Write `<scene>.gif`. Default true.
+    /// Write `<scene>.gif`. Default true. `render.video` says more and replaces it.
     pub gif: Option<bool>,
+    /// Which videos a run writes: "gif" (`<scene>.gif`, the default), "mp4" (`<scene>.mp4`,
+    /// H.264), "both" or "none".
+    pub video: Option<String>,
+    /// Target bitrate of the MP4 (kbit/s, 16–100000). Default: 0.75 bit per pixel and frame,
+    /// at least 200 (3240 kbit/s at 480×360 and 25 fps).
+    pub video_bitrate_kbps: Option<i64>,
     /// Height of the drawn reference plane (mm); omit for none. Default: 15 mm below the
     /// lowest base.
     pub plane_y_mm: Option<f64>,

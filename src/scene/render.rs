@@ -18,15 +18,17 @@ pub struct RenderSpec {
     pub width: u32,
     /// Image height (px).
     pub height: u32,
-    /// Frames per second of the GIF (per simulated second at `playback` 1).
+    /// Frames per second of the GIF and MP4 (per simulated second at `playback` 1).
     pub fps: f64,
     /// Playback speed against real time (0.1: ten times slower): frames are captured every
     /// `playback / fps` simulated seconds.
     pub playback: f64,
     /// Write PNG frames.
     pub frames: bool,
-    /// Write a GIF.
-    pub gif: bool,
+    /// Which videos to write.
+    pub video: VideoFormat,
+    /// Target bitrate of the MP4 (kbit/s); `None`: the encoder's default for the size.
+    pub video_bitrate_kbps: Option<u32>,
     /// Height of the reference plane (m), if drawn.
     pub plane_y: Option<f64>,
     /// The camera (m).
@@ -48,6 +50,50 @@ pub struct RenderSpec {
     pub follow: bool,
     /// Seconds of the followed path drawn as a fading trail on the ground (0: none).
     pub trail_s: f64,
+}
+
+/// Which videos a run writes (`render.video`, `run --video`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum VideoFormat {
+    /// `<scene>.gif` only (the default).
+    Gif,
+    /// `<scene>.mp4` only (H.264).
+    Mp4,
+    /// Both.
+    Both,
+    /// Neither.
+    None,
+}
+
+impl VideoFormat {
+    /// The names a scene file and `--video` take.
+    pub const NAMES: [&str; 4] = ["gif", "mp4", "both", "none"];
+
+    /// The format named `name` (one of [`Self::NAMES`]).
+    pub fn parse(name: &str) -> Option<Self> {
+        Some(match name {
+            "gif" => Self::Gif,
+            "mp4" => Self::Mp4,
+            "both" => Self::Both,
+            "none" => Self::None,
+            _ => return None,
+        })
+    }
+
+    /// Whether a GIF is written.
+    pub fn gif(self) -> bool {
+        matches!(self, Self::Gif | Self::Both)
+    }
+
+    /// Whether an MP4 is written.
+    pub fn mp4(self) -> bool {
+        matches!(self, Self::Mp4 | Self::Both)
+    }
+
+    /// Whether any video is written.
+    pub fn any(self) -> bool {
+        self != Self::None
+    }
 }
 
 impl RenderSpec {
@@ -269,7 +315,19 @@ pub(super) fn validate_render(
         fps,
         playback,
         frames: r.frames.unwrap_or(true),
-        gif: r.gif.unwrap_or(true),
+        video: video_format(c, r)?,
+        video_bitrate_kbps: match r.video_bitrate_kbps {
+            None => None,
+            Some(k) if (16..=100_000).contains(&k) => Some(k as u32),
+            Some(k) => {
+                return Err(c.err(
+                    "render.video_bitrate_kbps",
+                    format!(
+                        "must be between 16 and 100000 kbit/s (got {k}); omit it for the default"
+                    ),
+                ));
+            }
+        },
         plane_y: if transparent { None } else { plane_y },
         camera,
         theme,
@@ -288,4 +346,28 @@ pub(super) fn validate_render(
             "seconds of path to draw (0 = no trail)",
         )?,
     })
+}
+
+/// `render.video`, or the older `render.gif` (false: no video); both given must agree.
+fn video_format(c: &Checker, r: &RenderFile) -> Result<VideoFormat> {
+    let Some(name) = r.video.as_deref() else {
+        return Ok(if r.gif.unwrap_or(true) {
+            VideoFormat::Gif
+        } else {
+            VideoFormat::None
+        });
+    };
+    let Some(v) = VideoFormat::parse(name) else {
+        return Err(c.err(
+            "render.video",
+            format!("unknown video format `{name}`: use \"gif\", \"mp4\", \"both\" or \"none\""),
+        ));
+    };
+    if r.gif.is_some_and(|g| g != v.gif()) {
+        return Err(c.err(
+            "render.gif",
+            format!("contradicts render.video = \"{name}\": remove render.gif (render.video replaces it)"),
+        ));
+    }
+    Ok(v)
 }

@@ -114,6 +114,8 @@ pub struct Overrides {
     pub engine: Option<Engine>,
     /// `--envelope`: replaces `sim.envelope`.
     pub envelope: Option<EnvelopeMode>,
+    /// `--video`: replaces `render.video`.
+    pub video: Option<super::VideoFormat>,
 }
 
 /// `[sim]`, validated (SI).
@@ -416,6 +418,9 @@ impl Scene {
         }
         if let Some(e) = ov.envelope {
             s.sim.envelope = e;
+        }
+        if let Some(v) = ov.video {
+            s.render.video = v;
         }
         s.check_limits()?;
         // A `--flow` replaces the file's flows: its fields' lines are not where the flow came from.

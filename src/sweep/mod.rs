@@ -221,6 +221,7 @@ pub fn run_case(scene: &Scene, case: &Case) -> Result<Vec<Oscillation>> {
         duration: None,
         engine: Some(case.engine),
         envelope: None,
+        video: None,
     };
     let s = scene.with_overrides(&ov)?;
     match case.engine {

@@ -40,6 +40,12 @@ struct App {
     /// The whole window's pixels, once asked for (scripted --window-screenshot).
     window_pixels: Option<Arc<std::sync::Mutex<Option<Arc<egui::ColorImage>>>>>,
     recorded: Vec<image::RgbaImage>,
+    /// Scripted `--record`: the file the recording from the start to `until` goes to, until
+    /// it is written.
+    record_to: Option<PathBuf>,
+    /// How a recording (G) is written: MP4 when the scene's `render.video` includes it, with
+    /// these settings (the fps from the capture interval at the time).
+    record_mp4: Option<crate::output::Mp4Settings>,
     frames: usize,
     passes: usize,
     opened: Instant,
@@ -75,7 +81,21 @@ pub fn run(opts: ViewOptions, live: Live) -> Result<ViewStats> {
     };
     let sim_shared = shared.clone();
     let until = opts.until;
-    let record_s = opts.record_s;
+    // Scripted `--record`: the recording starts with the run and lasts until `until`.
+    let record_s = match (&opts.record, opts.until) {
+        (Some(_), Some(t)) => t,
+        _ => opts.record_s,
+    };
+    if opts.record.is_some() {
+        shared.controls.lock().expect("controls").record = true;
+    }
+    let record_to = opts.record.clone();
+    let record_mp4 = live
+        .scene
+        .render
+        .video
+        .mp4()
+        .then(|| crate::run::mp4_settings(&live.scene));
     let screenshot = opts.screenshot.clone();
     let window_shot = opts.window_screenshot.clone();
     let ran = eframe::run_native(
@@ -121,6 +141,8 @@ pub fn run(opts: ViewOptions, live: Live) -> Result<ViewStats> {
                     window_shot,
                     window_pixels: None,
                     recorded: Vec::new(),
+                    record_to,
+                    record_mp4,
                     frames: 0,
                     passes: 0,
                     opened: Instant::now(),
@@ -263,7 +285,12 @@ impl App {
         // Scripted: the frame at `until` is drawn; save it (if asked) and close. The whole
         // window is asked of egui once this pass has shown the final frame, and saved when it
         // arrives.
-        if done && self.seq == seq && self.image.is_some() && !self.saved {
+        if done
+            && self.seq == seq
+            && self.image.is_some()
+            && !self.saved
+            && self.record_to.is_none()
+        {
             if let Some(path) = self.window_shot.clone() {
                 match &self.window_pixels {
                     None => {
@@ -457,11 +484,45 @@ impl App {
             let p = self.shared.published.lock().expect("published");
             p.playback / p.capture_interval
         };
-        let path = fresh_name(&self.out_dir, &format!("{}_view", self.scene_name), "gif");
-        self.status = match crate::output::write_gif(&path, &frames, fps) {
-            Ok(()) => format!("saved {} ({} frames)", path.display(), frames.len()),
-            Err(e) => e.to_string(),
+        let scripted = self.record_to.is_some();
+        let (path, mp4) = match self.record_to.take() {
+            Some(p) => {
+                let mp4 = super::record_format(&p) == Some(crate::scene::VideoFormat::Mp4);
+                (p, mp4)
+            }
+            None => {
+                let ext = if self.record_mp4.is_some() {
+                    "mp4"
+                } else {
+                    "gif"
+                };
+                let stem = format!("{}_view", self.scene_name);
+                (fresh_name(&self.out_dir, &stem, ext), ext == "mp4")
+            }
         };
+        let written = if mp4 {
+            let settings = crate::output::Mp4Settings {
+                fps,
+                ..self
+                    .record_mp4
+                    .clone()
+                    .unwrap_or_else(|| crate::output::Mp4Settings {
+                        fps,
+                        bitrate_kbps: None,
+                        playback: 1.0,
+                        name: self.scene_name.clone(),
+                    })
+            };
+            crate::output::write_mp4(&path, &frames, &settings).map(drop)
+        } else {
+            crate::output::write_gif(&path, &frames, fps)
+        };
+        match written {
+            Ok(()) => self.status = format!("saved {} ({} frames)", path.display(), frames.len()),
+            // Scripted: a recording that cannot be written fails the run.
+            Err(e) if scripted => self.error = Some(e),
+            Err(e) => self.status = e.to_string(),
+        }
     }
 }
 

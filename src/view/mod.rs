@@ -23,6 +23,16 @@ use crate::error::{Error, Result};
 use crate::scene::SetField;
 
 pub use input::Orbit;
+
+/// The video a recording's file name asks for: `.gif` or `.mp4` (any case).
+pub fn record_format(path: &std::path::Path) -> Option<crate::scene::VideoFormat> {
+    let ext = path.extension()?.to_str()?.to_ascii_lowercase();
+    match ext.as_str() {
+        "gif" => Some(crate::scene::VideoFormat::Gif),
+        "mp4" => Some(crate::scene::VideoFormat::Mp4),
+        _ => None,
+    }
+}
 pub use live::{FlowControl, FlowTarget, Live};
 
 /// What `jetflex view` was asked to do.
@@ -42,6 +52,9 @@ pub struct ViewOptions {
     pub size: Option<(u32, u32)>,
     /// Seconds of simulated time a recording (G) takes.
     pub record_s: f64,
+    /// Scripted mode: record the run from its start to `until` into this file, a GIF or an
+    /// MP4 as its name ends.
+    pub record: Option<PathBuf>,
 }
 
 /// What a view session did, printed when it ends.
@@ -101,6 +114,30 @@ pub fn view(opts: ViewOptions) -> Result<ViewStats> {
             arg: "--record-s",
             message: format!("must be between 0 and 600 s (got {})", opts.record_s),
         });
+    }
+    if let Some(p) = &opts.record {
+        if !opts.until.is_some_and(|t| t > 0.0) {
+            return Err(Error::BadArgument {
+                arg: "--record",
+                message: "goes with --until T (T > 0): the run is recorded from its start to T"
+                    .into(),
+            });
+        }
+        match record_format(p) {
+            Some(crate::scene::VideoFormat::Mp4) => {
+                crate::output::may_replace_file(p, "video", crate::output::mp4_is_ours)?
+            }
+            Some(_) => crate::output::may_replace_file(p, "video", crate::output::gif_is_ours)?,
+            None => {
+                return Err(Error::BadArgument {
+                    arg: "--record",
+                    message: format!(
+                        "{}: name a .gif or .mp4 file (the name says which to write)",
+                        p.display()
+                    ),
+                });
+            }
+        }
     }
     // The scene first: a bad one is an error before any window opens.
     let live = Live::load(&opts.scene, &opts.sets)?;

@@ -19,7 +19,10 @@ pub const HELP: [(&str, &str); 12] = [
     ("F", "follow the rig on / off"),
     ("C", "camera back to the scene's"),
     ("S", "screenshot (PNG, a new name)"),
-    ("G", "record the next seconds as a GIF"),
+    (
+        "G",
+        "record the next seconds (GIF, or MP4 if render.video has mp4)",
+    ),
     ("?", "this help"),
 ];
 

@@ -250,6 +250,7 @@ pub fn load(
             duration,
             engine: None,
             envelope: None,
+            video: None,
         },
     )
     .expect("bundled scene loads")
