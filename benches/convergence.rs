@@ -1,7 +1,7 @@
 //! Convergence study of the time step: for each (dt, substeps) setting, the frequency and
 //! amplitude of Models A–D at their Table II flows (N = 8) and of the rigs (walker4, conveyor,
 //! array12), as errors against a converged run (dt = 1/16 ms with 4 substeps for the chains,
-//! 1/8 ms with 4 substeps for the rigs). Prints the tables the README quotes and the cheapest
+//! 1/8 ms with 4 substeps for the rigs). Prints the tables the manual quotes (docs/src/time-step.md) and the cheapest
 //! setting whose chain frequencies stay within 0.1% of converged.
 //!
 //! `JETFLEX_STUDY=gaits` studies the gaits of the contact rigs (quadruped, walker4, walker6,

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""jetflex against MuJoCo on the same two jobs, whole processes, alternated: the README's table.
+"""jetflex against MuJoCo on the same two jobs, whole processes, alternated: the manual's table (docs/src/mujoco.md).
 
     pip install mujoco==4.0.1 pillow numpy
     cargo build --release

@@ -1,4 +1,4 @@
-"""The Python package's overhead against the CLI on the same job (README, "Python").
+"""The Python package's overhead against the CLI on the same job (docs/src/python.md).
 
     python benches/python_overhead.py [--rounds N] [--scene scenes/model_d.toml]
 

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The live window's speed (README, "Live window"): `jetflex view` under an Xvfb this starts (a free
+# The live window's speed (docs/src/benchmarks.md, "The live window"): `jetflex view` under an Xvfb this starts (a free
 # display number, stopped by its PID), each scene for 10 simulated seconds in real time; prints
 # the real-time factor while running and the frames drawn per second, as `view` reports them.
 #

@@ -1,4 +1,5 @@
-//! The README's "Using the library" example, built by `cargo test` so that it keeps compiling:
+//! The manual's "Using the library (Rust)" example (docs/src/library.md, and README.md), built
+//! by `cargo test` so that it keeps compiling:
 //! simulate Model D for 0.1 s, render the frame, and compare it with a second render of the same
 //! frame (`jetflex::compare`, as the golden tests and `jetflex compare` do). The test suite runs
 //! it and checks that its stderr carries no stray `error:` line (Mesa's XDG_RUNTIME_DIR notice).

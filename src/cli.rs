@@ -121,7 +121,7 @@ pub enum Command {
         #[arg(long)]
         max_kib: Option<usize>,
         /// For a rig: also run it K−1 other ways that should not matter (dt/2, 2× substeps,
-        /// turned 90° and 45°, …; README "Error bars") and report each gait number as
+        /// turned 90° and 45°, …; docs/src/spread.md) and report each gait number as
         /// median [min, max] (2..=12).
         #[arg(long, value_name = "K")]
         spread: Option<usize>,

@@ -9,7 +9,7 @@
     reason = "index loops mirror the matrix formulas"
 )]
 
-use crate::common::{NO_JET, TABLE_II, hold_readme, worse};
+use crate::common::{NO_JET, TABLE_II, hold_manual, worse};
 use jetflex::actuator::ChainCalibration;
 use jetflex::analysis::{Signal, analyse};
 use jetflex::run::simulate;
@@ -170,7 +170,7 @@ fn calibration_meets_a_b_c_on_an_independent_linearisation() {
                 a_err, b_err, c_err, cal.mass_scale
             );
             assert!(
-                // The README: "errors below 10⁻¹²".
+                // The manual (docs/src/references.md): "exact to below 10⁻¹²".
                 a_err.abs() < 1e-12 && b_err.abs() < 1e-12 && c_err.abs() < 1e-12,
                 "model {name} N={n}: {a_err} {b_err} {c_err}"
             );
@@ -233,7 +233,7 @@ fn rapier_chain_static_chord_angle_is_f_l_over_k() {
             worst = worse(worst, err);
         }
         failures.extend(
-            hold_readme(
+            hold_manual(
                 NO_JET,
                 "N = 1 … 16: static chord angle",
                 m + 1,
@@ -286,7 +286,7 @@ fn rapier_chain_free_decay_has_the_rod_frequency_and_damping() {
             worst_z = worse(worst_z, z_err);
         }
         failures.extend(
-            hold_readme(
+            hold_manual(
                 NO_JET,
                 "N = 1 … 16: free-decay frequency",
                 m + 1,
@@ -295,7 +295,7 @@ fn rapier_chain_free_decay_has_the_rod_frequency_and_damping() {
             .err(),
         );
         failures.extend(
-            hold_readme(
+            hold_manual(
                 NO_JET,
                 "N = 1 … 16: free-decay damping ratio",
                 m + 1,

@@ -3,12 +3,12 @@
 //! c/(2·sqrt(k·I)) — checked on an independently built linearisation (finite-difference kinematics
 //! and a Jacobi eigensolver written here) and on the Rapier chain itself; and with the jet on, the
 //! chains of N = 1, 8 and 16 segments sustain exactly where the rod does, with the frequencies and
-//! amplitudes the README's reference tables print, each held at 3× the precision it is printed to.
+//! amplitudes the manual's reference tables print (docs/src/references.md), each held at 3× the precision it is printed to.
 
-use crate::common::{Rod, SCENES, TABLE_II, load, readme_figure, readme_table, scene, table_flows};
+use crate::common::{Rod, SCENES, TABLE_II, load, manual_figure, manual_table, scene, table_flows};
 use jetflex::run::simulate;
 
-/// One cell of the README's reference tables: the rod's figure, or a chain's percentage from it.
+/// One cell of the manual's reference tables: the rod's figure, or a chain's percentage from it.
 #[derive(Clone, Copy, Debug)]
 enum Cell {
     /// A figure (Hz or degrees).
@@ -47,7 +47,7 @@ fn measured_tables() -> Vec<(String, [Cell; 4], [Cell; 4])> {
                 a[j + 1] = Cell::Percent(100.0 * (o.amplitude_deg - a_rod) / a_rod);
             } else {
                 // A chain that dies where the rod sustains (or the reverse) fails below: the
-                // README's cell says which.
+                // manual's cell says which.
                 f[j + 1] = if o.sustained.is_yes() {
                     Cell::Sustains
                 } else {
@@ -97,25 +97,25 @@ fn print_tables(rows: &[(String, [Cell; 4], [Cell; 4])]) -> String {
     out
 }
 
-/// Every figure of the README's two reference tables (frequency, amplitude) is held at 3× the
+/// Every figure of the manual's two reference tables (docs/src/references.md) (frequency, amplitude) is held at 3× the
 /// precision it is printed to: a frequency printed as `6.4717 Hz` within 0.0003 Hz, a difference
 /// printed as `+0.35%` within 0.03 points, and `dies` exactly. So a 0.1% typo in a Table II
 /// parameter of the presets (the rod here uses the paper's values typed into `tests/common`)
-/// fails, and a change of defaults that moves a figure fails until the README is rerun.
+/// fails, and a change of defaults that moves a figure fails until the manual's tables are rerun.
 #[test]
-fn the_readme_reference_tables_hold() {
+fn the_manual_reference_tables_hold() {
     let rows = measured_tables();
     let fresh = print_tables(&rows);
     let mut failures = Vec::new();
     for (header, pick) in [(FREQUENCY_HEADER, 0), (AMPLITUDE_HEADER, 1)] {
-        let readme = readme_table(header);
-        assert_eq!(readme.len(), rows.len(), "README `{header}` rows");
-        for (r, (label, f, a)) in readme.iter().zip(&rows) {
-            assert_eq!(&r[0], label, "README `{header}` row order");
+        let manual = manual_table(header);
+        assert_eq!(manual.len(), rows.len(), "manual `{header}` rows");
+        for (r, (label, f, a)) in manual.iter().zip(&rows) {
+            assert_eq!(&r[0], label, "manual `{header}` row order");
             let cells = if pick == 0 { f } else { a };
             for (j, (claim, got)) in r[1..].iter().zip(cells).enumerate() {
                 let col = ["rod", "N = 1", "N = 8", "N = 16"][j];
-                let ok = match (readme_figure(claim), got) {
+                let ok = match (manual_figure(claim), got) {
                     (Some((v, unit)), Cell::Value(x) | Cell::Percent(x)) => {
                         (x - v).abs() <= 3.0 * unit
                     }
@@ -124,7 +124,7 @@ fn the_readme_reference_tables_hold() {
                 };
                 if !ok {
                     failures.push(format!(
-                        "{label}, {col}: README `{claim}`, measured {got:?}"
+                        "{label}, {col}: manual `{claim}`, measured {got:?}"
                     ));
                 }
             }
@@ -132,15 +132,15 @@ fn the_readme_reference_tables_hold() {
     }
     assert!(
         failures.is_empty(),
-        "README reference tables do not hold:\n{}\nmeasured now:\n{fresh}",
+        "the manual's reference tables (docs/src/references.md) do not hold:\n{}\nmeasured now:\n{fresh}",
         failures.join("\n")
     );
 }
 
-/// Prints the README's two reference tables from a fresh run:
+/// Prints the manual's two reference tables (docs/src/references.md) from a fresh run:
 /// `cargo test --release reference_tables -- --ignored --nocapture`.
 #[test]
-#[ignore = "prints the README tables; run on demand"]
+#[ignore = "prints the manual's reference tables; run on demand"]
 fn print_reference_tables() {
     println!("{}", print_tables(&measured_tables()));
 }

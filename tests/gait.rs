@@ -286,7 +286,7 @@ fn the_quadruped_steps_straight_at_its_flow_and_friction_and_around_them() {
 fn the_quadruped_run_prints_its_gait_and_a_spread_brackets_the_readme_row() {
     // `jetflex run` prints the gait line after the actuators; `--spread 4` (nominal, dt/2,
     // 2 × substeps, turned 90°) prints each number as median [min, max] and writes them to
-    // `rig.spread`. The README's nominal row lies inside each interval.
+    // `rig.spread`. The manual's nominal row (docs/src/gaits.md) lies inside each interval.
     let tmp = tempfile::tempdir().unwrap();
     let scene = root().join("scenes/quadruped.toml");
     let o = jetflex(
@@ -325,10 +325,10 @@ fn the_quadruped_run_prints_its_gait_and_a_spread_brackets_the_readme_row() {
         let [_, lo, hi] = [0, 1, 2].map(|i| v[i].as_f64().unwrap());
         assert!(
             lo - half <= x && x <= hi + half,
-            "{what}: README {x} outside [{lo}, {hi}]"
+            "{what}: the manual's {x} outside [{lo}, {hi}]"
         );
     };
-    // README, "Previewing a gait", nominal row.
+    // The manual, "Previewing a gait" (docs/src/gaits.md), nominal row.
     within(&spread["solids"][0]["mean_speed_mm_s"], 239.0, 0.5, "speed");
     within(
         &spread["solids"][0]["heading_drift_deg"],
@@ -475,7 +475,7 @@ fn a_spread_sweep_writes_bounds_and_its_shards_merge_into_the_same_bytes() {
 
 #[test]
 fn the_quadruped_walks_the_same_at_every_heading() {
-    // Issue 19's must-show (README, "Friction"): turned 0–270° about the vertical, every speed
+    // Issue 19's must-show (the manual, "Friction": docs/src/friction.md): turned 0–270° about the vertical, every speed
     // within 5% of their median (held at 1.5%: measured within 0.9%), every duty factor within
     // 0.03 of its leg's median (measured within 0.017), and the regime stepping at every heading.
     use rayon::prelude::*;

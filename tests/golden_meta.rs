@@ -2,7 +2,7 @@
 //! The noise between two machines (the committed references against the second machine's
 //! renders of the same frames, both ways) passes; every defect below, rendered here, fails
 //! against both machines' references. The tables and margins are printed (`cargo test --release
-//! golden_meta -- --nocapture`), and the README's meta-test table holds them.
+//! golden_meta -- --nocapture`), and the manual's meta-test table (docs/src/golden.md) holds them.
 
 use image::RgbaImage;
 use jetflex::compare::{Bounds, Comparison, DEFAULT_MAX_PIXELS, DEFAULT_TOLERANCE, FlipBounds};
@@ -54,14 +54,14 @@ fn golden_references_from_two_machines_pass_against_each_other() {
     eprintln!(
         "worst noise: {worst_level} levels (tolerance {DEFAULT_TOLERANCE}), {worst_changed} pixels beyond it (budget {DEFAULT_MAX_PIXELS})"
     );
-    // The README's figures: at most 2 levels of noise, none of it beyond the tolerance.
+    // The manual's figures (docs/src/golden.md, docs/src/render-tests-ci.md): at most 2 levels of noise, none of it beyond the tolerance.
     assert!(
         worst_level <= 2,
-        "README: the noise is at most 2 levels ({worst_level})"
+        "the manual: the noise is at most 2 levels ({worst_level})"
     );
     assert_eq!(
         worst_changed, 0,
-        "README: no noise pixel beyond the tolerance"
+        "the manual: no noise pixel beyond the tolerance"
     );
     // The references really are another machine's: identical images would test nothing.
     let [a, b] = references("model_d_0p3s");
@@ -244,10 +244,10 @@ fn golden_meta_every_defect_fails_against_both_machines_references() {
         "mildest defect: {which}, {least} pixels beyond {DEFAULT_TOLERANCE} levels ({:.1}× the budget of {DEFAULT_MAX_PIXELS})",
         f64::from(least) / f64::from(DEFAULT_MAX_PIXELS)
     );
-    // The README's margin: the mildest defect is several budgets beyond the bound.
+    // The manual's margin (docs/src/golden.md): the mildest defect is several budgets beyond the bound.
     assert!(
         least >= 3 * DEFAULT_MAX_PIXELS,
-        "README: the mildest defect ({which}) changes {least} pixels, at least 3 budgets"
+        "the manual: the mildest defect ({which}) changes {least} pixels, at least 3 budgets"
     );
     // The margin holds at the tolerance's neighbours too: the verdict is not on a knife edge.
     for tolerance in [DEFAULT_TOLERANCE - 1, DEFAULT_TOLERANCE + 1] {

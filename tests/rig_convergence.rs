@@ -5,7 +5,7 @@
 //! speed is within 5% of its runs at dt/2 and at 2 × substeps; in all ten runs every leg
 //! switches, the regime is `vibrating` and the heading drift is within 1°. The conveyor stays
 //! chaotic: its `--spread 12` interval (median [min, max] over the members of `src/spread`) is
-//! the README's within 10% (median, min and max), every member carries the box forward
+//! the manual's (docs/src/bundled-rigs.md) within 10% (median, min and max), every member carries the box forward
 //! without turning it round, and the interval is still wider than 20% of its median (measured:
 //! 60%), where a converged rig's would be within ±5%.
 
@@ -87,7 +87,7 @@ fn converges(scene: &str) {
 
 #[test]
 fn walker4_crawls_the_same_at_eight_headings_and_finer_steps() {
-    // README, "Friction": 73.88–73.90 mm/s over the 8 headings (within 0.02% of their median
+    // The manual, "The bundled rigs" (docs/src/bundled-rigs.md): 73.88–73.90 mm/s over the 8 headings (within 0.02% of their median
     // 73.90), 73.81 at dt/2 (−0.12%) and 73.83 at 2 × substeps (−0.10%); all four legs switching
     // in phase, heading drift 0.00°. Costs about 26 CPU s (10 runs of 5 s).
     converges("walker4.toml");
@@ -95,7 +95,7 @@ fn walker4_crawls_the_same_at_eight_headings_and_finer_steps() {
 
 #[test]
 fn walker6_crawls_the_same_at_eight_headings_and_finer_steps() {
-    // README, "Friction": 24.94–24.96 mm/s over the 8 headings (within 0.04% of their median
+    // The manual, "The bundled rigs" (docs/src/bundled-rigs.md): 24.94–24.96 mm/s over the 8 headings (within 0.04% of their median
     // 24.95), 24.92 at dt/2 (−0.11%) and at 2 × substeps (−0.10%); all six legs switching,
     // heading drift 0.00°. Costs about 33 CPU s (10 runs of 5 s).
     converges("walker6.toml");
@@ -103,11 +103,11 @@ fn walker6_crawls_the_same_at_eight_headings_and_finer_steps() {
 
 #[test]
 fn the_conveyor_stays_chaotic_inside_its_readme_spread() {
-    // README, "Friction": `jetflex run scenes/conveyor.toml --spread 12` gives the box
+    // The manual, "The bundled rigs" (docs/src/bundled-rigs.md): `jetflex run scenes/conveyor.toml --spread 12` gives the box
     // 229.3 [141.4, 279.5] mm/s, heading +2.4 [−11.3, +11.1]°, each member's regime stepping
     // or vibrating (the tips' median duty factor sits at the 0.05 between them). Every number
     // of this rig is one sample of chaotic contact dynamics: a change to the physics or the
-    // step moves the ends, and then this test fails until the README's interval is rerun.
+    // step moves the ends, and then this test fails until the manual's interval is rerun.
     // Costs about 34 CPU s (12 runs of 0.8 s, two of them at dt/2).
     let s = bundled("conveyor.toml");
     let (labels, reports) = jetflex::spread::run_members(&s, 12).unwrap();
@@ -136,12 +136,12 @@ fn the_conveyor_stays_chaotic_inside_its_readme_spread() {
     for (x, want, what) in [(m, 229.3, "median"), (lo, 141.4, "min"), (hi, 279.5, "max")] {
         assert!(
             ((x - want) / want).abs() <= 0.1,
-            "box speed {what} {x:.1} mm/s vs README {want} (±10%)"
+            "box speed {what} {x:.1} mm/s vs the manual's {want} (±10%)"
         );
     }
-    // Still chaotic, as the README says: measured 138.1 mm/s wide, 60% of the median.
+    // Still chaotic, as the manual says: measured 138.1 mm/s wide, 60% of the median.
     assert!(
         hi - lo > 0.2 * m,
-        "{m:.1} [{lo:.1}, {hi:.1}]: converged? update the README"
+        "{m:.1} [{lo:.1}, {hi:.1}]: converged? update the manual (docs/src/bundled-rigs.md)"
     );
 }

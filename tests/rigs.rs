@@ -1,10 +1,10 @@
 //! Contract (the multi-actuator rigs): a supply's manifold splits its flow by weights, the
 //! twelve-actuator array of Figs. 13–14 runs every chain at a single Model A chain's frequency
 //! (≤ 1e-6 relative), a scheduled supply changes the flow over time, and bad supplies are clear
-//! errors; and each bundled rig's README figures hold, read from the files the binary writes
+//! errors; and each bundled rig's figures in the manual (docs/src/bundled-rigs.md) hold, read from the files the binary writes
 //! (`summary.json` → `rig`, `trace.csv`'s `_contact` and `_yaw_deg` columns): speeds,
 //! displacements and cost of transport within 10%, leg frequencies within 1%, phases within 10°,
-//! duty factors within 10% (or exactly 0 where the README says a tip never touches), with jet
+//! duty factors within 10% (or exactly 0 where the manual says a tip never touches), with jet
 //! power Σ ½ρq³/A² and thrust ρq²/A recomputed here from Table II.
 
 use std::path::Path;
@@ -37,7 +37,7 @@ fn array12_runs_every_actuator_at_its_share_and_the_single_frequency() {
             ..Default::default()
         })
         .unwrap();
-    // The README's reference: the bundled single Model A scene at N = 8, same step and duration.
+    // The manual's reference: the bundled single Model A scene at N = 8, same step and duration.
     let model_a = load(
         &root().join("scenes/model_a.toml"),
         Some(8),
@@ -62,7 +62,7 @@ fn array12_runs_every_actuator_at_its_share_and_the_single_frequency() {
         let mut one = alone.clone();
         one.actuators = vec![alone.actuators[i].clone()];
         // And against model_a.toml's chain started with the same bend (the odd actuators start
-        // at −1 rad: a mirror image, whose f32 rounding differs, README).
+        // at −1 rad: a mirror image, whose f32 rounding differs, docs/src/bundled-rigs.md).
         let mut single = model_a.clone();
         single.actuators[0].initial_angle = a.initial_angle;
         for (reference, what) in [
@@ -450,12 +450,12 @@ impl RigRun {
 fn near(x: f64, want: f64, rel: f64, what: &str) {
     assert!(
         ((x - want) / want).abs() <= rel,
-        "{what}: {x} vs README {want} (±{}%)",
+        "{what}: {x} vs the manual's {want} (±{}%)",
         rel * 100.0
     );
 }
 
-/// [`near`] for each `(field, README value, what)` of the JSON object `obj`, within 10%.
+/// [`near`] for each `(field, the manual's value, what)` of the JSON object `obj`, within 10%.
 fn near_fields(obj: &serde_json::Value, rows: &[(&str, f64, &str)]) {
     for &(field, want, what) in rows {
         near(obj[field].as_f64().unwrap(), want, 0.1, what);
@@ -467,7 +467,7 @@ fn near_phase(x: f64, want: f64, tol: f64, what: &str) {
     let d = (x - want + 180.0).rem_euclid(360.0) - 180.0;
     assert!(
         d.abs() <= tol,
-        "{what}: phase {x}° vs README {want}° (±{tol}°)"
+        "{what}: phase {x}° vs the manual's {want}° (±{tol}°)"
     );
 }
 
@@ -524,9 +524,9 @@ fn check_power_and_load(r: &RigRun, legs: &[usize], q_lpm: f64) {
 
 // The rig rows below are single runs. walker4 and walker6 converge (tests/rig_convergence.rs:
 // the 8 headings, dt/2 and 2 × substeps agree within 0.2%), so their rows are the rig's
-// numbers; the conveyor stays chaotic (README, "Rigs" and "Time step"), its row is one sample
+// numbers; the conveyor stays chaotic (the manual: docs/src/bundled-rigs.md, docs/src/time-step.md), its row is one sample
 // and its `--spread` interval is held in tests/rig_convergence.rs. Any change to the physics or
-// the step moves the conveyor's row, and then this test fails until the README row is rerun
+// the step moves the conveyor's row, and then this test fails until the manual's row is rerun
 // with the change. That is its job.
 
 /// The jet of `leg` is still switching at the end of the run: its last switch (`<leg>_s`) lies
@@ -554,7 +554,7 @@ fn keeps_switching(r: &RigRun, leg: &str, within: f64) {
 
 #[test]
 fn walker4_matches_its_readme_row() {
-    // README: +369.5 mm in 5 s (73.9 mm/s), heading drift 0.0°, all four legs switching in
+    // The manual: +369.5 mm in 5 s (73.9 mm/s), heading drift 0.0°, all four legs switching in
     // phase at 8.34 Hz (phases within 0.4° of the front left leg's, coherence 1.00; 7.10 Hz on
     // fixed bases), none parked; cost of transport 34.1; gait diagram empty (no leg touches the
     // ground).
@@ -568,15 +568,18 @@ fn walker4_matches_its_readme_row() {
             ("cost_of_transport", 34.1, "cost of transport"),
         ],
     );
-    // The README's 0.0° at the precision printed (it converged: ≤ 1° at every heading and step,
+    // The manual's 0.0° at the precision printed (it converged: ≤ 1° at every heading and step,
     // tests/rig_convergence.rs). Before issue 26 it was −65°.
     let drift = body["heading_drift_deg"].as_f64().unwrap();
-    assert!(drift.abs() < 0.05, "heading drift {drift}° vs README 0.0°");
+    assert!(
+        drift.abs() < 0.05,
+        "heading drift {drift}° vs the manual's 0.0°"
+    );
     assert_eq!(body["regime"], "vibrating");
     r.check_solid_against_trace(0);
     check_power_and_load(&r, &[0; 4], 60.0);
     // The row's contrast: the same leg (Model A, N = 4, 60 L/min) on a fixed base, at the
-    // README's printed precision.
+    // manual's printed precision.
     let fixed = load(
         &root().join("scenes/model_a.toml"),
         Some(4),
@@ -613,7 +616,7 @@ fn walker4_matches_its_readme_row() {
 
 #[test]
 fn walker6_matches_its_readme_row() {
-    // README: +124.7 mm in 5 s (24.9 mm/s), heading drift 0.0°; A legs 7.82 Hz in phase, B legs
+    // The manual: +124.7 mm in 5 s (24.9 mm/s), heading drift 0.0°; A legs 7.82 Hz in phase, B legs
     // 4.52 Hz (phase coherence 0.035: they drift against the A legs); no tip touches the ground
     // (before issue 26 the B tips brushed it, duty 0.033–0.036); cost of transport 87.1.
     let r = RigRun::new("walker6.toml");
@@ -627,7 +630,10 @@ fn walker6_matches_its_readme_row() {
         ],
     );
     let drift = body["heading_drift_deg"].as_f64().unwrap();
-    assert!(drift.abs() < 0.05, "heading drift {drift}° vs README 0.0°");
+    assert!(
+        drift.abs() < 0.05,
+        "heading drift {drift}° vs the manual's 0.0°"
+    );
     assert_eq!(body["regime"], "vibrating");
     r.check_solid_against_trace(0);
     check_power_and_load(&r, &[0, 0, 1, 1, 0, 0], 60.0);
@@ -641,7 +647,7 @@ fn walker6_matches_its_readme_row() {
     for name in ["ml", "mr"] {
         let (rig, top) = r.actuator(name);
         near(top["frequency_hz"].as_f64().unwrap(), 4.52, 0.01, name);
-        // "They drift": coherence at the README's 0.035, ±0.005 as printed before issue 26.
+        // "They drift": coherence at the manual's 0.035, ±0.005 as printed before issue 26.
         let coherence = rig["phase_coherence"].as_f64().unwrap();
         assert!(
             (0.03..0.04).contains(&coherence),
@@ -666,7 +672,7 @@ fn walker6_matches_its_readme_row() {
 
 #[test]
 fn the_conveyor_matches_its_readme_row() {
-    // README: box +203.5 mm in 0.8 s (254.4 mm/s), heading +5.4°, tip duty factors 0–0.36; one
+    // The manual: box +203.5 mm in 0.8 s (254.4 mm/s), heading +5.4°, tip duty factors 0–0.36; one
     // sample of a chaotic rig, whose `--spread 12` interval (229.3 [141.4, 279.5] mm/s)
     // tests/rig_convergence.rs holds.
     let r = RigRun::new("conveyor.toml");
@@ -704,7 +710,7 @@ fn the_conveyor_matches_its_readme_row() {
 
 #[test]
 fn the_quadruped_matches_its_readme_row() {
-    // README, "Previewing a gait", nominal row: 239 mm/s, heading +2.2°, duty 0.29 / 0.30 /
+    // The manual, "Previewing a gait" (docs/src/gaits.md), nominal row: 239 mm/s, heading +2.2°, duty 0.29 / 0.30 /
     // 0.35 / 0.38, stride 10.8 / 10.4 / 10.8 / 10.8 Hz (jet 9.6 Hz), footfall phase to fl
     // +2 (0.97) / −29 (0.79) / −28 (0.81).
     let r = RigRun::new("quadruped.toml");
@@ -737,7 +743,7 @@ fn the_quadruped_matches_its_readme_row() {
     let drift = body["heading_drift_deg"].as_f64().unwrap();
     assert!(
         (2.15..2.25).contains(&drift),
-        "heading drift {drift}° vs README +2.2°"
+        "heading drift {drift}° vs the manual's +2.2°"
     );
     assert_eq!(body["regime"], "stepping");
     r.check_solid_against_trace(0);

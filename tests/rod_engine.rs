@@ -35,7 +35,7 @@ fn rod_engine_matches_an_independent_rk4_integrator() {
                     "model {} {q} L/min: rod engine {f:.6} Hz, RK4 {r:.6} Hz, {err:+.1e}",
                     TABLE_II[m].0
                 );
-                // The README: "agrees with an independent RK4 integrator to better than 10⁻¹⁰".
+                // The manual (docs/src/cli.md, "Engines"): "agrees with an independent RK4 integrator to better than 10⁻¹⁰".
                 assert!(err.abs() < 1e-10, "model {} {q}: {f} vs {r}", TABLE_II[m].0);
                 // Amplitudes: the engine's are exact extrema; the reference's, its largest
                 // samples 10 µs apart, low by at most (ω·10 µs)²/2 ≈ 10⁻⁷.

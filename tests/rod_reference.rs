@@ -3,7 +3,7 @@
 //! of an independent RK4 integrator of I θ'' + c θ' + k θ = s·F·l (switching located by
 //! bisection), not at a number the code printed before.
 
-use crate::common::{NO_JET, Rod, SCENES, TABLE_II, hold_readme, load, scene};
+use crate::common::{NO_JET, Rod, SCENES, TABLE_II, hold_manual, load, scene};
 use jetflex::analysis::{Signal, analyse};
 use jetflex::run::simulate;
 
@@ -33,7 +33,7 @@ fn one_segment_free_vibration_matches_the_damped_natural_frequency() {
         );
         assert!(err.abs() < 0.005, "model {name}: {f} Hz vs {expected} Hz");
         failures.extend(
-            hold_readme(
+            hold_manual(
                 NO_JET,
                 "one segment: free-vibration frequency",
                 m + 1,
@@ -75,7 +75,7 @@ fn one_segment_free_decay_matches_the_damping_ratio() {
             "model {name}: ζ {zeta_measured} vs {zeta}"
         );
         failures
-            .extend(hold_readme(NO_JET, "one segment: damping ratio", m + 1, 100.0 * err).err());
+            .extend(hold_manual(NO_JET, "one segment: damping ratio", m + 1, 100.0 * err).err());
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }

@@ -510,7 +510,7 @@ fn resource_bounds_refuse_with_the_numbers() {
 
 #[test]
 fn a_fixed_chain_keeps_its_frequency_far_from_the_origin() {
-    // What the ±10 m limit rests on (README, Limits): a fixed-base chain is computed in reduced
+    // What the ±10 m limit rests on (the manual, docs/src/limits.md): a fixed-base chain is computed in reduced
     // coordinates, so f32 positions barely matter to it; shifted past the limit (bypassing the
     // check, through the library) it keeps its frequency.
     let s = crate::common::load(&root().join("scenes/model_d.toml"), None, None, None);
@@ -523,7 +523,7 @@ fn a_fixed_chain_keeps_its_frequency_far_from_the_origin() {
         run.oscillations[0].frequency_hz.unwrap()
     };
     let near = f(0.0);
-    // README: 7·10⁻⁸ at 10 m, 6·10⁻⁷ at 100 m (bounds about 3× those).
+    // The manual: 7·10⁻⁸ at 10 m, 6·10⁻⁷ at 100 m (bounds about 3× those).
     for (d, bound) in [(10.0, 3e-7), (100.0, 2e-6)] {
         let far = f(d);
         let rel = (far - near) / near;
@@ -534,7 +534,7 @@ fn a_fixed_chain_keeps_its_frequency_far_from_the_origin() {
 
 #[test]
 fn a_body_rests_at_the_same_height_at_the_edge_of_the_range() {
-    // README, Limits: a box resting on the ground sits at the same height to 0.1 µm at the
+    // The manual, docs/src/limits.md: a box resting on the ground sits at the same height to 0.1 µm at the
     // origin and 9.9 m away (bound 0.3 µm).
     let tmp = tempfile::tempdir().unwrap();
     let rest = |d_mm: f64| {

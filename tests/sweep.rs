@@ -85,7 +85,7 @@ fn stall_band_stops_model_c_inside_and_not_outside() {
 
 #[test]
 fn stall_band_stops_the_rapier_chains_inside_and_not_outside() {
-    // The default engine, N = 4 as in the README's frequency-vs-flow figure, 4 s each (the
+    // The default engine, N = 4 as in the manual's frequency-vs-flow figure (docs/src/cli.md), 4 s each (the
     // first half is transient; a stalled chain released from its 1 rad bend rings down with
     // ζ ≈ 0.1 in well under the 2 s tail). Just outside the 40–50 L/min band it sustains.
     let rows = sweep(&SCENES, Engine::Rapier, 4, Some(4.0), "38:52:7");

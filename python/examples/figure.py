@@ -1,4 +1,4 @@
-"""Model D's chord angle θ(t) with the switch angles ±Ψ, from jetflex's arrays (README, "Python").
+"""Model D's chord angle θ(t) with the switch angles ±Ψ, from jetflex's arrays (docs/src/python.md).
 
     python python/examples/figure.py [OUT.png]
 

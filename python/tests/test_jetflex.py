@@ -43,7 +43,7 @@ def py_run(model_d: Path) -> jetflex.Result:
 def test_summary_equals_the_clis_field_for_field(py_run: jetflex.Result, cli_run: Path) -> None:
     want = json.loads((cli_run / "summary.json").read_text())
     assert py_run.summary == want
-    # Not vacuous: the run oscillates, as the README's Model D table says.
+    # Not vacuous: the run oscillates, as the manual's Model D printout says (docs/src/run-outputs.md).
     assert py_run.summary["actuators"][0]["sustained"] is True
     assert 1.0 < py_run.summary["actuators"][0]["frequency_hz"] < 5.0
 

@@ -27,7 +27,7 @@ pub use pixels::{PixelDiff, Rect, diff_image};
 pub const DEFAULT_TOLERANCE: u8 = 6;
 /// Pixels allowed beyond the tolerance. The cross-machine noise puts none there; the smallest
 /// defect the meta-test injects (a 6×6-pixel piece of an actuator missing) puts about 30 there,
-/// a pose 0.02 rad off about 60 (the README's meta-test table has each figure). 8 leaves a few
+/// a pose 0.02 rad off about 60 (the manual's meta-test table, docs/src/golden.md, has each figure). 8 leaves a few
 /// pixels for a rasteriser that rounds one edge pixel differently.
 pub const DEFAULT_MAX_PIXELS: u32 = 8;
 

@@ -16,7 +16,7 @@ use crate::actuator::{ActuatorParams, Preset, lpm_to_m3s, m3s_to_lpm};
 use crate::error::{Error, READ_SCENE, Result};
 use crate::jet::AIR_DENSITY;
 
-/// Default time step (s), chosen by measured accuracy (README, "Time step";
+/// Default time step (s), chosen by measured accuracy (docs/src/time-step.md;
 /// `JETFLEX_STUDY=all cargo bench --bench convergence`): with [`DEFAULT_SOLVER_ITERATIONS`] it is the cheapest
 /// setting that keeps every Table II chain's frequency within 0.1% of a converged run (worst
 /// 0.085%, Model C at 60 L/min). Rapier's joint springs are implicit, so stability is not the
@@ -47,7 +47,7 @@ pub const MAX_SEGMENTS: usize = 64;
 
 /// Largest coordinate of any position in a scene (mm): 10 m. Rapier computes in f32, whose
 /// resolution at 10 m is 0.95 µm, 0.1% of the 1 mm contact distance and 0.5% of a body's resting
-/// contact depth (0.2 mm). Measured (README, Limits; `tests/safety.rs`): a resting box moves
+/// contact depth (0.2 mm). Measured (docs/src/limits.md; `tests/safety.rs`): a resting box moves
 /// 0.02 µm between the origin and 9.9 m, a fixed-base chain's frequency 7·10⁻⁸ at 10 m but
 /// 3.5·10⁻⁵ at 1 km, and walker4 walked backwards 100 m out.
 pub const MAX_COORDINATE_MM: f64 = 10_000.0;

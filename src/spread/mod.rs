@@ -214,7 +214,7 @@ pub fn check(scene: &Scene, k: usize) -> Result<()> {
         return Err(Error::BadArgument {
             arg: "--spread",
             message: format!(
-                "must be between 2 and {MAX_MEMBERS} (got {k}): the members are the scene and the variants of the README's \"Error bars\""
+                "must be between 2 and {MAX_MEMBERS} (got {k}): the members are the scene and the variants of the manual's \"Error bars\" (docs/src/spread.md)"
             ),
         });
     }

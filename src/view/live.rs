@@ -323,7 +323,7 @@ mod tests {
     #[test]
     fn a_slider_moves_the_frequency_and_psi_as_set_would() {
         // Model D at 60 L/min, the slider moved to 30 L/min at t = 2 s: over 6–10 s it runs as
-        // the scene with `--set actuator[0].flow_lpm=30` does (the README's 60 → 30 L/min
+        // the scene with `--set actuator[0].flow_lpm=30` does (docs/src/view.md's 60 → 30 L/min
         // frequency change), and Ψ is Ψ(30 L/min) exactly.
         let dir = tempfile::tempdir().expect("a temporary directory");
         let path = model_d(dir.path(), 60.0);

@@ -264,17 +264,47 @@ impl RodRun {
     }
 }
 
-/// The rows of the README table whose header line starts with `header`: each row's cells,
-/// trimmed, without the header and the `| --- |` line. Panics (a test failure) when the README
-/// has no such table: a test that holds the README must find what it holds.
-pub fn readme_table(header: &str) -> Vec<Vec<String>> {
-    // Read once for the whole test binary: every held figure comes from the same file.
-    static README: std::sync::OnceLock<String> = std::sync::OnceLock::new();
-    let text = README.get_or_init(|| std::fs::read_to_string(root().join("README.md")).unwrap());
-    let mut lines = text.lines().skip_while(|l| !l.starts_with(header));
+/// The manual's text: README.md, then the pages of docs/src in docs/src/SUMMARY.md's order (the
+/// figures the tests hold live in the manual's tables, most of them in docs/src).
+pub fn manual_text() -> &'static str {
+    // Read once for the whole test binary: every held figure comes from the same files.
+    static MANUAL: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+    MANUAL.get_or_init(|| {
+        let read = |p: &std::path::Path| {
+            std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+        };
+        let src = root().join("docs/src");
+        let mut text = read(&root().join("README.md"));
+        let mut seen = Vec::new();
+        for line in read(&src.join("SUMMARY.md")).lines() {
+            // `- [Title](page.md)` (or `[Title](page.md)` for a prefix chapter)
+            let Some((_, rest)) = line.split_once("](") else {
+                continue;
+            };
+            let Some((page, _)) = rest.split_once(')') else {
+                continue;
+            };
+            let page = page.split('#').next().unwrap_or_default();
+            if page.ends_with(".md") && !seen.iter().any(|p| p == page) {
+                seen.push(page.to_string());
+                text.push('\n');
+                text.push_str(&read(&src.join(page)));
+            }
+        }
+        assert!(!seen.is_empty(), "docs/src/SUMMARY.md lists no pages");
+        text
+    })
+}
+
+/// The rows of the manual's table whose header line starts with `header` (README.md, then
+/// docs/src in SUMMARY order: [`manual_text`]): each row's cells, trimmed, without the header
+/// and the `| --- |` line. Panics (a test failure) when the manual has no such table: a test that
+/// holds the manual must find what it holds.
+pub fn manual_table(header: &str) -> Vec<Vec<String>> {
+    let mut lines = manual_text().lines().skip_while(|l| !l.starts_with(header));
     assert!(
         lines.next().is_some(),
-        "README.md has no table starting `{header}`"
+        "the manual (README.md and docs/src/*.md) has no table starting `{header}`"
     );
     lines
         .skip(1)
@@ -288,9 +318,9 @@ pub fn readme_table(header: &str) -> Vec<Vec<String>> {
         .collect()
 }
 
-/// A number as the README prints it (`+0.35%`, `−0.06%`, `6.4717 Hz`, `15.43°`): its value and
+/// A number as the manual prints it (`+0.35%`, `−0.06%`, `6.4717 Hz`, `15.43°`): its value and
 /// its stated precision, one unit of its last digit.
-pub fn readme_figure(cell: &str) -> Option<(f64, f64)> {
+pub fn manual_figure(cell: &str) -> Option<(f64, f64)> {
     let s = cell.replace('−', "-");
     let num: String = s
         .trim()
@@ -302,33 +332,33 @@ pub fn readme_figure(cell: &str) -> Option<(f64, f64)> {
     Some((value, 10f64.powi(-(decimals as i32))))
 }
 
-/// Of two signed errors, the one larger in size (the README quotes the signed worst).
+/// Of two signed errors, the one larger in size (the manual quotes the signed worst).
 pub fn worse(a: f64, b: f64) -> f64 {
     if b.abs() > a.abs() { b } else { a }
 }
 
-/// The README's table of the checks without the jet.
+/// The manual's table of the checks without the jet (docs/src/references.md).
 pub const NO_JET: &str = "| check (no jet; Rapier, 1 ms × 1)";
 
-/// Holds `measured` against the README cell in the table starting `header`, row `label`
+/// Holds `measured` against the manual's cell in the table starting `header`, row `label`
 /// (its first cell starts with it), column `col` (0 = the first after the label), at 3× the
 /// precision the cell is printed to. `Err` names the cell and both numbers.
-pub fn hold_readme(header: &str, label: &str, col: usize, measured: f64) -> Result<(), String> {
-    let rows = readme_table(header);
+pub fn hold_manual(header: &str, label: &str, col: usize, measured: f64) -> Result<(), String> {
+    let rows = manual_table(header);
     let row = rows
         .iter()
         .find(|r| r[0].starts_with(label))
-        .ok_or_else(|| format!("README `{header}` has no row `{label}`"))?;
+        .ok_or_else(|| format!("manual `{header}` has no row `{label}`"))?;
     let cell = row
         .get(col + 1)
-        .ok_or_else(|| format!("README `{header}` row `{label}` has no column {col}"))?;
+        .ok_or_else(|| format!("manual `{header}` row `{label}` has no column {col}"))?;
     let (value, unit) =
-        readme_figure(cell).ok_or_else(|| format!("README `{label}`: `{cell}` is not a figure"))?;
+        manual_figure(cell).ok_or_else(|| format!("manual `{label}`: `{cell}` is not a figure"))?;
     if (measured - value).abs() <= 3.0 * unit {
         Ok(())
     } else {
         Err(format!(
-            "README `{label}` column {col}: `{cell}`, measured {measured:+.4} (held at ±{:.4})",
+            "manual `{label}` column {col}: `{cell}`, measured {measured:+.4} (held at ±{:.4})",
             3.0 * unit
         ))
     }
