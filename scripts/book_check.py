@@ -201,7 +201,7 @@ def _git_status(repo: Path):
     return p.stdout if p.returncode == 0 else None
 
 
-def run_blocks(files: list, repo: Path, bin_dir: Path, timeout: float = 300.0) -> list:
+def run_blocks(files: list, repo: Path, bin_dir: Path, timeout: float = 300.0, say=print) -> list:
     """Runs every runnable block of `files`; returns the problems. Each block runs under
     `bash -euo pipefail` in a fresh scratch directory holding a copy of the repository's
     scenes/, with `bin_dir` first on PATH."""
@@ -213,9 +213,9 @@ def run_blocks(files: list, repo: Path, bin_dir: Path, timeout: float = 300.0) -
         problems += bad
         for line, code in blocks:
             where = f"{md.relative_to(repo) if repo in md.parents else md}:{line}"
-            print(f"── {where}")
+            say(f"── {where}")
             for l in code.splitlines():
-                print(f"   $ {l}")
+                say(f"   $ {l}")
             with tempfile.TemporaryDirectory(prefix="jetflex-book-") as tmp:
                 if (repo / "scenes").is_dir():
                     shutil.copytree(repo / "scenes", Path(tmp) / "scenes")
@@ -238,18 +238,18 @@ def run_blocks(files: list, repo: Path, bin_dir: Path, timeout: float = 300.0) -
                 dt = time.monotonic() - t0
             ran += 1
             if rc == 0:
-                print(f"   ok in {dt:.2f} s")
+                say(f"   ok in {dt:.2f} s")
             else:
-                print(f"   FAILED (exit {rc}) in {dt:.2f} s; its output:")
+                say(f"   FAILED (exit {rc}) in {dt:.2f} s; its output:")
                 for l in output.splitlines()[-40:]:
-                    print(f"   | {l}")
+                    say(f"   | {l}")
                 problems.append(f"{where}: runnable block exited {rc}")
     if ran == 0:
         problems.append("no runnable blocks found: the marker or the page list is broken")
     after = _git_status(repo)
     if before is not None and after != before:
         problems.append(f"the runnable blocks changed the repository's `git status`:\n{after}")
-    print(f"{ran} runnable blocks in {time.monotonic() - t_all:.1f} s")
+    say(f"{ran} runnable blocks in {time.monotonic() - t_all:.1f} s")
     return problems
 
 
@@ -277,13 +277,21 @@ def self_test(mdbook: str) -> list:
         (src / "b.md").write_text(
             "# B\n\n## B part\n\n<!-- runnable -->\n```sh\ntest -f scenes/s.toml\necho ok > out.txt\n```\n\n"
             "<!-- runnable -->\n```sh\nfalse\n```\n\n<!-- runnable -->\ntext, not a fence\n\n"
-            "```sh\nfalse  # not marked: not run\n```\n"
+            "```sh\nfalse  # not marked: not run\n```\n\n<!-- runnable -->\n```text\nnot a command\n```\n"
         )
         (t / "repo" / "README.md").write_text(
             "# R\n\n[ok](docs/src/b.md#b-part) [bad anchor](docs/src/b.md#none) [missing](docs/x.md)"
             " `[in code](nowhere.md)`\n"
         )
         book = t / "repo" / "docs"
+        # mdBook 0.5.4 logs a missing {{#include}} as an ERROR and still exits 0
+        (src / "c.md").write_text("# C\n\n{{#include missing.md}}\n")
+        (src / "SUMMARY.md").write_text("# Summary\n\n- [A](a.md)\n- [B](b.md)\n- [C](c.md)\n")
+        got = build(book, mdbook)
+        if not any("missing.md" in p for p in got):
+            problems.append(f"self-test: a missing include should fail the build: {got}")
+        (src / "c.md").unlink()
+        (src / "SUMMARY.md").write_text("# Summary\n\n- [A](a.md)\n- [B](b.md)\n")
         got = build(book, mdbook)
         if got:
             problems.append(f"self-test: the small book should build cleanly: {got}")
@@ -309,10 +317,15 @@ def self_test(mdbook: str) -> list:
         before = subprocess.run(["git", "init", "-q", str(t / "repo")], capture_output=True)
         if before.returncode == 0:
             subprocess.run(["git", "-C", str(t / "repo"), "add", "-A"], capture_output=True)
-        run = run_blocks([src / "b.md"], t / "repo", t, timeout=60)
-        if not (len(run) == 2 and any("b.md:12: runnable block exited 1" in p for p in run)
-                and any("not followed by a ```sh" in p for p in run)):
-            problems.append(f"self-test: b.md should have a failing block and a bad marker: {run}")
+        run = run_blocks([src / "b.md"], t / "repo", t, timeout=60, say=lambda *_: None)
+        if not (len(run) == 3 and any("b.md:12: runnable block exited 1" in p for p in run)
+                and sum("not followed by a ```sh" in p for p in run) == 2):
+            problems.append(f"self-test: b.md should have a failing block and two bad markers: {run}")
+        if before.returncode == 0:  # a block that writes into the repository is caught
+            (src / "c.md").write_text(f"<!-- runnable -->\n```sh\ntouch '{t / 'repo' / 'stray'}'\n```\n")
+            run = run_blocks([src / "c.md"], t / "repo", t, timeout=60, say=lambda *_: None)
+            if len(run) != 1 or "changed the repository's `git status`" not in run[0]:
+                problems.append(f"self-test: a block writing into the repository should fail: {run}")
     return problems
 
 
