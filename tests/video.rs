@@ -303,7 +303,7 @@ fn bad_video_settings_are_one_line_errors_naming_the_field() {
     let tmp = tempfile::tempdir().unwrap();
     let scene = root().join("scenes/model_d.toml");
     for (set, field, fix) in [
-        ("render.video=\"webm\"", "render.video", "\"mp4\""),
+        ("render.video=webm", "render.video", "\"mp4\""),
         (
             "render.video_bitrate_kbps=5",
             "render.video_bitrate_kbps",
