@@ -235,7 +235,7 @@ pub enum Command {
         out: Option<PathBuf>,
     },
     /// Render the frame at simulated time T as a PNG (for render tests: compare it with a
-    /// reference with `jetflex compare`).
+    /// reference with `jetflex compare`), and/or the clip from 0 to T as a GIF or MP4.
     Snapshot {
         /// The scene file (TOML).
         scene: PathBuf,
@@ -243,8 +243,12 @@ pub enum Command {
         #[arg(long, allow_negative_numbers = true)]
         at: f64,
         /// Output PNG.
-        #[arg(long)]
-        out: PathBuf,
+        #[arg(long, required_unless_present = "video")]
+        out: Option<PathBuf>,
+        /// Also (or instead) write the clip from t = 0 to --at, every frame `run` would capture,
+        /// as one file: a GIF or an MP4 as its name ends (.gif, .mp4).
+        #[arg(long, value_name = "FILE")]
+        video: Option<PathBuf>,
         /// Engine, flow and field overrides.
         #[command(flatten)]
         tweaks: StillTweaks,
@@ -693,11 +697,26 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             scene,
             at,
             out,
+            video,
             tweaks,
         } => {
             let s = tweaks.load(&scene)?;
-            crate::snapshot::snapshot(&s, at, &out)?;
-            println!("{} at t = {at} s → {}", scene.display(), out.display());
+            if let Some(v) = &video {
+                // Both paths checked before either is written.
+                crate::output::check_video_path(v, "--video")?;
+            }
+            if let Some(out) = &out {
+                crate::snapshot::snapshot(&s, at, out)?;
+                println!("{} at t = {at} s → {}", scene.display(), out.display());
+            }
+            if let Some(v) = &video {
+                let n = crate::snapshot::snapshot_video(&s, at, v)?;
+                println!(
+                    "{} from 0 to {at} s → {} ({n} frames)",
+                    scene.display(),
+                    v.display()
+                );
+            }
             Ok(())
         }
         Command::Compare {

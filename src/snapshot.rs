@@ -1,6 +1,7 @@
 //! `jetflex snapshot`: the frame a run shows at one simulated time, as a PNG, for render tests in
-//! a user's own CI. The scene is simulated up to that time only, and the frame is drawn exactly
-//! as `jetflex run` draws it (camera, follow, trail, overlay).
+//! a user's own CI, and with `--video` the clip up to that time as one GIF or MP4 file. The scene
+//! is simulated up to that time only, and the frames are drawn exactly as `jetflex run` draws
+//! them (camera, follow, trail, overlay).
 
 use std::path::Path;
 
@@ -41,6 +42,27 @@ pub fn snapshot_image(scene: &Scene, at: f64) -> Result<image::RgbaImage> {
         .expect("two capture times give two frames");
     let (frame, camera) = as_drawn(&short, Some(rig_centre(first)), last);
     Ok(renderer.render(&frame, &camera)?)
+}
+
+/// Simulates `scene` to `at` seconds and writes every frame `run` would capture up to there
+/// (from t = 0, at the scene's fps and playback) to `out`, a GIF or an MP4 as its name ends,
+/// atomically. Refuses, before simulating, a name that is neither and a file jetflex did not
+/// write. Returns the number of frames.
+pub fn snapshot_video(scene: &Scene, at: f64, out: &Path) -> Result<usize> {
+    check_at(at)?;
+    crate::output::check_video_path(out, "--video")?;
+    let short = scene.with_overrides(&Overrides {
+        duration: Some(at.max(scene.sim.dt)),
+        ..Default::default()
+    })?;
+    short.check_render_limits(short.render.frame_count(short.sim.duration))?;
+    // The adapter first, so a machine without one fails before simulating.
+    drop(Renderer::new(short.render.settings())?);
+    let mut run = crate::run::simulate(&short, true, &mut |_, _| {})?;
+    let frames = std::mem::take(&mut run.frames);
+    let images = crate::run::render_images(&short, frames, &mut |_| {})?;
+    crate::output::write_video_file(out, &images, &crate::run::mp4_settings(&short), "--video")?;
+    Ok(images.len())
 }
 
 /// `--at` must be a time between 0 and [`MAX_AT`].

@@ -328,3 +328,57 @@ fn bad_video_settings_are_one_line_errors_naming_the_field() {
     assert_eq!(o.status.code(), Some(2));
     assert!(error_line(&o).contains("render.gif"), "{}", error_line(&o));
 }
+
+#[test]
+fn snapshot_s_clip_is_the_run_s_frames_in_one_file_and_never_replaces_a_foreign_one() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = root().join("scenes/model_d.toml");
+    let s = scene.to_str().unwrap();
+    let o = jetflex(
+        tmp.path(),
+        &[
+            "snapshot", s, "--at", "1", "--video", "c.mp4", "--out", "f.png",
+        ],
+    );
+    assert!(o.status.success(), "{}", error_line(&o));
+    let o = jetflex(
+        tmp.path(),
+        &["snapshot", s, "--at", "1", "--video", "c.gif"],
+    );
+    assert!(o.status.success(), "{}", error_line(&o));
+    let o = jetflex(tmp.path(), &["run", s, "--duration", "1", "--out", "run"]);
+    assert!(o.status.success(), "{}", error_line(&o));
+    let png = pngs(&tmp.path().join("run"));
+    let clip = read_mp4(&tmp.path().join("c.mp4"));
+    assert_eq!(clip.frames.len(), png.len(), "the run's 21 frames");
+    for (p, d) in png.iter().zip(&clip.frames) {
+        assert!(psnr(p, d) >= MIN_PSNR_DB);
+    }
+    // The PNG is the clip's last frame.
+    let last = image::open(tmp.path().join("f.png")).unwrap().to_rgba8();
+    assert_eq!(&last, png.last().unwrap());
+    let gif = gif::DecodeOptions::new()
+        .read_info(std::fs::File::open(tmp.path().join("c.gif")).unwrap())
+        .unwrap()
+        .into_iter()
+        .count();
+    assert_eq!(gif, png.len());
+    // A file jetflex did not write, and a name that is no video: exit 2, nothing touched.
+    std::fs::write(tmp.path().join("mine.mp4"), b"mine").unwrap();
+    for (v, says) in [
+        ("mine.mp4", "not a video jetflex wrote"),
+        ("c.webm", ".gif or .mp4"),
+    ] {
+        let o = jetflex(
+            tmp.path(),
+            &["snapshot", s, "--at", "1", "--video", v, "--out", "g.png"],
+        );
+        assert_eq!(o.status.code(), Some(2), "{v}");
+        assert!(error_line(&o).contains(says), "{v}: {}", error_line(&o));
+        assert!(
+            !tmp.path().join("g.png").exists(),
+            "{v}: the PNG is not written either"
+        );
+    }
+    assert_eq!(std::fs::read(tmp.path().join("mine.mp4")).unwrap(), b"mine");
+}

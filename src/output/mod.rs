@@ -81,6 +81,68 @@ pub fn png_is_ours(path: &Path) -> bool {
         .any(|t| t.keyword == "Software" && t.text.split(' ').next() == Some(PNG_SOFTWARE))
 }
 
+/// The two video formats jetflex writes, as a file's name asks for them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum VideoKind {
+    /// An animated GIF (`.gif`).
+    Gif,
+    /// An H.264 MP4 (`.mp4`).
+    Mp4,
+}
+
+impl VideoKind {
+    /// The format `path`'s extension names (`.gif`, `.mp4`, any case), if it names one.
+    pub fn of(path: &Path) -> Option<Self> {
+        let ext = path.extension()?.to_str()?.to_ascii_lowercase();
+        match ext.as_str() {
+            "gif" => Some(Self::Gif),
+            "mp4" => Some(Self::Mp4),
+            _ => None,
+        }
+    }
+
+    /// Whether the file at `path` is a video of this kind that jetflex wrote.
+    pub fn is_ours(self, path: &Path) -> bool {
+        match self {
+            Self::Gif => gif_is_ours(path),
+            Self::Mp4 => mp4_is_ours(path),
+        }
+    }
+}
+
+/// Writes `frames` as the video `path`'s name asks for (`.gif` or `.mp4`), atomically, at
+/// `settings` (a GIF takes only its fps). Refuses, touching nothing, a `path` that names
+/// neither or that holds a file jetflex did not write; `arg` names the option in errors.
+pub fn write_video_file(
+    path: &Path,
+    frames: &[image::RgbaImage],
+    settings: &Mp4Settings,
+    arg: &'static str,
+) -> Result<VideoKind> {
+    let kind = check_video_path(path, arg)?;
+    match kind {
+        VideoKind::Gif => write_gif(path, frames, settings.fps)?,
+        VideoKind::Mp4 => drop(write_mp4(path, frames, settings)?),
+    }
+    Ok(kind)
+}
+
+/// The video `path` asks for, if jetflex may write it there: its name ends in `.gif` or `.mp4`
+/// and it is absent or a video of that kind jetflex wrote. `arg` names the option in errors.
+pub fn check_video_path(path: &Path, arg: &'static str) -> Result<VideoKind> {
+    let Some(kind) = VideoKind::of(path) else {
+        return Err(Error::BadArgument {
+            arg,
+            message: format!(
+                "{}: name a .gif or .mp4 file (the name says which to write)",
+                path.display()
+            ),
+        });
+    };
+    may_replace_file(path, "video", |p| kind.is_ours(p))?;
+    Ok(kind)
+}
+
 /// Writes an RGBA image as a PNG file, atomically.
 pub fn write_png(img: &image::RgbaImage, path: &Path) -> Result<()> {
     write_atomic(path, &png_bytes(img, path)?)

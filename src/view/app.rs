@@ -487,7 +487,7 @@ impl App {
         let scripted = self.record_to.is_some();
         let (path, mp4) = match self.record_to.take() {
             Some(p) => {
-                let mp4 = super::record_format(&p) == Some(crate::scene::VideoFormat::Mp4);
+                let mp4 = crate::output::VideoKind::of(&p) == Some(crate::output::VideoKind::Mp4);
                 (p, mp4)
             }
             None => {

@@ -24,15 +24,6 @@ use crate::scene::SetField;
 
 pub use input::Orbit;
 
-/// The video a recording's file name asks for: `.gif` or `.mp4` (any case).
-pub fn record_format(path: &std::path::Path) -> Option<crate::scene::VideoFormat> {
-    let ext = path.extension()?.to_str()?.to_ascii_lowercase();
-    match ext.as_str() {
-        "gif" => Some(crate::scene::VideoFormat::Gif),
-        "mp4" => Some(crate::scene::VideoFormat::Mp4),
-        _ => None,
-    }
-}
 pub use live::{FlowControl, FlowTarget, Live};
 
 /// What `jetflex view` was asked to do.
@@ -123,21 +114,7 @@ pub fn view(opts: ViewOptions) -> Result<ViewStats> {
                     .into(),
             });
         }
-        match record_format(p) {
-            Some(crate::scene::VideoFormat::Mp4) => {
-                crate::output::may_replace_file(p, "video", crate::output::mp4_is_ours)?
-            }
-            Some(_) => crate::output::may_replace_file(p, "video", crate::output::gif_is_ours)?,
-            None => {
-                return Err(Error::BadArgument {
-                    arg: "--record",
-                    message: format!(
-                        "{}: name a .gif or .mp4 file (the name says which to write)",
-                        p.display()
-                    ),
-                });
-            }
-        }
+        crate::output::check_video_path(p, "--record")?;
     }
     // The scene first: a bad one is an error before any window opens.
     let live = Live::load(&opts.scene, &opts.sets)?;
