@@ -99,7 +99,7 @@ pub enum Command {
     Run {
         /// The scene file (TOML).
         scene: PathBuf,
-        /// Output directory [default: out/<scene>]; replaced if it exists.
+        /// Output directory [default: `out/<scene>`]; replaced if it exists.
         #[arg(long)]
         out: Option<PathBuf>,
         /// Segments per actuator (overrides the scene).
@@ -125,8 +125,8 @@ pub enum Command {
         /// median [min, max] (2..=12).
         #[arg(long, value_name = "K")]
         spread: Option<usize>,
-        /// Override a scene field: FIELD=VALUE, e.g. ground.friction=0.4 or
-        /// actuator[*].flow_lpm=90 (repeatable).
+        /// Override a scene field: FIELD=VALUE, e.g. `ground.friction=0.4` or
+        /// `actuator[*].flow_lpm=90` (repeatable).
         #[arg(long = "set", value_name = "FIELD=VALUE", value_parser = parse_set)]
         set: Vec<SetField>,
         /// `strict`: refuse (exit 2) an actuator whose flow is outside its model's measured
@@ -163,8 +163,8 @@ pub enum Command {
         /// speed and regime against it, with two a map over both.
         #[arg(long, value_name = "FIELD=LO:HI:STEP", value_parser = parse_vary, allow_hyphen_values = true)]
         vary: Vec<Vary>,
-        /// Override a scene field: FIELD=VALUE applied to every case, e.g. ground.friction=0.4 or
-        /// actuator[*].flow_lpm=90 (repeatable).
+        /// Override a scene field: FIELD=VALUE applied to every case, e.g.
+        /// `ground.friction=0.4` or `actuator[*].flow_lpm=90` (repeatable).
         #[arg(long = "set", value_name = "FIELD=VALUE", value_parser = parse_set)]
         set: Vec<SetField>,
 
@@ -310,8 +310,8 @@ pub enum Command {
         /// `strict`: refuse an actuator outside its measured envelope (overrides `sim.envelope`).
         #[arg(long, value_enum)]
         envelope: Option<EnvelopeArg>,
-        /// Override a scene field: FIELD=VALUE, e.g. ground.friction=0.4 or
-        /// actuator[*].flow_lpm=90 (repeatable).
+        /// Override a scene field: FIELD=VALUE, e.g. `ground.friction=0.4` or
+        /// `actuator[*].flow_lpm=90` (repeatable).
         #[arg(long = "set", value_name = "FIELD=VALUE", value_parser = parse_set)]
         set: Vec<SetField>,
     },
@@ -336,8 +336,8 @@ pub struct StillTweaks {
     /// Air flow per actuator in L/min (overrides the scene).
     #[arg(long)]
     flow: Option<f64>,
-    /// Override a scene field: FIELD=VALUE, e.g. ground.friction=0.4 or
-    /// actuator[*].flow_lpm=90 (repeatable).
+    /// Override a scene field: FIELD=VALUE, e.g. `ground.friction=0.4` or
+    /// `actuator[*].flow_lpm=90` (repeatable).
     #[arg(long = "set", value_name = "FIELD=VALUE", value_parser = parse_set)]
     set: Vec<SetField>,
 }

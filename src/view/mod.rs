@@ -1,11 +1,11 @@
 //! `jetflex view SCENE`: a live window on the same loop as `run`. The simulation runs on its
-//! own thread ([`stepper`]) on a fixed time step toward a real-time target (slowing down, never
+//! own thread (`stepper`) on a fixed time step toward a real-time target (slowing down, never
 //! skipping physics, when the machine cannot keep up), and publishes the frame `run` would
-//! capture at its current step; the window ([`app`]) draws that `Frame` with the project's
-//! [`crate::render::Renderer`], shows it beside an egui panel ([`panel`]: flow sliders, the
+//! capture at its current step; the window (`app`) draws that `Frame` with the project's
+//! [`crate::render::Renderer`], shows it beside an egui panel (`panel`: flow sliders, the
 //! scene, strip charts, a rig's footfalls), and passes the user's controls back. The window
 //! reads the simulation's output and writes nothing into physics but the controls (flows,
-//! pause, reset) the stepper applies. The scene file is watched ([`reload`]): saving it reloads
+//! pause, reset) the stepper applies. The scene file is watched (`reload`): saving it reloads
 //! the scene, a bad edit shows its error and keeps the last good scene running.
 //!
 //! Built with the `view` feature (on by default).
