@@ -99,7 +99,8 @@ pub enum Command {
     Run {
         /// The scene file (TOML).
         scene: PathBuf,
-        /// Output directory [default: `out/<scene>`]; replaced if it exists.
+        /// Output directory [default: out/ and the scene file's name, e.g. out/model_d for
+        /// scenes/model_d.toml]; replaced if it exists.
         #[arg(long)]
         out: Option<PathBuf>,
         /// Segments per actuator (overrides the scene).
