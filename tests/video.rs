@@ -382,3 +382,40 @@ fn snapshot_s_clip_is_the_run_s_frames_in_one_file_and_never_replaces_a_foreign_
     }
     assert_eq!(std::fs::read(tmp.path().join("mine.mp4")).unwrap(), b"mine");
 }
+
+#[test]
+fn an_odd_frame_size_is_padded_to_even_and_decodes_to_the_frames() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = root().join("scenes/model_d.toml");
+    let s = scene.to_str().unwrap();
+    let sets = ["--set", "render.width=201", "--set", "render.height=151"];
+    let mut args = vec![
+        "run",
+        s,
+        "--duration",
+        "0.5",
+        "--video",
+        "mp4",
+        "--out",
+        "out",
+    ];
+    args.extend(sets);
+    let o = jetflex(tmp.path(), &args);
+    assert!(o.status.success(), "{}", error_line(&o));
+    let png = pngs(&tmp.path().join("out"));
+    assert_eq!(png[0].dimensions(), (201, 151));
+    let read = read_mp4(&tmp.path().join("out/model_d.mp4"));
+    assert_eq!((read.width, read.height), (202, 152));
+    assert_eq!(read.frames.len(), png.len());
+    for (p, d) in png.iter().zip(&read.frames) {
+        assert!(psnr(p, d) >= MIN_PSNR_DB, "{:.1} dB", psnr(p, d));
+        // The added column and row repeat the last ones (within the codec's error).
+        for y in 0..151 {
+            let (a, b) = (d.get_pixel(200, y), d.get_pixel(201, y));
+            assert!(
+                (0..3).all(|c| (a[c] as i32 - b[c] as i32).abs() <= 24),
+                "row {y}: {a:?} {b:?}"
+            );
+        }
+    }
+}
