@@ -168,6 +168,8 @@ fn run_both(tmp: &Path, scene: &str, duration: &str, fps: f64) -> (u64, u64, f64
         ],
     );
     assert!(o.status.success(), "{}", error_line(&o));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!err.contains("OpenH264"), "the encoder is quiet: {err}");
     let out = tmp.join("out");
     let name = scene.file_stem().unwrap().to_str().unwrap();
     let mp4 = out.join(format!("{name}.mp4"));

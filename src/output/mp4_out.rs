@@ -264,6 +264,23 @@ pub fn encode_mp4(
     let mut encoder =
         openh264::encoder::Encoder::with_api_config(openh264::OpenH264API::from_source(), config)
             .map_err(|e| err(format!("cannot start the H.264 encoder: {e}")))?;
+    // OpenH264 logs its parameter checks to stderr when it starts, at warning level, before
+    // openh264-rs applies the configured (quiet) trace level; among them that a bitrate "can't be
+    // controlled" without frame skipping, which jetflex turns off on purpose (the size cap
+    // re-encodes instead). The library never prints: quiet it first. SetOption takes the trace
+    // level before initialisation (welsEncoderExt.cpp, CWelsH264SVCEncoder::SetOption).
+    let mut quiet = openh264_sys2::WELS_LOG_QUIET as std::os::raw::c_int;
+    // SAFETY: the encoder was created (WelsCreateSVCEncoder) by with_api_config, and the option
+    // points to a live int for the call's duration, as the API asks.
+    let rc = unsafe {
+        encoder.raw_api().set_option(
+            openh264_sys2::ENCODER_OPTION_TRACE_LEVEL,
+            (&raw mut quiet).cast(),
+        )
+    };
+    if rc != 0 {
+        return Err(err(format!("cannot quiet the H.264 encoder's log (code {rc})")));
+    }
     let metadata = muxide::api::Metadata::new()
         .with_title(settings.title())
         .with_language("und");
