@@ -165,12 +165,17 @@ def main() -> int:
     problems = [f"a cell failed:\n{ANSI.sub('', str(failed))}"] if failed is not None else check(nb)
     for p in problems:
         print(f"{args.notebook}: {p}", file=sys.stderr)
-    if problems:
+    if problems and args.out is None:
         print(f"{args.notebook}: FAILED; the executed copy is {out}", file=sys.stderr)
         return 1
     shutil.rmtree(tmp)
-    print(f"{args.notebook}: ok: every cell ran, nothing on stderr, the tagged plots and video are there"
-          + (f"; executed copy: {out}" if args.out else ""))
+    if problems:
+        print(f"{args.notebook}: FAILED; the executed copy is {out}", file=sys.stderr)
+        return 1
+    print(
+        f"{args.notebook}: ok: every cell ran, nothing on stderr (but OpenH264's known line), "
+        "the tagged plots and the video are there" + (f"; executed copy: {out}" if args.out else "")
+    )
     return 0
 
 
