@@ -9,8 +9,7 @@ written. A copy is executed with nbclient in the notebook's folder (the cwd a us
 cell within --timeout seconds, and the run fails on:
 
 - a cell that raises (the error and the cell are printed);
-- any output on stderr (a warning, e.g. an actuator outside its measured envelope), but for
-  OpenH264's one known line (KNOWN_STDERR);
+- any output on stderr (a warning, e.g. an actuator outside its measured envelope);
 - a cell tagged ``expect-png`` without an ``image/png`` output (a matplotlib figure), or one
   tagged ``expect-mp4`` without an HTML ``<video`` output embedding ``data:video/mp4;base64,``;
   and a notebook without any such tags.
@@ -39,13 +38,6 @@ from traitlets.config import Config
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT = ROOT / "python" / "examples" / "quickstart.ipynb"
-# Printed by OpenH264 itself, on the process's stderr, whenever jetflex starts its H.264 encoder
-# (rate control by bitrate with frame skipping off, which jetflex wants: every frame kept). The
-# CLI prints it too; the line carries the encoder's address.
-KNOWN_STDERR = re.compile(
-    r"^\[OpenH264\] this = 0x[0-9a-fA-Fx]+, Warning:bEnableFrameSkip = 0,bitrate can't be controlled "
-    r"for RC_QUALITY_MODE,RC_BITRATE_MODE and RC_TIMESTAMP_MODE without enabling skip frame\.$"
-)
 ANSI = re.compile(r"\x1b\[[0-9;]*[A-Za-z]")
 VIDEO = re.compile(r"<video\b[^>]*>.*?\bsrc=\"data:video/mp4;base64,[A-Za-z0-9+/=]{100,}", re.S)
 
@@ -88,7 +80,7 @@ def check(nb: Any) -> List[str]:
             if o.output_type == "error":
                 problems.append(f"{where}: {o.ename}: {o.evalue}")
             if o.output_type == "stream" and o.name == "stderr":
-                lines = [line for line in o.text.splitlines() if line.strip() and not KNOWN_STDERR.match(line)]
+                lines = [line for line in o.text.splitlines() if line.strip()]
                 if lines:
                     problems.append(f"{where} wrote on stderr: {chr(10).join(lines)[:500]}")
         data = [o.get("data", {}) for o in outputs if o.output_type in ("display_data", "execute_result")]
@@ -173,7 +165,7 @@ def main() -> int:
         print(f"{args.notebook}: FAILED; the executed copy is {out}", file=sys.stderr)
         return 1
     print(
-        f"{args.notebook}: ok: every cell ran, nothing on stderr (but OpenH264's known line), "
+        f"{args.notebook}: ok: every cell ran, nothing on stderr, "
         "the tagged plots and the video are there" + (f"; executed copy: {out}" if args.out else "")
     )
     return 0
