@@ -151,8 +151,8 @@ fn pngs(out: &Path) -> Vec<image::RgbaImage> {
 }
 
 /// Runs `scene` for `duration` s with `--video both` into `tmp/out`; checks the MP4 against
-/// the PNGs and the GIF; returns (MP4 bytes, GIF bytes, worst PSNR).
-fn run_both(tmp: &Path, scene: &str, duration: &str, fps: f64) -> (u64, u64, f64) {
+/// the PNGs, and that it is smaller than the GIF of the same frames.
+fn run_both(tmp: &Path, scene: &str, duration: &str, fps: f64) {
     let scene = root().join(scene);
     let o = jetflex(
         tmp,
@@ -217,23 +217,28 @@ fn run_both(tmp: &Path, scene: &str, duration: &str, fps: f64) -> (u64, u64, f64
         .unwrap()
         .len();
     let mp4 = std::fs::metadata(&mp4).unwrap().len();
-    (mp4, gif, worst)
+    assert!(mp4 < gif, "MP4 {mp4} B, GIF {gif} B");
+    eprintln!("{name} {duration} s: MP4 {mp4} B, GIF {gif} B, worst frame {worst:.1} dB");
 }
 
 #[test]
 fn model_d_s_mp4_decodes_to_its_frames_and_is_smaller_than_its_gif() {
-    let tmp = tempfile::tempdir().unwrap();
-    let (mp4, gif, worst) = run_both(tmp.path(), "scenes/model_d.toml", "1", 20.0);
-    assert!(mp4 < gif, "MP4 {mp4} B, GIF {gif} B");
-    eprintln!("model_d 1 s: MP4 {mp4} B, GIF {gif} B, worst {worst:.1} dB");
+    run_both(
+        tempfile::tempdir().unwrap().path(),
+        "scenes/model_d.toml",
+        "1",
+        20.0,
+    );
 }
 
 #[test]
 fn the_quadruped_s_walk_decodes_at_full_frame_rate_and_is_smaller_than_its_gif() {
-    let tmp = tempfile::tempdir().unwrap();
-    let (mp4, gif, worst) = run_both(tmp.path(), "scenes/quadruped.toml", "1.5", 20.0);
-    assert!(mp4 < gif, "MP4 {mp4} B, GIF {gif} B");
-    eprintln!("quadruped 1.5 s: MP4 {mp4} B, GIF {gif} B, worst {worst:.1} dB");
+    run_both(
+        tempfile::tempdir().unwrap().path(),
+        "scenes/quadruped.toml",
+        "1.5",
+        20.0,
+    );
 }
 
 #[test]

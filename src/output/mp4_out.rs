@@ -233,6 +233,12 @@ pub fn encode_mp4(
     let Some(first) = frames.first() else {
         return Err(err("no frames to write".into()));
     };
+    if frames.len() < 2 {
+        // MP4 gives a sample the time to the next one; a lone frame would last one tick.
+        return Err(err(
+            "one frame is not a video: run for at least two frames (longer than render.playback / render.fps), or write a PNG".into(),
+        ));
+    }
     let (w, h) = first.dimensions();
     if frames.iter().any(|f| f.dimensions() != (w, h)) {
         return Err(err("frames differ in size".into()));
@@ -279,7 +285,9 @@ pub fn encode_mp4(
         )
     };
     if rc != 0 {
-        return Err(err(format!("cannot quiet the H.264 encoder's log (code {rc})")));
+        return Err(err(format!(
+            "cannot quiet the H.264 encoder's log (code {rc})"
+        )));
     }
     let metadata = muxide::api::Metadata::new()
         .with_title(settings.title())
@@ -498,9 +506,13 @@ mod tests {
     }
 
     #[test]
-    fn no_frames_or_mixed_sizes_are_errors() {
+    fn no_frames_one_frame_or_mixed_sizes_are_errors() {
         let p = Path::new("x.mp4");
         assert!(encode_mp4(p, &[], &settings()).is_err());
+        let one = encode_mp4(p, &frames(1, 32, 32), &settings())
+            .unwrap_err()
+            .to_string();
+        assert!(one.contains("at least two frames"), "{one}");
         let mut f = frames(2, 32, 32);
         f.push(image::RgbaImage::new(16, 16));
         let e = encode_mp4(p, &f, &settings()).unwrap_err().to_string();
