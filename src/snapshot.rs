@@ -50,18 +50,17 @@ pub fn snapshot_image(scene: &Scene, at: f64) -> Result<image::RgbaImage> {
 /// write. Returns the number of frames.
 pub fn snapshot_video(scene: &Scene, at: f64, out: &Path) -> Result<usize> {
     check_at(at)?;
-    crate::output::check_video_path(out, "--video")?;
-    let short = scene.with_overrides(&Overrides {
+    let kind = crate::output::check_video_path(out, "--video")?;
+    let mut short = scene.with_overrides(&Overrides {
         duration: Some(at.max(scene.sim.dt)),
         ..Default::default()
     })?;
-    short.check_render_limits(short.render.frame_count(short.sim.duration))?;
-    // The adapter first, so a machine without one fails before simulating.
-    drop(Renderer::new(short.render.settings())?);
-    let mut run = crate::run::simulate(&short, true, &mut |_, _| {})?;
-    let frames = std::mem::take(&mut run.frames);
-    let images = crate::run::render_images(&short, frames, &mut |_| {})?;
-    crate::output::write_video_file(out, &images, &crate::run::mp4_settings(&short), "--video")?;
+    // The clip is drawn whatever the scene itself writes (its frames and videos may be off).
+    short.render.frames = true;
+    // The frame budget, then the adapter, are checked before simulating, as for `run`.
+    let (_, images) = crate::run::simulate_images(&short, true)?;
+    let settings = crate::run::mp4_settings(&short);
+    crate::output::write_video(kind, out, &images, &settings)?;
     Ok(images.len())
 }
 

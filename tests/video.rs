@@ -245,28 +245,24 @@ fn the_quadruped_s_walk_decodes_at_full_frame_rate_and_is_smaller_than_its_gif()
 fn a_size_cap_lowers_the_bitrate_and_keeps_every_frame() {
     let tmp = tempfile::tempdir().unwrap();
     let scene = root().join("scenes/model_d.toml");
+    // `run --video mp4` of 2 s of Model D into `out`, with `extra` arguments.
     let run = |out: &str, extra: &[&str]| {
-        let mut args = vec![
-            "run",
-            scene.to_str().unwrap(),
-            "--duration",
-            "2",
-            "--video",
-            "mp4",
-            "--set",
-            "render.video_bitrate_kbps=2000",
-            "--out",
-            out,
-        ];
+        let mut args = vec!["run", scene.to_str().unwrap(), "--duration", "2"];
+        args.extend_from_slice(&["--video", "mp4", "--out", out]);
         args.extend_from_slice(extra);
-        let o = jetflex(tmp.path(), &args);
+        jetflex(tmp.path(), &args)
+    };
+    let ok = |out: &str, extra: &[&str]| {
+        let o = run(out, extra);
         assert!(o.status.success(), "{}", error_line(&o));
         tmp.path().join(out).join("model_d.mp4")
     };
-    let free = run("free", &[]);
+    let rate = ["--set", "render.video_bitrate_kbps=2000"];
+    let free = ok("free", &rate);
     let free_bytes = std::fs::metadata(&free).unwrap().len();
     let cap_kib = (free_bytes / 1024 / 2).max(1);
-    let capped = run("cap", &["--max-kib", &cap_kib.to_string()]);
+    let cap = cap_kib.to_string();
+    let capped = ok("cap", &[&rate[..], &["--max-kib", &cap]].concat());
     let capped_bytes = std::fs::metadata(&capped).unwrap().len();
     assert!(
         capped_bytes <= cap_kib * 1024,
@@ -281,21 +277,7 @@ fn a_size_cap_lowers_the_bitrate_and_keeps_every_frame() {
     );
     assert!(!tmp.path().join("free/model_d.gif").exists());
     // A cap no bitrate reaches: an error naming the fix, and no output directory.
-    let o = jetflex(
-        tmp.path(),
-        &[
-            "run",
-            scene.to_str().unwrap(),
-            "--duration",
-            "2",
-            "--video",
-            "mp4",
-            "--max-kib",
-            "1",
-            "--out",
-            "tiny",
-        ],
-    );
+    let o = run("tiny", &["--max-kib", "1"]);
     assert_eq!(o.status.code(), Some(1), "{}", error_line(&o));
     assert!(
         error_line(&o).contains("raise --max-kib"),

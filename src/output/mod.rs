@@ -110,21 +110,18 @@ impl VideoKind {
     }
 }
 
-/// Writes `frames` as the video `path`'s name asks for (`.gif` or `.mp4`), atomically, at
-/// `settings` (a GIF takes only its fps). Refuses, touching nothing, a `path` that names
-/// neither or that holds a file jetflex did not write; `arg` names the option in errors.
-pub fn write_video_file(
+/// Writes `frames` to `path` as a video of `kind`, atomically, at `settings` (a GIF takes only
+/// its fps). The caller has checked `path` ([`check_video_path`]) before doing the work.
+pub fn write_video(
+    kind: VideoKind,
     path: &Path,
     frames: &[image::RgbaImage],
     settings: &Mp4Settings,
-    arg: &'static str,
-) -> Result<VideoKind> {
-    let kind = check_video_path(path, arg)?;
+) -> Result<()> {
     match kind {
-        VideoKind::Gif => write_gif(path, frames, settings.fps)?,
-        VideoKind::Mp4 => drop(write_mp4(path, frames, settings)?),
+        VideoKind::Gif => write_gif(path, frames, settings.fps),
+        VideoKind::Mp4 => write_mp4(path, frames, settings).map(drop),
     }
-    Ok(kind)
 }
 
 /// The video `path` asks for, if jetflex may write it there: its name ends in `.gif` or `.mp4`

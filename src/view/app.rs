@@ -43,9 +43,12 @@ struct App {
     /// Scripted `--record`: the file the recording from the start to `until` goes to, until
     /// it is written.
     record_to: Option<PathBuf>,
-    /// How a recording (G) is written: MP4 when the scene's `render.video` includes it, with
-    /// these settings (the fps from the capture interval at the time).
-    record_mp4: Option<crate::output::Mp4Settings>,
+    /// What a recording (G) is written as: an MP4 when the scene's `render.video` includes
+    /// it, else a GIF.
+    record_kind: crate::output::VideoKind,
+    /// The scene's video settings (bitrate, playback, name); the fps is the capture interval's
+    /// at the time of saving.
+    record_settings: crate::output::Mp4Settings,
     frames: usize,
     passes: usize,
     opened: Instant,
@@ -90,12 +93,12 @@ pub fn run(opts: ViewOptions, live: Live) -> Result<ViewStats> {
         shared.controls.lock().expect("controls").record = true;
     }
     let record_to = opts.record.clone();
-    let record_mp4 = live
-        .scene
-        .render
-        .video
-        .mp4()
-        .then(|| crate::run::mp4_settings(&live.scene));
+    let record_kind = if live.scene.render.video.mp4() {
+        crate::output::VideoKind::Mp4
+    } else {
+        crate::output::VideoKind::Gif
+    };
+    let record_settings = crate::run::mp4_settings(&live.scene);
     let screenshot = opts.screenshot.clone();
     let window_shot = opts.window_screenshot.clone();
     let ran = eframe::run_native(
@@ -142,7 +145,8 @@ pub fn run(opts: ViewOptions, live: Live) -> Result<ViewStats> {
                     window_pixels: None,
                     recorded: Vec::new(),
                     record_to,
-                    record_mp4,
+                    record_kind,
+                    record_settings,
                     frames: 0,
                     passes: 0,
                     opened: Instant::now(),
@@ -485,38 +489,26 @@ impl App {
             p.playback / p.capture_interval
         };
         let scripted = self.record_to.is_some();
-        let (path, mp4) = match self.record_to.take() {
+        // `--record`'s name was checked (a .gif or .mp4 jetflex may write) before the window.
+        let (path, kind) = match self.record_to.take() {
             Some(p) => {
-                let mp4 = crate::output::VideoKind::of(&p) == Some(crate::output::VideoKind::Mp4);
-                (p, mp4)
+                let kind = crate::output::VideoKind::of(&p).unwrap_or(self.record_kind);
+                (p, kind)
             }
             None => {
-                let ext = if self.record_mp4.is_some() {
-                    "mp4"
-                } else {
-                    "gif"
+                let ext = match self.record_kind {
+                    crate::output::VideoKind::Mp4 => "mp4",
+                    crate::output::VideoKind::Gif => "gif",
                 };
                 let stem = format!("{}_view", self.scene_name);
-                (fresh_name(&self.out_dir, &stem, ext), ext == "mp4")
+                (fresh_name(&self.out_dir, &stem, ext), self.record_kind)
             }
         };
-        let written = if mp4 {
-            let settings = crate::output::Mp4Settings {
-                fps,
-                ..self
-                    .record_mp4
-                    .clone()
-                    .unwrap_or_else(|| crate::output::Mp4Settings {
-                        fps,
-                        bitrate_kbps: None,
-                        playback: 1.0,
-                        name: self.scene_name.clone(),
-                    })
-            };
-            crate::output::write_mp4(&path, &frames, &settings).map(drop)
-        } else {
-            crate::output::write_gif(&path, &frames, fps)
+        let settings = crate::output::Mp4Settings {
+            fps,
+            ..self.record_settings.clone()
         };
+        let written = crate::output::write_video(kind, &path, &frames, &settings);
         match written {
             Ok(()) => self.status = format!("saved {} ({} frames)", path.display(), frames.len()),
             // Scripted: a recording that cannot be written fails the run.

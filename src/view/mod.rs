@@ -23,7 +23,6 @@ use crate::error::{Error, Result};
 use crate::scene::SetField;
 
 pub use input::Orbit;
-
 pub use live::{FlowControl, FlowTarget, Live};
 
 /// What `jetflex view` was asked to do.
