@@ -83,6 +83,7 @@ pub fn render_strobe(scene: &Scene, poses: usize, out: &Path) -> Result<f64> {
         // Free bodies and objects move: they are drawn with each pose, not in the background.
         solids: Vec::new(),
         overlay: Vec::new(),
+        marks: Vec::new(),
         ..first.clone()
     };
     let mut img = background.render(&bg_frame, &camera)?;

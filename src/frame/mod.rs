@@ -147,6 +147,32 @@ pub struct Frame {
     /// Lines of text drawn in the image's top-left corner, top to bottom (e.g. `"t = 1.250 s"`);
     /// empty draws none.
     pub overlay: Vec<String>,
+    /// Physics marks drawn over the scene (contact forces, thrust, joint frames, the centre of
+    /// mass, the support polygon, the sandbox's pull): see [`Mark`]. Empty draws none.
+    pub marks: Vec<Mark>,
+}
+
+/// One mark of a physics overlay, in world coordinates (m), drawn over the shaded scene.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Mark {
+    /// A straight segment from `from` to `to`; with `arrow`, a head at `to`.
+    Line {
+        /// Start (m).
+        from: Vec3,
+        /// End (m).
+        to: Vec3,
+        /// sRGB colour.
+        color: [u8; 3],
+        /// Draw an arrow head at `to`.
+        arrow: bool,
+    },
+    /// A dot at a point (a fixed size on screen).
+    Dot {
+        /// Where (m).
+        at: Vec3,
+        /// sRGB colour.
+        color: [u8; 3],
+    },
 }
 
 /// How a [`Camera`] projects the scene onto the image.

@@ -92,6 +92,7 @@ fn frame_with(bend_deg: f32, jet_side: Option<f32>) -> Frame {
         ground_y: Some(0.0),
         terrain: None,
         overlay: Vec::new(),
+        marks: Vec::new(),
     }
 }
 
