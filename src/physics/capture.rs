@@ -54,32 +54,38 @@ impl Sim {
             let jet = jet_view(&a.spec, a.jet.flow, a.jet.stalled, s, tip, dir, lateral);
             frame.actuators.push(ActuatorView { segments, jet });
         }
-        for (s, bodies) in self.solids_in_world() {
-            let rb = &bodies[s.handle];
-            let pose = rb.position();
-            frame.solids.push(SolidView {
-                center: pose.translation,
-                rotation: pose.rotation,
-                shape: match s.spec.shape {
-                    Shape::Box { half_extents } => SolidShape::Box {
-                        half_extents: half_extents.as_vec3(),
+        for w in &self.worlds {
+            for (k, s) in w.solids.iter().enumerate() {
+                if !w.solid_shown(k) {
+                    continue;
+                }
+                let st = w.solid_state(k);
+                // The body's frame is its centre of mass (uniform density).
+                let (center, rotation) = (st.position.as_vec3(), st.rotation.as_quat());
+                frame.solids.push(SolidView {
+                    center,
+                    rotation,
+                    shape: match s.spec.shape {
+                        Shape::Box { half_extents } => SolidShape::Box {
+                            half_extents: half_extents.as_vec3(),
+                        },
+                        Shape::Capsule {
+                            radius,
+                            half_length,
+                        } => SolidShape::Capsule {
+                            radius: radius as f32,
+                            half_length: half_length as f32,
+                        },
+                        Shape::Sphere { radius } => SolidShape::Sphere {
+                            radius: radius as f32,
+                        },
                     },
-                    Shape::Capsule {
-                        radius,
-                        half_length,
-                    } => SolidShape::Capsule {
-                        radius: radius as f32,
-                        half_length: half_length as f32,
+                    role: match s.spec.role {
+                        Role::Body => SolidRole::Body,
+                        Role::Object => SolidRole::Object,
                     },
-                    Shape::Sphere { radius } => SolidShape::Sphere {
-                        radius: radius as f32,
-                    },
-                },
-                role: match s.spec.role {
-                    Role::Body => SolidRole::Body,
-                    Role::Object => SolidRole::Object,
-                },
-            });
+                });
+            }
         }
         frame
     }

@@ -105,7 +105,7 @@ pub(crate) enum Mount {
 }
 
 /// An actuator's bodies in the world, with its calibration and jet.
-#[derive(Debug)]
+#[derive(Clone, Debug)]
 pub struct ActuatorBody {
     /// The scene's description.
     pub spec: ActuatorSpec,

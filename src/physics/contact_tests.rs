@@ -143,7 +143,7 @@ fn solid_world(sim: &mut Sim) -> &mut super::world::World {
 /// Sets solid 0's linear velocity.
 fn push(sim: &mut Sim, v: DVec3) {
     let w = solid_world(sim);
-    let h = w.solids[0].handle;
+    let h = w.solids[0].handle.unwrap();
     w.bodies_mut()[h].set_linvel(v.as_vec3(), true);
 }
 

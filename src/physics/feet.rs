@@ -59,7 +59,7 @@ impl RigHooks {
             co.set_active_hooks(co.active_hooks() | ActiveHooks::MODIFY_SOLVER_CONTACTS);
             feet.push(Foot {
                 collider: tip,
-                body: solids[s].handle,
+                body: solids[s].handle.expect("a body is there from the start"),
                 forward_local: solids[s].spec.forward.as_vec3(),
                 ratio: r as f32,
             });

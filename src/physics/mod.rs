@@ -12,6 +12,7 @@ mod contact_tests;
 mod feet;
 mod history;
 mod partition;
+mod sandbox;
 mod sim;
 #[cfg(test)]
 mod terrain_tests;
@@ -19,5 +20,6 @@ mod world;
 
 pub use chain::{ActuatorBody, CLAMP_JOINT_HZ, CLAMP_MASS, SEGMENT_FRICTION};
 pub use history::{ActuatorHistory, History, SolidHistory};
+pub use sandbox::{Grab, PULL_HZ, Push, Pushed, Snapshot};
 pub use sim::Sim;
 pub use world::{ActuatorState, SolidBody, SolidState, contact_softness};

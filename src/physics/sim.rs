@@ -334,7 +334,7 @@ mod tests {
         let scene = Scene::load(&path, &Overrides::default()).unwrap();
         let mut sim = Sim::new(&scene);
         assert_eq!(sim.worlds.len(), 1, "a rig with a body is one world");
-        let body = sim.worlds[0].solids[0].handle;
+        let body = sim.worlds[0].solids[0].handle.unwrap();
         let local: Vec<Pose> = sim.worlds[0]
             .actuators
             .iter()

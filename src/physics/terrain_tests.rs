@@ -339,7 +339,7 @@ fn a_box_slides_from_the_plane_onto_a_heightfield_at_its_height_as_on_the_plane(
                     .iter_mut()
                     .find(|w| !w.solids.is_empty())
                     .unwrap();
-                let h = w.solids[0].handle;
+                let h = w.solids[0].handle.unwrap();
                 w.bodies_mut()[h].set_linvel((u * v0).as_vec3(), true);
             }
             sim.advance(1000).unwrap();

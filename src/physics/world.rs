@@ -61,11 +61,19 @@ impl PhysicsHooks for RigFilter {
 }
 
 /// A free rigid body or loose object in the world.
-#[derive(Debug)]
+#[derive(Clone, Debug)]
 pub struct SolidBody {
     /// The scene's description.
     pub spec: crate::scene::SolidSpec,
-    pub(crate) handle: RigidBodyHandle,
+    /// Its body; `None` for an object that has not appeared yet (`spawn_at_s`).
+    pub(crate) handle: Option<RigidBodyHandle>,
+}
+
+impl SolidBody {
+    /// The step that inserts it, for an object that appears later.
+    pub(crate) fn spawn_step(&self, dt: f64) -> Option<u64> {
+        self.spec.spawn_at.map(|t| (t / dt).round() as u64)
+    }
 }
 
 /// Where a solid is at one instant (plain data).
@@ -117,6 +125,14 @@ pub(crate) struct World {
     pub(crate) failed: Option<usize>,
     /// The colliders of the ground and its terrain (the slab first), if this world has them.
     ground: Vec<ColliderHandle>,
+    /// It holds the scene's solids (then it is the scene's only world, with colliders): objects
+    /// can be dropped into it.
+    pub(crate) has_solids: bool,
+    /// The sandbox's push on one body (`jetflex view`'s ctrl-drag), applied every step.
+    pub(crate) push: Option<super::sandbox::Push>,
+    /// The force and torque the push applied in the last step (N, N·m), and the world point
+    /// the force acted at.
+    pub(crate) pushed: Option<super::sandbox::Pushed>,
 }
 
 impl World {
@@ -193,7 +209,14 @@ impl World {
                 .solids
                 .iter()
                 .enumerate()
-                .map(|(i, spec)| SolidBody::insert(&mut world, i, spec))
+                .map(|(i, spec)| match spec.spawn_at {
+                    None => SolidBody::insert(&mut world, i, spec),
+                    // Inserted by the step at its time.
+                    Some(_) => SolidBody {
+                        spec: spec.clone(),
+                        handle: None,
+                    },
+                })
                 .collect()
         } else {
             Vec::new()
@@ -206,7 +229,7 @@ impl World {
                 let mount = match spec.mount {
                     None => Mount::World,
                     Some(s) => Mount::Body {
-                        handle: solids[s].handle,
+                        handle: solids[s].handle.expect("a body is there from the start"),
                         solid: s,
                     },
                 };
@@ -259,6 +282,9 @@ impl World {
             air_density: scene.sim.air_density,
             contacts: scene.is_rig(),
             history: None,
+            has_solids: part.solids,
+            push: None,
+            pushed: None,
         };
         // Make each switch consistent with the initial state.
         for a in &mut w.actuators {
@@ -333,6 +359,13 @@ impl World {
         out
     }
 
+    /// Whether solid `s` is in the world or appears at the coming step (an object dropped now
+    /// is drawn where it appears); false for one that appears later.
+    pub(crate) fn solid_shown(&self, s: usize) -> bool {
+        let b = &self.solids[s];
+        b.handle.is_some() || b.spawn_step(self.dt).is_some_and(|k| k <= self.steps)
+    }
+
     pub(crate) fn solid_state(&self, s: usize) -> SolidState {
         self.solids[s].state(&self.world.bodies)
     }
@@ -377,6 +410,104 @@ impl World {
         self.history = Some((acts, sols));
     }
 
+    /// A copy of this world's state, without its recorded history or a push: Rapier's sets
+    /// (its pipelines are workspace only, made afresh) and jetflex's own.
+    pub(crate) fn snapshot(&self) -> World {
+        let w = &self.world;
+        let world = PhysicsWorld {
+            gravity: w.gravity,
+            integration_parameters: w.integration_parameters,
+            islands: w.islands.clone(),
+            broad_phase: w.broad_phase.clone(),
+            narrow_phase: w.narrow_phase.clone(),
+            bodies: w.bodies.clone(),
+            colliders: w.colliders.clone(),
+            impulse_joints: w.impulse_joints.clone(),
+            multibody_joints: w.multibody_joints.clone(),
+            soft_bodies: w.soft_bodies.clone(),
+            ccd_solver: w.ccd_solver.clone(),
+            ..PhysicsWorld::new()
+        };
+        World {
+            world,
+            actuators: self.actuators.clone(),
+            solids: self.solids.clone(),
+            schedules: self.schedules.clone(),
+            scene_path: self.scene_path.clone(),
+            dt: self.dt,
+            steps: self.steps,
+            time: self.time,
+            air_density: self.air_density,
+            contacts: self.contacts,
+            history: None,
+            hooks: self.hooks.clone(),
+            failed: self.failed,
+            ground: self.ground.clone(),
+            has_solids: self.has_solids,
+            push: None,
+            pushed: None,
+        }
+    }
+
+    /// Goes back to `snap` (a [`Self::snapshot`] of this world): its state, and the recorded
+    /// history cut back to its step. A solid removed since comes back with its path before
+    /// it; one dropped since goes.
+    pub(crate) fn restore(&mut self, snap: &World) {
+        let history = self.history.take();
+        let back = self.steps.saturating_sub(snap.steps) as usize;
+        let old_names: Vec<String> = self.solids.iter().map(|s| s.spec.name.clone()).collect();
+        *self = snap.snapshot();
+        self.history = history.map(|(mut acts, mut sols)| {
+            let keep = acts
+                .first()
+                .map(|h| h.chord_angle.len())
+                .or_else(|| sols.first().map(|h| h.position.len()))
+                .unwrap_or(0)
+                .saturating_sub(back);
+            for h in &mut acts {
+                h.chord_angle.truncate(keep);
+                h.side.truncate(keep);
+                h.tip.truncate(keep);
+                h.contact.truncate(keep);
+            }
+            let mut out = Vec::with_capacity(self.solids.len());
+            for s in &self.solids {
+                let h = match old_names.iter().position(|n| *n == s.spec.name) {
+                    Some(k) => std::mem::take(&mut sols[k]),
+                    None => SolidHistory::default(),
+                };
+                out.push(h);
+            }
+            for h in &mut out {
+                h.position.truncate(keep);
+                h.rotation.truncate(keep);
+                h.grounded.truncate(keep);
+            }
+            // A solid with no history here (removed after its path was cut): where it
+            // appears, at every sample (its recorded path is gone with the removal).
+            for (s, h) in self.solids.iter().zip(&mut out) {
+                let spec = &s.spec;
+                h.position.resize(keep, spec.position);
+                h.rotation.resize(keep, spec.rotation);
+                h.grounded.resize(keep, false);
+            }
+            (acts, out)
+        });
+    }
+
+    /// Removes a body and its colliders.
+    pub(crate) fn remove_body(&mut self, h: RigidBodyHandle) {
+        self.world.remove_body(h);
+    }
+
+    /// Tags the colliders of solid `k`'s body `h` with its index (after a removal).
+    pub(crate) fn retag(&mut self, h: RigidBodyHandle, k: usize) {
+        let colliders: Vec<ColliderHandle> = self.world.bodies[h].colliders().to_vec();
+        for c in colliders {
+            self.world.colliders[c].user_data = carrier_tag(k, false);
+        }
+    }
+
     /// Advances `steps` time steps (see [`Self::step`]), stopping at the first failure.
     pub(crate) fn advance(&mut self, steps: usize) -> Result<()> {
         for _ in 0..steps {
@@ -403,6 +534,14 @@ impl World {
     /// segment, in the bending plane, signed by the switch), steps the world, then feeds each
     /// switch the new chord angle. Fails if the state stops being finite or runs away.
     fn step(&mut self) -> Result<()> {
+        // Objects whose time has come appear, before anything else of this step.
+        for i in 0..self.solids.len() {
+            let s = &self.solids[i];
+            if s.handle.is_none() && s.spawn_step(self.dt).is_some_and(|k| k <= self.steps) {
+                let spec = s.spec.clone();
+                self.solids[i] = SolidBody::insert(&mut self.world, i, &spec);
+            }
+        }
         // Supplies that follow a schedule: this step's flow through each manifold branch.
         for (s, members) in &self.schedules {
             let q = s.flow_at(self.time);
@@ -425,10 +564,19 @@ impl World {
             rb.reset_torques(false);
             rb.add_force_at_point(force, tip, true);
         }
+        // The sandbox's push, after the thrust (which resets its segment's forces first).
+        self.pushed = self.push.and_then(|p| p.apply(&mut self.world.bodies));
         self.world.step_with_events(&self.hooks, &());
+        if let Some(p) = self.push {
+            // A user force lasts one step: the next step applies the push anew.
+            if let Some(rb) = self.world.bodies.get_mut(p.body()) {
+                rb.reset_forces(false);
+                rb.reset_torques(false);
+            }
+        }
         self.steps += 1;
         self.time = self.steps as f64 * self.dt;
-        for s in &self.solids {
+        for s in self.solids.iter().filter(|s| s.handle.is_some()) {
             let st = s.state(&self.world.bodies);
             if !(st.position.is_finite() && st.velocity.is_finite())
                 || st.velocity.length() > RUNAWAY_SPEED
@@ -468,7 +616,11 @@ impl World {
 }
 
 impl SolidBody {
-    fn insert(world: &mut PhysicsWorld, index: usize, spec: &crate::scene::SolidSpec) -> Self {
+    pub(crate) fn insert(
+        world: &mut PhysicsWorld,
+        index: usize,
+        spec: &crate::scene::SolidSpec,
+    ) -> Self {
         use crate::scene::{Role, Shape};
         let handle = world.insert_body(
             RigidBodyBuilder::dynamic()
@@ -503,12 +655,20 @@ impl SolidBody {
         );
         Self {
             spec: spec.clone(),
-            handle,
+            handle: Some(handle),
         }
     }
 
     fn state(&self, bodies: &RigidBodySet) -> SolidState {
-        let rb = &bodies[self.handle];
+        let Some(h) = self.handle else {
+            // Not there yet: where it will appear, at rest.
+            return SolidState {
+                position: self.spec.position,
+                rotation: self.spec.rotation,
+                velocity: DVec3::ZERO,
+            };
+        };
+        let rb = &bodies[h];
         let p = rb.position();
         SolidState {
             position: rb.center_of_mass().as_dvec3(),

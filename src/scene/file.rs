@@ -62,6 +62,9 @@ pub struct SolidFile {
     /// The direction it is meant to travel, in its own frame: the axis `net_displacement_mm`
     /// is measured along and `heading_drift_deg` from. Default [1, 0, 0].
     pub forward: Option<[f64; 3]>,
+    /// Objects only: the simulated time it appears at (s), at rest at `position_mm`, instead
+    /// of at t = 0. Written by `jetflex view`'s "save scene as" for a dropped object.
+    pub spawn_at_s: Option<f64>,
 }
 
 /// `[ground]`: an infinite plane, horizontal or tilted, with at most one of a heightfield

@@ -180,8 +180,11 @@ pub(crate) fn check_start(
             ));
         }
     }
+    // An object that appears later is checked against nothing: what it lands among moves.
     for (i, s) in solids.iter().enumerate() {
-        items.push(solid_item(i, s));
+        if s.spawn_at.is_none_or(|t| t == 0.0) {
+            items.push(solid_item(i, s));
+        }
     }
 
     if let Some(g) = ground.filter(|g| g.slope == 0.0) {

@@ -108,6 +108,9 @@ pub struct SolidSpec {
     pub restitution: f64,
     /// Unit direction of intended travel, in the solid's own frame.
     pub forward: DVec3,
+    /// Objects only: the simulated time it appears at, at rest at `position` (s); `None`: it
+    /// is there from the start. (The step nearest that time inserts it.)
+    pub spawn_at: Option<f64>,
 }
 
 impl SolidSpec {

@@ -957,6 +957,23 @@ fn validate_solids(
             friction: c.friction(&f("friction"), sf.friction, 0.6)?,
             restitution: c.restitution(&f("restitution"), sf.restitution)?,
             forward: c.direction(&f("forward"), sf.forward.unwrap_or([1.0, 0.0, 0.0]))?,
+            spawn_at: match (role, sf.spawn_at_s) {
+                (_, None) => None,
+                (Role::Body, Some(_)) => {
+                    return Err(c.err(
+                        &f("spawn_at_s"),
+                        "is for [[object]] tables: a body carries actuators from t = 0; remove it",
+                    ));
+                }
+                (Role::Object, Some(t)) => Some(c.range(
+                    &f("spawn_at_s"),
+                    t,
+                    0.0,
+                    false,
+                    1.0e6,
+                    "the time the object appears (s)",
+                )?),
+            },
         });
     }
     Ok(out)
