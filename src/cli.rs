@@ -286,6 +286,16 @@ pub enum Command {
         /// its name ends (.gif, .mp4).
         #[arg(long, value_name = "FILE")]
         record: Option<PathBuf>,
+        /// Scripted: play input events into the window at simulated times, one a line:
+        /// `T press X Y [ctrl] [right]`, `T move X Y`, `T move-by DX DY`, `T release`,
+        /// `T key NAME [ctrl]` (X Y: pixels of the 3D view, or @NAME for where a body is
+        /// drawn). The run holds at each event's time until it is delivered.
+        #[arg(long, value_name = "FILE")]
+        script: Option<PathBuf>,
+        /// Scripted: write the session's trace (`run`'s trace.csv columns) at --until to FILE
+        /// (a new file).
+        #[arg(long, value_name = "CSV")]
+        trace: Option<PathBuf>,
     },
     /// Compare a new image with a reference: count the pixels whose colour differs by more than
     /// a tolerance, print where they are and the FLIP perceptual error beside them; exit 0 when
@@ -758,6 +768,8 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             size,
             record_s,
             record,
+            script,
+            trace,
         } => {
             let shot = screenshot.clone().or_else(|| record.clone());
             let stats = crate::view::view(crate::view::ViewOptions {
@@ -769,6 +781,8 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                 size,
                 record_s,
                 record,
+                script,
+                trace,
             })?;
             println!(
                 "view {}: {:.2} s simulated in {:.1} s: ×{:.2} real time while running, {} frames drawn ({:.1} fps){}",

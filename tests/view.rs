@@ -265,3 +265,257 @@ fn a_scripted_recording_is_the_run_as_mp4_or_gif_and_never_replaces_a_foreign_fi
     );
     assert!(!tmp.path().join("rec.avi").exists() && !tmp.path().join("new.mp4").exists());
 }
+
+/// `view SCENE --until UNTIL --script S --trace view.csv` in `dir` (the scene given relative
+/// to the repository, or inside `dir`), the script's text written to `dir/script.txt`; the
+/// session's stderr and its trace.
+fn scripted(
+    x: &Xvfb,
+    dir: &Path,
+    scene: &Path,
+    until: &str,
+    script: &str,
+    extra: &[&str],
+) -> (String, String) {
+    std::fs::write(dir.join("script.txt"), script).unwrap();
+    let s = scene.to_str().unwrap();
+    let mut args = vec![
+        "view",
+        s,
+        "--until",
+        until,
+        "--script",
+        "script.txt",
+        "--trace",
+        "view.csv",
+    ];
+    args.extend(extra);
+    let err = ok(&jetflex(dir, Some(&x.display), &args));
+    let trace = std::fs::read_to_string(dir.join("view.csv")).unwrap();
+    (err, trace)
+}
+
+/// `run SCENE --duration T --no-render --out DIR`'s trace.csv.
+fn run_trace(dir: &Path, scene: &Path, duration: &str, out: &str) -> String {
+    ok(&jetflex(
+        dir,
+        None,
+        &[
+            "run",
+            scene.to_str().unwrap(),
+            "--duration",
+            duration,
+            "--no-render",
+            "--out",
+            out,
+        ],
+    ));
+    std::fs::read_to_string(dir.join(out).join("trace.csv")).unwrap()
+}
+
+/// A trace column by name, and the sample times.
+fn column(csv: &str, name: &str) -> Vec<f64> {
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let k = header
+        .iter()
+        .position(|h| *h == name)
+        .unwrap_or_else(|| panic!("no column {name} in {header:?}"));
+    lines
+        .map(|l| l.split(',').nth(k).unwrap().parse().unwrap())
+        .collect()
+}
+
+/// The value of column `name` at time `t`.
+fn at(csv: &str, name: &str, t: f64) -> f64 {
+    let ts = column(csv, "t_s");
+    let k = ts
+        .iter()
+        .position(|&s| (s - t).abs() < 1e-9)
+        .unwrap_or_else(|| panic!("no sample at {t} s"));
+    column(csv, name)[k]
+}
+
+/// A copy of a bundled scene in `dir` (what the window saves goes beside it).
+fn scene_copy(dir: &Path, name: &str) -> PathBuf {
+    let to = dir.join(name);
+    std::fs::copy(root().join("scenes").join(name), &to).unwrap();
+    to
+}
+
+#[test]
+fn drag_lifts_the_quadrupeds_chassis_with_a_spring_toward_the_cursor() {
+    // Ctrl-drag on the chassis at t = 0.5 s, the cursor 150 px up, let go at 1.5 s. Against a
+    // fresh `run`: the chassis rises by a measured distance; with the robot hanging from it,
+    // the grabbed point sits g/ω² below the cursor's point (the spring is sized so the whole
+    // robot answers at 4 Hz, critically damped: 15.5 mm), the force then the robot's weight.
+    let x = Xvfb::start();
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = root().join("scenes/quadruped.toml");
+    let (err, view) = scripted(
+        &x,
+        tmp.path(),
+        &scene,
+        "2",
+        "0.5 press @chassis ctrl\n0.5 move-by 0 -10\n0.5 move-by 0 -140\n1.5 release\n",
+        &["--size", "640x480"],
+    );
+    let fresh = run_trace(tmp.path(), &scene, "2", "fresh");
+    let rise = at(&view, "chassis_y_mm", 1.5) - at(&fresh, "chassis_y_mm", 1.5);
+    let before = at(&view, "chassis_y_mm", 0.5) - at(&fresh, "chassis_y_mm", 0.5);
+    assert_eq!(before, 0.0, "nothing pulled before the drag: the same bits");
+    let line = err
+        .lines()
+        .find(|l| l.contains("let go of body `chassis`"))
+        .unwrap_or_else(|| panic!("no release in: {err}"));
+    let nums: Vec<f64> = line
+        .split(|c: char| !(c.is_ascii_digit() || c == '.' || c == '-'))
+        .filter_map(|w| w.parse().ok())
+        .collect();
+    // its point at (x, y, z) mm, the target at (x, y, z) mm, F N
+    let (point_y, target_y, force) = (nums[1], nums[4], nums[6]);
+    let omega = 2.0 * std::f64::consts::PI * 4.0;
+    let sag = 9.81 / (omega * omega) * 1e3;
+    eprintln!(
+        "chassis rose {rise:.1} mm; point {point_y:.1} mm, target {target_y:.1} mm, sag {sag:.1} mm, {force:.3} N"
+    );
+    assert!(rise > 20.0, "the chassis rose {rise:.1} mm");
+    assert!(
+        (target_y - point_y - sag).abs() < 3.0,
+        "hanging: the point {:.1} mm below the target, g/ω² = {sag:.1} mm",
+        target_y - point_y
+    );
+    // After the release it falls back and walks on: later samples differ from the fresh run.
+    assert_ne!(
+        at(&view, "chassis_x_mm", 2.0),
+        at(&fresh, "chassis_x_mm", 2.0)
+    );
+}
+
+#[test]
+fn spawn_a_20_g_box_that_lands_on_the_conveyor_and_rides_it() {
+    // B with the cursor on the tip of the conveyor's second actuator at t = 0.3 s (the
+    // payload has moved on) drops a 20 g box (the panel's default mass) 5 mm above the tip;
+    // it lands on the tips and is carried along +X, never falling off them.
+    let x = Xvfb::start();
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = scene_copy(tmp.path(), "conveyor.toml");
+    let (err, view) = scripted(
+        &x,
+        tmp.path(),
+        &scene,
+        "3",
+        "0.3 move @c01\n0.3 key B\n",
+        &[],
+    );
+    assert!(
+        err.contains("dropped dropped_box_1 (20 g) at t = 0.300 s"),
+        "{err}"
+    );
+    let t = column(&view, "t_s");
+    let y = column(&view, "dropped_box_1_y_mm");
+    let x0 = at(&view, "dropped_box_1_x_mm", 0.3);
+    let landed = at(&view, "dropped_box_1_x_mm", 0.5);
+    let end = at(&view, "dropped_box_1_x_mm", 3.0);
+    let lowest = t
+        .iter()
+        .zip(&y)
+        .filter(|(s, _)| **s >= 0.5)
+        .map(|(_, y)| *y)
+        .fold(f64::INFINITY, f64::min);
+    eprintln!(
+        "dropped box: x {x0:.1} (0.3 s) → {landed:.1} (0.5 s) → {end:.1} mm (3 s), lowest {lowest:.1} mm"
+    );
+    assert_eq!(
+        at(&view, "dropped_box_1_y_mm", 0.3),
+        y[0],
+        "at rest until it appears"
+    );
+    assert!(end - landed > 30.0, "carried {:.1} mm", end - landed);
+    // The tips stand about 90 mm up: it rides on them.
+    assert!(lowest > 80.0, "it fell to {lowest:.1} mm");
+}
+
+#[test]
+fn rewind_to_1_s_and_resume_equals_a_fresh_run_at_2_s() {
+    // At 2 s, backspace shows the state of 1 s; space resumes from it; at 2 s the session's
+    // whole trace (every step of every body) equals a fresh `run`'s to the last digit.
+    let x = Xvfb::start();
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = root().join("scenes/quadruped.toml");
+    let (err, view) = scripted(
+        &x,
+        tmp.path(),
+        &scene,
+        "2",
+        "2 key Backspace\n2 key Space\n",
+        &["--size", "640x480"],
+    );
+    assert!(err.contains("resumed from t = 1.000 s"), "{err}");
+    let fresh = run_trace(tmp.path(), &scene, "2", "fresh");
+    assert_eq!(view.lines().count(), fresh.lines().count());
+    assert!(
+        view == fresh,
+        "the resumed session's trace differs from a fresh run's"
+    );
+}
+
+#[test]
+fn save_scene_as_writes_a_scene_that_run_reproduces() {
+    // A box dropped at 0.3 s, ctrl-S at 0.4 s: the saved scene (beside the scene file, a new
+    // name) holds it with its time, and `run` of it gives the session's trace exactly.
+    let x = Xvfb::start();
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = scene_copy(tmp.path(), "conveyor.toml");
+    let (err, view) = scripted(
+        &x,
+        tmp.path(),
+        &scene,
+        "1.5",
+        "0.3 move @box\n0.3 key B\n0.4 key S ctrl\n",
+        &[],
+    );
+    let saved = tmp.path().join("conveyor_saved_001.toml");
+    assert!(err.contains("saved the scene as"), "{err}");
+    let text = std::fs::read_to_string(&saved).unwrap();
+    assert!(
+        text.contains("name = \"dropped_box_1\"") && text.contains("spawn_at_s = 0.3"),
+        "{text}"
+    );
+    let rerun = run_trace(tmp.path(), &saved, "1.5", "rerun");
+    assert!(
+        rerun == view,
+        "run of the saved scene differs from the session"
+    );
+    // Saved again: a new name, the first one untouched.
+    std::fs::remove_file(tmp.path().join("view.csv")).unwrap();
+    let (err, _) = scripted(&x, tmp.path(), &scene, "0.1", "0 key S ctrl\n", &[]);
+    assert!(err.contains("conveyor_saved_002.toml"), "{err}");
+    assert_eq!(std::fs::read_to_string(&saved).unwrap(), text);
+}
+
+#[test]
+fn a_bad_script_is_one_line_naming_its_line_before_any_window() {
+    let tmp = tempfile::tempdir().unwrap();
+    std::fs::write(tmp.path().join("s.txt"), "0.5 press 1 2\n0.2 release\n").unwrap();
+    let s = root().join("scenes/model_d.toml");
+    let o = jetflex(
+        tmp.path(),
+        Some(":9999"),
+        &[
+            "view",
+            s.to_str().unwrap(),
+            "--until",
+            "1",
+            "--script",
+            "s.txt",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr).to_string();
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.contains("s.txt:2") && err.contains("non-decreasing"),
+        "{err}"
+    );
+}

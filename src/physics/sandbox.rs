@@ -146,6 +146,10 @@ pub struct Snapshot {
 }
 
 impl Snapshot {
+    pub(crate) fn worlds(&self) -> &[World] {
+        &self.worlds
+    }
+
     /// Simulated time of the snapshot (s).
     pub fn time(&self) -> f64 {
         self.worlds[0].time
@@ -219,6 +223,29 @@ impl Sim {
             mass,
             inertia,
         })
+    }
+
+    /// The nearest surface the ray hits (m): a moving body as drawn, a collider (the ground,
+    /// terrain, obstacles), or the reference plane.
+    pub fn surface_hit(&self, origin: Vec3, dir: Vec3, max: f32) -> Option<Vec3> {
+        let dir = dir.normalize_or_zero();
+        let ray = Ray::new(origin, dir);
+        let mut best = self.pick(origin, dir, max).map(|g| g.distance);
+        for w in &self.worlds {
+            if let Some(t) = w.cast_ray(&ray, max)
+                && best.is_none_or(|b| t < b)
+            {
+                best = Some(t);
+            }
+        }
+        if best.is_none()
+            && let Some(y) = self.plane_y()
+            && dir.y != 0.0
+        {
+            let t = (y as f32 - origin.y) / dir.y;
+            best = (t > 0.0 && t <= max).then_some(t);
+        }
+        best.map(|t| origin + dir * t)
     }
 
     /// Pulls `grab`'s point toward `target` (m) from the next step on, until released.
@@ -547,6 +574,26 @@ position_mm = [0.0, 10.0, 0.0]
         let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/model_d.toml");
         let mut d = Sim::new(&crate::scene::Scene::load(&path, &Overrides::default()).unwrap());
         assert!(d.drop_object(spec).unwrap_err().contains("[[object]]"));
+    }
+
+    #[test]
+    fn a_ray_through_a_drawn_segment_picks_it() {
+        // The conveyor's actuator c01: a ray from the camera through its drawn tip segment's
+        // centre grabs that segment, whatever lies behind.
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/conveyor.toml");
+        let scene = crate::scene::Scene::load(&path, &Overrides::default()).unwrap();
+        let sim = Sim::new(&scene);
+        let i = scene
+            .actuators
+            .iter()
+            .position(|a| a.name == "c01")
+            .unwrap();
+        let f = sim.frame();
+        let tip = f.actuators[i].segments.last().unwrap().center;
+        let eye = scene.render.camera.position;
+        let g = sim.pick(eye, tip - eye, 10.0).expect("the segment is hit");
+        assert!(g.label.contains("`c01`"), "{}", g.label);
+        assert!(g.distance <= (tip - eye).length() + 1e-6);
     }
 
     #[test]

@@ -57,6 +57,21 @@ impl Sim {
         }
     }
 
+    /// A simulation in the state of `snap` (a snapshot of this one), to look at: what it
+    /// draws and where its bodies are; it records nothing.
+    pub fn peek(&self, snap: &super::Snapshot) -> Sim {
+        Sim {
+            worlds: snap.worlds().iter().map(World::snapshot).collect(),
+            actuator_at: self.actuator_at.clone(),
+            dt: self.dt,
+            plane_y: self.plane_y,
+            terrain_src: self.terrain_src.clone(),
+            terrain: self.terrain.clone(),
+            supplies: self.supplies.clone(),
+            feeds: self.feeds.clone(),
+        }
+    }
+
     /// Number of separate Rapier worlds the scene was split into (the lone chains that can touch
     /// nothing packed into one per thread).
     pub fn world_count(&self) -> usize {

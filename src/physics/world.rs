@@ -495,6 +495,14 @@ impl World {
         });
     }
 
+    /// Distance along `ray` to the nearest collider of this world (the ground and terrain
+    /// included), within `max` (m).
+    pub(crate) fn cast_ray(&self, ray: &Ray, max: f32) -> Option<f32> {
+        self.world
+            .cast_ray(ray, max, true, QueryFilter::default())
+            .map(|(_, t)| t)
+    }
+
     /// Removes a body and its colliders.
     pub(crate) fn remove_body(&mut self, h: RigidBodyHandle) {
         self.world.remove_body(h);

@@ -13,10 +13,15 @@ use crate::error::{Error, Result};
 use crate::frame::{Camera, Frame};
 use crate::render::Renderer;
 
-use super::input::Orbit;
+use super::input::{Orbit, pixel_ray, project};
 use super::live::Live;
-use super::stepper::{self, SCALES, Shared};
+use super::sandbox::DropKind;
+use super::script::{self, Action, Place};
+use super::stepper::{self, GrabInput, SCALES, Seek, Shared};
 use super::{ViewOptions, ViewStats, panel};
+
+/// Radians a twist turns per pixel dragged.
+const TWIST_PER_PX: f32 = 0.01;
 
 /// Width of the side panel (points).
 const PANEL_W: f32 = 340.0;
@@ -54,6 +59,24 @@ struct App {
     opened: Instant,
     error: Option<Error>,
     saved: bool,
+    /// Where the 3D view was laid out last pass (points).
+    view_rect: Option<egui::Rect>,
+    /// The pointer's last place over the 3D view (pixels of the view): drops go above it.
+    hover_px: Option<(f32, f32)>,
+    /// The drop mass slider (g).
+    drop_mass_g: f64,
+    /// A ctrl-drag in progress: a twist (right button) or a pull; the twist's drag so far (px).
+    grabbing: Option<(bool, egui::Vec2)>,
+    /// Scripted `--script`: the events still to deliver, the pointer's place (points), the
+    /// button held with its modifiers, and whether this pass delivered one.
+    script: std::collections::VecDeque<script::Event>,
+    script_cursor: egui::Pos2,
+    script_button: Option<(PointerButton, egui::Modifiers)>,
+    fired: bool,
+    /// The last simulation notice shown in the status line.
+    notice_seen: u64,
+    /// Run by `--script`: the display's own input is ignored.
+    scripted: bool,
 }
 
 /// Opens the window on `live` and runs it (see [`super::view`]).
@@ -92,6 +115,17 @@ pub fn run(opts: ViewOptions, live: Live) -> Result<ViewStats> {
     if opts.record.is_some() {
         shared.controls.lock().expect("controls").record = true;
     }
+    // Scripted: the simulation holds at the first event's step until it is delivered.
+    let events = match &opts.script {
+        Some(p) => script::load(p)?,
+        None => Vec::new(),
+    };
+    if let Some(e) = events.first() {
+        shared.controls.lock().expect("controls").hold_at =
+            Some((e.t / live.dt()).round() as usize);
+    }
+    let trace = opts.trace.clone();
+    let scripted = opts.script.is_some();
     let record_to = opts.record.clone();
     let record_kind = if live.scene.render.video.mp4() {
         crate::output::VideoKind::Mp4
@@ -117,7 +151,7 @@ pub fn run(opts: ViewOptions, live: Live) -> Result<ViewStats> {
             let sim = std::thread::Builder::new()
                 .name("jetflex-sim".into())
                 .spawn(move || {
-                    stepper::run(live, thread_shared, until, record_s, &move || {
+                    stepper::run(live, thread_shared, until, record_s, trace, &move || {
                         repaint_ctx.request_repaint()
                     })
                 })
@@ -152,6 +186,16 @@ pub fn run(opts: ViewOptions, live: Live) -> Result<ViewStats> {
                     opened: Instant::now(),
                     error: None,
                     saved: false,
+                    view_rect: None,
+                    hover_px: None,
+                    drop_mass_g: 20.0,
+                    grabbing: None,
+                    script: events.into(),
+                    script_cursor: egui::Pos2::ZERO,
+                    script_button: None,
+                    fired: false,
+                    notice_seen: 0,
+                    scripted,
                 },
                 sim: Some(sim),
                 _watch: watch.ok(),
@@ -228,6 +272,27 @@ impl eframe::App for Running {
     fn on_exit(&mut self) {
         self.stop();
     }
+
+    fn raw_input_hook(&mut self, ctx: &egui::Context, raw: &mut egui::RawInput) {
+        if self.app.scripted {
+            // A scripted session hears only its script: the display's own pointer (where
+            // the X server happens to have it) and keys must not move what the script does.
+            raw.events.retain(|e| {
+                !matches!(
+                    e,
+                    egui::Event::PointerMoved(_)
+                        | egui::Event::MouseMoved(_)
+                        | egui::Event::PointerButton { .. }
+                        | egui::Event::PointerGone
+                        | egui::Event::MouseWheel { .. }
+                        | egui::Event::Key { .. }
+                        | egui::Event::Text(_)
+                        | egui::Event::ModifiersChanged(_)
+                )
+            });
+        }
+        self.app.script_input(ctx, raw);
+    }
 }
 
 impl App {
@@ -289,6 +354,19 @@ impl App {
         // Scripted: the frame at `until` is drawn; save it (if asked) and close. The whole
         // window is asked of egui once this pass has shown the final frame, and saved when it
         // arrives.
+        if done {
+            if let Some(e) = self
+                .shared
+                .published
+                .lock()
+                .expect("published")
+                .trace_error
+                .take()
+            {
+                self.error = Some(e);
+                return true;
+            }
+        }
         if done
             && self.seq == seq
             && self.image.is_some()
@@ -340,33 +418,56 @@ impl App {
             self.error = Some(e);
             return true;
         }
-        ctx.request_repaint_after(std::time::Duration::from_millis(100));
+        ctx.request_repaint_after(std::time::Duration::from_millis(
+            if self.script.is_empty() { 100 } else { 10 },
+        ));
+        if std::mem::take(&mut self.fired) {
+            // The event this pass delivered has been acted on: hold at the next one's step.
+            let next = self.script.front().map(|e| e.t);
+            let mut c = self.shared.controls.lock().expect("controls");
+            let dt = self.shared.published.lock().expect("published").dt;
+            c.hold_at = next.map(|t| (t / dt).round() as usize);
+            drop(c);
+            self.shared.wake.notify_all();
+        }
         let (scale, paused) = {
             let c = self.shared.controls.lock().expect("controls");
             (c.scale, c.paused)
         };
-        let moves = {
+        let act = {
             let p = self.shared.published.lock().expect("published");
-            let mut moves = Vec::new();
+            if p.notice.0 > 0 && p.notice.0 != self.notice_seen {
+                self.notice_seen = p.notice.0;
+                self.status = p.notice.1.clone();
+            }
+            let mut act = panel::Actions::default();
+            let mass = &mut self.drop_mass_g;
+            let status = &self.status;
             egui::Panel::right("panel")
                 .resizable(false)
                 .exact_size(PANEL_W)
                 .show(ui, |ui| {
                     egui::ScrollArea::vertical().show(ui, |ui| {
-                        moves = panel::show(ui, &p, scale, paused, &self.status);
+                        act = panel::show(ui, &p, scale, paused, status, mass);
                     });
                 });
-            moves
+            act
         };
-        if !moves.is_empty() {
-            self.shared
-                .controls
-                .lock()
-                .expect("controls")
-                .flows
-                .extend(moves);
-            self.shared.wake.notify_all();
+        if let Some(kind) = act.drop {
+            self.drop(kind);
         }
+        {
+            let mut c = self.shared.controls.lock().expect("controls");
+            c.flows.extend(act.flows);
+            if act.delete.is_some() {
+                c.delete = act.delete;
+            }
+            c.save_as |= act.save_as;
+            if let Some(t) = act.seek {
+                c.seek = Some(Seek::To(t));
+            }
+        }
+        self.shared.wake.notify_all();
         egui::CentralPanel::default().show(ui, |ui| {
             if let Some(t) = &self.texture {
                 let size = egui::Vec2::new(self.size.0 as f32, self.size.1 as f32)
@@ -376,6 +477,7 @@ impl App {
                         .fit_to_exact_size(size)
                         .sense(Sense::click_and_drag()),
                 );
+                self.view_rect = Some(r.rect);
                 self.mouse(&ctx, &r);
             } else {
                 ui.label("starting…");
@@ -422,7 +524,40 @@ impl App {
             self.recorded.clear();
             self.status = "recording…".into();
         }
+        let ctrl = ctx.input(|i| i.modifiers.command || i.modifiers.ctrl);
+        if pressed(Key::ArrowLeft) {
+            c.seek = Some(Seek::Frames(-1));
+        }
+        if pressed(Key::Backspace) {
+            c.seek = Some(Seek::Back(1.0));
+        }
+        if pressed(Key::Delete) {
+            let last = self
+                .shared
+                .published
+                .lock()
+                .expect("published")
+                .dropped
+                .last()
+                .cloned();
+            match last {
+                Some(n) => c.delete = Some(n),
+                None => self.status = "nothing dropped to delete".into(),
+            }
+        }
+        if ctrl && pressed(Key::S) {
+            c.save_as = true;
+        }
         drop(c);
+        for (k, kind) in [
+            (Key::B, DropKind::Box),
+            (Key::O, DropKind::Ball),
+            (Key::L, DropKind::Load),
+        ] {
+            if pressed(k) && !ctrl {
+                self.drop(kind);
+            }
+        }
         self.shared.wake.notify_all();
         if pressed(Key::Questionmark)
             || ctx.input(|i| i.modifiers.shift && i.key_pressed(Key::Slash))
@@ -437,13 +572,198 @@ impl App {
         if pressed(Key::C) {
             self.orbit = Orbit::default();
         }
-        if pressed(Key::S) {
+        if pressed(Key::S) && !ctrl {
             self.save_screenshot();
         }
     }
 
+    /// The camera the view is drawn with now (the user's on the scene's), if a frame is in.
+    fn camera(&self) -> Option<Camera> {
+        let p = self.shared.published.lock().expect("published");
+        p.frame.as_ref().map(|f| self.orbit.apply(&f.1))
+    }
+
+    /// The ray through a point of the screen (points), if over the view.
+    fn ray_at(&self, ctx: &egui::Context, pos: egui::Pos2) -> Option<(glam::Vec3, glam::Vec3)> {
+        let rect = self.view_rect?;
+        let px = (pos - rect.min) * ctx.pixels_per_point();
+        pixel_ray(&self.camera()?, self.size, px.x, px.y)
+    }
+
+    /// Drops `kind` above the cursor's last place over the view (its centre if it was never
+    /// there).
+    fn drop(&mut self, kind: DropKind) {
+        let (x, y) = self
+            .hover_px
+            .unwrap_or((0.5 * self.size.0 as f32, 0.5 * self.size.1 as f32));
+        let Some((origin, dir)) = self.camera().and_then(|c| pixel_ray(&c, self.size, x, y)) else {
+            return;
+        };
+        self.shared.controls.lock().expect("controls").drop =
+            Some((kind, self.drop_mass_g, origin, dir));
+        self.shared.wake.notify_all();
+    }
+
+    /// Scripted: delivers the next event into this pass's input once the run has reached its
+    /// time (the simulation holds there until then), one event a pass.
+    fn script_input(&mut self, ctx: &egui::Context, raw: &mut egui::RawInput) {
+        let Some(ev) = self.script.front().cloned() else {
+            return;
+        };
+        let (reached, dt, anchors) = {
+            let p = self.shared.published.lock().expect("published");
+            (p.reached, p.dt, p.anchors.clone())
+        };
+        let (Some(rect), Some(camera)) = (self.view_rect, self.camera()) else {
+            return;
+        };
+        if dt <= 0.0 || reached < (ev.t / dt).round() as usize {
+            return;
+        }
+        let ppp = ctx.pixels_per_point();
+        let place = |at: &Place, cursor: egui::Pos2| -> std::result::Result<egui::Pos2, String> {
+            match at {
+                Place::Pixel(x, y) => Ok(rect.min + egui::vec2(*x, *y) / ppp),
+                Place::By(dx, dy) => Ok(cursor + egui::vec2(*dx, *dy) / ppp),
+                Place::Named(n) => {
+                    let p = anchors
+                        .iter()
+                        .find(|a| a.0 == *n)
+                        .ok_or_else(|| format!("no body, object or actuator named `{n}`"))?
+                        .1;
+                    let (x, y) = project(&camera, self.size, p)
+                        .ok_or_else(|| format!("`{n}` is behind the camera"))?;
+                    if std::env::var_os("JETFLEX_VIEW_DEBUG").is_some() {
+                        eprintln!("script: @{n} at {p:?} is drawn at pixel ({x}, {y})");
+                    }
+                    Ok(rect.min + egui::vec2(x, y) / ppp)
+                }
+            }
+        };
+        self.script.pop_front();
+        self.fired = true;
+        // A scripted button held keeps the modifiers it was pressed with until released.
+        let held = self.script_button.map(|b| b.1).unwrap_or_default();
+        let mods = egui::Modifiers {
+            ctrl: ev.ctrl || held.ctrl,
+            command: ev.ctrl || held.command,
+            shift: ev.shift || held.shift,
+            ..Default::default()
+        };
+        raw.events.push(egui::Event::ModifiersChanged(mods));
+        let mut go = |at: &Place| match place(at, self.script_cursor) {
+            Ok(p) => {
+                self.script_cursor = p;
+                raw.events.push(egui::Event::PointerMoved(p));
+                true
+            }
+            Err(m) => {
+                self.error = Some(Error::BadArgument {
+                    arg: "--script",
+                    message: format!("at t = {} s: {m}", ev.t),
+                });
+                false
+            }
+        };
+        match &ev.action {
+            Action::Press { at, right } => {
+                if go(at) {
+                    let button = if *right {
+                        PointerButton::Secondary
+                    } else {
+                        PointerButton::Primary
+                    };
+                    raw.events.push(egui::Event::PointerButton {
+                        pos: self.script_cursor,
+                        button,
+                        pressed: true,
+                        modifiers: mods,
+                    });
+                    self.script_button = Some((button, mods));
+                }
+            }
+            Action::Move(at) => {
+                go(at);
+            }
+            Action::Release => {
+                if let Some((button, m)) = self.script_button.take() {
+                    raw.events.push(egui::Event::PointerButton {
+                        pos: self.script_cursor,
+                        button,
+                        pressed: false,
+                        modifiers: m,
+                    });
+                    let after = egui::Modifiers {
+                        ctrl: ev.ctrl,
+                        command: ev.ctrl,
+                        shift: ev.shift,
+                        ..Default::default()
+                    };
+                    raw.events.push(egui::Event::ModifiersChanged(after));
+                }
+            }
+            Action::Key(key) => {
+                for pressed in [true, false] {
+                    raw.events.push(egui::Event::Key {
+                        key: *key,
+                        physical_key: None,
+                        pressed,
+                        repeat: false,
+                        modifiers: mods,
+                    });
+                }
+            }
+        }
+    }
+
     fn mouse(&mut self, ctx: &egui::Context, r: &egui::Response) {
+        if let Some(pos) = r.hover_pos() {
+            let px = (pos - r.rect.min) * ctx.pixels_per_point();
+            self.hover_px = Some((px.x, px.y));
+        }
         let d = r.drag_delta();
+        // Ctrl-drag: the sandbox's pull (left) or twist (right) on the body under the press.
+        let ctrl = ctx.input(|i| i.modifiers.command || i.modifiers.ctrl);
+        if self.grabbing.is_none() && ctrl && r.drag_started() {
+            let twist = ctx.input(|i| i.pointer.button_down(PointerButton::Secondary));
+            let origin = ctx.input(|i| i.pointer.press_origin());
+            if let (Some(pos), Some(c)) = (origin, self.camera())
+                && let Some((origin, dir)) = self.ray_at(ctx, pos)
+            {
+                let forward = (c.target - c.position).normalize_or_zero();
+                self.send_grab(GrabInput::Start {
+                    origin,
+                    dir,
+                    forward,
+                    twist,
+                });
+                self.grabbing = Some((twist, egui::Vec2::ZERO));
+            }
+        }
+        if let Some((twist, total)) = self.grabbing {
+            if r.drag_stopped() || !r.dragged() {
+                self.grabbing = None;
+                self.shared.controls.lock().expect("controls").release = true;
+                self.shared.wake.notify_all();
+            } else if twist {
+                let total = total + d;
+                self.grabbing = Some((true, total));
+                if let Some(c) = self.camera() {
+                    let forward = (c.target - c.position).normalize_or_zero();
+                    let right = forward.cross(c.up).normalize_or_zero();
+                    let up = right.cross(forward);
+                    let turn = glam::Quat::from_axis_angle(up, total.x * TWIST_PER_PX)
+                        * glam::Quat::from_axis_angle(right, total.y * TWIST_PER_PX);
+                    self.send_grab(GrabInput::Twist(turn));
+                }
+            } else if d != egui::Vec2::ZERO
+                && let Some(pos) = r.interact_pointer_pos()
+                && let Some((origin, dir)) = self.ray_at(ctx, pos)
+            {
+                self.send_grab(GrabInput::Pull { origin, dir });
+            }
+            return;
+        }
         if r.dragged_by(PointerButton::Secondary)
             || (r.dragged_by(PointerButton::Primary) && ctx.input(|i| i.modifiers.shift))
         {
@@ -467,6 +787,11 @@ impl App {
                 self.orbit.zoom_by(scroll / 50.0);
             }
         }
+    }
+
+    fn send_grab(&self, g: GrabInput) {
+        self.shared.controls.lock().expect("controls").grab.push(g);
+        self.shared.wake.notify_all();
     }
 
     fn save_screenshot(&mut self) {

@@ -30,6 +30,30 @@ impl Default for Orbit {
     }
 }
 
+/// The ray through pixel `(x, y)` (from the top-left corner) of an image `size` pixels drawn
+/// by `camera`: its origin on the near plane and its unit direction, as the renderer projects.
+pub fn pixel_ray(camera: &Camera, size: (u32, u32), x: f32, y: f32) -> Option<(Vec3, Vec3)> {
+    let (w, h) = (size.0.max(1) as f32, size.1.max(1) as f32);
+    let inv = camera.view_proj(w / h).ok()?.inverse();
+    let ndc = glam::Vec2::new(2.0 * x / w - 1.0, 1.0 - 2.0 * y / h);
+    let near = inv.project_point3(ndc.extend(0.0));
+    let far = inv.project_point3(ndc.extend(1.0));
+    let dir = (far - near).normalize_or_zero();
+    (near.is_finite() && dir != Vec3::ZERO).then_some((near, dir))
+}
+
+/// Where point `p` (m) is drawn in an image `size` pixels drawn by `camera` (pixels from the
+/// top-left corner); `None` behind the camera.
+pub fn project(camera: &Camera, size: (u32, u32), p: Vec3) -> Option<(f32, f32)> {
+    let (w, h) = (size.0.max(1) as f32, size.1.max(1) as f32);
+    let clip = camera.view_proj(w / h).ok()? * p.extend(1.0);
+    if clip.w <= 0.0 {
+        return None;
+    }
+    let ndc = clip.truncate() / clip.w;
+    Some(((ndc.x + 1.0) * 0.5 * w, (1.0 - ndc.y) * 0.5 * h))
+}
+
 /// Radians of orbit per pixel dragged.
 const ORBIT_PER_PX: f32 = 0.008;
 /// Zoom factor per wheel notch (one notch: 50 points of scroll).
@@ -93,6 +117,28 @@ mod tests {
             up: Vec3::Y,
             fov_deg: 40.0,
             projection: Projection::Perspective,
+        }
+    }
+
+    #[test]
+    fn a_pixels_ray_passes_through_what_it_shows() {
+        // Projected and cast back: the ray from a point's pixel passes through the point; the
+        // centre pixel's ray runs along the view direction.
+        for c in [
+            camera(),
+            Camera {
+                projection: Projection::Orthographic { height: 0.2 },
+                ..camera()
+            },
+        ] {
+            let size = (640, 480);
+            let p = Vec3::new(0.03, 0.02, -0.01);
+            let (x, y) = project(&c, size, p).unwrap();
+            let (o, d) = pixel_ray(&c, size, x, y).unwrap();
+            let off = (p - o) - d * (p - o).dot(d);
+            assert!(off.length() < 1e-5, "{off:?}");
+            let (_, d) = pixel_ray(&c, size, 320.0, 240.0).unwrap();
+            assert!((d - (c.target - c.position).normalize()).length() < 1e-5);
         }
     }
 

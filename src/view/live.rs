@@ -73,7 +73,12 @@ pub struct Live {
     pub text: String,
     /// A note for the panel (the rod engine replaced by Rapier).
     pub note: Option<String>,
-    sim: Sim,
+    pub(super) sim: Sim,
+    /// The scene as a file now: its text with the `--set` overrides written in and the
+    /// objects dropped so far (see [`super::sandbox`]).
+    pub(super) doc: String,
+    /// Names of the objects dropped in this session.
+    pub(super) dropped: Vec<String>,
     /// The error that stopped the simulation (a blow-up), if any: the view shows it and holds.
     pub failed: Option<String>,
     start_centre: Option<Vec3>,
@@ -87,10 +92,15 @@ impl Live {
     /// Loads the scene at `path` with `sets` and starts it at t = 0.
     pub fn load(path: &Path, sets: &[SetField]) -> Result<Self> {
         let (scene, text) = load_scene(path, sets)?;
-        Ok(Self::start(path, sets, scene, text))
+        Self::start(path, sets, scene, text)
     }
 
-    fn start(path: &Path, sets: &[SetField], scene: Scene, text: String) -> Self {
+    fn start(path: &Path, sets: &[SetField], scene: Scene, text: String) -> Result<Self> {
+        let doc = if sets.is_empty() {
+            text.clone()
+        } else {
+            crate::scene::apply_sets(path, &text, sets)?.0
+        };
         let (scene, note) = match scene.sim.engine {
             Engine::Rapier => (scene, None),
             Engine::Rod => {
@@ -112,18 +122,20 @@ impl Live {
         // The trail and the panel's recent history both read what the simulation records.
         sim.record(1024);
         let start_centre = Some(crate::run::rig_centre(&sim.frame()));
-        Live {
+        Ok(Live {
             path: path.to_path_buf(),
             sets: sets.to_vec(),
             scene,
             text,
             note,
             sim,
+            doc,
+            dropped: Vec::new(),
             failed: None,
             start_centre,
             flows,
             follow: scene_follow,
-        }
+        })
     }
 
     /// Simulated time now (s).
@@ -166,8 +178,38 @@ impl Live {
     /// The frame `run` would capture at this step, as it draws it (overlay, follow, trail),
     /// and the camera it draws it with. The overlay gives the flows now.
     pub fn frame(&self) -> (Frame, Camera) {
-        let mut f = self.sim.frame();
-        f.trail = crate::run::trail(&self.scene, self.sim.first_solid_path(), f.time as f64);
+        self.frame_of(&self.sim, self.sim.first_solid_path())
+    }
+
+    /// [`Self::frame`] of `sim` (this session's, or one peeking at a snapshot of it), the
+    /// first solid's recorded path `path` giving the trail. A pull is drawn as a line from the
+    /// grabbed point to its target, a twist as an arrow along its torque.
+    pub(super) fn frame_of(&self, sim: &Sim, path: &[glam::DVec3]) -> (Frame, Camera) {
+        let mut f = sim.frame();
+        f.trail = crate::run::trail(&self.scene, path, f.time as f64);
+        if let Some(p) = sim.pushed() {
+            use crate::frame::Mark;
+            const PULL: [u8; 3] = [230, 150, 0];
+            if p.force != Vec3::ZERO || p.at != p.target {
+                f.marks.push(Mark::Line {
+                    from: p.at,
+                    to: p.target,
+                    color: PULL,
+                    arrow: false,
+                });
+                f.marks.push(Mark::Dot {
+                    at: p.target,
+                    color: PULL,
+                });
+            } else if p.torque != Vec3::ZERO {
+                f.marks.push(Mark::Line {
+                    from: p.at,
+                    to: p.at + p.torque.normalize() * 0.03,
+                    color: PULL,
+                    arrow: true,
+                });
+            }
+        }
         let (mut f, camera) = crate::run::as_drawn(&self.scene, self.start_centre, &f);
         // F turns following on or off against the scene's choice.
         let camera = match (self.follow, self.start_centre) {
@@ -179,7 +221,7 @@ impl Live {
         };
         if self.scene.render.overlay {
             let flows: Vec<f64> = (0..self.scene.actuators.len())
-                .map(|i| m3s_to_lpm(self.sim.flow(i)))
+                .map(|i| m3s_to_lpm(sim.flow(i)))
                 .collect();
             f.overlay = crate::run::overlay_text(&flows, f.time, self.scene.render.playback);
         }
@@ -200,13 +242,65 @@ impl Live {
         }
     }
 
-    /// Starts the scene again at t = 0 (flows back to the scene's).
+    /// Starts the scene again at t = 0 (flows back to the scene's, the dropped objects gone).
     pub fn reset(&mut self) {
-        let (scene, text) = (self.scene.clone(), self.text.clone());
+        let (mut scene, text) = (self.scene.clone(), self.text.clone());
+        scene.solids.retain(|s| !self.dropped.contains(&s.name));
         let (note, follow) = (self.note.take(), self.follow);
-        *self = Self::start(&self.path.clone(), &self.sets.clone(), scene, text);
+        // The scene loaded before, so it starts again.
+        if let Ok(l) = Self::start(&self.path.clone(), &self.sets.clone(), scene, text) {
+            *self = l;
+        }
         self.note = note;
         self.follow = follow;
+    }
+
+    /// The moving body under the ray from `origin` along `dir`, if any.
+    pub fn pick(&self, origin: Vec3, dir: Vec3) -> Option<crate::physics::Grab> {
+        self.sim.pick(origin, dir, 1000.0)
+    }
+
+    /// Pulls `grab`'s point toward `target` from the next step on ([`Sim::pull`]).
+    pub fn pull(&mut self, grab: &crate::physics::Grab, target: Vec3) {
+        self.sim.pull(grab, target);
+    }
+
+    /// Turns `grab`'s body by `turn` from where it was grabbed ([`Sim::twist`]).
+    pub fn twist(&mut self, grab: &crate::physics::Grab, turn: glam::Quat) {
+        self.sim.twist(grab, turn);
+    }
+
+    /// Lets go of a pull or twist.
+    pub fn release(&mut self) {
+        self.sim.release();
+    }
+
+    /// What the pull or twist applied in the last step.
+    pub fn pushed(&self) -> Option<crate::physics::Pushed> {
+        self.sim.pushed()
+    }
+
+    /// Where the bodies, objects and actuators (their tip segment) are, by name (m).
+    pub fn anchors(&self) -> Vec<(String, Vec3)> {
+        let mut out: Vec<(String, Vec3)> = self
+            .scene
+            .solids
+            .iter()
+            .zip(self.sim.solid_states())
+            .map(|(s, st)| (s.name.clone(), st.position.as_vec3()))
+            .collect();
+        for (i, a) in self.scene.actuators.iter().enumerate() {
+            let segs: Vec<(Vec3, glam::Quat)> = self.sim.segment_poses(i).collect();
+            if let Some(m) = segs.last() {
+                out.push((a.name.clone(), m.0));
+            }
+        }
+        out
+    }
+
+    /// The session's recorded history from t = 0, as `run`'s trace (`trace.csv`).
+    pub fn trace(&self) -> Trace {
+        Trace::from_history(&self.scene, self.sim.recorded_since(0))
     }
 
     /// Reads the scene file again: a valid scene restarts the run (t = 0); an invalid one is
@@ -214,7 +308,7 @@ impl Live {
     pub fn reload(&mut self) -> Result<()> {
         let (scene, text) = load_scene(&self.path, &self.sets)?;
         let follow = self.follow;
-        *self = Self::start(&self.path.clone(), &self.sets.clone(), scene, text);
+        *self = Self::start(&self.path.clone(), &self.sets.clone(), scene, text)?;
         self.follow = follow;
         Ok(())
     }

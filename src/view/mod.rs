@@ -15,6 +15,9 @@ mod input;
 pub mod live;
 mod panel;
 mod reload;
+mod rewind;
+pub mod sandbox;
+mod script;
 mod stepper;
 
 use std::path::PathBuf;
@@ -45,6 +48,11 @@ pub struct ViewOptions {
     /// Scripted mode: record the run from its start to `until` into this file, a GIF or an
     /// MP4 as its name ends.
     pub record: Option<PathBuf>,
+    /// Scripted mode: input events played into the window at simulated times
+    /// (see [`script`]'s format).
+    pub script: Option<PathBuf>,
+    /// Scripted mode: where the session's trace (`run`'s `trace.csv` columns) goes at `until`.
+    pub trace: Option<PathBuf>,
 }
 
 /// What a view session did, printed when it ends.
@@ -114,6 +122,18 @@ pub fn view(opts: ViewOptions) -> Result<ViewStats> {
             });
         }
         crate::output::check_video_path(p, "--record")?;
+    }
+    if let Some(p) = &opts.trace {
+        if opts.until.is_none() {
+            return Err(Error::BadArgument {
+                arg: "--trace",
+                message: "goes with --until T: the trace is written once the run reaches T".into(),
+            });
+        }
+        sandbox::check_trace_path(p)?;
+    }
+    if let Some(p) = &opts.script {
+        script::load(p)?;
     }
     // The scene first: a bad one is an error before any window opens.
     let live = Live::load(&opts.scene, &opts.sets)?;

@@ -5,12 +5,23 @@
 use eframe::egui;
 use egui::{Color32, Pos2, Rect, Sense, Stroke, Ui, Vec2};
 
+use super::sandbox::{DROP_MASS_G, DropKind};
 use super::stepper::Published;
 
 /// The keys, for the help overlay (?).
-pub const HELP: [(&str, &str); 12] = [
-    ("space", "pause / resume"),
+pub const HELP: [(&str, &str); 19] = [
+    (
+        "space",
+        "pause / resume (from the state shown, after a rewind)",
+    ),
     ("→", "one frame forward (while paused)"),
+    ("←", "one frame back (rewind; pauses)"),
+    ("backspace", "one second back (rewind; pauses)"),
+    ("ctrl-drag", "pull a body or segment with a spring"),
+    ("ctrl-right-drag", "twist a body or segment"),
+    ("B  O  L", "drop a box, ball or load above the cursor"),
+    ("delete", "delete the last object dropped"),
+    ("ctrl-S", "save the scene as it stands (TOML)"),
     ("R", "reset: start again at t = 0"),
     ("[  ]", "time scale ¼× … 4×"),
     ("drag", "orbit the camera"),
@@ -31,15 +42,32 @@ const CURVE: Color32 = Color32::from_rgb(31, 95, 168);
 /// Colour of ±Ψ and of errors.
 const RED: Color32 = Color32::from_rgb(192, 57, 43);
 
-/// The panel; returns the slider moves (control, L/min).
+/// What the panel's controls asked for in one pass.
+#[derive(Debug, Default)]
+pub struct Actions {
+    /// Flow slider moves: (control, L/min).
+    pub flows: Vec<(usize, f64)>,
+    /// Drop one of these above the cursor.
+    pub drop: Option<DropKind>,
+    /// Delete this dropped object.
+    pub delete: Option<String>,
+    /// Save the scene as it stands.
+    pub save_as: bool,
+    /// Show the held state nearest this time (s).
+    pub seek: Option<f64>,
+}
+
+/// The panel; returns what its controls asked. `drop_mass_g`: the drop mass slider's value.
 pub fn show(
     ui: &mut Ui,
     p: &Published,
     scale: f64,
     paused: bool,
     status: &str,
-) -> Vec<(usize, f64)> {
-    let mut moves = Vec::new();
+    drop_mass_g: &mut f64,
+) -> Actions {
+    let mut act = Actions::default();
+    let moves = &mut act.flows;
     ui.heading(format!("jetflex view — {}", p.scene_name));
     let state = if p.done {
         "done".to_string()
@@ -82,6 +110,8 @@ pub fn show(
             moves.push((k, v));
         }
     }
+    ui.separator();
+    sandbox(ui, p, drop_mass_g, &mut act);
     ui.separator();
     for (a, pts) in &p.actuators {
         let o = &a.oscillation;
@@ -126,7 +156,73 @@ pub fn show(
             });
     });
     ui.label("? for the keys");
-    moves
+    act
+}
+
+/// The sandbox: the pull's force, drops and the dropped objects, save, the timeline.
+fn sandbox(ui: &mut Ui, p: &Published, drop_mass_g: &mut f64, act: &mut Actions) {
+    ui.strong("Sandbox");
+    match &p.grabbed {
+        Some((what, Some(push))) if push.force != glam::Vec3::ZERO => {
+            ui.label(format!(
+                "pulling {what}: {:.3} N ({:+.3}, {:+.3}, {:+.3})",
+                push.force.length(),
+                push.force.x,
+                push.force.y,
+                push.force.z
+            ));
+        }
+        Some((what, Some(push))) => {
+            ui.label(format!("twisting {what}: {:.4} N·m", push.torque.length()));
+        }
+        Some((what, None)) => {
+            ui.label(format!("holding {what}"));
+        }
+        None => {
+            ui.label("ctrl-drag a body to pull it, ctrl-right-drag to twist it");
+        }
+    }
+    ui.add(
+        egui::Slider::new(drop_mass_g, DROP_MASS_G)
+            .logarithmic(true)
+            .text("drop mass (g)")
+            .max_decimals(0),
+    );
+    ui.horizontal(|ui| {
+        ui.label("drop above the cursor:");
+        for (k, key) in DropKind::ALL.into_iter().zip(["B", "O", "L"]) {
+            if ui.button(format!("{} ({key})", k.word())).clicked() {
+                act.drop = Some(k);
+            }
+        }
+    });
+    for name in &p.dropped {
+        ui.horizontal(|ui| {
+            ui.label(name);
+            if ui.small_button("delete").clicked() {
+                act.delete = Some(name.clone());
+            }
+        });
+    }
+    if ui.button("save scene as… (ctrl-S)").clicked() {
+        act.save_as = true;
+    }
+    if let Some((a, b, n)) = p.timeline {
+        // Inside the range first: only the user moves it (the run is ahead of its last state).
+        let mut t = p.time.clamp(a, b);
+        let r = ui.add(
+            egui::Slider::new(&mut t, a..=b.max(a + 1e-9))
+                .text("timeline (s)")
+                .max_decimals(2),
+        );
+        if r.changed() && (r.dragged() || r.clicked() || r.has_focus()) {
+            act.seek = Some(t);
+        }
+        ui.label(match p.viewing {
+            Some(_) => format!("rewound: {n} states held; space resumes from here"),
+            None => format!("{n} states held (the last {:.1} s)", b - a),
+        });
+    }
 }
 
 /// A strip chart of the chord angle (degrees) over the last 2 s, with ±Ψ dashed.
@@ -229,4 +325,19 @@ pub fn help(ctx: &egui::Context, open: &mut bool) {
                 }
             });
         });
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn every_key_of_the_help_is_in_the_manuals_key_table() {
+        let page = std::fs::read_to_string(
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/src/view.md"),
+        )
+        .expect("the manual's view page");
+        for (k, what) in super::HELP {
+            let row = format!("| {k} | {what} |");
+            assert!(page.contains(&row), "docs/src/view.md lacks the row {row}");
+        }
+    }
 }

@@ -7,10 +7,15 @@
 use std::sync::{Arc, Condvar, Mutex};
 use std::time::{Duration, Instant};
 
+use glam::{Quat, Vec3};
+
 use crate::frame::{Camera, Frame};
+use crate::physics::{Grab, Pushed};
 use crate::rig::RigReport;
 
 use super::live::{ActuatorLive, FlowControl, Live};
+use super::rewind::Rewind;
+use super::sandbox::DropKind;
 
 /// Wall time the simulation may fall behind real time (× scale) before it slows down (s).
 pub const MAX_LAG_S: f64 = 0.1;
@@ -45,6 +50,57 @@ pub struct Controls {
     pub follow: Option<bool>,
     /// The window closed.
     pub quit: bool,
+    /// Ctrl-drag: grab, pull or twist (the latest of each kind since the last look).
+    pub grab: Vec<GrabInput>,
+    /// The drag ended: let go.
+    pub release: bool,
+    /// Drop an object: what, its mass (g), and the ray under the cursor (origin, direction).
+    pub drop: Option<(DropKind, f64, Vec3, Vec3)>,
+    /// Delete a dropped object, by name.
+    pub delete: Option<String>,
+    /// Save the scene as it stands.
+    pub save_as: bool,
+    /// Go to a point of the rewind ring.
+    pub seek: Option<Seek>,
+    /// Scripted: step no further than this step until the script's event there is delivered.
+    pub hold_at: Option<usize>,
+}
+
+/// What a ctrl-drag asks.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum GrabInput {
+    /// Grab the body under the ray (origin, direction); the camera looks along `forward`.
+    Start {
+        /// Ray origin (m).
+        origin: Vec3,
+        /// Ray direction.
+        dir: Vec3,
+        /// The camera's viewing direction: the pull's target moves in the plane through the
+        /// grabbed point facing it.
+        forward: Vec3,
+        /// A twist (ctrl-right-drag) rather than a pull.
+        twist: bool,
+    },
+    /// The cursor's ray now: the pull's target is where it meets the plane.
+    Pull {
+        /// Ray origin (m).
+        origin: Vec3,
+        /// Ray direction.
+        dir: Vec3,
+    },
+    /// The turn from the grabbed orientation the twist aims at.
+    Twist(Quat),
+}
+
+/// Where the timeline goes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Seek {
+    /// The held state nearest this time (s).
+    To(f64),
+    /// This many seconds back from what is shown.
+    Back(f64),
+    /// This many held states forward (negative: back).
+    Frames(i32),
 }
 
 /// A recording in progress or done: the frames at the capture interval, with their times.
@@ -96,6 +152,26 @@ pub struct Published {
     pub playback: f64,
     /// Simulated seconds stepped, and wall seconds spent running, in all.
     pub ran: (f64, f64),
+    /// Steps done (of what is shown: a state of the rewind ring while scrubbing).
+    pub step: usize,
+    /// The most steps the run has reached (the script's clock: a rewind does not turn it back).
+    pub reached: usize,
+    /// The time step (s).
+    pub dt: f64,
+    /// The body grabbed, and what the push applied in the last step.
+    pub grabbed: Option<(String, Option<Pushed>)>,
+    /// Objects dropped in this session.
+    pub dropped: Vec<String>,
+    /// The rewind ring: the oldest and newest times it holds (s), and its state count.
+    pub timeline: Option<(f64, f64, usize)>,
+    /// Scrubbing: the time of the state shown (the run is paused at [`Self::reached`]'s end).
+    pub viewing: Option<f64>,
+    /// Drawn centres of the bodies, objects and actuators (tip segment), by name (m).
+    pub anchors: Vec<(String, Vec3)>,
+    /// The last message for the window's status line, numbered.
+    pub notice: (u64, String),
+    /// Scripted `--trace`: its write's error, if it failed.
+    pub trace_error: Option<crate::error::Error>,
 }
 
 /// Shared between the window and the simulation thread.
@@ -123,12 +199,14 @@ impl Shared {
 }
 
 /// Runs the simulation until the window quits. `until`: scripted mode, stop at the step
-/// nearest that time. `record_s`: length of a recording. `repaint` asks the window to redraw.
+/// nearest that time. `record_s`: length of a recording. `trace`: scripted, where the session's
+/// trace goes when it reaches `until`. `repaint` asks the window to redraw.
 pub fn run(
     mut live: Live,
     shared: Arc<Shared>,
     until: Option<f64>,
     record_s: f64,
+    trace: Option<std::path::PathBuf>,
     repaint: &(dyn Fn() + Send + Sync),
 ) {
     let mut reload_error: Option<String> = None;
@@ -145,6 +223,24 @@ pub fn run(
     let mut recording: Option<(Recording, usize, usize)> = None; // (frames, next capture, last)
     let mut ran = (0.0, 0.0);
     let mut published_at: Option<Instant> = None;
+    // The rewind ring, the state shown while scrubbing, the body grabbed (with the plane
+    // its pull's target moves in), the script's clock, the status line.
+    let mut ring = Rewind::new(&live);
+    ring.after_step(&live);
+    let mut viewing: Option<usize> = None;
+    let mut grabbed: Option<(Grab, Vec3)> = None;
+    let mut reached = live.steps();
+    let mut notice = (0u64, String::new());
+    let mut traced = trace.is_none();
+    let mut trace_error = None;
+    // Stepped or changed since the last published frame.
+    let mut unpublished = false;
+    let debug = std::env::var_os("JETFLEX_VIEW_DEBUG").is_some();
+    let mut debug_at = Instant::now();
+    let say = |notice: &mut (u64, String), m: String| {
+        eprintln!("view: {m}");
+        *notice = (notice.0 + 1, m);
+    };
     loop {
         // The window's requests.
         let (paused, scale, step_frames, reset, flows, reload, record, quit, follow) = {
@@ -162,6 +258,24 @@ pub fn run(
             );
             out
         };
+        let (grabs, release, drop, delete, save_as, seek, hold_at) = {
+            let mut c = shared.controls.lock().expect("controls");
+            let seek = c.seek.take();
+            if seek.is_some() {
+                // Scrubbing pauses: space resumes from the state shown.
+                c.paused = true;
+            }
+            (
+                std::mem::take(&mut c.grab),
+                std::mem::take(&mut c.release),
+                c.drop.take(),
+                c.delete.take(),
+                std::mem::take(&mut c.save_as),
+                seek,
+                c.hold_at,
+            )
+        };
+        let paused = paused || seek.is_some();
         if quit {
             return;
         }
@@ -187,12 +301,144 @@ pub fn run(
             }
             changed = true;
         }
+        if reset || reload {
+            ring = Rewind::new(&live);
+            ring.after_step(&live);
+            viewing = None;
+            grabbed = None;
+        }
+        // The timeline: show a held state (or the run again).
+        if let Some(seek) = seek {
+            let shown = viewing
+                .and_then(|i| ring.get(i))
+                .map_or(live.time(), |s| s.time());
+            let live_i = ring
+                .nearest(live.time())
+                .filter(|&i| ring.get(i).is_some_and(|s| s.time() == live.time()));
+            let at = viewing.or(live_i);
+            let i = match seek {
+                Seek::To(t) => ring.nearest(t),
+                Seek::Back(s) => ring.nearest(shown - s),
+                Seek::Frames(n) => match at {
+                    Some(i) => Some((i as i64 + n as i64).clamp(0, ring.len() as i64 - 1) as usize),
+                    // Between held states: back goes to the newest one.
+                    None if n < 0 => ring.len().checked_sub(1),
+                    None => None,
+                },
+            };
+            viewing = i.filter(|&i| Some(i) != live_i);
+            changed = true;
+        }
+        // Anything but looking resumes from the state shown.
+        let acts = !grabs.is_empty() || drop.is_some() || delete.is_some() || save_as;
+        let resume = viewing.is_some() && (!paused || acts || !flows.is_empty());
+        if let (true, Some(i)) = (resume, viewing) {
+            if let Some(s) = ring.get(i) {
+                live.restore(s);
+                ring.cut_after(i);
+                target = live.time();
+                say(
+                    &mut notice,
+                    format!("resumed from t = {:.3} s", live.time()),
+                );
+            }
+            viewing = None;
+            grabbed = None;
+            changed = true;
+        }
         if let Some(f) = follow {
             live.follow = f;
             changed = true;
         }
         for (k, lpm) in flows {
             live.set_flow(k, lpm);
+            changed = true;
+        }
+        // The sandbox's hands.
+        for g in grabs {
+            match g {
+                GrabInput::Start {
+                    origin,
+                    dir,
+                    forward,
+                    twist,
+                } => match live.pick(origin, dir) {
+                    Some(grab) => {
+                        if twist {
+                            live.twist(&grab, Quat::IDENTITY);
+                        } else {
+                            live.pull(&grab, grab.point);
+                        }
+                        say(
+                            &mut notice,
+                            format!(
+                                "{} {} ({:.0} g with what it carries)",
+                                if twist { "twisting" } else { "pulling" },
+                                grab.label,
+                                grab.mass * 1e3
+                            ),
+                        );
+                        grabbed = Some((grab, forward.normalize_or_zero()));
+                    }
+                    None => say(&mut notice, "nothing to grab under the cursor".into()),
+                },
+                GrabInput::Pull { origin, dir } => {
+                    if let Some((g, n)) = &grabbed {
+                        let d = dir.dot(*n);
+                        if d.abs() > 1e-6 {
+                            let t = (g.point - origin).dot(*n) / d;
+                            live.pull(g, origin + dir * t);
+                        }
+                    }
+                }
+                GrabInput::Twist(turn) => {
+                    if let Some((g, _)) = &grabbed {
+                        live.twist(g, turn);
+                    }
+                }
+            }
+            changed = true;
+        }
+        if release {
+            if let Some((g, _)) = grabbed.take() {
+                let m = match live.pushed() {
+                    Some(p) if p.force != Vec3::ZERO => format!(
+                        "let go of {}: its point at ({}) mm, the target at ({}) mm, {:.3} N",
+                        g.label,
+                        mm(p.at),
+                        mm(p.target),
+                        p.force.length()
+                    ),
+                    Some(p) => format!("let go of {}: {:.4} N·m", g.label, p.torque.length()),
+                    None => format!("let go of {}", g.label),
+                };
+                say(&mut notice, m);
+            }
+            live.release();
+            changed = true;
+        }
+        if let Some((kind, mass_g, origin, dir)) = drop {
+            let m = match live.drop_at(kind, mass_g, origin, dir) {
+                Ok(name) => format!("dropped {name} ({mass_g:.0} g) at t = {:.3} s", live.time()),
+                Err(e) => format!("no drop: {e}"),
+            };
+            say(&mut notice, m);
+            changed = true;
+        }
+        if let Some(name) = delete {
+            let m = match live.delete(&name) {
+                Ok(()) => format!("deleted {name}"),
+                Err(e) => e,
+            };
+            say(&mut notice, m);
+            changed = true;
+        }
+        if save_as {
+            let m = match live.save_as() {
+                Ok(p) => format!("saved the scene as {}", p.display()),
+                Err(e) => format!("not saved: {e}"),
+            };
+            say(&mut notice, m);
             changed = true;
         }
         let interval = live.scene.render.capture_interval();
@@ -204,21 +450,30 @@ pub fn run(
         let now = Instant::now();
         let wall = now.duration_since(last).as_secs_f64();
         last = now;
-        let done = until_step.is_some_and(|k| live.steps() >= k);
+        let done = until_step.is_some_and(|k| live.steps() >= k) && hold_at.is_none();
         let running = !paused && !done && live.failed.is_none();
 
         if running {
             target += wall * scale;
             // Behind by more than MAX_LAG_S of wall time: slow down.
             target = target.min(live.time() + MAX_LAG_S * scale);
-        } else if step_frames > 0 && live.failed.is_none() {
+        } else if step_frames > 0 && live.failed.is_none() && viewing.is_none() {
             target = live.time() + step_frames as f64 * interval;
         } else {
             target = live.time();
         }
+        if step_frames > 0 && viewing.is_some() {
+            // Paused on a held state: → shows the next one.
+            let i = viewing.unwrap_or(0) + step_frames;
+            viewing = (i < ring.len()).then_some(i);
+            changed = true;
+        }
         let mut goal = (target / live.dt()).round() as usize;
         if let Some(k) = until_step {
             goal = goal.min(k);
+        }
+        if let Some(k) = hold_at {
+            goal = goal.min(k.max(live.steps()));
         }
         // Step toward the goal for at most one publication interval of wall time, capturing a
         // recording's frames at their steps.
@@ -227,6 +482,7 @@ pub fn run(
         let budget = Duration::from_secs_f64(STEP_BUDGET_S);
         while live.steps() < goal && t0.elapsed() < budget && live.failed.is_none() {
             live.step();
+            ring.after_step(&live);
             if let Some((rec, next, end)) = recording.as_mut() {
                 if live.steps() >= *next && live.steps() <= *end {
                     rec.frames.push(live.frame());
@@ -237,6 +493,15 @@ pub fn run(
                 }
             }
             changed = true;
+        }
+        reached = reached.max(live.steps());
+        if debug && debug_at.elapsed().as_secs_f64() > 1.0 {
+            debug_at = Instant::now();
+            eprintln!(
+                "stepper: step {} goal {goal} hold {hold_at:?} paused {paused} viewing {viewing:?} failed {:?}",
+                live.steps(),
+                live.failed
+            );
         }
         if running {
             ran.0 += live.time() - sim0;
@@ -259,22 +524,56 @@ pub fn run(
             stats = Some(panel_numbers(&live));
             stats_at = Some(Instant::now());
         }
-        let done = until_step.is_some_and(|k| live.steps() >= k);
+        let done = until_step.is_some_and(|k| live.steps() >= k) && hold_at.is_none();
+        if done && !traced {
+            // Scripted --trace: the session's history, written before the window hears done.
+            traced = true;
+            if let Some(p) = &trace {
+                if let Err(e) = crate::output::write_atomic(p, live.trace().to_csv().as_bytes()) {
+                    trace_error = Some(e);
+                }
+            }
+        }
         let due = published_at.is_none_or(|t| t.elapsed().as_secs_f64() >= PUBLISH_EVERY_S);
-        let reached = live.steps() >= goal;
+        let reached_goal = live.steps() >= goal;
         let mut fresh = false;
         {
             let mut p = shared.published.lock().expect("published");
             let controlled = reset || reload || follow.is_some() || step_frames > 0;
-            if (changed && (due || controlled || !running)) || p.frame.is_none() || done != p.done {
+            // Held for a script's event: the frame (and the anchors its places are found
+            // from) must be the held step's.
+            let held = hold_at.is_some_and(|k| live.steps() >= k);
+            unpublished |= changed;
+            if (unpublished && (due || controlled || !running || held))
+                || p.frame.is_none()
+                || done != p.done
+            {
+                unpublished = false;
                 published_at = Some(Instant::now());
                 fresh = true;
                 seq += 1;
                 p.seq = seq;
-                p.frame = Some(live.frame());
+                p.frame = Some(match viewing.and_then(|i| ring.get(i)) {
+                    Some(s) => live.frame_at(s),
+                    None => live.frame(),
+                });
+                p.anchors = live.anchors();
             }
-            p.time = live.time();
+            let shown = viewing.and_then(|i| ring.get(i)).map(|s| s.time());
+            p.time = shown.unwrap_or(live.time());
+            p.viewing = shown;
+            p.step = (p.time / live.dt()).round() as usize;
+            p.reached = reached;
+            p.dt = live.dt();
             p.real_time_factor = rtf;
+            p.grabbed = grabbed
+                .as_ref()
+                .map(|(g, _)| (g.label.clone(), live.pushed()));
+            p.timeline = ring.span().map(|(a, b)| (a, b, ring.len()));
+            p.notice = notice.clone();
+            if trace_error.is_some() {
+                p.trace_error = trace_error.take();
+            }
             if let Some((actuators, rig)) = stats.take() {
                 p.actuators = actuators;
                 p.rig = rig;
@@ -287,6 +586,7 @@ pub fn run(
                 p.note = live.note.clone();
                 p.capture_interval = interval;
                 p.playback = live.scene.render.playback;
+                p.dropped = live.dropped().to_vec();
             }
             p.failed = live.failed.clone();
             p.reload_error = reload_error.clone();
@@ -305,7 +605,7 @@ pub fn run(
         if fresh || !running {
             repaint();
         }
-        if running && reached {
+        if running && reached_goal {
             // Ahead of real time: wait for it (briefly, to stay responsive to the controls).
             std::thread::sleep(Duration::from_millis(4));
         }
@@ -318,6 +618,11 @@ pub fn run(
                 .expect("controls");
         }
     }
+}
+
+/// A point in millimetres, for messages.
+fn mm(p: Vec3) -> String {
+    format!("{:.2}, {:.2}, {:.2}", p.x * 1e3, p.y * 1e3, p.z * 1e3)
 }
 
 /// The first capture step at or after time `t`: captures fall at multiples of `interval` from
