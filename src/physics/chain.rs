@@ -73,6 +73,11 @@ pub(crate) fn carrier_of(tag: u128) -> Option<usize> {
     (tag != 0).then(|| (tag >> 1) as usize - 1)
 }
 
+/// Whether a collider tag is a segment of an actuator mounted on a solid (a leg).
+pub(crate) fn is_leg(tag: u128) -> bool {
+    tag != 0 && tag & 1 == 1
+}
+
 /// Whether two collider tags are a leg and its own body (whose contacts are dropped).
 pub(crate) fn leg_and_own_body(a: u128, b: u128) -> bool {
     a != 0 && b != 0 && (a >> 1) == (b >> 1) && (a & 1) != (b & 1)

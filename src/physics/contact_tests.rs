@@ -257,7 +257,7 @@ fn a_block_on_a_slope_sticks_below_tan_mu_and_slides_above_it_at_every_heading()
 /// legs pointing down from its corners (no flow: the legs are springs), turned to `deg`, the legs bent
 /// `bend_deg` toward the table's forward (+x turned) and the whole table lowered so that the
 /// tips start on the ground.
-fn table(
+pub(super) fn table(
     contact: &Contact,
     mu: f64,
     deg: f64,

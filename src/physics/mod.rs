@@ -11,6 +11,9 @@ mod chain;
 mod contact_tests;
 mod feet;
 mod history;
+#[cfg(test)]
+mod overlay_tests;
+mod overlays;
 mod partition;
 mod sim;
 #[cfg(test)]
@@ -19,5 +22,6 @@ mod world;
 
 pub use chain::{ActuatorBody, CLAMP_JOINT_HZ, CLAMP_MASS, SEGMENT_FRICTION};
 pub use history::{ActuatorHistory, History, SolidHistory};
+pub use overlays::{ContactForce, Overlay, colors, force_legend};
 pub use sim::Sim;
 pub use world::{ActuatorState, SolidBody, SolidState, contact_softness};

@@ -31,6 +31,8 @@ pub struct Sim {
     supplies: Vec<String>,
     /// Each actuator's supply and share, in scene order.
     feeds: Vec<Option<crate::scene::Feed>>,
+    /// Length of an overlay's force arrow per newton (m/N).
+    overlay_scale: f64,
 }
 
 impl Sim {
@@ -54,7 +56,19 @@ impl Sim {
             terrain: std::sync::OnceLock::new(),
             supplies: scene.supplies.iter().map(|s| s.name.clone()).collect(),
             feeds: scene.actuators.iter().map(|a| a.feed).collect(),
+            overlay_scale: scene.render.overlay_m_per_newton,
         }
+    }
+
+    /// Length of the overlays' force arrows per newton (m/N): the scene's
+    /// `render.overlay_mm_per_newton` / 1000 (see [`Self::marks`]).
+    pub fn overlay_scale(&self) -> f64 {
+        self.overlay_scale
+    }
+
+    /// Sets the length of the overlays' force arrows per newton (m/N, > 0).
+    pub fn set_overlay_scale(&mut self, m_per_newton: f64) {
+        self.overlay_scale = m_per_newton;
     }
 
     /// Number of separate Rapier worlds the scene was split into (the lone chains that can touch

@@ -280,6 +280,16 @@ impl World {
         &self.world.bodies
     }
 
+    /// The Rapier world, to read (contacts, colliders) for the overlays.
+    pub(super) fn physics(&self) -> &PhysicsWorld {
+        &self.world
+    }
+
+    /// The colliders of the ground and its terrain (the slab first); empty without a ground.
+    pub(super) fn ground_colliders(&self) -> &[ColliderHandle] {
+        &self.ground
+    }
+
     /// Rapier's step settings as this world was built with them.
     #[cfg(test)]
     pub(crate) fn integration_parameters(&self) -> &IntegrationParameters {

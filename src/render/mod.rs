@@ -6,7 +6,7 @@
 //! bodies and loose objects, translucent jet plumes, the ground and a fading trail on it), the
 //! static terrain (built and uploaded once per run, see `terrain`),
 //! the shadow map, the [`Camera`] maths and presets, reading the finished image back from the
-//! GPU and drawing the overlay text on it. It renders headlessly (no window, no surface) on
+//! GPU and drawing the physics marks and the overlay text on it (on the CPU, see `marks`). It renders headlessly (no window, no surface) on
 //! any Vulkan or GL adapter, including Mesa's lavapipe software driver on machines with no
 //! GPU.
 //!
@@ -18,6 +18,7 @@ mod camera;
 mod error;
 mod gpu;
 mod look;
+mod marks;
 mod mesh;
 mod overlay;
 mod pipelines;

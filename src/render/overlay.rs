@@ -19,7 +19,7 @@ pub(crate) fn font() -> Result<FontRef<'static>, String> {
 
 /// Composites `rgb` with opacity `alpha` (0..1) over the pixel at (x, y), keeping the
 /// image's (straight, not premultiplied) alpha correct. Out-of-range pixels are ignored.
-fn blend(img: &mut RgbaImage, x: i64, y: i64, rgb: [u8; 3], alpha: f32) {
+pub(super) fn blend(img: &mut RgbaImage, x: i64, y: i64, rgb: [u8; 3], alpha: f32) {
     if x < 0 || y < 0 || x >= i64::from(img.width()) || y >= i64::from(img.height()) {
         return;
     }

@@ -9,6 +9,7 @@ use super::gpu::{DynamicBuffer, Gpu, INITIAL_INDICES, INITIAL_VERTICES, Targets,
 use super::look::{
     GRID_MAJOR, GRID_MINOR, GROOVE, GROUND_FADE_END, GROUND_FADE_START, LIGHT_TOWARDS, linear3,
 };
+use super::marks;
 use super::mesh::{BodyScratch, MeshData, Vertex};
 use super::overlay;
 use super::pipelines::{Globals, Pipelines};
@@ -164,8 +165,8 @@ impl Renderer {
         &self.settings
     }
 
-    /// Draws `frame` seen from `camera` and reads the image back, then draws
-    /// [`Frame::overlay`] on it.
+    /// Draws `frame` seen from `camera` and reads the image back, then draws [`Frame::marks`]
+    /// (over everything, see the `marks` module) and [`Frame::overlay`] on it.
     ///
     /// With an opaque background every pixel has alpha 255; with
     /// [`RenderSettings::transparent`] the background has alpha 0, solids 255 and the jet its
@@ -440,6 +441,12 @@ impl Renderer {
             height,
             self.settings.transparent,
         )?;
+        if !frame.marks.is_empty() {
+            // Over the scene, under the text; clipped at the near plane (orthographic: w = 1).
+            let near_w = if ortho { 0.0 } else { near };
+            let halo = look.background.map(|c| (c * 255.0).round() as u8);
+            marks::draw(&mut img, &frame.marks, view_proj, near_w, halo);
+        }
         if !frame.overlay.is_empty() {
             overlay::draw(&mut img, &self.font, &frame.overlay, look.overlay);
         }

@@ -177,6 +177,7 @@ fn simulate_rapier(
         while frame_at.get(next_frame) == Some(&k) {
             let mut f = sim.frame();
             f.trail = trail(scene, sim.first_solid_path(), f.time as f64);
+            f.marks = sim.marks(&scene.render.overlays);
             on_frame(f)?;
             next_frame += 1;
         }
@@ -688,7 +689,8 @@ fn render_frames(
     Ok(images)
 }
 
-/// A captured frame (its trail came with it) as the scene draws it: with its overlay, and the
+/// A captured frame (its trail and marks came with it) as the scene draws it: with its overlay
+/// (and the force arrows' legend when a force overlay is on), and the
 /// camera (moved with the rig since `start`, the first frame's [`rig_centre`], when the camera
 /// follows).
 pub(crate) fn as_drawn(
@@ -703,6 +705,10 @@ pub(crate) fn as_drawn(
     let mut f = f.clone();
     if scene.render.overlay {
         f.overlay = overlay_lines(scene, f.time);
+    }
+    if scene.render.overlays.iter().any(|o| o.draws_forces()) {
+        f.overlay
+            .push(crate::physics::force_legend(scene.render.overlay_m_per_newton));
     }
     (f, camera)
 }

@@ -313,6 +313,12 @@ pub struct RenderFile {
     /// Draw the fading path of the followed body (or first object) on the ground over the last
     /// this many seconds; 0 or omitted draws none.
     pub trail_s: Option<f64>,
+    /// Physics overlays drawn over the scene: any of "contacts", "thrust", "joints", "com",
+    /// "support" (Rapier engine). Default none.
+    pub overlays: Option<Vec<String>>,
+    /// Length of the force arrows (contact forces, jet thrust) per newton (mm/N, > 0).
+    /// Default 40.
+    pub overlay_mm_per_newton: Option<f64>,
 }
 
 /// `[render.camera]`.

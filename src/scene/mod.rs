@@ -20,7 +20,7 @@ pub use file::{
     ActuatorFile, CameraFile, GroundFile, HeightfieldFile, ObstacleFile, RenderFile, RoughFile,
     SceneFile, SimFile, SolidFile, StairsFile, SupplyFile,
 };
-pub use render::{RenderSpec, VideoFormat};
+pub use render::{DEFAULT_OVERLAY_MM_PER_NEWTON, Overlay, RenderSpec, VideoFormat};
 pub use set::{SetField, apply as apply_sets};
 pub use solid::{Role, Shape, SolidSpec};
 pub use supply::{Feed, SupplySpec};

@@ -50,6 +50,65 @@ pub struct RenderSpec {
     pub follow: bool,
     /// Seconds of the followed path drawn as a fading trail on the ground (0: none).
     pub trail_s: f64,
+    /// The physics overlays drawn over every frame, in the order given, each once.
+    pub overlays: Vec<Overlay>,
+    /// Length of a force arrow per newton (m/N): `render.overlay_mm_per_newton` / 1000.
+    pub overlay_m_per_newton: f64,
+}
+
+/// Default `render.overlay_mm_per_newton`: 40 mm per newton, so the quadruped's foot forces
+/// (about 0.5–1 N) are 20–40 mm, its jets' 0.39 N thrust 15 mm.
+pub const DEFAULT_OVERLAY_MM_PER_NEWTON: f64 = 40.0;
+
+/// One physics overlay (`render.overlays`): what [`crate::physics::Sim::marks`] draws.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Overlay {
+    /// Contact points and their normal forces (arrows, newtons × scale).
+    Contacts,
+    /// Each jet's thrust at its tip this step (an arrow, newtons × scale).
+    Thrust,
+    /// Each revolute joint's anchor and axes (x red, y green, z = hinge axis blue).
+    Joints,
+    /// The centre of mass of each body with its legs (and of each loose object), and its
+    /// ground projection.
+    Com,
+    /// The support polygon: the convex hull of the ground contacts of a body's legs.
+    Support,
+}
+
+impl Overlay {
+    /// Every overlay, in the order of [`Self::NAMES`].
+    pub const ALL: [Overlay; 5] = [
+        Self::Contacts,
+        Self::Thrust,
+        Self::Joints,
+        Self::Com,
+        Self::Support,
+    ];
+
+    /// The names a scene file takes.
+    pub const NAMES: [&str; 5] = ["contacts", "thrust", "joints", "com", "support"];
+
+    /// The overlay named `name` (one of [`Self::NAMES`]).
+    pub fn parse(name: &str) -> Option<Self> {
+        Self::NAMES
+            .iter()
+            .position(|n| *n == name)
+            .map(|i| Self::ALL[i])
+    }
+
+    /// Its name in a scene file.
+    pub fn name(self) -> &'static str {
+        Self::NAMES[Self::ALL
+            .iter()
+            .position(|o| *o == self)
+            .expect("every overlay is in ALL")]
+    }
+
+    /// Whether it draws forces (arrows whose length is newtons × scale).
+    pub fn draws_forces(self) -> bool {
+        matches!(self, Self::Contacts | Self::Thrust)
+    }
 }
 
 /// Which videos a run writes (`render.video`, `run --video`).
@@ -345,7 +404,32 @@ pub(super) fn validate_render(
             3600.0,
             "seconds of path to draw (0 = no trail)",
         )?,
+        overlays: overlays(c, r)?,
+        overlay_m_per_newton: c.positive(
+            "render.overlay_mm_per_newton",
+            r.overlay_mm_per_newton
+                .unwrap_or(DEFAULT_OVERLAY_MM_PER_NEWTON),
+            "the length of a force arrow per newton, in mm",
+        )? * 1e-3,
     })
+}
+
+/// `render.overlays`: known names, each kept once in the order given.
+fn overlays(c: &Checker, r: &RenderFile) -> Result<Vec<Overlay>> {
+    let mut out = Vec::new();
+    for (i, name) in r.overlays.iter().flatten().enumerate() {
+        let Some(o) = Overlay::parse(name) else {
+            let allowed = Overlay::NAMES.map(|n| format!("\"{n}\"")).join(", ");
+            return Err(c.err(
+                &format!("render.overlays[{i}]"),
+                format!("unknown overlay `{name}`: use any of {allowed}"),
+            ));
+        };
+        if !out.contains(&o) {
+            out.push(o);
+        }
+    }
+    Ok(out)
 }
 
 /// `render.video`, or the older `render.gif` (false: no video); both given must agree.
