@@ -182,6 +182,26 @@ fn negative_stiffness_names_file_field_and_line() {
 }
 
 #[test]
+fn unknown_overlay_names_file_line_field_and_the_names() {
+    assert_bad(
+        &format!("{GOOD}[render]\noverlays = [\"contacts\", \"forces\"]\n"),
+        &[],
+        &[
+            "bad.toml:9:25",
+            "field `render.overlays[1]`",
+            "`forces`",
+            "\"contacts\", \"thrust\", \"joints\", \"com\", \"support\"",
+        ],
+    );
+    // The same through --set, which takes the array as TOML.
+    assert_bad(
+        GOOD,
+        &["--set", "render.overlays=[\"com\", \"forces\"]"],
+        &["render.overlays[1]", "`forces`", "\"support\""],
+    );
+}
+
+#[test]
 fn zero_segments_names_file_field_and_line() {
     assert_bad(
         &format!("{GOOD}segments = 0\n"),
@@ -833,6 +853,10 @@ fn every_rig_and_render_error_is_one_line_with_file_line_col() {
         (format!("{ONE}[render]\nmsaa = 2\n"), "render.msaa"),
         (format!("{ONE}[render]\ntheme = \"blue\"\n"), "render.theme"),
         (format!("{ONE}[render]\ntrail_s = -1.0\n"), "render.trail_s"),
+        (
+            format!("{ONE}[render]\noverlay_mm_per_newton = 0.0\n"),
+            "render.overlay_mm_per_newton",
+        ),
         (
             format!("{ONE}[render]\ncamera = {{ preset = \"fisheye\" }}\n"),
             "render.camera.preset",

@@ -30,9 +30,10 @@ use crate::frame::Mark;
 pub use crate::scene::Overlay;
 use crate::scene::Role;
 
-/// The overlays' colours (sRGB): apart from each other (the joint axes excepted, which keep
-/// the usual x red, y green, z blue) and from the scene's own (the actuators' orange and teal,
-/// the light-blue jets, the crimson trail, the greys).
+/// The overlays' colours (sRGB): apart from each other where they are drawn together (the
+/// centre of mass, the support polygon and the contacts above all; the joint axes keep the
+/// usual x red, y green, z blue) and from the scene's own (the actuators' orange and teal, the
+/// light-blue jets, the amber objects, the greys).
 pub mod colors {
     /// Contact points and their normal forces: magenta.
     pub const CONTACT: [u8; 3] = [210, 0, 210];
@@ -44,8 +45,8 @@ pub mod colors {
     pub const JOINT_Y: [u8; 3] = [30, 170, 30];
     /// A joint's z axis (the hinge): blue.
     pub const JOINT_Z: [u8; 3] = [40, 110, 255];
-    /// Centres of mass and their ground projections: gold.
-    pub const COM: [u8; 3] = [235, 170, 0];
+    /// Centres of mass and their ground projections: red.
+    pub const COM: [u8; 3] = [225, 20, 20];
     /// The support polygon: green.
     pub const SUPPORT: [u8; 3] = [0, 150, 70];
 }

@@ -1,7 +1,7 @@
 //! The renderer's unit tests: whole frames rendered on the adapter at hand (lavapipe on
 //! machines with no GPU) and checked pixel by pixel.
 
-use glam::{Quat, Vec3};
+use glam::{Quat, Vec2, Vec3};
 
 use super::look::LIGHT_TOWARDS;
 use super::*;
@@ -2025,4 +2025,88 @@ fn time_terrain() {
     });
     time(&mut one, &field, &camera(), "heightfield, no MSAA");
     time(&mut one, &flat, &camera(), "flat ground, no MSAA");
+}
+
+/// Marks: a dot where its point projects and an arrow along its line, in their colours, over
+/// the actuator (no depth test), with one multisampled pass or the split one, in perspective
+/// and orthographic; every pixel away from them as without marks, and the frame drawn without
+/// marks afterwards the same bytes as before (nothing of them stays in the renderer).
+#[test]
+fn marks_draw_where_they_project_and_nowhere_else() {
+    const DOT: [u8; 3] = [210, 0, 210];
+    const LINE: [u8; 3] = [20, 40, 200];
+    let mut base = frame(Some(1.0));
+    base.ground_y = Some(0.0);
+    // A point on top of a segment (hidden by nothing, but over the shaded actuator) and a line
+    // beside the actuator, on the ground.
+    let on_top = segment_top(&base, 4);
+    let (from, to) = (Vec3::new(0.02, 0.0, 0.04), Vec3::new(0.07, 0.0, 0.04));
+    let mut marked = base.clone();
+    marked.marks = vec![
+        crate::frame::Mark::Dot {
+            at: on_top,
+            color: DOT,
+        },
+        crate::frame::Mark::Line {
+            from,
+            to,
+            color: LINE,
+            arrow: true,
+        },
+    ];
+    let ortho = Camera {
+        projection: Projection::Orthographic { height: 0.12 },
+        ..camera()
+    };
+    for msaa in [1, 4] {
+        for cam in [camera(), ortho] {
+            let mut r = renderer_with(RenderSettings {
+                msaa,
+                ..settings(W, H)
+            });
+            let plain = r.render(&base, &cam).expect("render");
+            let img = r.render(&marked, &cam).expect("render with marks");
+            let near = |p: &image::Rgba<u8>, c: [u8; 3]| {
+                (0..3).all(|i| (i32::from(p[i]) - i32::from(c[i])).abs() <= 2)
+            };
+            // The projected point's pixel or a neighbour (a 1.5 px line may straddle two).
+            let hit = |x: u32, y: u32, c: [u8; 3]| {
+                (x.saturating_sub(1)..=x + 1)
+                    .any(|i| (y.saturating_sub(1)..=y + 1).any(|j| near(img.get_pixel(i, j), c)))
+            };
+            let (x, y) = project_with(&cam, W, H, on_top);
+            assert!(
+                hit(x, y, DOT),
+                "msaa {msaa}, {:?}: the dot's pixel is {:?}",
+                cam.projection,
+                img.get_pixel(x, y)
+            );
+            let (x, y) = project_with(&cam, W, H, from.lerp(to, 0.4));
+            assert!(
+                hit(x, y, LINE),
+                "msaa {msaa}, {:?}: the line's pixel is {:?}",
+                cam.projection,
+                img.get_pixel(x, y)
+            );
+            // Everything more than 12 px from both marks is untouched.
+            let marks_px: Vec<Vec2> = [on_top, from, to]
+                .iter()
+                .map(|p| {
+                    let (x, y) = project_with(&cam, W, H, *p);
+                    Vec2::new(x as f32, y as f32)
+                })
+                .collect();
+            let (a, b) = (marks_px[1], marks_px[2]);
+            for (x, y, p) in img.enumerate_pixels() {
+                let q = Vec2::new(x as f32, y as f32);
+                let t = ((q - a).dot(b - a) / (b - a).length_squared()).clamp(0.0, 1.0);
+                let far = (q - marks_px[0]).length() > 12.0 && (q - (a + (b - a) * t)).length() > 12.0;
+                if far {
+                    assert_eq!(p, plain.get_pixel(x, y), "msaa {msaa}: ({x}, {y}) changed");
+                }
+            }
+            let again = r.render(&base, &cam).expect("render");
+            assert!(again.as_raw() == plain.as_raw(), "marks left a trace");
+        }
+    }
 }
