@@ -676,6 +676,48 @@ fn a_rig_s_frames_drawn_during_its_run_are_its_snapshots() {
 }
 
 #[test]
+fn overlays_reach_the_run_s_frames_and_the_snapshot() {
+    // The quadruped at 20 fps: frame 41 is t = 2.05 s, three feet down (the trace's contacts).
+    // With contacts and the support polygon on, the run's frame is the snapshot's, and
+    // holds pixels of the contacts' magenta and the polygon's green, which the plain frame has
+    // none of.
+    let tmp = tempfile::tempdir().unwrap();
+    let q = root().join("scenes/quadruped.toml");
+    let q = q.to_str().unwrap();
+    let on = "render.overlays=[\"contacts\", \"support\"]";
+    let o = jetflex(
+        tmp.path(),
+        &["run", q, "--duration", "2.05", "--set", on, "--out", "run"],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let frame = image::open(tmp.path().join("run/frames/frame_00041.png"))
+        .unwrap()
+        .to_rgba8();
+    let snap = |out: &str, set: &[&str]| {
+        let mut args = vec!["snapshot", q, "--at", "2.05", "--out", out];
+        args.extend_from_slice(set);
+        let o = jetflex(tmp.path(), &args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        image::open(tmp.path().join(out)).unwrap().to_rgba8()
+    };
+    let marked = snap("marked.png", &["--set", on]);
+    assert!(frame == marked, "frame 41 differs from the snapshot");
+    let plain = snap("plain.png", &[]);
+    let count = |img: &image::RgbaImage, c: [u8; 3]| {
+        img.pixels()
+            .filter(|p| (0..3).all(|i| (i32::from(p[i]) - i32::from(c[i])).abs() <= 3))
+            .count()
+    };
+    for (what, c) in [
+        ("contacts", jetflex::physics::colors::CONTACT),
+        ("support", jetflex::physics::colors::SUPPORT),
+    ] {
+        assert!(count(&marked, c) > 20, "{what}: {} pixels", count(&marked, c));
+        assert_eq!(count(&plain, c), 0, "{what} in the plain frame");
+    }
+}
+
+#[test]
 fn snapshot_is_the_run_s_frame_at_that_time() {
     let tmp = tempfile::tempdir().unwrap();
     let d = root().join("scenes/model_d.toml");

@@ -323,7 +323,15 @@ impl Scene {
                 field,
                 message,
                 location,
-            } => match sets.iter().zip(&fields).find(|(_, f)| f.contains(&field)) {
+            } => match sets.iter().zip(&fields).find(|(_, f)| {
+                // The field a set wrote, or a part of it (`render.overlays[1]`).
+                f.iter().any(|w| {
+                    field == *w
+                        || field
+                            .strip_prefix(w.as_str())
+                            .is_some_and(|rest| rest.starts_with(['[', '.']))
+                })
+            }) {
                 Some((set, _)) => Error::SceneField {
                     path: p,
                     field,
