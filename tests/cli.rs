@@ -712,7 +712,11 @@ fn overlays_reach_the_run_s_frames_and_the_snapshot() {
         ("contacts", jetflex::physics::colors::CONTACT),
         ("support", jetflex::physics::colors::SUPPORT),
     ] {
-        assert!(count(&marked, c) > 20, "{what}: {} pixels", count(&marked, c));
+        assert!(
+            count(&marked, c) > 20,
+            "{what}: {} pixels",
+            count(&marked, c)
+        );
         assert_eq!(count(&plain, c), 0, "{what} in the plain frame");
     }
 }

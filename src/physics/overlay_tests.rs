@@ -79,7 +79,10 @@ fn a_resting_blocks_contact_forces_sum_to_its_weight() {
             assert!(c.force.y > 0.0, "the ground pushes up: {:?}", c.force);
             // On the block's underside, within its footprint.
             assert!(c.point.y.abs() < 5e-4, "{:?}", c.point);
-            assert!(c.point.x.abs() < 0.0205 && c.point.z.abs() < 0.0155, "{c:?}");
+            assert!(
+                c.point.x.abs() < 0.0205 && c.point.z.abs() < 0.0155,
+                "{c:?}"
+            );
         }
         // Each arrow: from its point, along its force, 100 mm per newton.
         let marks = sim.marks(&[Overlay::Contacts]);
@@ -176,8 +179,14 @@ initial_angle_deg = 0.0
                 panic!("{mark:?}")
             };
             assert_eq!(c, color);
-            assert!((from - anchor).length() < 1e-6, "joint {k}: {from} ≠ {anchor}");
-            assert!(((to - from) - want * (0.5 * h)).length() < 1e-6, "{k}: {to}");
+            assert!(
+                (from - anchor).length() < 1e-6,
+                "joint {k}: {from} ≠ {anchor}"
+            );
+            assert!(
+                ((to - from) - want * (0.5 * h)).length() < 1e-6,
+                "{k}: {to}"
+            );
         }
     }
 }

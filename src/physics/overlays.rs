@@ -319,7 +319,7 @@ fn world_contacts(w: &World, dt: f32) -> Vec<ContactForce> {
                     continue;
                 };
                 let impulse = point.data.impulse;
-                if !(impulse > 0.0) {
+                if !impulse.is_finite() || impulse <= 0.0 {
                     continue;
                 }
                 let (p1, p2) = m.data.solver_contact_world_points(sc, bodies);
@@ -436,8 +436,14 @@ mod tests {
         let hull = convex_hull_xz(&pts);
         // Counter-clockwise seen from +y: from (0,0) towards −z is impossible, so the order is
         // (0,0) → (0,1) → (1,1) → (1,0) (x right, z down the page).
-        assert_eq!(hull, vec![p(0.0, 0.0), p(0.0, 1.0), p(1.0, 1.0), p(1.0, 0.0)]);
-        assert_eq!(convex_hull_xz(&[p(0.0, 0.0), p(0.5, 0.0), p(1.0, 0.0)]).len(), 2);
+        assert_eq!(
+            hull,
+            vec![p(0.0, 0.0), p(0.0, 1.0), p(1.0, 1.0), p(1.0, 0.0)]
+        );
+        assert_eq!(
+            convex_hull_xz(&[p(0.0, 0.0), p(0.5, 0.0), p(1.0, 0.0)]).len(),
+            2
+        );
         assert_eq!(convex_hull_xz(&[p(0.3, 0.2)]), vec![p(0.3, 0.2)]);
         assert!(convex_hull_xz(&[]).is_empty());
     }

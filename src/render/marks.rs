@@ -60,7 +60,12 @@ impl Shape {
             Shape::Triangle(t) => (t[0].min(t[1]).min(t[2]), t[0].max(t[1]).max(t[2])),
             Shape::Disc { c, r } => (*c - *r, *c + *r),
         };
-        (lo.x - grow - 1.0, lo.y - grow - 1.0, hi.x + grow + 1.0, hi.y + grow + 1.0)
+        (
+            lo.x - grow - 1.0,
+            lo.y - grow - 1.0,
+            hi.x + grow + 1.0,
+            hi.y + grow + 1.0,
+        )
     }
 
     /// Signed distance (px) from `p` to the shape's edge: negative inside.

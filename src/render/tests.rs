@@ -2100,7 +2100,8 @@ fn marks_draw_where_they_project_and_nowhere_else() {
             for (x, y, p) in img.enumerate_pixels() {
                 let q = Vec2::new(x as f32, y as f32);
                 let t = ((q - a).dot(b - a) / (b - a).length_squared()).clamp(0.0, 1.0);
-                let far = (q - marks_px[0]).length() > 12.0 && (q - (a + (b - a) * t)).length() > 12.0;
+                let far =
+                    (q - marks_px[0]).length() > 12.0 && (q - (a + (b - a) * t)).length() > 12.0;
                 if far {
                     assert_eq!(p, plain.get_pixel(x, y), "msaa {msaa}: ({x}, {y}) changed");
                 }

@@ -706,9 +706,11 @@ pub(crate) fn as_drawn(
     if scene.render.overlay {
         f.overlay = overlay_lines(scene, f.time);
     }
-    if scene.render.overlays.iter().any(|o| o.draws_forces()) {
-        f.overlay
-            .push(crate::physics::force_legend(scene.render.overlay_m_per_newton));
+    if scene.sim.engine == Engine::Rapier && scene.render.overlays.iter().any(|o| o.draws_forces())
+    {
+        f.overlay.push(crate::physics::force_legend(
+            scene.render.overlay_m_per_newton,
+        ));
     }
     (f, camera)
 }
