@@ -282,7 +282,13 @@ mod tests {
             color: [0, 0, 255],
             arrow: true,
         };
-        draw(&mut img, &[mark.clone()], Mat4::IDENTITY, 2.0, [255; 3]);
+        draw(
+            &mut img,
+            std::slice::from_ref(&mark),
+            Mat4::IDENTITY,
+            2.0,
+            [255; 3],
+        );
         assert_eq!(img, before);
         draw(&mut img, &[mark], Mat4::IDENTITY, 1e-6, [255; 3]);
         // y = 0 is the edge between rows 31 and 32: both mostly covered.
