@@ -182,6 +182,26 @@ fn negative_stiffness_names_file_field_and_line() {
 }
 
 #[test]
+fn unknown_overlay_names_file_line_field_and_the_names() {
+    assert_bad(
+        &format!("{GOOD}[render]\noverlays = [\"contacts\", \"forces\"]\n"),
+        &[],
+        &[
+            "bad.toml:9:25",
+            "field `render.overlays[1]`",
+            "`forces`",
+            "\"contacts\", \"thrust\", \"joints\", \"com\", \"support\"",
+        ],
+    );
+    // The same through --set, which takes the array as TOML.
+    assert_bad(
+        GOOD,
+        &["--set", "render.overlays=[\"com\", \"forces\"]"],
+        &["render.overlays[1]", "`forces`", "\"support\""],
+    );
+}
+
+#[test]
 fn zero_segments_names_file_field_and_line() {
     assert_bad(
         &format!("{GOOD}segments = 0\n"),
@@ -656,6 +676,52 @@ fn a_rig_s_frames_drawn_during_its_run_are_its_snapshots() {
 }
 
 #[test]
+fn overlays_reach_the_run_s_frames_and_the_snapshot() {
+    // The quadruped at 20 fps: frame 41 is t = 2.05 s, three feet down (the trace's contacts).
+    // With contacts and the support polygon on, the run's frame is the snapshot's, and
+    // holds pixels of the contacts' magenta and the polygon's green, which the plain frame has
+    // none of.
+    let tmp = tempfile::tempdir().unwrap();
+    let q = root().join("scenes/quadruped.toml");
+    let q = q.to_str().unwrap();
+    let on = "render.overlays=[\"contacts\", \"support\"]";
+    let o = jetflex(
+        tmp.path(),
+        &["run", q, "--duration", "2.05", "--set", on, "--out", "run"],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let frame = image::open(tmp.path().join("run/frames/frame_00041.png"))
+        .unwrap()
+        .to_rgba8();
+    let snap = |out: &str, set: &[&str]| {
+        let mut args = vec!["snapshot", q, "--at", "2.05", "--out", out];
+        args.extend_from_slice(set);
+        let o = jetflex(tmp.path(), &args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        image::open(tmp.path().join(out)).unwrap().to_rgba8()
+    };
+    let marked = snap("marked.png", &["--set", on]);
+    assert!(frame == marked, "frame 41 differs from the snapshot");
+    let plain = snap("plain.png", &[]);
+    let count = |img: &image::RgbaImage, c: [u8; 3]| {
+        img.pixels()
+            .filter(|p| (0..3).all(|i| (i32::from(p[i]) - i32::from(c[i])).abs() <= 3))
+            .count()
+    };
+    for (what, c) in [
+        ("contacts", jetflex::physics::colors::CONTACT),
+        ("support", jetflex::physics::colors::SUPPORT),
+    ] {
+        assert!(
+            count(&marked, c) > 20,
+            "{what}: {} pixels",
+            count(&marked, c)
+        );
+        assert_eq!(count(&plain, c), 0, "{what} in the plain frame");
+    }
+}
+
+#[test]
 fn snapshot_is_the_run_s_frame_at_that_time() {
     let tmp = tempfile::tempdir().unwrap();
     let d = root().join("scenes/model_d.toml");
@@ -833,6 +899,10 @@ fn every_rig_and_render_error_is_one_line_with_file_line_col() {
         (format!("{ONE}[render]\nmsaa = 2\n"), "render.msaa"),
         (format!("{ONE}[render]\ntheme = \"blue\"\n"), "render.theme"),
         (format!("{ONE}[render]\ntrail_s = -1.0\n"), "render.trail_s"),
+        (
+            format!("{ONE}[render]\noverlay_mm_per_newton = 0.0\n"),
+            "render.overlay_mm_per_newton",
+        ),
         (
             format!("{ONE}[render]\ncamera = {{ preset = \"fisheye\" }}\n"),
             "render.camera.preset",
