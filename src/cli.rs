@@ -780,6 +780,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                 stats.fps,
                 shot.map_or(String::new(), |p| format!(" → {}", p.display()))
             );
+            println!("view frame time: {}", stats.breakdown);
             Ok(())
         }
         Command::Check {

@@ -39,5 +39,5 @@ pub use crate::frame::{
 pub use camera::CameraPreset;
 pub use error::RenderError;
 pub use look::Theme;
-pub use renderer::Renderer;
+pub use renderer::{RenderTiming, Renderer};
 pub use settings::{MAX_SIDE, RenderSettings};

@@ -38,14 +38,15 @@ pub(super) fn record_copy(
 }
 
 /// Maps the readback buffer, strips the row padding, fixes the alpha and returns the
-/// image.
+/// image, and when the GPU had finished (the wait for the frame ends there; the copy after it
+/// is the readback proper).
 pub(super) fn read_back(
     device: &wgpu::Device,
     targets: &Targets,
     width: u32,
     height: u32,
     transparent: bool,
-) -> Result<image::RgbaImage, RenderError> {
+) -> Result<(image::RgbaImage, std::time::Instant), RenderError> {
     let buffer = &targets.readback;
     let (tx, rx) = mpsc::channel();
     buffer.map_async(wgpu::MapMode::Read, .., move |result| {
@@ -57,6 +58,7 @@ pub(super) fn read_back(
         .map_err(|e| RenderError::Readback {
             message: one_line(&e.to_string()),
         })?;
+    let finished = std::time::Instant::now();
     match rx.try_recv() {
         Ok(Ok(())) => {}
         Ok(Err(e)) => {
@@ -94,9 +96,11 @@ pub(super) fn read_back(
             px[3] = 255;
         }
     }
-    image::RgbaImage::from_raw(width, height, pixels).ok_or_else(|| RenderError::Readback {
-        message: "the read-back pixel data has the wrong length".to_string(),
-    })
+    let img =
+        image::RgbaImage::from_raw(width, height, pixels).ok_or_else(|| RenderError::Readback {
+            message: "the read-back pixel data has the wrong length".to_string(),
+        })?;
+    Ok((img, finished))
 }
 
 /// Turns sRGB-encoded premultiplied pixels (what blending in linear over a transparent clear

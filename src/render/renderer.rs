@@ -58,7 +58,21 @@ pub struct Renderer {
     font: ab_glyph::FontRef<'static>,
     settings: RenderSettings,
     sample_count: u32,
+    /// Where the last frame's time went.
+    timing: RenderTiming,
     gpu: Gpu,
+}
+
+/// Where one frame's time went in [`Renderer::render`] (wall time on the calling thread).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RenderTiming {
+    /// Building the meshes on the CPU, uploading them and recording the passes (s).
+    pub build_s: f64,
+    /// From the submission until the GPU finished the frame (s).
+    pub gpu_s: f64,
+    /// Reading the image back: mapping, copying out of the padded rows, the alpha and the
+    /// overlay text (s); zero for a frame left on the GPU.
+    pub readback_s: f64,
 }
 
 impl std::fmt::Debug for Renderer {
@@ -139,6 +153,7 @@ impl Renderer {
             font,
             settings,
             sample_count,
+            timing: RenderTiming::default(),
             gpu,
         })
     }
@@ -156,6 +171,11 @@ impl Renderer {
     /// Image height (pixels).
     pub fn height(&self) -> u32 {
         self.settings.height
+    }
+
+    /// Where the last [`Self::render`]'s time went.
+    pub fn timing(&self) -> RenderTiming {
+        self.timing
     }
 
     /// The settings this renderer was made with (`msaa` as asked; it may render with 1 where
@@ -181,6 +201,7 @@ impl Renderer {
         frame: &Frame,
         camera: &Camera,
     ) -> Result<image::RgbaImage, RenderError> {
+        let started = std::time::Instant::now();
         let (width, height) = (self.settings.width, self.settings.height);
         let aspect = width as f32 / height as f32;
         let distance = camera.checked_distance()?;
@@ -426,6 +447,7 @@ impl Renderer {
         }
         readback::record_copy(&mut encoder, &self.targets, width, height);
         self.gpu.queue.submit(Some(encoder.finish()));
+        let submitted = std::time::Instant::now();
         if let Err(e) = scopes.pop("rendering a frame", &self.gpu.errors) {
             // A buffer regrowth may be what failed (out of memory): make the next frame
             // allocate fresh ones.
@@ -433,7 +455,7 @@ impl Renderer {
             self.indices.capacity = 0;
             return Err(e);
         }
-        let mut img = readback::read_back(
+        let (mut img, finished) = readback::read_back(
             &self.gpu.device,
             &self.targets,
             width,
@@ -443,6 +465,11 @@ impl Renderer {
         if !frame.overlay.is_empty() {
             overlay::draw(&mut img, &self.font, &frame.overlay, look.overlay);
         }
+        self.timing = RenderTiming {
+            build_s: (submitted - started).as_secs_f64(),
+            gpu_s: (finished - submitted).as_secs_f64(),
+            readback_s: finished.elapsed().as_secs_f64(),
+        };
         Ok(img)
     }
 }

@@ -54,6 +54,8 @@ struct App {
     opened: Instant,
     error: Option<Error>,
     saved: bool,
+    timing: super::timing::FrameTiming,
+    quality: super::timing::Quality,
 }
 
 /// Opens the window on `live` and runs it (see [`super::view`]).
@@ -152,6 +154,8 @@ pub fn run(opts: ViewOptions, live: Live) -> Result<ViewStats> {
                     opened: Instant::now(),
                     error: None,
                     saved: false,
+                    timing: Default::default(),
+                    quality: Default::default(),
                 },
                 sim: Some(sim),
                 _watch: watch.ok(),
@@ -173,6 +177,12 @@ pub fn run(opts: ViewOptions, live: Live) -> Result<ViewStats> {
         Some(e) => Err(e),
         None => Ok(stats),
     }
+}
+
+/// `frame` without its fill: the window is cleared to the panels' colour, and on a software
+/// renderer (lavapipe) filling both panels cost more than drawing the 3D view at 640×480.
+fn unfilled(frame: egui::Frame) -> egui::Frame {
+    frame.fill(egui::Color32::TRANSPARENT)
 }
 
 fn one_line(s: &str) -> String {
@@ -206,6 +216,7 @@ impl Running {
             },
             frames: self.app.frames,
             fps: self.app.frames as f64 / wall.max(1e-9),
+            breakdown: self.app.timing.session(),
         };
         if std::env::var_os("JETFLEX_VIEW_DEBUG").is_some() {
             eprintln!(
@@ -218,8 +229,10 @@ impl Running {
 }
 
 impl eframe::App for Running {
-    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+    fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
+        self.app.timing.begin(frame.info().cpu_usage);
         let close = self.app.ui(ui);
+        self.app.timing.end();
         if close {
             ui.ctx().send_viewport_cmd(egui::ViewportCommand::Close);
         }
@@ -227,6 +240,11 @@ impl eframe::App for Running {
 
     fn on_exit(&mut self) {
         self.stop();
+    }
+
+    fn clear_color(&self, visuals: &egui::Visuals) -> [f32; 4] {
+        // The panels' colour, so that they need not fill themselves (see `unfilled`).
+        visuals.panel_fill.to_normalized_gamma_f32()
     }
 }
 
@@ -261,8 +279,12 @@ impl App {
         }
         if let Some((f, camera)) = frame {
             if seq != self.seq || self.orbit != self.drawn_orbit || self.image.is_none() {
-                match self.draw(&f, &camera) {
+                // Live frames at the quality that keeps the frame rate; the scripted run's
+                // last frame (its screenshot) at full quality.
+                let drawn = self.quality.draw(&mut self.renderer, &f, &self.orbit.apply(&camera), done);
+                match drawn {
                     Ok(img) => {
+                        let handing = Instant::now();
                         let color = egui::ColorImage::from_rgba_unmultiplied(
                             [img.width() as usize, img.height() as usize],
                             img.as_raw(),
@@ -275,6 +297,9 @@ impl App {
                             }
                         }
                         self.image = Some(img);
+                        let hand_over = handing.elapsed().as_secs_f64();
+                        let (render, lowered) = self.quality.timing(&self.renderer);
+                        self.timing.drew(render, hand_over, lowered);
                         self.frames += 1;
                         self.seq = seq;
                         self.drawn_orbit = self.orbit;
@@ -345,10 +370,13 @@ impl App {
             let c = self.shared.controls.lock().expect("controls");
             (c.scale, c.paused)
         };
+        self.quality.update(&self.timing, !paused && !done, &self.renderer);
+        self.timing.publish(&ctx, self.quality.note());
         let moves = {
             let p = self.shared.published.lock().expect("published");
             let mut moves = Vec::new();
             egui::Panel::right("panel")
+                .frame(unfilled(egui::Frame::side_top_panel(ui.style())))
                 .resizable(false)
                 .exact_size(PANEL_W)
                 .show(ui, |ui| {
@@ -367,7 +395,8 @@ impl App {
                 .extend(moves);
             self.shared.wake.notify_all();
         }
-        egui::CentralPanel::default().show(ui, |ui| {
+        let central = unfilled(egui::Frame::central_panel(ui.style()));
+        egui::CentralPanel::default().frame(central).show(ui, |ui| {
             if let Some(t) = &self.texture {
                 let size = egui::Vec2::new(self.size.0 as f32, self.size.1 as f32)
                     / ctx.pixels_per_point();
@@ -470,7 +499,10 @@ impl App {
     }
 
     fn save_screenshot(&mut self) {
-        let Some(img) = &self.image else { return };
+        let full = self.quality.full_quality(&mut self.renderer);
+        let Some(img) = full.as_ref().or(self.image.as_ref()) else {
+            return;
+        };
         let path = fresh_name(&self.out_dir, &format!("{}_view", self.scene_name), "png");
         self.status = match crate::output::write_png(img, &path) {
             Ok(()) => format!("saved {}", path.display()),

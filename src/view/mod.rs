@@ -16,6 +16,7 @@ pub mod live;
 mod panel;
 mod reload;
 mod stepper;
+mod timing;
 
 use std::path::PathBuf;
 
@@ -24,6 +25,7 @@ use crate::scene::SetField;
 
 pub use input::Orbit;
 pub use live::{FlowControl, FlowTarget, Live};
+pub use timing::Breakdown;
 
 /// What `jetflex view` was asked to do.
 #[derive(Clone, Debug)]
@@ -60,6 +62,8 @@ pub struct ViewStats {
     pub frames: usize,
     /// Frames per second drawn.
     pub fps: f64,
+    /// Where a frame's time went, averaged over the session.
+    pub breakdown: Breakdown,
 }
 
 /// Opens the window and runs until it is closed (or, scripted, until `until`).

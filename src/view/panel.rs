@@ -126,6 +126,7 @@ pub fn show(
             });
     });
     ui.label("? for the keys");
+    super::timing::section(ui, p.real_time_factor);
     moves
 }
 

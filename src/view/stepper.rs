@@ -238,6 +238,7 @@ pub fn run(
             }
             changed = true;
         }
+        super::timing::add_physics(t0.elapsed());
         if running {
             ran.0 += live.time() - sim0;
             ran.1 += t0.elapsed().as_secs_f64().max(wall.min(1.0));
