@@ -1,14 +1,19 @@
 #!/usr/bin/env bash
 # The live window's speed (docs/src/benchmarks.md, "The live window"): `jetflex view` under an Xvfb this starts (a free
 # display number, stopped by its PID), each scene for 10 simulated seconds in real time; prints
-# the real-time factor while running and the frames drawn per second, as `view` reports them.
+# the real-time factor while running, the frames drawn per second and where a frame's time went,
+# as `view` reports them; then, in the same sitting, the off-screen renderer's frame rate on the
+# same frames at the same size and settings (examples/render_fps.rs: render only, the physics
+# stepped beforehand) and the ratio window / off-screen.
 #
 #   benches/view.sh [SECONDS]     (needs xvfb: scripts/setup; builds the release binary)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 secs="${1:-10}"
-cargo build --release --bin jetflex
-bin="$(cargo metadata --format-version 1 --no-deps | python3 -c 'import json,sys; print(json.load(sys.stdin)["target_directory"])')/release/jetflex"
+cargo build --release --bin jetflex --example render_fps
+target="$(cargo metadata --format-version 1 --no-deps | python3 -c 'import json,sys; print(json.load(sys.stdin)["target_directory"])')/release"
+bin="$target/jetflex"
+offscreen="$target/examples/render_fps"
 exec 3< <(Xvfb -displayfd 1 -screen 0 1600x1200x24 -nolisten tcp 2>/dev/null)
 read -r n <&3
 xvfb=$(pgrep -n -x Xvfb)
@@ -20,5 +25,14 @@ for args in "scenes/model_d.toml" \
             "scenes/quadruped.toml --size 640x480 --set render.msaa=1 --set render.shadows=false"; do
   set -- $args
   scene="$OLDPWD/$1"; shift
-  DISPLAY=":$n" "$bin" view "$scene" --until "$secs" "$@" | sed "s|$OLDPWD/||"
+  window="$(DISPLAY=":$n" "$bin" view "$scene" --until "$secs" "$@" | sed "s|$OLDPWD/||")"
+  echo "$window"
+  off="$("$offscreen" "$scene" "$secs" "$@" | sed "s|$OLDPWD/||")"
+  echo "$off"
+  python3 - "$window" "$off" <<'PY'
+import re, sys
+w = float(re.search(r"\(([0-9.]+) fps\)", sys.argv[1]).group(1))
+o = float(re.search(r": ([0-9.]+) fps", sys.argv[2]).group(1))
+print(f"  window {w:.1f} fps / off-screen {o:.1f} fps = {w / o:.2f}")
+PY
 done

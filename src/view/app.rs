@@ -7,7 +7,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use eframe::egui;
-use egui::{Key, PointerButton, Sense, TextureOptions};
+use egui::{Key, PointerButton, Sense};
 
 use crate::error::{Error, Result};
 use crate::frame::{Camera, Frame};
@@ -281,7 +281,9 @@ impl App {
             if seq != self.seq || self.orbit != self.drawn_orbit || self.image.is_none() {
                 // Live frames at the quality that keeps the frame rate; the scripted run's
                 // last frame (its screenshot) at full quality.
-                let drawn = self.quality.draw(&mut self.renderer, &f, &self.orbit.apply(&camera), done);
+                let drawn =
+                    self.quality
+                        .draw(&mut self.renderer, &f, &self.orbit.apply(&camera), done);
                 match drawn {
                     Ok(img) => {
                         let handing = Instant::now();
@@ -289,12 +291,10 @@ impl App {
                             [img.width() as usize, img.height() as usize],
                             img.as_raw(),
                         );
+                        let options = self.quality.texture_options();
                         match &mut self.texture {
-                            Some(t) => t.set(color, TextureOptions::NEAREST),
-                            None => {
-                                self.texture =
-                                    Some(ctx.load_texture("view", color, TextureOptions::NEAREST))
-                            }
+                            Some(t) => t.set(color, options),
+                            None => self.texture = Some(ctx.load_texture("view", color, options)),
                         }
                         self.image = Some(img);
                         let hand_over = handing.elapsed().as_secs_f64();
@@ -370,7 +370,8 @@ impl App {
             let c = self.shared.controls.lock().expect("controls");
             (c.scale, c.paused)
         };
-        self.quality.update(&self.timing, !paused && !done, &self.renderer);
+        self.quality
+            .update(&self.timing, !paused && !done, &self.renderer);
         self.timing.publish(&ctx, self.quality.note());
         let moves = {
             let p = self.shared.published.lock().expect("published");

@@ -280,30 +280,35 @@ const HOLD_S: f64 = 2.0;
 /// 1 / [`TARGET_FPS`].
 const RAISE_MARGIN: f64 = 0.85;
 
+/// The live view's quality levels below full: (multisampling, shadows, divisor of the size).
+const LOWER: [(u32, bool, u32); 2] = [(1, false, 1), (1, false, 2)];
+
 /// The live view's quality: full (the scene's look) or, while the window would draw under
-/// [`TARGET_FPS`] at it, lowered to no multisampling and no shadows (a second [`Renderer`] at the
-/// same size, made when first needed). Screenshots (S, `--screenshot`) and recordings are
+/// [`TARGET_FPS`] at it, lowered one level at a time: first no multisampling and no shadows,
+/// then also half the resolution (upscaled in the window). Each lower level is a second
+/// [`Renderer`], made when first needed. Screenshots (S, `--screenshot`) and recordings are
 /// always drawn at full quality.
 #[derive(Default)]
 pub struct Quality {
-    /// The renderer at the lowered quality, once made.
-    fast: Option<Renderer>,
-    lowered: bool,
-    /// When the quality last changed (or the window's figures were first looked at).
+    /// The renderers of the lower levels, once made.
+    fast: [Option<Renderer>; LOWER.len()],
+    /// 0: full; k: `LOWER[k - 1]`.
+    level: usize,
+    /// When the level last changed (or the window's figures were first looked at).
     since: Option<Instant>,
-    /// The render time per frame at full quality when the quality was lowered (ms).
-    full_render_ms: f64,
-    /// The last live frame, while it was drawn at the lowered quality (for S).
+    /// Render time per frame last measured at each level (ms).
+    render_ms: [Option<f64>; LOWER.len() + 1],
+    /// The last live frame, while it was drawn at a lower level (for S).
     last: Option<(Frame, Camera)>,
-    /// Whether the last frame was drawn by `fast`.
-    drew_fast: bool,
-    /// Why the quality cannot be lowered (the lowered renderer failed to start).
+    /// The level the last frame was drawn at.
+    drew: usize,
+    /// Why the quality cannot be lowered further (a lower level's renderer failed to start).
     failed: Option<String>,
 }
 
 impl Quality {
-    /// Draws a live frame: at the lowered quality while lowered, unless `full` is asked (the
-    /// scripted run's last frame).
+    /// Draws a live frame: at the current level, or at full quality where `full` is asked
+    /// (the scripted run's last frame).
     pub fn draw(
         &mut self,
         renderer: &mut Renderer,
@@ -311,68 +316,110 @@ impl Quality {
         camera: &Camera,
         full: bool,
     ) -> Result<image::RgbaImage> {
-        let fast = self.fast.as_mut().filter(|_| self.lowered && !full);
-        self.drew_fast = fast.is_some();
-        match fast {
+        let level = if full { 0 } else { self.level };
+        self.drew = level;
+        match level.checked_sub(1).and_then(|k| self.fast[k].as_mut()) {
             Some(r) => {
                 self.last = Some((frame.clone(), *camera));
                 Ok(r.render(frame, camera)?)
             }
             None => {
+                self.drew = 0;
                 self.last = None;
                 Ok(renderer.render(frame, camera)?)
             }
         }
     }
 
-    /// The last frame's render times, and whether it was drawn at the lowered quality.
+    /// The last frame's render times, and whether it was drawn at a lowered quality.
     pub fn timing(&self, renderer: &Renderer) -> (RenderTiming, bool) {
-        match self.fast.as_ref().filter(|_| self.drew_fast) {
+        match self.drew.checked_sub(1).and_then(|k| self.fast[k].as_ref()) {
             Some(r) => (r.timing(), true),
             None => (renderer.timing(), false),
+        }
+    }
+
+    /// How egui should sample the view's texture: a half-size view is upscaled smoothly.
+    pub fn texture_options(&self) -> egui::TextureOptions {
+        if self.drew > 0 && LOWER[self.drew - 1].2 > 1 {
+            egui::TextureOptions::LINEAR
+        } else {
+            egui::TextureOptions::NEAREST
         }
     }
 
     /// The last live frame drawn again at full quality, if it was drawn lowered (for a
     /// screenshot); `None` when it was at full quality already or cannot be drawn.
     pub fn full_quality(&mut self, renderer: &mut Renderer) -> Option<image::RgbaImage> {
-        let (frame, camera) = self.last.as_ref().filter(|_| self.drew_fast)?;
+        let (frame, camera) = self.last.as_ref().filter(|_| self.drew > 0)?;
         renderer.render(frame, camera).ok()
     }
 
-    /// Lowers the quality when the window draws under [`TARGET_FPS`] while the simulation
-    /// runs (`running`), and raises it again when full quality would keep the target.
+    /// Lowers the quality a level when the window draws under [`TARGET_FPS`] while the
+    /// simulation runs (`running`), and raises it again when the level above would keep the
+    /// target (by its last measured render time).
     pub fn update(&mut self, timing: &FrameTiming, running: bool, renderer: &Renderer) {
-        let s = renderer.settings();
-        let can_lower = (s.msaa > 1 || s.shadows) && self.failed.is_none();
         let since = *self.since.get_or_insert_with(Instant::now);
-        if !running || !can_lower || since.elapsed().as_secs_f64() < HOLD_S {
+        if !running || since.elapsed().as_secs_f64() < HOLD_S {
             return;
         }
         let b = timing.recent();
         if b.fps <= 0.0 {
             return;
         }
-        if !self.lowered && b.fps < TARGET_FPS && b.lowered == 0.0 {
-            if self.fast.is_none() {
+        // The last second's frames all at this level.
+        let settled = if self.level == 0 {
+            b.lowered == 0.0
+        } else {
+            b.lowered == 1.0
+        };
+        if !settled {
+            return;
+        }
+        self.render_ms[self.level] = Some(b.render_ms);
+        let s = renderer.settings();
+        // A level that lowers nothing against the scene's look (no MSAA, no shadows asked) is
+        // skipped.
+        let noop = |k: usize| {
+            let (msaa, shadows, div) = LOWER[k - 1];
+            msaa >= s.msaa && shadows >= s.shadows && div == 1
+        };
+        if b.fps < TARGET_FPS {
+            let mut next = self.level + 1;
+            if next <= LOWER.len() && noop(next) {
+                next += 1;
+            }
+            if next > LOWER.len() || self.failed.is_some() {
+                return;
+            }
+            let (msaa, shadows, div) = LOWER[next - 1];
+            if self.fast[next - 1].is_none() {
                 let mut fast = s.clone();
-                fast.msaa = 1;
-                fast.shadows = false;
+                fast.msaa = msaa;
+                fast.shadows = shadows;
+                fast.width = (s.width / div).max(1);
+                fast.height = (s.height / div).max(1);
                 match Renderer::new(fast) {
-                    Ok(r) => self.fast = Some(r),
+                    Ok(r) => self.fast[next - 1] = Some(r),
                     Err(e) => {
                         self.failed = Some(e.to_string());
                         return;
                     }
                 }
             }
-            self.lowered = true;
-            self.full_render_ms = b.render_ms;
+            self.level = next;
             self.since = Some(Instant::now());
-        } else if self.lowered && b.lowered == 1.0 {
-            let predicted = 1e3 / b.fps - b.render_ms + self.full_render_ms;
+        } else if self.level > 0 {
+            let mut up = self.level - 1;
+            if up > 0 && noop(up) {
+                up -= 1;
+            }
+            let Some(above) = self.render_ms[up] else {
+                return;
+            };
+            let predicted = 1e3 / b.fps - b.render_ms + above;
             if predicted < RAISE_MARGIN * 1e3 / TARGET_FPS {
-                self.lowered = false;
+                self.level = up;
                 self.since = Some(Instant::now());
             }
         }
@@ -380,13 +427,17 @@ impl Quality {
 
     /// What the panel says of the quality, if anything.
     pub fn note(&self) -> Option<String> {
-        if let Some(e) = &self.failed {
-            return Some(format!("quality: full (cannot lower it: {e})"));
+        let level = match self.level {
+            0 => None,
+            1 => Some("no MSAA, no shadows"),
+            _ => Some("no MSAA, no shadows, half the resolution"),
+        };
+        match (level, &self.failed) {
+            (None, None) => None,
+            (None, Some(e)) => Some(format!("quality: full (cannot lower it: {e})")),
+            (Some(l), _) => Some(format!(
+                "quality lowered to keep {TARGET_FPS:.0} fps: {l} (screenshots and recordings at full quality)"
+            )),
         }
-        self.lowered.then(|| {
-            format!(
-                "quality lowered to keep {TARGET_FPS:.0} fps: no MSAA, no shadows (screenshots and recordings at full quality)"
-            )
-        })
     }
 }
