@@ -7,7 +7,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use eframe::egui;
-use egui::{Key, PointerButton, Sense, TextureOptions};
+use egui::{Key, PointerButton, Sense};
 
 use crate::error::{Error, Result};
 use crate::frame::{Camera, Frame};
@@ -77,6 +77,8 @@ struct App {
     notice_seen: u64,
     /// Run by `--script`: the display's own input is ignored.
     scripted: bool,
+    timing: super::timing::FrameTiming,
+    quality: super::timing::Quality,
 }
 
 /// Opens the window on `live` and runs it (see [`super::view`]).
@@ -196,6 +198,8 @@ pub fn run(opts: ViewOptions, live: Live) -> Result<ViewStats> {
                     fired: false,
                     notice_seen: 0,
                     scripted,
+                    timing: Default::default(),
+                    quality: Default::default(),
                 },
                 sim: Some(sim),
                 _watch: watch.ok(),
@@ -217,6 +221,12 @@ pub fn run(opts: ViewOptions, live: Live) -> Result<ViewStats> {
         Some(e) => Err(e),
         None => Ok(stats),
     }
+}
+
+/// `frame` without its fill: the window is cleared to the panels' colour, and on a software
+/// renderer (lavapipe) filling both panels cost more than drawing the 3D view at 640×480.
+fn unfilled(frame: egui::Frame) -> egui::Frame {
+    frame.fill(egui::Color32::TRANSPARENT)
 }
 
 fn one_line(s: &str) -> String {
@@ -250,6 +260,7 @@ impl Running {
             },
             frames: self.app.frames,
             fps: self.app.frames as f64 / wall.max(1e-9),
+            breakdown: self.app.timing.session(),
         };
         if std::env::var_os("JETFLEX_VIEW_DEBUG").is_some() {
             eprintln!(
@@ -262,8 +273,10 @@ impl Running {
 }
 
 impl eframe::App for Running {
-    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+    fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
+        self.app.timing.begin(frame.info().cpu_usage);
         let close = self.app.ui(ui);
+        self.app.timing.end();
         if close {
             ui.ctx().send_viewport_cmd(egui::ViewportCommand::Close);
         }
@@ -292,6 +305,11 @@ impl eframe::App for Running {
             });
         }
         self.app.script_input(ctx, raw);
+    }
+
+    fn clear_color(&self, visuals: &egui::Visuals) -> [f32; 4] {
+        // The panels' colour, so that they need not fill themselves (see `unfilled`).
+        visuals.panel_fill.to_normalized_gamma_f32()
     }
 }
 
@@ -326,20 +344,27 @@ impl App {
         }
         if let Some((f, camera)) = frame {
             if seq != self.seq || self.orbit != self.drawn_orbit || self.image.is_none() {
-                match self.draw(&f, &camera) {
+                // Live frames at the quality that keeps the frame rate; the scripted run's
+                // last frame (its screenshot) at full quality.
+                let drawn =
+                    self.quality
+                        .draw(&mut self.renderer, &f, &self.orbit.apply(&camera), done);
+                match drawn {
                     Ok(img) => {
+                        let handing = Instant::now();
                         let color = egui::ColorImage::from_rgba_unmultiplied(
                             [img.width() as usize, img.height() as usize],
                             img.as_raw(),
                         );
+                        let options = self.quality.texture_options();
                         match &mut self.texture {
-                            Some(t) => t.set(color, TextureOptions::NEAREST),
-                            None => {
-                                self.texture =
-                                    Some(ctx.load_texture("view", color, TextureOptions::NEAREST))
-                            }
+                            Some(t) => t.set(color, options),
+                            None => self.texture = Some(ctx.load_texture("view", color, options)),
                         }
                         self.image = Some(img);
+                        let hand_over = handing.elapsed().as_secs_f64();
+                        let (render, lowered) = self.quality.timing(&self.renderer);
+                        self.timing.drew(render, hand_over, lowered);
                         self.frames += 1;
                         self.seq = seq;
                         self.drawn_orbit = self.orbit;
@@ -434,6 +459,9 @@ impl App {
             let c = self.shared.controls.lock().expect("controls");
             (c.scale, c.paused)
         };
+        self.quality
+            .update(&self.timing, !paused && !done, &self.renderer);
+        self.timing.publish(&ctx, self.quality.note());
         let act = {
             let p = self.shared.published.lock().expect("published");
             if p.notice.0 > 0 && p.notice.0 != self.notice_seen {
@@ -444,6 +472,7 @@ impl App {
             let mass = &mut self.drop_mass_g;
             let status = &self.status;
             egui::Panel::right("panel")
+                .frame(unfilled(egui::Frame::side_top_panel(ui.style())))
                 .resizable(false)
                 .exact_size(PANEL_W)
                 .show(ui, |ui| {
@@ -468,7 +497,8 @@ impl App {
             }
         }
         self.shared.wake.notify_all();
-        egui::CentralPanel::default().show(ui, |ui| {
+        let central = unfilled(egui::Frame::central_panel(ui.style()));
+        egui::CentralPanel::default().frame(central).show(ui, |ui| {
             if let Some(t) = &self.texture {
                 let size = egui::Vec2::new(self.size.0 as f32, self.size.1 as f32)
                     / ctx.pixels_per_point();
@@ -795,7 +825,10 @@ impl App {
     }
 
     fn save_screenshot(&mut self) {
-        let Some(img) = &self.image else { return };
+        let full = self.quality.full_quality(&mut self.renderer);
+        let Some(img) = full.as_ref().or(self.image.as_ref()) else {
+            return;
+        };
         let path = fresh_name(&self.out_dir, &format!("{}_view", self.scene_name), "png");
         self.status = match crate::output::write_png(img, &path) {
             Ok(()) => format!("saved {}", path.display()),

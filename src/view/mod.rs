@@ -19,6 +19,7 @@ mod rewind;
 pub mod sandbox;
 mod script;
 mod stepper;
+mod timing;
 
 use std::path::PathBuf;
 
@@ -27,6 +28,7 @@ use crate::scene::SetField;
 
 pub use input::Orbit;
 pub use live::{FlowControl, FlowTarget, Live};
+pub use timing::Breakdown;
 
 /// What `jetflex view` was asked to do.
 #[derive(Clone, Debug)]
@@ -68,6 +70,8 @@ pub struct ViewStats {
     pub frames: usize,
     /// Frames per second drawn.
     pub fps: f64,
+    /// Where a frame's time went, averaged over the session.
+    pub breakdown: Breakdown,
 }
 
 /// Opens the window and runs until it is closed (or, scripted, until `until`).

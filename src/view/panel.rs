@@ -156,6 +156,7 @@ pub fn show(
             });
     });
     ui.label("? for the keys");
+    super::timing::section(ui, p.real_time_factor);
     act
 }
 

@@ -494,6 +494,7 @@ pub fn run(
             }
             changed = true;
         }
+        super::timing::add_physics(t0.elapsed());
         reached = reached.max(live.steps());
         if debug && debug_at.elapsed().as_secs_f64() > 1.0 {
             debug_at = Instant::now();
