@@ -492,6 +492,7 @@ impl App {
                 c.delete = act.delete;
             }
             c.save_as |= act.save_as;
+            c.overlays.extend(act.overlays);
             if let Some(t) = act.seek {
                 c.seek = Some(Seek::To(t));
             }
@@ -579,6 +580,17 @@ impl App {
             c.save_as = true;
         }
         drop(c);
+        let keys = [Key::Num1, Key::Num2, Key::Num3, Key::Num4, Key::Num5];
+        for (k, o) in keys.into_iter().zip(crate::scene::Overlay::ALL) {
+            if pressed(k) {
+                self.shared
+                    .controls
+                    .lock()
+                    .expect("controls")
+                    .overlays
+                    .push(o);
+            }
+        }
         for (k, kind) in [
             (Key::B, DropKind::Box),
             (Key::O, DropKind::Ball),

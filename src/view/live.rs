@@ -79,6 +79,8 @@ pub struct Live {
     pub(super) doc: String,
     /// Names of the objects dropped in this session.
     pub(super) dropped: Vec<String>,
+    /// The overlays were toggled: a saved scene writes `render.overlays`.
+    pub(super) overlays_changed: bool,
     /// The error that stopped the simulation (a blow-up), if any: the view shows it and holds.
     pub failed: Option<String>,
     start_centre: Option<Vec3>,
@@ -131,6 +133,7 @@ impl Live {
             sim,
             doc,
             dropped: Vec::new(),
+            overlays_changed: false,
             failed: None,
             start_centre,
             flows,
@@ -187,6 +190,7 @@ impl Live {
     pub(super) fn frame_of(&self, sim: &Sim, path: &[glam::DVec3]) -> (Frame, Camera) {
         let mut f = sim.frame();
         f.trail = crate::run::trail(&self.scene, path, f.time as f64);
+        f.marks = sim.marks(&self.scene.render.overlays);
         if let Some(p) = sim.pushed() {
             use crate::frame::Mark;
             const PULL: [u8; 3] = [230, 150, 0];
@@ -268,6 +272,19 @@ impl Live {
     /// Turns `grab`'s body by `turn` from where it was grabbed ([`Sim::twist`]).
     pub fn twist(&mut self, grab: &crate::physics::Grab, turn: glam::Quat) {
         self.sim.twist(grab, turn);
+    }
+
+    /// Turns physics overlay `o` on or off (the scene's `render.overlays` of this session; a
+    /// saved scene keeps them).
+    pub fn toggle_overlay(&mut self, o: crate::scene::Overlay) {
+        let v = &mut self.scene.render.overlays;
+        match v.iter().position(|x| *x == o) {
+            Some(i) => {
+                v.remove(i);
+            }
+            None => v.push(o),
+        }
+        self.overlays_changed = true;
     }
 
     /// Lets go of a pull or twist.

@@ -9,7 +9,7 @@ use super::sandbox::{DROP_MASS_G, DropKind};
 use super::stepper::Published;
 
 /// The keys, for the help overlay (?).
-pub const HELP: [(&str, &str); 19] = [
+pub const HELP: [(&str, &str); 20] = [
     (
         "space",
         "pause / resume (from the state shown, after a rewind)",
@@ -22,6 +22,10 @@ pub const HELP: [(&str, &str); 19] = [
     ("B  O  L", "drop a box, ball or load above the cursor"),
     ("delete", "delete the last object dropped"),
     ("ctrl-S", "save the scene as it stands (TOML)"),
+    (
+        "1 2 3 4 5",
+        "overlays: contact forces, thrust, joint frames, centre of mass, support polygon",
+    ),
     ("R", "reset: start again at t = 0"),
     ("[  ]", "time scale ¼× … 4×"),
     ("drag", "orbit the camera"),
@@ -55,6 +59,8 @@ pub struct Actions {
     pub save_as: bool,
     /// Show the held state nearest this time (s).
     pub seek: Option<f64>,
+    /// Overlays to turn on or off.
+    pub overlays: Vec<crate::scene::Overlay>,
 }
 
 /// The panel; returns what its controls asked. `drop_mass_g`: the drop mass slider's value.
@@ -208,6 +214,15 @@ fn sandbox(ui: &mut Ui, p: &Published, drop_mass_g: &mut f64, act: &mut Actions)
     if ui.button("save scene as… (ctrl-S)").clicked() {
         act.save_as = true;
     }
+    ui.horizontal_wrapped(|ui| {
+        ui.label("overlays (1–5):");
+        for o in crate::scene::Overlay::ALL {
+            let mut on = p.overlays.contains(&o);
+            if ui.checkbox(&mut on, o.name()).changed() {
+                act.overlays.push(o);
+            }
+        }
+    });
     if let Some((a, b, n)) = p.timeline {
         // Inside the range first: only the user moves it (the run is ahead of its last state).
         let mut t = p.time.clamp(a, b);

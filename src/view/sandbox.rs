@@ -202,6 +202,22 @@ impl Live {
                 t["flow_lpm"] = toml_edit::value(c.lpm);
             }
         }
+        if self.overlays_changed {
+            let names: toml_edit::Array = self
+                .scene
+                .render
+                .overlays
+                .iter()
+                .map(|o| o.name())
+                .collect();
+            if let Some(r) = doc
+                .entry("render")
+                .or_insert(toml_edit::table())
+                .as_table_like_mut()
+            {
+                r.insert("overlays", toml_edit::value(names));
+            }
+        }
         format!(
             "# Saved by `jetflex view` from {} at t = {:.3} s: the flows as the sliders stood, the\n# objects dropped (each appears at its spawn_at_s). `jetflex run` reproduces the session\n# where no flow moved after t = 0 and nothing was pulled.\n{}",
             self.path.display(),

@@ -64,6 +64,8 @@ pub struct Controls {
     pub seek: Option<Seek>,
     /// Scripted: step no further than this step until the script's event there is delivered.
     pub hold_at: Option<usize>,
+    /// Physics overlays to turn on or off.
+    pub overlays: Vec<crate::scene::Overlay>,
 }
 
 /// What a ctrl-drag asks.
@@ -172,6 +174,8 @@ pub struct Published {
     pub notice: (u64, String),
     /// Scripted `--trace`: its write's error, if it failed.
     pub trace_error: Option<crate::error::Error>,
+    /// The physics overlays on.
+    pub overlays: Vec<crate::scene::Overlay>,
 }
 
 /// Shared between the window and the simulation thread.
@@ -258,7 +262,7 @@ pub fn run(
             );
             out
         };
-        let (grabs, release, drop, delete, save_as, seek, hold_at) = {
+        let (grabs, release, drop, delete, save_as, seek, hold_at, toggles) = {
             let mut c = shared.controls.lock().expect("controls");
             let seek = c.seek.take();
             if seek.is_some() {
@@ -273,6 +277,7 @@ pub fn run(
                 std::mem::take(&mut c.save_as),
                 seek,
                 c.hold_at,
+                std::mem::take(&mut c.overlays),
             )
         };
         let paused = paused || seek.is_some();
@@ -348,6 +353,10 @@ pub fn run(
         }
         if let Some(f) = follow {
             live.follow = f;
+            changed = true;
+        }
+        for o in toggles {
+            live.toggle_overlay(o);
             changed = true;
         }
         for (k, lpm) in flows {
@@ -581,6 +590,7 @@ pub fn run(
             }
             // What changes only with a control, a reload or a reset.
             if changed || p.scene_name.is_empty() {
+                p.overlays = live.scene.render.overlays.clone();
                 p.flows = live.flows.clone();
                 p.scene_text = live.text.clone();
                 p.scene_name = live.scene.name.clone();
