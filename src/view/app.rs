@@ -28,7 +28,10 @@ const PANEL_W: f32 = 340.0;
 
 struct App {
     shared: Arc<Shared>,
-    renderer: Renderer,
+    /// The 3D view's renderer and quality, on their own thread.
+    drawer: super::drawer::Drawer,
+    /// Wakes the drawer when the camera moves, and gives it the window's last second.
+    waker: Arc<super::drawer::Waker>,
     size: (u32, u32),
     texture: Option<egui::TextureHandle>,
     image: Option<image::RgbaImage>,
@@ -78,7 +81,8 @@ struct App {
     /// Run by `--script`: the display's own input is ignored.
     scripted: bool,
     timing: super::timing::FrameTiming,
-    quality: super::timing::Quality,
+    /// The quality's note for the panel, as the drawer last gave it.
+    quality_note: Option<String>,
 }
 
 /// Opens the window on `live` and runs it (see [`super::view`]).
@@ -148,20 +152,30 @@ pub fn run(opts: ViewOptions, live: Live) -> Result<ViewStats> {
                 watch_shared.controls.lock().expect("controls").reload = true;
                 watch_shared.wake.notify_all();
             });
-            let repaint_ctx = ctx.clone();
+            // A published frame wakes the drawing thread, which repaints the window once
+            // the view is drawn.
+            let waker: Arc<super::drawer::Waker> = Default::default();
+            let wake_drawer = waker.clone();
             let thread_shared = sim_shared.clone();
             let sim = std::thread::Builder::new()
                 .name("jetflex-sim".into())
                 .spawn(move || {
                     stepper::run(live, thread_shared, until, record_s, trace, &move || {
-                        repaint_ctx.request_repaint()
+                        wake_drawer.set(|w| w.published += 1)
                     })
                 })
                 .map_err(|e| format!("cannot start the simulation thread: {e}"))?;
             Ok(Box::new(Running {
                 app: App {
-                    shared: sim_shared,
-                    renderer,
+                    shared: sim_shared.clone(),
+                    drawer: super::drawer::Drawer::new(
+                        renderer,
+                        ctx.clone(),
+                        sim_shared.clone(),
+                        waker.clone(),
+                    )
+                    .map_err(|e| e.to_string())?,
+                    waker,
                     size,
                     texture: None,
                     image: None,
@@ -199,7 +213,7 @@ pub fn run(opts: ViewOptions, live: Live) -> Result<ViewStats> {
                     notice_seen: 0,
                     scripted,
                     timing: Default::default(),
-                    quality: Default::default(),
+                    quality_note: None,
                 },
                 sim: Some(sim),
                 _watch: watch.ok(),
@@ -320,7 +334,7 @@ impl App {
         self.passes += 1;
         self.keys(&ctx);
         // The newest frame, drawn when it or the camera changed.
-        let (frame, seq, done, recording) = {
+        let (seq, done, recording) = {
             let mut p = self.shared.published.lock().expect("published");
             let rec = p
                 .recording
@@ -329,7 +343,7 @@ impl App {
             if rec.as_ref().is_some_and(|r| r.1) {
                 p.recording = None;
             }
-            (p.frame.clone(), p.seq, p.done, rec)
+            (p.seq, p.done, rec)
         };
         if let Some((frames, finished)) = recording {
             for (f, c) in frames {
@@ -342,39 +356,33 @@ impl App {
                 self.save_recording();
             }
         }
-        if let Some((f, camera)) = frame {
-            if seq != self.seq || self.orbit != self.drawn_orbit || self.image.is_none() {
-                // Live frames at the quality that keeps the frame rate; the scripted run's
-                // last frame (its screenshot) at full quality.
-                let drawn =
-                    self.quality
-                        .draw(&mut self.renderer, &f, &self.orbit.apply(&camera), done);
-                match drawn {
-                    Ok(img) => {
-                        let handing = Instant::now();
-                        let color = egui::ColorImage::from_rgba_unmultiplied(
-                            [img.width() as usize, img.height() as usize],
-                            img.as_raw(),
-                        );
-                        let options = self.quality.texture_options();
-                        match &mut self.texture {
-                            Some(t) => t.set(color, options),
-                            None => self.texture = Some(ctx.load_texture("view", color, options)),
-                        }
-                        self.image = Some(img);
-                        let hand_over = handing.elapsed().as_secs_f64();
-                        let (render, lowered) = self.quality.timing(&self.renderer);
-                        self.timing.drew(render, hand_over, lowered);
-                        self.frames += 1;
-                        self.seq = seq;
-                        self.drawn_orbit = self.orbit;
-                    }
-                    Err(e) => {
-                        self.error = Some(e);
-                        return true;
-                    }
+        // The newest view the drawer finished (live frames at the quality that keeps the
+        // frame rate, the scripted run's last frame, its screenshot, at full quality), into
+        // egui's texture.
+        match self.drawer.take() {
+            Some(Ok(d)) => {
+                let handing = Instant::now();
+                match &mut self.texture {
+                    Some(t) => t.set(d.color, d.options),
+                    None => self.texture = Some(ctx.load_texture("view", d.color, d.options)),
                 }
+                self.image = Some(d.image);
+                self.quality_note = d.note;
+                self.timing
+                    .drew(d.render, handing.elapsed().as_secs_f64(), d.lowered);
+                self.frames += 1;
+                (self.seq, self.drawn_orbit) = d.tag;
             }
+            Some(Err(e)) => {
+                self.error = Some(e);
+                return true;
+            }
+            None => {}
+        }
+        // The camera moved: the drawer draws the frame again.
+        if self.orbit != self.drawn_orbit {
+            let orbit = self.orbit;
+            self.waker.set(|w| w.orbit = orbit);
         }
         // Scripted: the frame at `until` is drawn; save it (if asked) and close. The whole
         // window is asked of egui once this pass has shown the final frame, and saved when it
@@ -459,9 +467,10 @@ impl App {
             let c = self.shared.controls.lock().expect("controls");
             (c.scale, c.paused)
         };
-        self.quality
-            .update(&self.timing, !paused && !done, &self.renderer);
-        self.timing.publish(&ctx, self.quality.note());
+        // The drawer adapts the quality to the window's last second between views.
+        let recent = (self.timing.recent(), !paused && !done);
+        self.waker.set(|w| w.recent = recent);
+        self.timing.publish(&ctx, self.quality_note.clone());
         let act = {
             let p = self.shared.published.lock().expect("published");
             if p.notice.0 > 0 && p.notice.0 != self.notice_seen {
@@ -521,7 +530,7 @@ impl App {
     /// The frame drawn with the user's camera (the scene's when untouched).
     fn draw(&mut self, f: &Frame, camera: &Camera) -> Result<image::RgbaImage> {
         let c = self.orbit.apply(camera);
-        Ok(self.renderer.render(f, &c)?)
+        Ok(self.drawer.with(|d| d.renderer.render(f, &c))?)
     }
 
     fn keys(&mut self, ctx: &egui::Context) {
@@ -837,7 +846,9 @@ impl App {
     }
 
     fn save_screenshot(&mut self) {
-        let full = self.quality.full_quality(&mut self.renderer);
+        let full = self
+            .drawer
+            .with(|d| d.quality.full_quality(&mut d.renderer));
         let Some(img) = full.as_ref().or(self.image.as_ref()) else {
             return;
         };

@@ -11,6 +11,7 @@
 //! Built with the `view` feature (on by default).
 
 mod app;
+mod drawer;
 mod input;
 pub mod live;
 mod panel;

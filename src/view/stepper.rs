@@ -19,9 +19,10 @@ use super::sandbox::DropKind;
 
 /// Wall time the simulation may fall behind real time (× scale) before it slows down (s).
 pub const MAX_LAG_S: f64 = 0.1;
-/// Wall time between published frames while running (s): the window draws at most this often
-/// (30 fps), so that drawing leaves the cores to the physics.
-const PUBLISH_EVERY_S: f64 = 1.0 / 30.0;
+/// Wall time between published frames while running (s): 60 a second, a display's rate. The
+/// window draws the newest whenever its drawing thread is free, so it is not held below what
+/// the renderer can do.
+const PUBLISH_EVERY_S: f64 = 1.0 / 60.0;
 /// Longest stretch of stepping between looks at the controls (s of wall time).
 const STEP_BUDGET_S: f64 = 1.0 / 60.0;
 /// Wall time between recomputations of the panel's numbers (s).

@@ -357,13 +357,12 @@ impl Quality {
 
     /// Lowers the quality a level when the window draws under [`TARGET_FPS`] while the
     /// simulation runs (`running`), and raises it again when the level above would keep the
-    /// target (by its last measured render time).
-    pub fn update(&mut self, timing: &FrameTiming, running: bool, renderer: &Renderer) {
+    /// target (by its last measured render time); `b`: the window's last second.
+    pub fn update(&mut self, b: Breakdown, running: bool, renderer: &Renderer) {
         let since = *self.since.get_or_insert_with(Instant::now);
         if !running || since.elapsed().as_secs_f64() < HOLD_S {
             return;
         }
-        let b = timing.recent();
         if b.fps <= 0.0 {
             return;
         }
