@@ -381,7 +381,7 @@ fn drag_lifts_the_quadrupeds_chassis_with_a_spring_toward_the_cursor() {
     );
     assert!(rise > 20.0, "the chassis rose {rise:.1} mm");
     assert!(
-        (target_y - point_y - sag).abs() < 3.0,
+        (target_y - point_y - sag).abs() < 0.25 * sag,
         "hanging: the point {:.1} mm below the target, g/ω² = {sag:.1} mm",
         target_y - point_y
     );

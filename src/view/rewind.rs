@@ -35,7 +35,7 @@ impl Rewind {
 
     /// After a step (and at the start): keeps the state if this step is one of the ring's.
     pub fn after_step(&mut self, live: &Live) {
-        if live.steps() % self.every != 0
+        if !live.steps().is_multiple_of(self.every)
             || self.states.back().is_some_and(|s| s.time() >= live.time())
         {
             return;

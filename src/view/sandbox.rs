@@ -158,15 +158,14 @@ impl Live {
         }
         self.sim.remove_object(name)?;
         self.scene.solids.retain(|s| s.name != name);
-        let mut k = 0;
-        for s in self
+        for (k, s) in self
             .scene
             .solids
             .iter_mut()
             .filter(|s| s.role == Role::Object)
+            .enumerate()
         {
             s.index = k;
-            k += 1;
         }
         self.dropped.retain(|n| n != name);
         let mut doc: toml_edit::DocumentMut = self.doc.parse().expect("the session's own text");
