@@ -15,6 +15,7 @@ mod history;
 mod overlay_tests;
 mod overlays;
 mod partition;
+mod push;
 mod sandbox;
 mod sim;
 #[cfg(test)]
@@ -24,6 +25,7 @@ mod world;
 pub use chain::{ActuatorBody, CLAMP_JOINT_HZ, CLAMP_MASS, SEGMENT_FRICTION};
 pub use history::{ActuatorHistory, History, SolidHistory};
 pub use overlays::{ContactForce, Overlay, colors, force_legend};
-pub use sandbox::{Grab, PULL_HZ, Push, Pushed, Snapshot};
+pub use push::{Push, Pushed};
+pub use sandbox::{Grab, PULL_HZ, Snapshot};
 pub use sim::Sim;
 pub use world::{ActuatorState, SolidBody, SolidState, contact_softness};

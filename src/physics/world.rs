@@ -129,10 +129,10 @@ pub(crate) struct World {
     /// can be dropped into it.
     pub(crate) has_solids: bool,
     /// The sandbox's push on one body (`jetflex view`'s ctrl-drag), applied every step.
-    pub(crate) push: Option<super::sandbox::Push>,
+    pub(crate) push: Option<super::push::Push>,
     /// The force and torque the push applied in the last step (N, N·m), and the world point
     /// the force acted at.
-    pub(crate) pushed: Option<super::sandbox::Pushed>,
+    pub(crate) pushed: Option<super::push::Pushed>,
 }
 
 impl World {
