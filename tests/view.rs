@@ -519,3 +519,40 @@ fn a_bad_script_is_one_line_naming_its_line_before_any_window() {
         "{err}"
     );
 }
+
+#[test]
+fn a_scripted_run_that_blows_up_exits_with_the_blow_up_not_a_hang() {
+    // Model D at 400 L/min runs away in 0.06 s: the scripted view stops there with the
+    // simulation's own one-line error and a non-zero exit (it used to hold the window open).
+    let x = Xvfb::start();
+    let tmp = tempfile::tempdir().unwrap();
+    let s = root().join("scenes/model_d.toml");
+    let o = jetflex(
+        tmp.path(),
+        Some(&x.display),
+        &[
+            "view",
+            s.to_str().unwrap(),
+            "--set",
+            "actuator[0].flow_lpm=400",
+            "--until",
+            "1",
+            "--screenshot",
+            "v.png",
+        ],
+    );
+    let err = String::from_utf8_lossy(&o.stderr).to_string();
+    assert!(!o.status.success(), "{err}");
+    let line = err
+        .lines()
+        .find(|l| l.starts_with("error:"))
+        .unwrap_or_else(|| panic!("no error line in: {err}"));
+    assert!(
+        line.contains("blew up") && line.contains("sim.dt"),
+        "{line}"
+    );
+    assert!(
+        !tmp.path().join("v.png").exists(),
+        "no screenshot of a failed run"
+    );
+}

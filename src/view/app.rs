@@ -393,7 +393,7 @@ impl App {
                 .published
                 .lock()
                 .expect("published")
-                .trace_error
+                .error
                 .take()
             {
                 self.error = Some(e);

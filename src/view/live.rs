@@ -83,6 +83,8 @@ pub struct Live {
     pub(super) overlays_changed: bool,
     /// The error that stopped the simulation (a blow-up), if any: the view shows it and holds.
     pub failed: Option<String>,
+    /// The same error, for a scripted run to exit with.
+    pub(super) failure: Option<Error>,
     start_centre: Option<Vec3>,
     /// The flow sliders: one per supply, then one per actuator without a supply.
     pub flows: Vec<FlowControl>,
@@ -135,6 +137,7 @@ impl Live {
             dropped: Vec::new(),
             overlays_changed: false,
             failed: None,
+            failure: None,
             start_centre,
             flows,
             follow: scene_follow,
@@ -163,6 +166,7 @@ impl Live {
         }
         if let Err(e) = self.sim.step() {
             self.failed = Some(e.to_string());
+            self.failure = Some(e);
         }
     }
 

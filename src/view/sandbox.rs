@@ -269,6 +269,9 @@ impl Live {
         self.doc = s.doc.clone();
         self.dropped = s.dropped.clone();
         self.failed = s.failed.clone();
+        if self.failed.is_none() {
+            self.failure = None;
+        }
     }
 
     /// The frame `s` shows, drawn as [`Self::frame`] draws the state now (the trail up to its

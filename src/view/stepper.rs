@@ -173,8 +173,9 @@ pub struct Published {
     pub anchors: Vec<(String, Vec3)>,
     /// The last message for the window's status line, numbered.
     pub notice: (u64, String),
-    /// Scripted `--trace`: its write's error, if it failed.
-    pub trace_error: Option<crate::error::Error>,
+    /// Scripted: what ends the run with an error (the simulation blew up, `--trace` could
+    /// not be written).
+    pub error: Option<crate::error::Error>,
     /// The physics overlays on.
     pub overlays: Vec<crate::scene::Overlay>,
 }
@@ -237,7 +238,7 @@ pub fn run(
     let mut reached = live.steps();
     let mut notice = (0u64, String::new());
     let mut traced = trace.is_none();
-    let mut trace_error = None;
+    let mut error = None;
     // Stepped or changed since the last published frame.
     let mut unpublished = false;
     let debug = std::env::var_os("JETFLEX_VIEW_DEBUG").is_some();
@@ -460,7 +461,9 @@ pub fn run(
         let now = Instant::now();
         let wall = now.duration_since(last).as_secs_f64();
         last = now;
-        let done = until_step.is_some_and(|k| live.steps() >= k) && hold_at.is_none();
+        // Scripted: a blow-up ends the run (with its error) rather than hold it for ever.
+        let stopped = until.is_some() && live.failed.is_some();
+        let done = until_step.is_some_and(|k| live.steps() >= k) && hold_at.is_none() || stopped;
         let running = !paused && !done && live.failed.is_none();
 
         if running {
@@ -535,13 +538,17 @@ pub fn run(
             stats = Some(panel_numbers(&live));
             stats_at = Some(Instant::now());
         }
-        let done = until_step.is_some_and(|k| live.steps() >= k) && hold_at.is_none();
-        if done && !traced {
+        let stopped = until.is_some() && live.failed.is_some();
+        let done = until_step.is_some_and(|k| live.steps() >= k) && hold_at.is_none() || stopped;
+        if stopped && error.is_none() {
+            error = live.failure.take();
+        }
+        if done && !traced && !stopped {
             // Scripted --trace: the session's history, written before the window hears done.
             traced = true;
             if let Some(p) = &trace {
                 if let Err(e) = crate::output::write_atomic(p, live.trace().to_csv().as_bytes()) {
-                    trace_error = Some(e);
+                    error = Some(e);
                 }
             }
         }
@@ -582,8 +589,8 @@ pub fn run(
                 .map(|(g, _)| (g.label.clone(), live.pushed()));
             p.timeline = ring.span().map(|(a, b)| (a, b, ring.len()));
             p.notice = notice.clone();
-            if trace_error.is_some() {
-                p.trace_error = trace_error.take();
+            if error.is_some() {
+                p.error = error.take();
             }
             if let Some((actuators, rig)) = stats.take() {
                 p.actuators = actuators;
