@@ -343,24 +343,25 @@ fn scene_copy(dir: &Path, name: &str) -> PathBuf {
     to
 }
 
+/// The quadruped at 640×480 to t = 2 s with `script`: the session's stderr and trace, and a
+/// fresh `run`'s trace to 2 s.
+fn quadruped_session(script: &str) -> (String, String, String) {
+    let x = Xvfb::start();
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = root().join("scenes/quadruped.toml");
+    let (err, view) = scripted(&x, tmp.path(), &scene, "2", script, &["--size", "640x480"]);
+    (err, view, run_trace(tmp.path(), &scene, "2", "fresh"))
+}
+
 #[test]
 fn drag_lifts_the_quadrupeds_chassis_with_a_spring_toward_the_cursor() {
     // Ctrl-drag on the chassis at t = 0.5 s, the cursor 150 px up, let go at 1.5 s. Against a
     // fresh `run`: the chassis rises by a measured distance; with the robot hanging from it,
     // the grabbed point sits g/ω² below the cursor's point (the spring is sized so the whole
     // robot answers at 4 Hz, critically damped: 15.5 mm), the force then the robot's weight.
-    let x = Xvfb::start();
-    let tmp = tempfile::tempdir().unwrap();
-    let scene = root().join("scenes/quadruped.toml");
-    let (err, view) = scripted(
-        &x,
-        tmp.path(),
-        &scene,
-        "2",
+    let (err, view, fresh) = quadruped_session(
         "0.5 press @chassis ctrl\n0.5 move-by 0 -10\n0.5 move-by 0 -140\n1.5 release\n",
-        &["--size", "640x480"],
     );
-    let fresh = run_trace(tmp.path(), &scene, "2", "fresh");
     let rise = at(&view, "chassis_y_mm", 1.5) - at(&fresh, "chassis_y_mm", 1.5);
     let before = at(&view, "chassis_y_mm", 0.5) - at(&fresh, "chassis_y_mm", 0.5);
     assert_eq!(before, 0.0, "nothing pulled before the drag: the same bits");
@@ -440,19 +441,8 @@ fn spawn_a_20_g_box_that_lands_on_the_conveyor_and_rides_it() {
 fn rewind_to_1_s_and_resume_equals_a_fresh_run_at_2_s() {
     // At 2 s, backspace shows the state of 1 s; space resumes from it; at 2 s the session's
     // whole trace (every step of every body) equals a fresh `run`'s to the last digit.
-    let x = Xvfb::start();
-    let tmp = tempfile::tempdir().unwrap();
-    let scene = root().join("scenes/quadruped.toml");
-    let (err, view) = scripted(
-        &x,
-        tmp.path(),
-        &scene,
-        "2",
-        "2 key Backspace\n2 key Space\n",
-        &["--size", "640x480"],
-    );
+    let (err, view, fresh) = quadruped_session("2 key Backspace\n2 key Space\n");
     assert!(err.contains("resumed from t = 1.000 s"), "{err}");
-    let fresh = run_trace(tmp.path(), &scene, "2", "fresh");
     assert_eq!(view.lines().count(), fresh.lines().count());
     assert!(
         view == fresh,
