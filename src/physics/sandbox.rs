@@ -440,6 +440,35 @@ position_mm = [0.0, 10.0, 0.0]
     }
 
     #[test]
+    fn a_twisted_box_turns_to_the_orientation_asked_and_holds_it() {
+        // Weightless, a box grabbed and twisted 60° about +Y turns there (the torsional
+        // spring is critically damped at 4 Hz: settled well inside 1.5 s) and stays; the
+        // torque then vanishes. Reference: the orientation asked, by hand.
+        let mut sim = Sim::new(&scene(&format!(
+            "[sim]\ndt = 0.0005\nduration = 3.0\ngravity = [0.0, 0.0, 0.0]\n[[object]]\nname = \"box\"\nsize_mm = [40.0, 10.0, 20.0]\nmass_g = 30.0\nposition_mm = [0.0, 100.0, 0.0]\n{FAR_ACTUATOR}"
+        )));
+        let grab = sim
+            .pick(Vec3::new(0.0, 0.5, 0.0), Vec3::NEG_Y, 1.0)
+            .expect("the box is under the ray");
+        let turn = glam::Quat::from_axis_angle(Vec3::Y, 60f32.to_radians());
+        sim.twist(&grab, turn);
+        sim.advance(3000).unwrap();
+        let q = sim.solid_states()[0].rotation.as_quat();
+        let off = (q * turn.inverse()).to_axis_angle().1;
+        let off = off.min(2.0 * std::f32::consts::PI - off);
+        assert!(
+            off.to_degrees() < 0.5,
+            "{:.2}° from the orientation asked",
+            off.to_degrees()
+        );
+        let p = sim.pushed().expect("a twist");
+        assert_eq!(p.force, Vec3::ZERO);
+        assert!(p.torque.length() < 1e-5, "{:?}", p.torque);
+        let d = sim.solid_states()[0].position - DVec3::new(0.0, 0.1, 0.0);
+        assert!(d.length() < 1e-4, "a twist does not move it: {d:?}");
+    }
+
+    #[test]
     fn a_dropped_box_appears_at_its_step_and_falls_freely() {
         // Dropped at t = 0.5 s with its bottom 100 mm up, it waits there, then falls as
         // y = y0 − g(t − t0)²/2 (the reference, by hand) until it lands.

@@ -493,6 +493,31 @@ mod tests {
     }
 
     #[test]
+    fn the_saved_scene_holds_the_sliders_and_runs_as_the_session_did() {
+        // Model D's slider moved to 40 L/min at t = 0: the saved scene's flow is 40, and a
+        // fresh simulation of it steps to the session's chord angles exactly.
+        let dir = tempfile::tempdir().expect("a temporary directory");
+        let path = model_d(dir.path(), 60.0);
+        let mut live = Live::load(&path, &[]).expect("the scene");
+        live.set_flow(0, 40.0);
+        assert!(live.step_to(600, &mut || true));
+        let saved = live.save_as().expect("saved");
+        assert_eq!(saved, dir.path().join("model_d_saved_001.toml"));
+        let text = std::fs::read_to_string(&saved).expect("the saved scene");
+        assert!(text.contains("flow_lpm = 40.0"), "{text}");
+        let scene = Scene::load(&saved, &Overrides::default()).expect("it loads");
+        let mut sim = Sim::new(&scene);
+        sim.record(16);
+        sim.advance(600).expect("it runs");
+        let fresh = Trace::from_history(&scene, sim.take_history());
+        assert_eq!(fresh.theta, live.trace().theta);
+        assert_eq!(
+            live.save_as().expect("saved again"),
+            dir.path().join("model_d_saved_002.toml")
+        );
+    }
+
+    #[test]
     fn a_bad_reload_keeps_the_run_and_a_good_one_restarts_it() {
         let dir = tempfile::tempdir().expect("a temporary directory");
         let path = model_d(dir.path(), 60.0);
