@@ -52,7 +52,7 @@ pub struct ViewOptions {
     /// MP4 as its name ends.
     pub record: Option<PathBuf>,
     /// Scripted mode: input events played into the window at simulated times
-    /// (see [`script`]'s format).
+    /// (the format is in the manual's Live window page, "Scripted").
     pub script: Option<PathBuf>,
     /// Scripted mode: where the session's trace (`run`'s `trace.csv` columns) goes at `until`.
     pub trace: Option<PathBuf>,

@@ -43,7 +43,7 @@ pub struct Breakdown {
     pub other_ms: f64,
     /// 3D frames drawn per second.
     pub fps: f64,
-    /// Share of the 3D frames drawn at the lowered quality ([`Quality`]).
+    /// Share of the 3D frames drawn at the lowered quality (the adaptive quality).
     pub lowered: f64,
 }
 
