@@ -14,9 +14,10 @@ cargo build --release --bin jetflex --example render_fps
 target="$(cargo metadata --format-version 1 --no-deps | python3 -c 'import json,sys; print(json.load(sys.stdin)["target_directory"])')/release"
 bin="$target/jetflex"
 offscreen="$target/examples/render_fps"
-exec 3< <(Xvfb -displayfd 1 -screen 0 1600x1200x24 -nolisten tcp 2>/dev/null)
+exec 3< <(exec Xvfb -displayfd 1 -screen 0 1600x1200x24 -nolisten tcp 2>/dev/null)
 read -r n <&3
-xvfb=$(pgrep -n -x Xvfb)
+# The process substitution's PID: this Xvfb, never another one on the machine.
+xvfb=$!
 trap 'kill "$xvfb" 2>/dev/null || true' EXIT
 tmp="$(mktemp -d)"
 cd "$tmp"

@@ -546,3 +546,31 @@ fn a_scripted_run_that_blows_up_exits_with_the_blow_up_not_a_hang() {
         "no screenshot of a failed run"
     );
 }
+
+#[test]
+fn a_script_naming_nothing_stops_the_window_with_its_error() {
+    // `@nobody` is found when the event is due: the window closes at once with one line
+    // naming the script's event, exit 2, instead of running on to --until.
+    let x = Xvfb::start();
+    let tmp = tempfile::tempdir().unwrap();
+    std::fs::write(tmp.path().join("s.txt"), "0.1 move @nobody\n").unwrap();
+    let s = root().join("scenes/model_d.toml");
+    let o = jetflex(
+        tmp.path(),
+        Some(&x.display),
+        &[
+            "view",
+            s.to_str().unwrap(),
+            "--until",
+            "30",
+            "--script",
+            "s.txt",
+        ],
+    );
+    let err = String::from_utf8_lossy(&o.stderr).to_string();
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("at t = 0.1 s") && err.contains("`nobody`"),
+        "{err}"
+    );
+}

@@ -234,7 +234,6 @@ impl Sim {
         {
             return Err(format!("the name `{}` is taken", spec.name));
         }
-        let n = world.solids.len();
         world.solids.push(SolidBody {
             spec: spec.clone(),
             handle: None,
@@ -248,7 +247,6 @@ impl Sim {
             h.grounded.resize(steps, false);
             sols.push(h);
         }
-        debug_assert_eq!(world.solids.len(), n + 1);
         Ok(spec)
     }
 

@@ -86,7 +86,8 @@ struct App {
 }
 
 /// Opens the window on `live` and runs it (see [`super::view`]).
-pub fn run(opts: ViewOptions, live: Live) -> Result<ViewStats> {
+/// `events`: the `--script`'s, in order.
+pub fn run(opts: ViewOptions, live: Live, events: Vec<script::Event>) -> Result<ViewStats> {
     let size = opts
         .size
         .unwrap_or((live.scene.render.width, live.scene.render.height));
@@ -122,10 +123,6 @@ pub fn run(opts: ViewOptions, live: Live) -> Result<ViewStats> {
         shared.controls.lock().expect("controls").record = true;
     }
     // Scripted: the simulation holds at the first event's step until it is delivered.
-    let events = match &opts.script {
-        Some(p) => script::load(p)?,
-        None => Vec::new(),
-    };
     if let Some(e) = events.first() {
         shared.controls.lock().expect("controls").hold_at =
             Some((e.t / live.dt()).round() as usize);
@@ -331,6 +328,10 @@ impl App {
     /// One pass of the window; true to close it.
     fn ui(&mut self, ui: &mut egui::Ui) -> bool {
         let ctx = ui.ctx().clone();
+        if self.error.is_some() {
+            // Whatever failed (a script's place, a draw): close, and `view` reports it.
+            return true;
+        }
         self.passes += 1;
         self.keys(&ctx);
         // The newest frame, drawn when it or the camera changed.
@@ -684,9 +685,6 @@ impl App {
                         .1;
                     let (x, y) = project(&camera, self.size, p)
                         .ok_or_else(|| format!("`{n}` is behind the camera"))?;
-                    if std::env::var_os("JETFLEX_VIEW_DEBUG").is_some() {
-                        eprintln!("script: @{n} at {p:?} is drawn at pixel ({x}, {y})");
-                    }
                     Ok(rect.min + egui::vec2(x, y) / ppp)
                 }
             }
@@ -763,6 +761,7 @@ impl App {
                         modifiers: mods,
                     });
                 }
+                // Its modifiers stay until the next event: keys read the pass's modifiers.
             }
         }
     }

@@ -137,10 +137,12 @@ pub fn view(opts: ViewOptions) -> Result<ViewStats> {
         }
         sandbox::check_trace_path(p)?;
     }
-    if let Some(p) = &opts.script {
-        script::load(p)?;
-    }
+    // A bad script is an error before any window opens; its events go to the window.
+    let events = match &opts.script {
+        Some(p) => script::load(p)?,
+        None => Vec::new(),
+    };
     // The scene first: a bad one is an error before any window opens.
     let live = Live::load(&opts.scene, &opts.sets)?;
-    app::run(opts, live)
+    app::run(opts, live, events)
 }

@@ -106,9 +106,6 @@ impl Live {
             .sim
             .surface_hit(under + glam::Vec3::Y, glam::Vec3::NEG_Y, 2.0)
             .unwrap_or(under);
-        if std::env::var_os("JETFLEX_VIEW_DEBUG").is_some() {
-            eprintln!("drop: ray {origin:?} {dir:?} meets {under:?}; on top at {hit:?}");
-        }
         let taken = |n: &str| {
             self.scene.solids.iter().any(|s| s.name == n)
                 || self.scene.actuators.iter().any(|a| a.name == n)

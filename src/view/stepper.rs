@@ -155,8 +155,6 @@ pub struct Published {
     pub playback: f64,
     /// Simulated seconds stepped, and wall seconds spent running, in all.
     pub ran: (f64, f64),
-    /// Steps done (of what is shown: a state of the rewind ring while scrubbing).
-    pub step: usize,
     /// The most steps the run has reached (the script's clock: a rewind does not turn it back).
     pub reached: usize,
     /// The time step (s).
@@ -248,41 +246,37 @@ pub fn run(
         *notice = (notice.0 + 1, m);
     };
     loop {
-        // The window's requests.
-        let (paused, scale, step_frames, reset, flows, reload, record, quit, follow) = {
+        // The window's requests, taken under one lock.
+        let (paused, scale, step_frames, reset, flows, reload, record, quit, follow);
+        let (grabs, release, drop, delete, save_as, seek, hold_at, toggles);
+        {
             let mut c = shared.controls.lock().expect("controls");
-            let out = (
-                c.paused,
-                c.scale,
-                std::mem::take(&mut c.step_frames),
-                std::mem::take(&mut c.reset),
-                std::mem::take(&mut c.flows),
-                std::mem::take(&mut c.reload),
-                std::mem::take(&mut c.record),
-                c.quit,
-                c.follow.take(),
-            );
-            out
-        };
-        let (grabs, release, drop, delete, save_as, seek, hold_at, toggles) = {
-            let mut c = shared.controls.lock().expect("controls");
-            let seek = c.seek.take();
+            seek = c.seek.take();
             if seek.is_some() {
                 // Scrubbing pauses: space resumes from the state shown.
                 c.paused = true;
             }
-            (
-                std::mem::take(&mut c.grab),
-                std::mem::take(&mut c.release),
-                c.drop.take(),
-                c.delete.take(),
-                std::mem::take(&mut c.save_as),
-                seek,
-                c.hold_at,
-                std::mem::take(&mut c.overlays),
-            )
+            (paused, scale, quit, hold_at) = (c.paused, c.scale, c.quit, c.hold_at);
+            step_frames = std::mem::take(&mut c.step_frames);
+            reset = std::mem::take(&mut c.reset);
+            flows = std::mem::take(&mut c.flows);
+            reload = std::mem::take(&mut c.reload);
+            record = std::mem::take(&mut c.record);
+            follow = c.follow.take();
+            grabs = std::mem::take(&mut c.grab);
+            release = std::mem::take(&mut c.release);
+            drop = c.drop.take();
+            delete = c.delete.take();
+            save_as = std::mem::take(&mut c.save_as);
+            toggles = std::mem::take(&mut c.overlays);
+        }
+        // Scripted: done at `until` once no script event holds the run there, or stopped by
+        // a blow-up (which ends the run with its error rather than hold it for ever).
+        let finished = |live: &Live| {
+            let stopped = until.is_some() && live.failed.is_some();
+            let at_end = until_step.is_some_and(|k| live.steps() >= k) && hold_at.is_none();
+            (at_end || stopped, stopped)
         };
-        let paused = paused || seek.is_some();
         if quit {
             return;
         }
@@ -461,9 +455,7 @@ pub fn run(
         let now = Instant::now();
         let wall = now.duration_since(last).as_secs_f64();
         last = now;
-        // Scripted: a blow-up ends the run (with its error) rather than hold it for ever.
-        let stopped = until.is_some() && live.failed.is_some();
-        let done = until_step.is_some_and(|k| live.steps() >= k) && hold_at.is_none() || stopped;
+        let (done, _) = finished(&live);
         let running = !paused && !done && live.failed.is_none();
 
         if running {
@@ -538,8 +530,7 @@ pub fn run(
             stats = Some(panel_numbers(&live));
             stats_at = Some(Instant::now());
         }
-        let stopped = until.is_some() && live.failed.is_some();
-        let done = until_step.is_some_and(|k| live.steps() >= k) && hold_at.is_none() || stopped;
+        let (done, stopped) = finished(&live);
         if stopped && error.is_none() {
             error = live.failure.take();
         }
@@ -575,12 +566,14 @@ pub fn run(
                     Some(s) => live.frame_at(s),
                     None => live.frame(),
                 });
-                p.anchors = live.anchors();
+                if hold_at.is_some() {
+                    // Only a script finds places by name (`@NAME`).
+                    p.anchors = live.anchors();
+                }
             }
             let shown = viewing.and_then(|i| ring.get(i)).map(|s| s.time());
             p.time = shown.unwrap_or(live.time());
             p.viewing = shown;
-            p.step = (p.time / live.dt()).round() as usize;
             p.reached = reached;
             p.dt = live.dt();
             p.real_time_factor = rtf;
