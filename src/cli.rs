@@ -58,14 +58,28 @@ pub fn envelope_notes(envelope: &[crate::scene::ActuatorEnvelope]) -> Vec<String
 /// The warning `check` and `run` print on stderr when actuators (`env`, a scene's envelope)
 /// are outside their envelope.
 fn envelope_warning(env: &[crate::scene::ActuatorEnvelope]) -> Option<String> {
+    use crate::actuator::EnvelopeStatus;
     let outside: Vec<&crate::scene::ActuatorEnvelope> = env
         .iter()
-        .filter(|e| e.status != crate::actuator::EnvelopeStatus::Inside)
+        .filter(|e| e.status > EnvelopeStatus::NoStart)
         .collect();
-    let first = outside.first()?;
+    if let Some(first) = outside.first() {
+        return Some(format!(
+            "warning: {} of {} actuator(s) run outside their measured envelope ({}: {}); these numbers are a model's guess, not a measurement (--envelope strict refuses such a scene)",
+            outside.len(),
+            env.len(),
+            first.name,
+            first.note()
+        ));
+    }
+    let no_start: Vec<&crate::scene::ActuatorEnvelope> = env
+        .iter()
+        .filter(|e| e.status == EnvelopeStatus::NoStart)
+        .collect();
+    let first = no_start.first()?;
     Some(format!(
-        "warning: {} of {} actuator(s) run outside their measured envelope ({}: {}); these numbers are a model's guess, not a measurement (--envelope strict refuses such a scene)",
-        outside.len(),
+        "note: {} of {} actuator(s) would not start from rest at their flow and run from their initial bend ({}: {})",
+        no_start.len(),
         env.len(),
         first.name,
         first.note()
@@ -129,8 +143,13 @@ pub enum Command {
         /// For a rig: also run it K−1 other ways that should not matter (dt/2, 2× substeps,
         /// turned 90° and 45°, …; docs/src/spread.md) and report each gait number as
         /// median [min, max] (2..=12).
-        #[arg(long, value_name = "K")]
+        #[arg(long, value_name = "K", conflicts_with = "uncertainty")]
         spread: Option<usize>,
+        /// For a rig: also run it with what Table II cannot pin down, one at a time (k ±5%,
+        /// c ±10%, Ψ ± its reading or the law's error where extrapolated; docs/src/spread.md)
+        /// and report each gait number as median [min, max] over the 7 members.
+        #[arg(long)]
+        uncertainty: bool,
         /// Override a scene field: FIELD=VALUE, e.g. `ground.friction=0.4` or
         /// `actuator[*].flow_lpm=90` (repeatable).
         #[arg(long = "set", value_name = "FIELD=VALUE", value_parser = parse_set)]
@@ -640,6 +659,17 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             );
             println!("  laws outside 80–140 mm (p = a·l^b, l in mm; RMS of log residual):");
             for (name, law) in crate::design::PARAMETERS.iter().zip(&d.laws.laws) {
+                if *name == "Ψ" {
+                    let r = crate::actuator::PsiLaw::table_ii_report();
+                    println!(
+                        "    Ψ: the release law Ψ = φ·θ_s + ψ₀·(l/100 mm)², φ = {:.3}, ψ₀ = {:.2}°, anchored at the nearest model (leave-one-model-out {:.1}° RMS, {:.1}° worst)",
+                        r.law.phi,
+                        r.law.psi0.to_degrees(),
+                        r.rms_deg,
+                        r.max_deg
+                    );
+                    continue;
+                }
                 match law {
                     Some(l) => println!(
                         "    {name}: b = {:+.3}, a = {:.4e}, residual {:.3}",
@@ -816,8 +846,12 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                 s.sim.dt
             );
             for (a, e) in s.actuators.iter().zip(&env) {
+                let psi_sigma = match a.params.hysteresis.psi_sigma(a.flow) {
+                    Some(s) if s > 0.0 => format!(" ± {:.1}°", s.to_degrees()),
+                    _ => String::new(),
+                };
                 println!(
-                    "  {:<12} l = {:.0} mm, N = {}, Q = {:.1} L/min, Ψ = {:.1}°, rod f₀ = {:.3} Hz; envelope {}{}",
+                    "  {:<12} l = {:.0} mm, N = {}, Q = {:.1} L/min, Ψ = {:.1}°{psi_sigma}, rod f₀ = {:.3} Hz; envelope {}{}",
                     a.name,
                     a.params.length * 1e3,
                     a.segments,
@@ -851,6 +885,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             video,
             max_kib,
             spread,
+            uncertainty,
             set,
             envelope,
         } => {
@@ -882,7 +917,11 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                     render: !no_render,
                     max_kib,
                 },
-                spread,
+                match (spread, uncertainty) {
+                    (_, true) => crate::spread::RunMembers::Uncertainty,
+                    (Some(k), false) => crate::spread::RunMembers::Spread(k),
+                    (None, false) => crate::spread::RunMembers::None,
+                },
                 &mut |p| match p {
                     Progress::Simulating { done, total } => {
                         bar.set_prefix("simulate");

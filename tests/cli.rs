@@ -349,11 +349,16 @@ fn sweep_writes_csv_and_figures() {
         "stall band at 40 L/min"
     );
     // The envelope column: Model C was measured at 20 and 60 L/min, Model D at 30 and 60, and
-    // both stop at 40 (the paper's 40–50 L/min band).
+    // both stop at 40 (the paper's 40–50 L/min band). Model D at 20 L/min is below its table
+    // and does not sustain there (the jet's work per cycle, 4·F·l·Ψ, falls short of the
+    // damper's, on either engine): not "extrapolated" but "no-sustain".
     for r in &rows {
         let want = match (r[0], r[4]) {
             (_, "40") => "stall",
-            ("model_d", "20") => "extrapolated",
+            ("model_d", "20") => {
+                assert_eq!(r[7], "false", "{r:?}");
+                "no-sustain"
+            }
             _ => "inside",
         };
         assert_eq!(r[8], want, "{r:?}");
@@ -677,7 +682,7 @@ fn a_rig_s_frames_drawn_during_its_run_are_its_snapshots() {
 
 #[test]
 fn overlays_reach_the_run_s_frames_and_the_snapshot() {
-    // The quadruped at 20 fps: frame 41 is t = 2.05 s, three feet down (the trace's contacts).
+    // The quadruped at 20 fps: frame 38 is t = 1.9 s, four feet down (the trace's contacts).
     // With contacts and the support polygon on, the run's frame is the snapshot's, and
     // holds pixels of the contacts' magenta and the polygon's green, which the plain frame has
     // none of.
@@ -687,21 +692,21 @@ fn overlays_reach_the_run_s_frames_and_the_snapshot() {
     let on = "render.overlays=[\"contacts\", \"support\"]";
     let o = jetflex(
         tmp.path(),
-        &["run", q, "--duration", "2.05", "--set", on, "--out", "run"],
+        &["run", q, "--duration", "1.9", "--set", on, "--out", "run"],
     );
     assert!(o.status.success(), "{}", stderr(&o));
-    let frame = image::open(tmp.path().join("run/frames/frame_00041.png"))
+    let frame = image::open(tmp.path().join("run/frames/frame_00038.png"))
         .unwrap()
         .to_rgba8();
     let snap = |out: &str, set: &[&str]| {
-        let mut args = vec!["snapshot", q, "--at", "2.05", "--out", out];
+        let mut args = vec!["snapshot", q, "--at", "1.9", "--out", out];
         args.extend_from_slice(set);
         let o = jetflex(tmp.path(), &args);
         assert!(o.status.success(), "{}", stderr(&o));
         image::open(tmp.path().join(out)).unwrap().to_rgba8()
     };
     let marked = snap("marked.png", &["--set", on]);
-    assert!(frame == marked, "frame 41 differs from the snapshot");
+    assert!(frame == marked, "frame 38 differs from the snapshot");
     let plain = snap("plain.png", &[]);
     let count = |img: &image::RgbaImage, c: [u8; 3]| {
         img.pixels()

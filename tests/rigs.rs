@@ -493,7 +493,17 @@ fn check_power_and_load(r: &RigRun, legs: &[usize], q_lpm: f64) {
     for (a, &m) in load["actuators"].as_array().unwrap().iter().zip(legs) {
         let (_, l, i, k, _, [(q0, p0), (q1, p1)]) = TABLE_II[m];
         assert!((a["thrust_n"].as_f64().unwrap() - f).abs() < 1e-12, "{a}");
-        let psi = (p0 + (p1 - p0) * (q_lpm - q0) / (q1 - q0)).to_radians();
+        // Inside the table Ψ is its straight line; beyond it the release law adds
+        // φ·(θ_s(Q) − θ_s(Q₁)), θ_s = ρQ²l/(A·k) (φ fitted to Table II, tested in the library).
+        let psi = if q_lpm <= q1 {
+            (p0 + (p1 - p0) * (q_lpm - q0) / (q1 - q0)).to_radians()
+        } else {
+            let th = |lpm: f64| {
+                let q = lpm / 60_000.0;
+                1.2 * q * q * l / (2.8e-5 * k)
+            };
+            p1.to_radians() + jetflex::actuator::PsiLaw::table_ii().phi * (th(q_lpm) - th(q1))
+        };
         let margin = a["switch_margin"].as_f64().unwrap();
         assert!(((margin - f * l / (k * psi)) / margin).abs() < 1e-9, "{a}");
         // Leg mass: the uniform bar's 3I/l² × α(N = 4) = 1.234 (tests/calibration.rs).
@@ -710,9 +720,9 @@ fn the_conveyor_matches_its_readme_row() {
 
 #[test]
 fn the_quadruped_matches_its_readme_row() {
-    // The manual, "Previewing a gait" (docs/src/gaits.md), nominal row: 239 mm/s, heading +2.2°, duty 0.29 / 0.30 /
-    // 0.35 / 0.38, stride 10.8 / 10.4 / 10.8 / 10.8 Hz (jet 9.6 Hz), footfall phase to fl
-    // +2 (0.97) / −29 (0.79) / −28 (0.81).
+    // The manual, "Previewing a gait" (docs/src/gaits.md), nominal row (550 L/min, Ψ by the
+    // release law): 164.8 mm/s, heading −0.3°, duty 0.28 / 0.28 / 0.38 / 0.38, stride 8.7 / 8.7 /
+    // 9.1 / 9.1 Hz (jet 8.7 Hz), footfall phase to fl −1 (1.00) / −39 (1.00) / −40 (1.00).
     let r = RigRun::new("quadruped.toml");
     // summary.json says what the step was solved with: the scene's substeps, PGS iterations
     // and contact, the same for every contact.
@@ -738,21 +748,21 @@ fn the_quadruped_matches_its_readme_row() {
         spring(30.0, 10.0)
     );
     let body = r.solid(0);
-    near_fields(body, &[("mean_speed_mm_s", 239.0, "speed")]);
+    near_fields(body, &[("mean_speed_mm_s", 164.8, "speed")]);
     // Held at the precision printed.
     let drift = body["heading_drift_deg"].as_f64().unwrap();
     assert!(
-        (2.15..2.25).contains(&drift),
-        "heading drift {drift}° vs the manual's +2.2°"
+        (-0.35..-0.25).contains(&drift),
+        "heading drift {drift}° vs the manual's −0.3°"
     );
     assert_eq!(body["regime"], "stepping");
     r.check_solid_against_trace(0);
-    check_power_and_load(&r, &[0; 4], 180.0);
+    check_power_and_load(&r, &[0; 4], 137.5);
     for (name, duty, stride, phase, coherence) in [
-        ("fl", 0.29, 10.8, None, None),
-        ("fr", 0.30, 10.4, Some(2.0), Some(0.97)),
-        ("rl", 0.35, 10.8, Some(-29.0), Some(0.79)),
-        ("rr", 0.38, 10.8, Some(-28.0), Some(0.81)),
+        ("fl", 0.28, 8.7, None, None),
+        ("fr", 0.28, 8.7, Some(-1.0), Some(1.0)),
+        ("rl", 0.38, 9.1, Some(-39.0), Some(1.0)),
+        ("rr", 0.38, 9.1, Some(-40.0), Some(1.0)),
     ] {
         let (rig, top) = r.actuator(name);
         near(rig["duty_factor"].as_f64().unwrap(), duty, 0.1, name);
@@ -762,7 +772,7 @@ fn the_quadruped_matches_its_readme_row() {
             0.1,
             name,
         );
-        near(top["frequency_hz"].as_f64().unwrap(), 9.5, 0.1, name);
+        near(top["frequency_hz"].as_f64().unwrap(), 8.7, 0.1, name);
         let c = r.contact_fraction(name);
         assert!(
             c > 0.0 && c <= rig["duty_factor"].as_f64().unwrap() + 1e-9,

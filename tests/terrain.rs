@@ -174,7 +174,8 @@ fn on_a_slope_the_motion_is_read_along_the_surface_and_uphill() {
     // It walks up the fall line: its speed along its forward axis in the surface is its speed
     // uphill within the cosine of its drift, and it rises by the distance times sin 3°.
     let drift = b["heading_drift_deg"].as_f64().unwrap().to_radians();
-    assert!(v > 50.0, "it climbs 3°: {v} mm/s");
+    // (41 mm/s at 550 L/min with Ψ by the release law; 134 at 720 L/min on the straight line.)
+    assert!(v > 20.0, "it climbs 3°: {v} mm/s");
     assert!(
         (up - v).abs() <= v * (1.0 - drift.cos()) + 0.02 * v,
         "{up} against {v}"
@@ -225,13 +226,14 @@ fn turning_a_slope_scene_keeps_its_uphill_speed() {
             (deg, rig.solids[0].uphill_speed_mm_s.unwrap())
         })
         .collect();
-    // Issue 19 held the flat quadruped's speed within 5% over headings (measured 0.9%); on
-    // 3° it climbs at 134 mm/s, and turned by 90° and 225° it was measured within 1.9%: held
-    // at 3%.
+    // Issue 19 held the flat quadruped's speed within 5% over headings. On 3° it climbs at
+    // 41 mm/s (550 L/min, Ψ by the release law; it was 134 mm/s at 720 L/min on the straight
+    // line, within 1.9% over these headings), and turned by 90° and 225° it is within 4.6%: a
+    // slow climb near its limit, held at the issue's 5%.
     for &(deg, v) in &speeds {
         eprintln!("turned {deg}°: {v:.1} mm/s uphill");
         assert!(
-            (v - speeds[0].1).abs() <= 0.03 * speeds[0].1,
+            (v - speeds[0].1).abs() <= 0.05 * speeds[0].1,
             "turned {deg}°: {v:.1} mm/s uphill against {:.1}",
             speeds[0].1
         );

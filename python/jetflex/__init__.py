@@ -316,7 +316,12 @@ class Result:
         return f'<img src="data:image/gif;base64,{b64}" alt="{alt}"/>' + table
 
 
-def run(scene: Union[Scene, PathLike], render: bool = False, duration: Optional[float] = None) -> Result:
+def run(
+    scene: Union[Scene, PathLike],
+    render: bool = False,
+    duration: Optional[float] = None,
+    uncertainty: bool = False,
+) -> Result:
     """Simulates ``scene`` as ``jetflex run`` does and returns the :class:`Result`.
 
     Args:
@@ -326,6 +331,9 @@ def run(scene: Union[Scene, PathLike], render: bool = False, duration: Optional[
             :class:`RenderError`.
         duration: simulated time (s) instead of the scene's ``sim.duration``, as
             ``--duration``.
+        uncertainty: for a rig, also run the members of ``--uncertainty`` (k ±5%, c ±10%, Ψ ±
+            its reading) and put each gait number's median [min, max] in
+            ``Result.summary["rig"]["spread"]``.
 
     Raises:
         SceneError: a bad scene or duration.
@@ -334,7 +342,9 @@ def run(scene: Union[Scene, PathLike], render: bool = False, duration: Optional[
         KeyboardInterrupt: Ctrl-C (the run stops within a second).
     """
     s = scene if isinstance(scene, Scene) else Scene.load(scene)
-    native = _jetflex.run(s._native, bool(render), None if duration is None else float(duration))
+    native = _jetflex.run(
+        s._native, bool(render), None if duration is None else float(duration), bool(uncertainty)
+    )
     return Result(native, rendered=native.frame_count > 0)
 
 

@@ -363,14 +363,17 @@ impl NativeResult {
     }
 }
 
-/// Runs `scene` (for `duration` s if given); renders its frames when `render`.
+/// Runs `scene` (for `duration` s if given); renders its frames when `render`; with
+/// `uncertainty`, also runs the members of `run --uncertainty` and folds their intervals into
+/// the rig report.
 #[pyfunction]
-#[pyo3(signature = (scene, render, duration=None))]
+#[pyo3(signature = (scene, render, duration=None, uncertainty=false))]
 fn run(
     py: Python<'_>,
     scene: &NativeScene,
     render: bool,
     duration: Option<f64>,
+    uncertainty: bool,
 ) -> PyResult<NativeResult> {
     let scene = match duration {
         None => scene.scene.clone(),
@@ -382,7 +385,13 @@ fn run(
             })
             .map_err(|e| to_py(py, &e))?,
     };
-    let (result, images) = interruptible(py, || jetflex::run::simulate_images(&scene, render))?;
+    let (mut result, images) = interruptible(py, || jetflex::run::simulate_images(&scene, render))?;
+    if uncertainty {
+        let members = interruptible(py, || jetflex::spread::run_uncertainty(&scene))?;
+        if let Some(rig) = result.rig.as_mut() {
+            rig.spread = Some(members.with_nominal(rig));
+        }
+    }
     Ok(NativeResult {
         scene,
         result,

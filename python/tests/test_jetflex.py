@@ -444,7 +444,7 @@ def test_a_run_releases_the_gil(model_d: Path) -> None:
 
 def test_help_says_what_every_argument_is() -> None:
     for f, args in [
-        (jetflex.run, ["scene", "render", "duration"]),
+        (jetflex.run, ["scene", "render", "duration", "uncertainty"]),
         (jetflex.snapshot, ["scene", "at"]),
         (jetflex.sweep, ["scenes", "flow", "engine", "vary", "segments", "spread", "jobs"]),
         (jetflex.compare, ["reference", "new", "tolerance", "max_pixels", "max_mean", "max_p99"]),
@@ -480,17 +480,36 @@ def test_mypy_accepts_the_stubs_and_the_example(root: Path, tmp_path: Path) -> N
 # The envelope and the gait designer.
 
 
+def law_psi_a(lpm: float) -> float:
+    """Model A's Ψ (degrees) above its table by the release law, fitted here with numpy to
+    Table II's eight points: Ψ = φ·θ_s + ψ₀·(l/100 mm)², then anchored at its 10° at 60 L/min."""
+    table = [  # l (m), k, [(Q L/min, Ψ°)]
+        (0.080, 0.0391, [(30, 6), (60, 10)]),
+        (0.100, 0.0206, [(20, 10), (60, 19)]),
+        (0.120, 0.0173, [(20, 10), (60, 24)]),
+        (0.140, 0.0163, [(30, 21), (60, 35)]),
+    ]
+    th = lambda q, l, k: np.degrees(1.2 * (q / 60e3) ** 2 * l / (2.8e-5 * k))  # noqa: E731
+    a = np.array([[th(q, l, k), (l / 0.1) ** 2] for l, k, pts in table for q, _ in pts])
+    b = np.array([p for _, _, pts in table for _, p in pts], dtype=float)
+    phi = np.linalg.lstsq(a, b, rcond=None)[0][0]
+    return 10.0 + phi * (th(lpm, 0.080, 0.0391) - th(60, 0.080, 0.0391))
+
+
 def test_result_envelope_of_the_quadruped_is_extrapolated(root: Path) -> None:
     r = jetflex.run(root / "scenes" / "quadruped.toml", duration=1.0)
     env = r.envelope
+    psi = law_psi_a(137.5)
     assert [e["name"] for e in env] == ["fl", "fr", "rl", "rr"]
     for e in env:
         assert e["status"] == "extrapolated" and e["model"] == "A"
-        assert e["flow_lpm"] == [180.0, 180.0] and e["measured_flow_lpm"] == [30.0, 60.0]
-        assert e["psi_beyond_deg"] == pytest.approx(16.0, abs=1e-6)
-        assert e["psi_deg"] == pytest.approx(26.0, abs=1e-6)
+        assert e["flow_lpm"] == [137.5, 137.5] and e["measured_flow_lpm"] == [30.0, 60.0]
+        assert e["psi_beyond_deg"] == pytest.approx(psi - 10.0, abs=1e-6)
+        assert e["psi_deg"] == pytest.approx(psi, abs=1e-6)
+        assert e["psi_rule"] == "law" and 0.0 < e["psi_sigma_deg"] < 5.0
+        assert e["startup"]["starts_from_rest"] is True
     assert r.envelope_status == "extrapolated" == r.summary["envelope"]
-    assert r.summary["envelope_psi_beyond_deg"] == pytest.approx(16.0, abs=1e-6)
+    assert r.summary["envelope_psi_beyond_deg"] == pytest.approx(psi - 10.0, abs=1e-6)
     assert r.summary["envelope_mode"] == "warn"
     # The same verdicts before any run.
     assert jetflex.Scene.load(root / "scenes" / "quadruped.toml").envelope == env
@@ -523,13 +542,25 @@ def test_a_strict_envelope_refuses_the_quadruped_as_the_cli_does(root: Path, cli
         jetflex.run(s.set("sim.envelope", "strict"))
     msg = str(e.value)
     assert msg == error_line(p) and "\n" not in msg
-    assert "actuator `fl`" in msg and "180.0 L/min" in msg and "30–60 L/min" in msg
+    assert "actuator `fl`" in msg and "137.5 L/min" in msg and "30–60 L/min" in msg
     assert e.value.field == "supply[0].flow_lpm"
     # The refused set leaves the scene as it was: it runs, with a warning in its summary.
     assert s.sets == []
-    # 220 L/min over four legs is 55 each: inside Model A's 30–60, out of its 40–50 stall band.
+    # 220 L/min over four legs is 55 each: inside Model A's 30–60, out of its 40–50 stall band,
+    # but below the 69.9 L/min Model A's rod needs to start from rest: "no-start", which strict
+    # lets run from the legs' 40° bend.
     ok = s.set("supply[0].flow_lpm", 220.0).set("sim.envelope", "strict")
-    assert [e["status"] for e in ok.envelope] == ["inside"] * 4
+    assert [e["status"] for e in ok.envelope] == ["no-start"] * 4
+    assert ok.envelope[0]["startup"]["start_flow_lpm"] == pytest.approx(69.9)
+
+
+def test_run_with_uncertainty_brackets_walker60_over_table_ii_members(root: Path) -> None:
+    r = jetflex.run(root / "scenes" / "walker60.toml", duration=1.0, uncertainty=True)
+    sp = r.summary["rig"]["spread"]
+    assert sp["members"] == ["nominal", "k +5%", "k −5%", "c +10%", "c −10%", "Ψ +σ", "Ψ −σ"]
+    med, lo, hi = sp["solids"][0]["mean_speed_mm_s"]
+    assert lo <= r.speed_mm_s <= hi and lo < hi
+    assert isinstance(sp["regime_agrees"], bool)
 
 
 WALKER_DESIGN = dict(budget=8, population=4, spread=1, duration=0.5, seed=3)

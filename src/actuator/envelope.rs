@@ -17,16 +17,22 @@ use super::{Hysteresis, Preset, m3s_to_lpm};
 /// 40 ~ 50 L/min"), inclusive.
 pub const PAPER_STALL_BAND_LPM: (f64, f64) = (40.0, 50.0);
 
-/// Where a flow lies against an actuator's measurements.
+/// Where a flow lies against an actuator's measurements, and whether the model runs there. In
+/// order of severity: the worst of an actuator's flows is its status.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, serde::Serialize)]
-#[serde(rename_all = "lowercase")]
+#[serde(rename_all = "kebab-case")]
 pub enum EnvelopeStatus {
-    /// Within the measured flows and out of the stall band.
+    /// Within the measured flows, out of the stall band, and the model starts from rest there.
     Inside,
+    /// Within the measured flows and sustained from its initial bend, but the model does not
+    /// start from rest there (it needs the bend).
+    NoStart,
     /// In the stall band, where the prototypes stopped.
     Stall,
     /// Outside the measured flows: Ψ is extrapolated.
     Extrapolated,
+    /// The model does not keep oscillating at this flow from its initial bend.
+    NoSustain,
 }
 
 impl EnvelopeStatus {
@@ -34,16 +40,24 @@ impl EnvelopeStatus {
     pub fn name(self) -> &'static str {
         match self {
             Self::Inside => "inside",
+            Self::NoStart => "no-start",
             Self::Stall => "stall",
             Self::Extrapolated => "extrapolated",
+            Self::NoSustain => "no-sustain",
         }
     }
 
     /// Parses [`Self::name`].
     pub fn from_name(s: &str) -> Option<Self> {
-        [Self::Inside, Self::Stall, Self::Extrapolated]
-            .into_iter()
-            .find(|e| e.name() == s)
+        [
+            Self::Inside,
+            Self::NoStart,
+            Self::Stall,
+            Self::Extrapolated,
+            Self::NoSustain,
+        ]
+        .into_iter()
+        .find(|e| e.name() == s)
     }
 }
 
@@ -73,6 +87,9 @@ pub struct FlowVerdict {
     pub flow_beyond_lpm: f64,
     /// |Ψ − Ψ of the nearest measured point| (degrees) when extrapolated; 0 otherwise.
     pub psi_beyond_deg: f64,
+    /// One σ of Ψ (degrees) from its extrapolation rule: 0 inside the measured flows; the law's
+    /// held-out error when extrapolated by it; `None` when extrapolated linearly.
+    pub psi_sigma_deg: Option<f64>,
 }
 
 impl Envelope {
@@ -89,10 +106,8 @@ impl Envelope {
             .map(|&(q, psi)| (round_lpm(m3s_to_lpm(q)), round_lpm(psi.to_degrees())))
             .collect();
         // The table is the preset's own (not overridden) when its flows are Table II's.
-        let model = preset.filter(|p| {
-            let own = p.params();
-            own.hysteresis == *hysteresis
-        });
+        let model =
+            preset.filter(|p| p.measured_params().hysteresis.points() == hysteresis.points());
         let stall_lpm = match stall_band {
             Some((lo, hi)) => Some((round_lpm(m3s_to_lpm(lo)), round_lpm(m3s_to_lpm(hi)))),
             None => model.map(|_| PAPER_STALL_BAND_LPM),
@@ -114,6 +129,9 @@ impl Envelope {
     pub fn classify(&self, hysteresis: &Hysteresis, flow_lpm: f64) -> FlowVerdict {
         let (lo, hi) = self.range_lpm();
         let psi_deg = hysteresis.psi(super::lpm_to_m3s(flow_lpm)).to_degrees();
+        let psi_sigma_deg = hysteresis
+            .psi_sigma(super::lpm_to_m3s(flow_lpm))
+            .map(f64::to_degrees);
         let nearest = *self
             .measured
             .iter()
@@ -146,6 +164,11 @@ impl Envelope {
                 (psi_deg - nearest.1).abs()
             } else {
                 0.0
+            },
+            psi_sigma_deg: if status == EnvelopeStatus::Extrapolated {
+                psi_sigma_deg
+            } else {
+                Some(0.0)
             },
         }
     }
@@ -214,22 +237,51 @@ mod tests {
 
     #[test]
     fn beyond_the_table_it_says_how_far_psi_is_from_a_measured_point() {
-        let (e, h) = preset(Preset::A);
-        // Model A: 6° at 30 and 10° at 60 L/min, so 4° per 30 L/min: 26° at 180 L/min.
+        // As measured, extrapolated linearly (the scene's "linear"): Model A's 6° at 30 and 10°
+        // at 60 L/min, 4° per 30 L/min, give 26° at 180 L/min.
+        let h = Preset::A.measured_params().hysteresis;
+        let e = Envelope::new(&h, Some(Preset::A), None);
         let v = e.classify(&h, 180.0);
         assert_eq!(v.status, EnvelopeStatus::Extrapolated);
         assert!((v.psi_deg - 26.0).abs() < 1e-9, "{}", v.psi_deg);
         assert_eq!(v.nearest, (60.0, 10.0));
         assert!((v.flow_beyond_lpm - 120.0).abs() < 1e-9);
         assert!((v.psi_beyond_deg - 16.0).abs() < 1e-9);
+        assert_eq!(v.psi_sigma_deg, None, "no estimate for a straight line");
         // Below the table: 15 L/min extrapolates down to 4°, 2° from the 30 L/min point.
         let v = e.classify(&h, 15.0);
         assert_eq!(v.status, EnvelopeStatus::Extrapolated);
         assert_eq!(v.nearest, (30.0, 6.0));
         assert!((v.psi_beyond_deg - 2.0).abs() < 1e-9);
+        // The preset (the law): Ψ = 10° + φ·(θ_s(180) − θ_s(60)), θ_s = ρQ²l/(A·k) by hand.
+        let (e, h) = preset(Preset::A);
+        let phi = crate::actuator::PsiLaw::table_ii().phi;
+        let th = |lpm: f64| {
+            let q = lpm / 60_000.0;
+            (1.2 * q * q * 0.080 / (2.8e-5 * 0.0391)).to_degrees()
+        };
+        let v = e.classify(&h, 180.0);
+        assert_eq!(v.status, EnvelopeStatus::Extrapolated);
+        assert!(
+            (v.psi_deg - (10.0 + phi * (th(180.0) - th(60.0)))).abs() < 1e-9,
+            "{}",
+            v.psi_deg
+        );
+        assert!(
+            v.psi_deg > 45.0 && v.psi_deg < 47.0,
+            "near the jet's own 45.2°: {}",
+            v.psi_deg
+        );
+        let rel = crate::actuator::PsiLaw::table_ii_report().anchored_per_theta_s;
+        let sigma = v.psi_sigma_deg.expect("the law has an error estimate");
+        assert!(
+            (sigma - rel * (th(180.0) - th(60.0))).abs() < 1e-9,
+            "{sigma}"
+        );
         // A supply's share that lands on the end point in floating point is still inside.
         let q = crate::actuator::m3s_to_lpm(lpm_to_m3s(240.0) / 4.0);
         assert_eq!(e.classify(&h, q).status, EnvelopeStatus::Inside);
+        assert_eq!(e.classify(&h, q).psi_sigma_deg, Some(0.0));
         assert_eq!(e.describe_range(), "Model A's measured 30–60 L/min");
         assert_eq!(e.describe_stall().as_deref(), Some("40–50 L/min"));
     }

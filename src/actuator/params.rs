@@ -10,15 +10,47 @@ pub fn m3s_to_lpm(q: f64) -> f64 {
     q * 60.0 / 1.0e-3
 }
 
-/// Ψ(Q): the chord angle at which the jet switches sides, as a piecewise-linear function of the
-/// flow through the actuator.
+/// How Ψ(Q) continues outside the table's flows.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum PsiExtrapolation {
+    /// The nearest end segment's straight line (one point: constant). The scene's
+    /// `hysteresis_extrapolation = "linear"`, jetflex's rule before the law.
+    Linear,
+    /// The release law ([`super::PsiLaw`]) anchored at the nearest end point:
+    /// Ψ = Ψ_end + φ·(θ_s(Q) − θ_s(Q_end)), θ_s = `theta_s_per_q2`·Q².
+    Law {
+        /// φ of the law.
+        phi: f64,
+        /// ρ·l/(A·k) of this actuator (rad per (m³/s)²): θ_s = this × Q².
+        theta_s_per_q2: f64,
+        /// The law's anchored held-out error per radian of θ_s travelled (dimensionless):
+        /// σ_Ψ = this × |θ_s(Q) − θ_s(Q_end)|.
+        sigma_per_theta_s: f64,
+    },
+}
+
+impl PsiExtrapolation {
+    /// "linear" or "law", as in scene files.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::Linear => "linear",
+            Self::Law { .. } => "law",
+        }
+    }
+}
+
+/// Ψ(Q): the chord angle at which the jet switches sides, as a function of the flow through the
+/// actuator.
 ///
-/// Between table points it interpolates linearly; outside the table it extrapolates the nearest
-/// end segment linearly (one point: constant); it never returns less than 0.
+/// Between table points it interpolates linearly, exactly; outside the table it follows
+/// [`PsiExtrapolation`] (a bare [`Hysteresis::new`]: linear); it never returns less than 0.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Hysteresis {
     /// `(flow (m³/s), Ψ (rad))`, flows strictly increasing.
     points: Vec<(f64, f64)>,
+    extrapolation: PsiExtrapolation,
+    /// Ψ moved by this many [`Self::reading_sigma`] (0 as measured).
+    shift: f64,
 }
 
 impl Hysteresis {
@@ -46,7 +78,35 @@ impl Hysteresis {
                 ));
             }
         }
-        Ok(Self { points })
+        Ok(Self {
+            points,
+            extrapolation: PsiExtrapolation::Linear,
+            shift: 0.0,
+        })
+    }
+
+    /// The same table extrapolated by `extrapolation`.
+    pub fn with_extrapolation(mut self, extrapolation: PsiExtrapolation) -> Self {
+        self.extrapolation = extrapolation;
+        self
+    }
+
+    /// The same table extrapolated by Table II's fitted law ([`super::PsiLaw::table_ii`]) for an
+    /// actuator of length `length` (m), channel area `channel_area` (m²) and stiffness
+    /// `stiffness` (N·m/rad) in air of density `rho` (kg/m³).
+    pub fn with_law(self, rho: f64, length: f64, channel_area: f64, stiffness: f64) -> Self {
+        let law = super::PsiLaw::table_ii();
+        let report = super::PsiLaw::table_ii_report();
+        self.with_extrapolation(PsiExtrapolation::Law {
+            phi: law.phi,
+            theta_s_per_q2: rho * length / (channel_area * stiffness),
+            sigma_per_theta_s: report.anchored_per_theta_s,
+        })
+    }
+
+    /// How it extrapolates.
+    pub fn extrapolation(&self) -> PsiExtrapolation {
+        self.extrapolation
     }
 
     /// The table's points, `(flow (m³/s), Ψ (rad))`.
@@ -60,9 +120,35 @@ impl Hysteresis {
         q < p[0].0 || q > p[p.len() - 1].0
     }
 
+    /// The end point Ψ extrapolates from at flow `q` (m³/s): the first below the table, the
+    /// last above it.
+    fn anchor(&self, q: f64) -> (f64, f64) {
+        let p = &self.points;
+        if q < p[0].0 { p[0] } else { p[p.len() - 1] }
+    }
+
     /// Ψ (rad) at flow `q` (m³/s).
     pub fn psi(&self, q: f64) -> f64 {
+        let base = self.table_psi(q);
+        if self.shift == 0.0 {
+            return base;
+        }
+        (base + self.shift * self.reading_sigma(q)).max(0.0)
+    }
+
+    /// Ψ (rad) at flow `q` (m³/s) from the table and its extrapolation, unshifted.
+    fn table_psi(&self, q: f64) -> f64 {
         let p = &self.points;
+        if let PsiExtrapolation::Law {
+            phi,
+            theta_s_per_q2,
+            ..
+        } = self.extrapolation
+            && self.extrapolates(q)
+        {
+            let (qe, ye) = self.anchor(q);
+            return (ye + phi * theta_s_per_q2 * (q * q - qe * qe)).max(0.0);
+        }
         if p.len() == 1 {
             return p[0].1.max(0.0);
         }
@@ -76,6 +162,58 @@ impl Hysteresis {
         let (q1, y1) = p[i + 1];
         let y = y0 + (y1 - y0) * (q - q0) / (q1 - q0);
         y.max(0.0)
+    }
+}
+
+/// How well a Table II Ψ is known (degrees): the paper reads it by deforming the actuator by hand
+/// until the jet switches and gives whole degrees; Models B and C read the same 10° at 20 L/min
+/// where the release law puts them 3.5–4° apart. ±2° is taken as the reading.
+pub const PSI_READING_DEG: f64 = 2.0;
+
+impl Hysteresis {
+    /// The same table with Ψ moved by `sigmas` times [`Self::reading_sigma`] at every flow (the
+    /// uncertainty members of `run --uncertainty`).
+    pub fn shifted(mut self, sigmas: f64) -> Self {
+        self.shift = sigmas;
+        self
+    }
+
+    /// The same table for an actuator whose stiffness was scaled by `factor`: the law's
+    /// θ_s = ρQ²l/(A·k) follows k (the measured points stay).
+    pub fn with_stiffness_scaled(mut self, factor: f64) -> Self {
+        if let PsiExtrapolation::Law { theta_s_per_q2, .. } = &mut self.extrapolation {
+            *theta_s_per_q2 /= factor;
+        }
+        self
+    }
+
+    /// One σ of Ψ (rad) at flow `q` (m³/s) as far as it can be known: the reading
+    /// [`PSI_READING_DEG`] of the measured points, and where extrapolated by the law its error
+    /// ([`Self::psi_sigma`]) added in quadrature.
+    pub fn reading_sigma(&self, q: f64) -> f64 {
+        let r = PSI_READING_DEG.to_radians();
+        let s = self.psi_sigma(q).unwrap_or(0.0);
+        (r * r + s * s).sqrt()
+    }
+
+    /// The uncertainty of Ψ (rad, one σ) at flow `q` (m³/s) that the extrapolation carries: 0
+    /// inside the table's flows; under the law, its held-out error per radian of θ_s times the
+    /// θ_s travelled from the anchor; `None` under linear extrapolation (no estimate).
+    pub fn psi_sigma(&self, q: f64) -> Option<f64> {
+        if !self.extrapolates(q) {
+            return Some(0.0);
+        }
+        match self.extrapolation {
+            PsiExtrapolation::Linear => None,
+            PsiExtrapolation::Law {
+                theta_s_per_q2,
+                sigma_per_theta_s,
+                ..
+            } => {
+                let (qe, _) = self.anchor(q);
+                Some(sigma_per_theta_s * theta_s_per_q2 * (q * q - qe * qe).abs())
+            }
+        }
     }
 }
 
@@ -175,5 +313,61 @@ mod tests {
     fn flow_units() {
         assert!((lpm_to_m3s(60.0) - 1.0e-3).abs() < 1e-18);
         assert!((m3s_to_lpm(1.0e-3) - 60.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_law_keeps_the_measured_points_and_joins_them_continuously() {
+        let lin = crate::actuator::Preset::B.measured_params().hysteresis;
+        let law = crate::actuator::Preset::B.params().hysteresis;
+        assert_eq!(law.extrapolation().name(), "law");
+        for lpm in [20.0, 30.0, 45.0, 60.0] {
+            let q = lpm_to_m3s(lpm);
+            assert_eq!(law.psi(q), lin.psi(q), "exact inside at {lpm} L/min");
+            assert_eq!(law.psi_sigma(q), Some(0.0));
+        }
+        let end = lpm_to_m3s(60.0);
+        let eps = end * 1e-9;
+        assert!(
+            (law.psi(end + eps) - law.psi(end)).abs() < 1e-9,
+            "continuous at 60 L/min"
+        );
+        let lo = lpm_to_m3s(20.0);
+        assert!(
+            (law.psi(lo - lo * 1e-9) - law.psi(lo)).abs() < 1e-9,
+            "continuous at 20 L/min"
+        );
+        // It grows with Q² beyond the table, as θ_s does: its slope there is φ·dθ_s/dQ.
+        let PsiExtrapolation::Law {
+            phi,
+            theta_s_per_q2,
+            ..
+        } = law.extrapolation()
+        else {
+            unreachable!()
+        };
+        let q = lpm_to_m3s(120.0);
+        let slope = (law.psi(q * 1.001) - law.psi(q * 0.999)) / (0.002 * q);
+        assert!((slope - 2.0 * phi * theta_s_per_q2 * q).abs() < 1e-6 * slope);
+        assert!(law.psi(q) > lin.psi(q));
+        // Its σ grows with the θ_s travelled from the anchor.
+        assert!(law.psi_sigma(q).unwrap() > law.psi_sigma(lpm_to_m3s(80.0)).unwrap());
+        assert_eq!(lin.psi_sigma(q), None);
+    }
+
+    #[test]
+    fn a_shifted_table_moves_psi_by_its_reading() {
+        let h = crate::actuator::Preset::A.params().hysteresis;
+        let r = PSI_READING_DEG.to_radians();
+        let q = lpm_to_m3s(45.0);
+        assert!((h.clone().shifted(1.0).psi(q) - h.psi(q) - r).abs() < 1e-12);
+        assert!((h.clone().shifted(-1.0).psi(q) - h.psi(q) + r).abs() < 1e-12);
+        let q = lpm_to_m3s(180.0);
+        let s = h.psi_sigma(q).unwrap();
+        let moved = h.clone().shifted(1.0).psi(q) - h.psi(q);
+        assert!((moved - (r * r + s * s).sqrt()).abs() < 1e-12);
+        // A stiffer actuator: the jet deflects it less, so Ψ beyond the table grows less.
+        let stiff = h.clone().with_stiffness_scaled(1.05);
+        assert!(stiff.psi(q) < h.psi(q));
+        assert_eq!(stiff.psi(lpm_to_m3s(45.0)), h.psi(lpm_to_m3s(45.0)));
     }
 }

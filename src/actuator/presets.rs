@@ -47,8 +47,22 @@ impl Preset {
         TABLE_II_FLOWS_LPM[self as usize]
     }
 
-    /// The Table II parameters in SI units.
+    /// The Table II parameters in SI units, Ψ extrapolated outside the measured flows by the
+    /// release law fitted to Table II ([`super::PsiLaw`]).
     pub fn params(self) -> ActuatorParams {
+        let mut p = self.measured_params();
+        p.hysteresis = p.hysteresis.with_law(
+            crate::jet::AIR_DENSITY,
+            p.length,
+            p.channel_area,
+            p.stiffness,
+        );
+        p
+    }
+
+    /// The Table II parameters in SI units as measured: Ψ's two points extrapolated linearly
+    /// (the law is fitted to these).
+    pub fn measured_params(self) -> ActuatorParams {
         // (l mm, I kg·m², k N·m/rad, c N·m·s/rad, [(Q L/min, Ψ deg); 2]); A = 2.80e-5 m² for all.
         let (l_mm, inertia, stiffness, damping, psi) = match self {
             Self::A => (80.0, 2.58e-5, 0.0391, 2.22e-4, [(30.0, 6.0), (60.0, 10.0)]),

@@ -158,8 +158,14 @@ pub(super) fn gait_report(rig: &crate::rig::RigReport) -> Vec<String> {
     ));
     out.extend(gait_lines(rig).into_iter().map(|l| format!("  {l}")));
     if let Some(sp) = &rig.spread {
+        // The members say which: the numerics (--spread) or Table II's uncertainty.
+        let what = if sp.members.iter().any(|m| m.starts_with("k ")) {
+            "Table II's uncertainty"
+        } else {
+            "spread"
+        };
         out.push(format!(
-            "  spread over {} runs ({}): median [min, max]{}",
+            "  {what} over {} runs ({}): median [min, max]{}",
             sp.members.len(),
             sp.members.join(", "),
             if sp.regime_agrees {

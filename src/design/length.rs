@@ -8,7 +8,9 @@
 //! Outside, each follows a power law p ∝ l^b whose exponent b is the least-squares fit of
 //! log p against log l over the four models, anchored at the nearest measured model so the law is
 //! continuous there. Ψ is first taken at the design flow from each model's own Table II points
-//! (linear in Q), then treated like the other parameters.
+//! (linear in Q between them, the release law beyond them), interpolated between the models, and
+//! outside 80–140 mm continued by the release law ([`crate::actuator::PsiLaw`]) anchored at the
+//! nearest model.
 
 use crate::actuator::{ActuatorParams, Hysteresis, Preset, lpm_to_m3s};
 use crate::analysis::analyse_events;
@@ -121,9 +123,25 @@ impl LengthLaws {
         }
     }
 
+    /// Ψ (rad) at the design flow of a `l_mm` long actuator: interpolated between the models
+    /// inside 80–140 mm; outside, the release law ([`crate::actuator::PsiLaw`]) anchored at the
+    /// nearest model, Ψ = Ψ_m + φ·(θ_s(l) − θ_s(l_m)) + ψ₀·((l/100 mm)² − (l_m/100 mm)²), with k
+    /// and A from their power laws.
+    pub fn psi_at(&self, l_mm: f64) -> f64 {
+        let (lo, hi) = (self.lengths_mm[0], self.lengths_mm[3]);
+        if (lo..=hi).contains(&l_mm) {
+            return self.value(4, l_mm);
+        }
+        let m = if l_mm < lo { 0 } else { 3 };
+        let law = crate::actuator::PsiLaw::table_ii();
+        let q = lpm_to_m3s(self.flow_lpm);
+        let psi = |l: f64| law.predict(q, l * 1e-3, self.value(3, l), self.value(1, l));
+        (self.values[4][m] + psi(l_mm) - psi(self.lengths_mm[m])).max(0.0)
+    }
+
     /// The rod parameters of a `l_mm` long actuator (Ψ constant at the design flow).
     pub fn params_at(&self, l_mm: f64) -> ActuatorParams {
-        let psi = self.value(4, l_mm);
+        let psi = self.psi_at(l_mm);
         ActuatorParams {
             length: l_mm * 1e-3,
             inertia: self.value(0, l_mm),

@@ -13,6 +13,11 @@
 //!    [`TOUCH_DUTY`] **vibrating** (no tip contact), above 1 − [`TOUCH_DUTY`] **dragging** (the
 //!    tips never leave the ground), otherwise **stepping** (stance and swing phases).
 //!
+//! 5. **jet-driven** replaces **parked** when the body nonetheless moves at
+//!    [`JET_DRIVEN_SPEED_MM_S`] or more: the jets stopped switching (Ψ out of their reach), but
+//!    each still blows to one side, and their steady thrust pushes the body along, sliding and
+//!    accelerating, with no gait ([`with_motion`]).
+//!
 //! `dragging` is not among the five words; it is the sixth case the rules have to put
 //! somewhere (legs that switch with their tips sliding on the ground all the time), and calling
 //! it stepping or vibrating would be wrong.
@@ -26,6 +31,11 @@ pub const HOP_CYCLES: f64 = 2.0;
 /// Median duty factor below which switching legs only vibrate (and above one minus which they
 /// drag).
 pub const TOUCH_DUTY: f64 = 0.05;
+
+/// Mean speed (mm/s) from which a body whose legs stopped switching counts as jet-driven, not
+/// parked: a hundredth of the slowest bundled gait's (walker60, about 22 mm/s) would be 0.2;
+/// 5 mm/s keeps contact creep and settling out.
+pub const JET_DRIVEN_SPEED_MM_S: f64 = 5.0;
 
 /// A run's regime.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
@@ -43,17 +53,21 @@ pub enum Regime {
     Hopping,
     /// The jets carry the body off the ground.
     Lifted,
+    /// The jets stopped switching, and their steady thrust pushes the body along (no gait).
+    #[serde(rename = "jet-driven")]
+    JetDriven,
 }
 
 impl Regime {
     /// All regimes, in the order of the gait map's legend.
-    pub const ALL: [Regime; 6] = [
+    pub const ALL: [Regime; 7] = [
         Regime::Parked,
         Regime::Vibrating,
         Regime::Stepping,
         Regime::Dragging,
         Regime::Hopping,
         Regime::Lifted,
+        Regime::JetDriven,
     ];
 
     /// The word written in CSV and JSON.
@@ -65,6 +79,7 @@ impl Regime {
             Self::Dragging => "dragging",
             Self::Hopping => "hopping",
             Self::Lifted => "lifted",
+            Self::JetDriven => "jet-driven",
         }
     }
 }
@@ -119,6 +134,15 @@ pub fn classify(legs: &[LegState], body: Option<BodyAir>) -> Regime {
         Regime::Dragging
     } else {
         Regime::Stepping
+    }
+}
+
+/// `regime` read with the body's mean speed (mm/s) over the window: [`Regime::Parked`] becomes
+/// [`Regime::JetDriven`] when the body moves at [`JET_DRIVEN_SPEED_MM_S`] or more.
+pub fn with_motion(regime: Regime, mean_speed_mm_s: Option<f64>) -> Regime {
+    match (regime, mean_speed_mm_s) {
+        (Regime::Parked, Some(v)) if v.abs() >= JET_DRIVEN_SPEED_MM_S => Regime::JetDriven,
+        _ => regime,
     }
 }
 
@@ -184,5 +208,19 @@ mod tests {
         ] {
             assert_eq!(classify(&legs(duty, 0), None), regime, "{duty:?}");
         }
+    }
+
+    #[test]
+    fn stopped_jets_with_a_moving_body_are_jet_driven_not_parked() {
+        assert_eq!(with_motion(Regime::Parked, Some(483.0)), Regime::JetDriven);
+        assert_eq!(with_motion(Regime::Parked, Some(-6.0)), Regime::JetDriven);
+        assert_eq!(with_motion(Regime::Parked, Some(1.0)), Regime::Parked);
+        assert_eq!(with_motion(Regime::Parked, None), Regime::Parked);
+        assert_eq!(with_motion(Regime::Stepping, Some(483.0)), Regime::Stepping);
+        assert_eq!(Regime::JetDriven.name(), "jet-driven");
+        assert_eq!(
+            serde_json::to_string(&Regime::JetDriven).unwrap(),
+            "\"jet-driven\""
+        );
     }
 }

@@ -18,6 +18,9 @@ pub struct Series {
     pub dashed: bool,
     /// Marker: 0 circle, 1 square, 2 triangle, 3 cross.
     pub marker: usize,
+    /// Flows (x) at which the series has no value because the oscillation died out: marked on
+    /// the axis (×) instead of left as a gap.
+    pub stopped: Vec<f64>,
 }
 
 fn marker<DB: DrawingBackend>(
@@ -88,6 +91,10 @@ fn legend_panel<DB: DrawingBackend>(
                         .map_err(msg)?,
                 }
             }
+            // The "not sustained" key: a cross alone, as drawn on the axis.
+            None if label.starts_with("not sustained") => area
+                .draw(&Cross::new((27, y), 9, c.stroke_width(3)))
+                .map_err(msg)?,
             None => area
                 .draw(&TriangleMarker::new((27, y), 9, c.stroke_width(2)))
                 .map_err(msg)?,
@@ -174,7 +181,18 @@ impl Figure for FrequencyVsFlow {
                 }
                 marker(&mut chart, piece, s.marker, c)?;
             }
+            // Where it does not sustain: a cross on the axis, in the series' colour.
+            chart
+                .draw_series(
+                    s.stopped
+                        .iter()
+                        .map(|&x| Cross::new((x, 0.0), 9, c.stroke_width(3))),
+                )
+                .map_err(msg)?;
             entries.push((s.label.clone(), c, s.dashed, Some(s.marker)));
+        }
+        if self.model.iter().any(|s| !s.stopped.is_empty()) {
+            entries.push(("not sustained (at 0 Hz)".into(), BLACK, false, None));
         }
         for s in &self.measured {
             let c = PALETTE[s.color % PALETTE.len()];

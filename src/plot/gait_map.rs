@@ -177,9 +177,13 @@ impl Figure for GaitMap {
             ))
             .map_err(msg)?;
         }
-        side.draw(&Text::new("X  diverged", (10, 380 + 30 * 6), font.clone()))
-            .map_err(msg)?;
-        let mut row = 7;
+        side.draw(&Text::new(
+            "X  diverged",
+            (10, 380 + 30 * crate::gait::Regime::ALL.len() as i32),
+            font.clone(),
+        ))
+        .map_err(msg)?;
+        let mut row = crate::gait::Regime::ALL.len() as i32 + 1;
         if self.mixed.iter().any(|m| *m) {
             side.draw(&Text::new(
                 "*  regimes differ",

@@ -217,7 +217,10 @@ pub fn report(scene: &Scene, trace: &Trace) -> RigReport {
                     .ground
                     .is_some()
                     .then_some(trace.grounded[k].as_slice());
-                gait_of(trace, &legs, grounded, w)
+                let mut g = gait_of(trace, &legs, grounded, w);
+                g.regime =
+                    gait::regime::with_motion(g.regime, m.as_ref().map(|m| m.mean_speed_mm_s));
+                g
             });
             if run_regime.is_none() {
                 run_regime = summary.as_ref().map(|s| s.regime);

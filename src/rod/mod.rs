@@ -9,6 +9,8 @@
 //!
 //! Owns numbers only: no Rapier, no rendering.
 
+pub mod start;
+
 use crate::analysis::Events;
 use crate::jet::{JetSide, JetSwitch};
 
@@ -174,6 +176,22 @@ pub fn solve(
     theta0: f64,
     duration: f64,
 ) -> RodSolution {
+    solve_limited(p, force, psi, frozen, theta0, duration, usize::MAX)
+        .expect("no limit on the switches")
+}
+
+/// [`solve`], given up (`None`) once the jet has switched more than `max_switches` times: a
+/// switch angle near 0 makes the relay chatter (the switching times pile up at θ = 0, a sliding
+/// mode, not an oscillation), and a caller probing many flows bounds its cost with this.
+pub fn solve_limited(
+    p: &crate::actuator::ActuatorParams,
+    force: f64,
+    psi: f64,
+    frozen: bool,
+    theta0: f64,
+    duration: f64,
+    max_switches: usize,
+) -> Option<RodSolution> {
     let model = RodModel::new(p, force);
     // The initial side opposes the bend, so feeding θ₀ to the switch could never flip it.
     let mut switch = JetSwitch::new(psi, theta0);
@@ -249,10 +267,13 @@ pub fn solve(
                     theta.min(target)
                 });
                 sol.switches.push(t);
+                if sol.switches.len() > max_switches {
+                    return None;
+                }
             }
             None => {
                 sol.events.finish(duration, th(horizon));
-                return sol;
+                return Some(sol);
             }
         }
     }

@@ -9,7 +9,9 @@ use super::supply::Feed;
 use super::validate::{
     ActuatorSpec, Checker, DEFAULT_SEGMENTS, MAX_SEGMENTS, SimParams, check_name,
 };
-use crate::actuator::{ActuatorParams, Hysteresis, PRESET_NAMES, Preset, lpm_to_m3s};
+use crate::actuator::{
+    ActuatorParams, Hysteresis, PRESET_NAMES, Preset, PsiExtrapolation, lpm_to_m3s,
+};
 use crate::error::Result;
 
 pub(super) fn validate_actuator(
@@ -99,6 +101,16 @@ pub(super) fn validate_actuator(
             return Err(c.err(
                 &f("hysteresis"),
                 "is missing: set `hysteresis = [[flow_lpm, psi_deg], …]` or a `preset`",
+            ));
+        }
+    };
+    let hysteresis = match a.hysteresis_extrapolation.as_deref() {
+        None | Some("law") => hysteresis.with_law(sim.air_density, length, channel_area, stiffness),
+        Some("linear") => hysteresis.with_extrapolation(PsiExtrapolation::Linear),
+        Some(other) => {
+            return Err(c.err(
+                &f("hysteresis_extrapolation"),
+                format!("unknown rule `{other}`: use \"law\" (Table II's release law, the default) or \"linear\" (the end segment's straight line)"),
             ));
         }
     };

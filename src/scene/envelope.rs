@@ -12,6 +12,7 @@
 use super::{ActuatorSpec, Scene};
 use crate::actuator::{Envelope, EnvelopeStatus, FlowVerdict, m3s_to_lpm};
 use crate::error::{Error, Result};
+use crate::rod::start::Startup;
 
 /// What `[sim] envelope` asks for.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -67,6 +68,15 @@ pub struct ActuatorEnvelope {
     pub flow_beyond_lpm: f64,
     /// How far Ψ there is from the nearest measured Ψ (degrees; 0 unless extrapolated).
     pub psi_beyond_deg: f64,
+    /// One σ of Ψ there (degrees): 0 inside the measured flows; extrapolated by the law, its
+    /// held-out error ([`crate::actuator::PsiLaw`]); `None` extrapolated linearly (no estimate).
+    pub psi_sigma_deg: Option<f64>,
+    /// How Ψ is extrapolated outside the measured flows: "law" or "linear".
+    pub psi_rule: &'static str,
+    /// The rod model at its highest flow: whether it sustains from its initial bend, starts from
+    /// rest, the flow it starts from rest from and the bend it needs below that
+    /// ([`crate::rod::start`]); `None` without a jet (no flow, or stalled).
+    pub startup: Option<Startup>,
     /// Where the flow is set in the scene (`actuator[i].flow_lpm` or `supply[j].flow_lpm`).
     #[serde(skip)]
     pub field: String,
@@ -83,20 +93,35 @@ impl ActuatorEnvelope {
     /// from the nearest measured point (10.0° at 60 L/min)" or "in the stall band
     /// 40–50 L/min, where the paper's prototypes stopped".
     pub fn note(&self) -> String {
-        match self.status {
-            EnvelopeStatus::Inside => String::new(),
-            EnvelopeStatus::Stall => format!(
+        let mut parts = Vec::new();
+        if self.status == EnvelopeStatus::Stall {
+            parts.push(format!(
                 "in the stall band {}, where the paper's prototypes stopped",
                 self.stall_text.as_deref().unwrap_or("")
-            ),
-            EnvelopeStatus::Extrapolated => format!(
-                "Ψ extrapolated to {:.1}°, {:.1}° from the nearest measured point ({:.1}° at {:.0} L/min)",
-                self.psi_deg,
-                self.psi_beyond_deg,
-                self.nearest_measured[1],
-                self.nearest_measured[0]
-            ),
+            ));
         }
+        if self.flow_beyond_lpm > 0.0 {
+            parts.push(self.extrapolation_note());
+        }
+        if let Some(s) = &self.startup {
+            parts.extend(startup_note(s));
+        }
+        parts.join("; ")
+    }
+
+    /// "Ψ extrapolated by Table II's release law to 46.1° ± 3.4°, …".
+    fn extrapolation_note(&self) -> String {
+        let (rule, sigma) = match self.psi_sigma_deg {
+            Some(s) if self.psi_rule == "law" => (
+                "by Table II's release law",
+                format!(" ± {s:.1}° (1σ, held out)"),
+            ),
+            _ => ("linearly", String::new()),
+        };
+        format!(
+            "Ψ extrapolated {rule} to {:.1}°{sigma}, {:.1}° from the nearest measured point ({:.1}° at {:.0} L/min)",
+            self.psi_deg, self.psi_beyond_deg, self.nearest_measured[1], self.nearest_measured[0]
+        )
     }
 
     /// "Model A's measured 30–60 L/min (stall band 40–50 L/min)".
@@ -109,12 +134,10 @@ impl ActuatorEnvelope {
 
     /// The strict mode's one-line message.
     fn refusal(&self) -> String {
-        let where_ = match self.status {
-            EnvelopeStatus::Inside => unreachable!("only an actuator outside is refused"),
-            EnvelopeStatus::Stall => self.note(),
-            EnvelopeStatus::Extrapolated => {
-                format!("outside {}: {}", self.range_text, self.note())
-            }
+        let where_ = if self.flow_beyond_lpm > 0.0 {
+            format!("outside {}: {}", self.range_text, self.note())
+        } else {
+            self.note()
         };
         let within = match &self.stall_text {
             Some(b) => format!("{} and out of {b}", self.range_text),
@@ -125,6 +148,37 @@ impl ActuatorEnvelope {
             self.name, self.worst_flow_lpm
         )
     }
+}
+
+/// What `check` and `run` say of a rod that does not start or does not sustain.
+fn startup_note(s: &Startup) -> Option<String> {
+    let starts = match s.start_flow_lpm {
+        Some(x) => format!("it starts from rest from {x:.1} L/min"),
+        None => format!(
+            "it starts from rest at no flow up to {:.0} L/min",
+            crate::rod::start::MAX_START_FLOW_LPM
+        ),
+    };
+    if !s.sustains {
+        return Some(format!(
+            "does not sustain at {:.1} L/min from its initial bend (the rod model: the switch's work per cycle does not make up what the damper takes); {starts}",
+            s.flow_lpm
+        ));
+    }
+    if s.starts_from_rest {
+        return None;
+    }
+    let bend = match s.min_bend_deg {
+        Some(b) => format!(
+            "at {:.1} L/min it needs an initial bend past {b:.1}°",
+            s.flow_lpm
+        ),
+        None => format!("at {:.1} L/min no initial bend starts it", s.flow_lpm),
+    };
+    Some(match s.start_flow_lpm {
+        Some(x) => format!("does not start from rest below {x:.1} L/min: {bend}"),
+        None => format!("does not start from rest: {bend}"),
+    })
 }
 
 /// The lowest and highest non-zero flow actuator `i` gets (m³/s), and the field that sets it.
@@ -158,6 +212,21 @@ fn flows(scene: &Scene, i: usize) -> (f64, f64, String) {
 
 /// Actuator `i` of `scene` against its envelope.
 pub fn actuator_envelope(scene: &Scene, i: usize) -> ActuatorEnvelope {
+    actuator_envelope_cached(scene, i, &mut Vec::new())
+}
+
+/// Rod start-up verdicts already computed: (parameters, flow (L/min), initial bend, stall band).
+type StartupCache = Vec<(
+    (
+        crate::actuator::ActuatorParams,
+        f64,
+        f64,
+        Option<(f64, f64)>,
+    ),
+    Startup,
+)>;
+
+fn actuator_envelope_cached(scene: &Scene, i: usize, cache: &mut StartupCache) -> ActuatorEnvelope {
     let a: &ActuatorSpec = &scene.actuators[i];
     let h = &a.params.hysteresis;
     let env = Envelope::new(h, a.preset, a.stall_band);
@@ -190,10 +259,31 @@ pub fn actuator_envelope(scene: &Scene, i: usize) -> ActuatorEnvelope {
             ..env.classify(h, env.range_lpm().0)
         });
     let (mlo, mhi) = env.range_lpm();
+    let stalled = |q: f64| a.stall_band.is_some_and(|(lo, hi)| (lo..=hi).contains(&q));
+    let startup = (hi > 0.0 && !stalled(crate::actuator::lpm_to_m3s(hi))).then(|| {
+        let key = (a.params.clone(), hi, a.initial_angle, a.stall_band);
+        if let Some((_, s)) = cache.iter().find(|(k, _)| *k == key) {
+            return *s;
+        }
+        let s = crate::rod::start::startup(
+            &a.params,
+            scene.sim.air_density,
+            hi,
+            a.initial_angle,
+            &stalled,
+        );
+        cache.push((key, s));
+        s
+    });
+    let status = match startup {
+        Some(s) if !s.sustains => EnvelopeStatus::NoSustain,
+        Some(s) if !s.starts_from_rest => worst.status.max(EnvelopeStatus::NoStart),
+        _ => worst.status,
+    };
     ActuatorEnvelope {
         name: a.name.clone(),
         model: env.model.map(|p| p.name()),
-        status: worst.status,
+        status,
         flow_lpm: [lo, hi],
         measured_flow_lpm: [mlo, mhi],
         stall_band_lpm: env.stall_lpm.map(|(a, b)| [a, b]),
@@ -202,6 +292,9 @@ pub fn actuator_envelope(scene: &Scene, i: usize) -> ActuatorEnvelope {
         nearest_measured: [worst.nearest.0, worst.nearest.1],
         flow_beyond_lpm: worst.flow_beyond_lpm,
         psi_beyond_deg: worst.psi_beyond_deg,
+        psi_sigma_deg: worst.psi_sigma_deg,
+        psi_rule: h.extrapolation().name(),
+        startup,
         field,
         range_text: env.describe_range(),
         stall_text: env.describe_stall(),
@@ -210,8 +303,9 @@ pub fn actuator_envelope(scene: &Scene, i: usize) -> ActuatorEnvelope {
 
 /// Every actuator of `scene` against its envelope, in scene order.
 pub fn envelope(scene: &Scene) -> Vec<ActuatorEnvelope> {
+    let mut cache = Vec::new();
     (0..scene.actuators.len())
-        .map(|i| actuator_envelope(scene, i))
+        .map(|i| actuator_envelope_cached(scene, i, &mut cache))
         .collect()
 }
 
@@ -228,15 +322,18 @@ pub fn worst_psi_beyond_deg(env: &[ActuatorEnvelope]) -> f64 {
     env.iter().map(|e| e.psi_beyond_deg).fold(0.0, f64::max)
 }
 
-/// Under `envelope = "strict"`, the first actuator outside its envelope as a field error
+/// Under `envelope = "strict"`, the first actuator outside its envelope (stalled, extrapolated or
+/// not sustained; one that would only not start from rest runs from its bend) as a field error
 /// (located in `src`, the scene's text, when given); otherwise nothing.
 pub fn enforce(scene: &Scene, src: Option<&str>) -> Result<()> {
     if scene.sim.envelope != EnvelopeMode::Strict {
         return Ok(());
     }
+    // An actuator that only would not start from rest runs from its own bend: reported, not
+    // refused.
     match envelope(scene)
         .into_iter()
-        .find(|e| e.status != EnvelopeStatus::Inside)
+        .find(|e| e.status > EnvelopeStatus::NoStart)
     {
         None => Ok(()),
         Some(e) => Err(Error::SceneField {

@@ -241,6 +241,10 @@ pub struct ActuatorFile {
     pub channel_area: Option<f64>,
     /// Ψ table: `[[flow_lpm, psi_deg], …]`, flows in L/min, angles in degrees.
     pub hysteresis: Option<Vec<[f64; 2]>>,
+    /// How Ψ continues outside the table's flows: "law" (the default: the release law fitted to
+    /// Table II, Ψ = Ψ_end + φ·(θ_s(Q) − θ_s(Q_end))) or "linear" (the end segment's straight
+    /// line, jetflex's rule before the law).
+    pub hysteresis_extrapolation: Option<String>,
     /// Air flow into the actuator (L/min).
     pub flow_lpm: Option<f64>,
     /// Number of rigid segments N. Default 8.

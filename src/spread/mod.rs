@@ -54,7 +54,27 @@ pub enum Variant {
     FlowScaled(f64),
     /// The ground's friction multiplied by this: a margin, not in [`VARIANTS`].
     GroundFrictionScaled(f64),
+    /// Every actuator's stiffness k multiplied by this (Table II's uncertainty, [`UNCERTAINTY`]).
+    StiffnessScaled(f64),
+    /// Every actuator's damping c multiplied by this ([`UNCERTAINTY`]).
+    DampingScaled(f64),
+    /// Every actuator's Ψ moved by this many σ of its reading ([`UNCERTAINTY`]): ±2° where
+    /// measured, the law's held-out error added in quadrature where extrapolated.
+    PsiShifted(f64),
 }
+
+/// The members of `run --uncertainty`: what Table II cannot pin down, one at a time. k ±5% (a
+/// deflection under the actuator's own weight), c ±10% (an amplitude decay), Ψ ± its reading
+/// ([`crate::actuator::PSI_READING_DEG`], with the release law's error where extrapolated).
+pub const UNCERTAINTY: [Variant; 7] = [
+    Variant::Nominal,
+    Variant::StiffnessScaled(1.05),
+    Variant::StiffnessScaled(0.95),
+    Variant::DampingScaled(1.1),
+    Variant::DampingScaled(0.9),
+    Variant::PsiShifted(1.0),
+    Variant::PsiShifted(-1.0),
+];
 
 /// The members in order.
 pub const VARIANTS: [Variant; MAX_MEMBERS] = [
@@ -85,6 +105,10 @@ impl Variant {
             Variant::FinerAndTurned(d) => format!("dt/2, turned {d}°"),
             Variant::FlowScaled(f) => format!("flow ×{f}"),
             Variant::GroundFrictionScaled(f) => format!("ground friction ×{f}"),
+            Variant::StiffnessScaled(f) => format!("k {}", percent(f)),
+            Variant::DampingScaled(f) => format!("c {}", percent(f)),
+            Variant::PsiShifted(s) if s > 0.0 => "Ψ +σ".into(),
+            Variant::PsiShifted(_) => "Ψ −σ".into(),
         }
     }
 
@@ -121,9 +145,31 @@ impl Variant {
                 s.sim.dt /= 2.0;
                 turn(&mut s, deg);
             }
+            Variant::StiffnessScaled(f) => {
+                for a in &mut s.actuators {
+                    a.params.stiffness *= f;
+                    a.params.hysteresis = a.params.hysteresis.clone().with_stiffness_scaled(f);
+                }
+            }
+            Variant::DampingScaled(f) => {
+                for a in &mut s.actuators {
+                    a.params.damping *= f;
+                }
+            }
+            Variant::PsiShifted(sigmas) => {
+                for a in &mut s.actuators {
+                    a.params.hysteresis = a.params.hysteresis.clone().shifted(sigmas);
+                }
+            }
         }
         s
     }
+}
+
+/// "+5%" or "−5%" (a true minus sign) for a factor of 1.05 or 0.95.
+fn percent(f: f64) -> String {
+    let p = (f - 1.0) * 100.0;
+    format!("{}{:.0}%", if p < 0.0 { '−' } else { '+' }, p.abs())
 }
 
 /// Turns every actuator and solid of `scene` about the vertical axis through the origin by
@@ -144,22 +190,48 @@ pub fn turn(scene: &mut Scene, deg: f64) {
     }
 }
 
-/// `jetflex run` with `--spread k` (`None`: a plain run): the members other than the nominal
-/// run in parallel once the output path is known to be replaceable, then the nominal run
-/// renders and writes its files with every gait number's interval ([`crate::run::run_to_dir`]).
+/// Which members a run's intervals come from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RunMembers {
+    /// A plain run.
+    None,
+    /// `--spread K`: the first K of [`VARIANTS`] (the numerics).
+    Spread(usize),
+    /// `--uncertainty`: [`UNCERTAINTY`] (Table II's own uncertainty).
+    Uncertainty,
+}
+
+/// `jetflex run` with `--spread k` or `--uncertainty` (or neither: a plain run): the members
+/// other than the nominal run in parallel once the output path is known to be replaceable, then
+/// the nominal run renders and writes its files with every gait number's interval
+/// ([`crate::run::run_to_dir`]).
 pub fn run_to_dir(
     scene: &Scene,
     opts: &crate::run::RunOptions,
-    spread: Option<usize>,
+    members: RunMembers,
     progress: &mut dyn FnMut(crate::run::Progress),
 ) -> Result<crate::run::RunResult> {
-    match spread {
-        None => crate::run::run_to_dir(scene, opts, progress),
-        Some(k) => {
+    match members {
+        RunMembers::None => crate::run::run_to_dir(scene, opts, progress),
+        RunMembers::Spread(k) => {
             check(scene, k)?;
             crate::run::run_to_dir_with(scene, opts, Some(&|| run_others(scene, k)), progress)
         }
+        RunMembers::Uncertainty => {
+            check_rig(scene, "--uncertainty")?;
+            crate::run::run_to_dir_with(scene, opts, Some(&|| run_uncertainty(scene)), progress)
+        }
     }
+}
+
+/// The [`UNCERTAINTY`] members of `scene` other than the nominal, run in parallel (physics
+/// only); the scene must be a rig.
+pub fn run_uncertainty(scene: &Scene) -> Result<Members> {
+    check_rig(scene, "--uncertainty")?;
+    Ok(Members {
+        labels: UNCERTAINTY.iter().map(|v| v.label()).collect(),
+        others: run_variants(scene, &UNCERTAINTY[1..])?,
+    })
 }
 
 /// Every member 0..`k` of `scene` run in parallel (physics only): their labels and rig reports,
@@ -218,9 +290,14 @@ pub fn check(scene: &Scene, k: usize) -> Result<()> {
             ),
         });
     }
+    check_rig(scene, "--spread")
+}
+
+/// Whether `scene` is a rig, which `arg` needs.
+fn check_rig(scene: &Scene, arg: &'static str) -> Result<()> {
     if !scene.is_rig() {
         return Err(Error::BadArgument {
-            arg: "--spread",
+            arg,
             message:
                 "the scene is not a rig (no ground, bodies or objects): it has no gait to bound"
                     .into(),

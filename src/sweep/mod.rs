@@ -291,14 +291,23 @@ fn rows_of(scene: &Scene, case: &Case, oscillations: Vec<Oscillation>) -> Vec<Ro
         .zip(oscillations)
         .map(|(a, o)| {
             let h = &a.params.hysteresis;
+            let status = crate::actuator::Envelope::new(h, a.preset, a.stall_band)
+                .classify(h, case.flow_lpm)
+                .status;
+            // A flow the run itself shows dying out is not inside, whatever Ψ's table says.
+            let envelope = if o.sustained == crate::analysis::Sustained::No
+                && status != crate::actuator::EnvelopeStatus::Stall
+            {
+                status.max(crate::actuator::EnvelopeStatus::NoSustain)
+            } else {
+                status
+            };
             Row {
                 scene: scene.name.clone(),
                 actuator: a.name.clone(),
                 case: case.clone(),
                 oscillation: o,
-                envelope: crate::actuator::Envelope::new(h, a.preset, a.stall_band)
-                    .classify(h, case.flow_lpm)
-                    .status,
+                envelope,
             }
         })
         .collect()
@@ -482,6 +491,7 @@ pub fn figure(rows: &[Row], measured: &[Measured]) -> FrequencyVsFlow {
                     color,
                     dashed: r.case.engine == Engine::Rapier,
                     marker,
+                    stopped: Vec::new(),
                 };
                 model.push((label, series));
                 model.len() - 1
@@ -495,6 +505,9 @@ pub fn figure(rows: &[Row], measured: &[Measured]) -> FrequencyVsFlow {
                 .expect("a series starts with one piece")
                 .push((r.case.flow_lpm, f)),
             _ => {
+                if r.oscillation.sustained == crate::analysis::Sustained::No {
+                    series.stopped.push(r.case.flow_lpm);
+                }
                 if !series.pieces.last().expect("one piece").is_empty() {
                     series.pieces.push(Vec::new());
                 }
@@ -509,6 +522,7 @@ pub fn figure(rows: &[Row], measured: &[Measured]) -> FrequencyVsFlow {
             None => measured_series.push(Series {
                 label,
                 pieces: vec![vec![(m.flow_lpm, m.frequency_hz)]],
+                stopped: Vec::new(),
                 color: scene_index(&m.scene),
                 ..Default::default()
             }),
