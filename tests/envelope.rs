@@ -301,11 +301,11 @@ fn model_b_at_its_table_ii_20_lpm_does_not_sustain_and_check_says_where_it_start
     assert!(o.status.success(), "{}", stderr(&o));
     let out = String::from_utf8_lossy(&o.stdout);
     assert!(
-        out.contains("envelope no-sustain: does not sustain at 20.0 L/min from its initial bend"),
+        out.contains("envelope no-sustain: does not sustain at 20.0 L/min from any bend"),
         "{out}"
     );
     let at = out
-        .find("it starts from rest from ")
+        .find("from rest it starts from ")
         .expect("the start-up threshold")
         + 25;
     let x: f64 = out[at..].split(' ').next().unwrap().parse().unwrap();
@@ -358,6 +358,59 @@ fn model_b_at_its_table_ii_20_lpm_does_not_sustain_and_check_says_where_it_start
     let out = String::from_utf8_lossy(&o.stdout);
     assert!(
         out.contains("envelope inside, Model B's measured 20–60 L/min"),
+        "{out}"
+    );
+}
+
+#[test]
+fn legs_started_straight_below_the_start_up_flow_do_not_run_and_check_says_why() {
+    // The quadruped with its legs straight (initial_angle_deg = 0) on a supply ramping from 0
+    // to 240 L/min (60 a leg, below Model A's 69.9 L/min start-up flow): check calls it
+    // no-sustain and says what would start it; the run's legs indeed never switch. Ramped to
+    // 440 L/min (110 a leg) the legs start from rest.
+    let tmp = tempfile::tempdir().unwrap();
+    let src = std::fs::read_to_string(scene("quadruped.toml")).unwrap();
+    assert!(src.contains("flow_lpm = 550.0") && src.contains("initial_angle_deg = 40.0"));
+    let ramp = |top: f64, name: &str| {
+        let s = src
+            .replace(
+                "flow_lpm = 550.0",
+                &format!("schedule = [[0.0, 0.0], [1.0, {top:.1}]]"),
+            )
+            .replace("initial_angle_deg = 40.0", "initial_angle_deg = 0.0");
+        std::fs::write(tmp.path().join(name), s).unwrap();
+    };
+    ramp(240.0, "low.toml");
+    ramp(440.0, "high.toml");
+    let o = jetflex(tmp.path(), &["check", "low.toml"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        out.contains("envelope no-sustain: does not start at 60.0 L/min from its 0.0° bend: it needs a bend past 2.1°, or from rest it starts from 69.9 L/min"),
+        "{out}"
+    );
+    let o = jetflex(
+        tmp.path(),
+        &[
+            "run",
+            "low.toml",
+            "--no-render",
+            "--duration",
+            "3",
+            "--out",
+            "r",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let s = json(&tmp.path().join("r/summary.json"));
+    for a in s["actuators"].as_array().unwrap() {
+        assert_ne!(a["sustained"], true, "{}", a["name"]);
+    }
+    let o = jetflex(tmp.path(), &["check", "high.toml"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        !out.contains("no-sustain") && !out.contains("no-start"),
         "{out}"
     );
 }

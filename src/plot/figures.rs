@@ -134,11 +134,17 @@ impl Figure for FrequencyVsFlow {
         } else {
             area.dim_in_pixel().0
         });
+        let stopped: Vec<(f64, f64)> = self
+            .model
+            .iter()
+            .flat_map(|s| s.stopped.iter().map(|&x| (x, 0.0)))
+            .collect();
         let all = self
             .model
             .iter()
             .chain(&self.measured)
-            .flat_map(|s| s.pieces.iter().flatten());
+            .flat_map(|s| s.pieces.iter().flatten())
+            .chain(&stopped);
         let ((x0, x1), (_, y1)) = bounds(all);
         let (xr, yr) = if x0.is_finite() {
             (padded(x0, x1), 0.0..(y1 * 1.1).max(1.0))
@@ -162,7 +168,10 @@ impl Figure for FrequencyVsFlow {
             .draw()
             .map_err(msg)?;
         let mut entries = Vec::new();
-        for s in &self.model {
+        // Crosses for the flows that do not sustain: one row per series along the bottom, so
+        // that models stopping at the same flow do not hide each other.
+        let row = 0.022 * (y1 * 1.1).max(1.0);
+        for (k, s) in self.model.iter().enumerate() {
             let c = PALETTE[s.color % PALETTE.len()];
             for piece in &s.pieces {
                 if s.dashed {
@@ -181,18 +190,19 @@ impl Figure for FrequencyVsFlow {
                 }
                 marker(&mut chart, piece, s.marker, c)?;
             }
-            // Where it does not sustain: a cross on the axis, in the series' colour.
+            // Where it does not sustain: a cross in the series' own row along the bottom.
+            let y = row * (0.6 + k as f64);
             chart
                 .draw_series(
                     s.stopped
                         .iter()
-                        .map(|&x| Cross::new((x, 0.0), 9, c.stroke_width(3))),
+                        .map(|&x| Cross::new((x, y), 7, c.stroke_width(3))),
                 )
                 .map_err(msg)?;
             entries.push((s.label.clone(), c, s.dashed, Some(s.marker)));
         }
         if self.model.iter().any(|s| !s.stopped.is_empty()) {
-            entries.push(("not sustained (at 0 Hz)".into(), BLACK, false, None));
+            entries.push(("not sustained".into(), BLACK, false, None));
         }
         for s in &self.measured {
             let c = PALETTE[s.color % PALETTE.len()];

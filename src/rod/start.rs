@@ -27,6 +27,8 @@ pub const MAX_START_FLOW_LPM: f64 = 400.0;
 pub struct Startup {
     /// The flow (L/min).
     pub flow_lpm: f64,
+    /// The initial bend it was judged from (degrees).
+    pub initial_bend_deg: f64,
     /// It keeps oscillating from its initial bend.
     pub sustains: bool,
     /// It starts oscillating from rest (θ₀ = 0, straight).
@@ -42,7 +44,7 @@ pub struct Startup {
 
 /// Switches per undamped natural period beyond which the relay is chattering, not oscillating
 /// (a limit cycle switches twice a period, at a frequency near the natural one).
-const CHATTER_SWITCHES_PER_PERIOD: f64 = 20.0;
+pub const CHATTER_SWITCHES_PER_PERIOD: f64 = 20.0;
 
 /// Whether the rod with parameters `p`, thrust `force` (N) and switching angle `psi` (rad) keeps
 /// switching to the end of [`DURATION`] from `theta0` (rad) at rest. A relay that chatters
@@ -127,6 +129,7 @@ pub fn startup(
     };
     Startup {
         flow_lpm,
+        initial_bend_deg: theta0.to_degrees(),
         sustains: sustains_here,
         starts_from_rest: starts,
         start_flow_lpm,

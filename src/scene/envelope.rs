@@ -153,17 +153,25 @@ impl ActuatorEnvelope {
 /// What `check` and `run` say of a rod that does not start or does not sustain.
 fn startup_note(s: &Startup) -> Option<String> {
     let starts = match s.start_flow_lpm {
-        Some(x) => format!("it starts from rest from {x:.1} L/min"),
+        Some(x) => format!("from rest it starts from {x:.1} L/min"),
         None => format!(
-            "it starts from rest at no flow up to {:.0} L/min",
+            "from rest it starts at no flow up to {:.0} L/min",
             crate::rod::start::MAX_START_FLOW_LPM
         ),
     };
     if !s.sustains {
-        return Some(format!(
-            "does not sustain at {:.1} L/min from its initial bend (the rod model: the switch's work per cycle does not make up what the damper takes); {starts}",
-            s.flow_lpm
-        ));
+        return Some(match s.min_bend_deg {
+            // A larger bend would start it: the scene's is too small.
+            Some(b) if b > s.initial_bend_deg.abs() => format!(
+                "does not start at {:.1} L/min from its {:.1}° bend: it needs a bend past {b:.1}°, or {starts}",
+                s.flow_lpm,
+                s.initial_bend_deg.abs()
+            ),
+            _ => format!(
+                "does not sustain at {:.1} L/min from any bend (the rod model: the switch's work per cycle does not make up what the damper takes); {starts}",
+                s.flow_lpm
+            ),
+        });
     }
     if s.starts_from_rest {
         return None;
