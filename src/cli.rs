@@ -88,6 +88,16 @@ fn envelope_warning(env: &[crate::scene::ActuatorEnvelope]) -> Option<String> {
 
 use std::path::PathBuf;
 
+/// `--spread K` or `--uncertainty` as the members that bound a rig's gait (clap keeps them
+/// apart).
+fn bounds(spread: Option<usize>, uncertainty: bool) -> Option<crate::spread::Bounds> {
+    if uncertainty {
+        Some(crate::spread::Bounds::Uncertainty)
+    } else {
+        spread.map(crate::spread::Bounds::Spread)
+    }
+}
+
 use anyhow::Context as _;
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -216,8 +226,12 @@ pub enum Command {
         /// With --vary on a rig: run each case K ways (as `run --spread K`) and add each gait
         /// number's bounds (`_lo`/`_hi` columns, `regime_agrees`); the gait map stars a cell
         /// whose regime differs between them (2..=12).
-        #[arg(long, value_name = "K")]
+        #[arg(long, value_name = "K", conflicts_with = "uncertainty")]
         spread: Option<usize>,
+        /// With --vary on a rig: run each case with Table II's uncertainty members (as `run
+        /// --uncertainty`) and add each gait number's bounds as --spread does.
+        #[arg(long)]
+        uncertainty: bool,
         /// Output directory; replaced if it exists and jetflex wrote it.
         #[arg(long)]
         out: PathBuf,
@@ -523,6 +537,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             shard,
             resume,
             spread,
+            uncertainty,
             out,
         } => {
             let shard = shard
@@ -552,7 +567,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                     &gait_cmd::VaryArgs {
                         vary: &vary,
                         set: &set,
-                        spread,
+                        bounds: bounds(spread, uncertainty),
                     },
                     jobs,
                     &out,
@@ -560,9 +575,12 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                     resume,
                 );
             }
-            if spread.is_some() {
+            if let Some(b) = bounds(spread, uncertainty) {
                 return Err(crate::Error::BadArgument {
-                    arg: "--spread",
+                    arg: match b {
+                        crate::spread::Bounds::Spread(_) => "--spread",
+                        crate::spread::Bounds::Uncertainty => "--uncertainty",
+                    },
                     message: "bounds a rig's gait: use it with --vary (a --flow sweep has no gait)"
                         .into(),
                 }
@@ -917,11 +935,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                     render: !no_render,
                     max_kib,
                 },
-                match (spread, uncertainty) {
-                    (_, true) => crate::spread::RunMembers::Uncertainty,
-                    (Some(k), false) => crate::spread::RunMembers::Spread(k),
-                    (None, false) => crate::spread::RunMembers::None,
-                },
+                bounds(spread, uncertainty),
                 &mut |p| match p {
                     Progress::Simulating { done, total } => {
                         bar.set_prefix("simulate");

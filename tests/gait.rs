@@ -643,3 +643,67 @@ fn the_uncertainty_members_change_what_they_say_and_nothing_else() {
         assert_eq!(t.sim, s.sim);
     }
 }
+
+#[test]
+fn a_vary_sweep_with_uncertainty_bounds_each_cell_over_table_ii_members() {
+    // `sweep --vary … --uncertainty`: each cell run as `run --uncertainty` does (7 members), its
+    // gait numbers' `_lo`/`_hi` bounds in sweep.csv; the nominal inside them.
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = root().join("scenes/walker60.toml");
+    let o = jetflex(
+        tmp.path(),
+        &[
+            "sweep",
+            scene.to_str().unwrap(),
+            "--vary",
+            "supply[0].flow_lpm=110:120:10",
+            "--set",
+            "sim.duration=0.5",
+            "--uncertainty",
+            "--out",
+            "sw",
+        ],
+    );
+    assert!(o.status.success(), "{}", error_line(&o));
+    let csv = std::fs::read_to_string(tmp.path().join("sw/sweep.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let at = |c: &str| {
+        header
+            .iter()
+            .position(|h| *h == c)
+            .unwrap_or_else(|| panic!("{c}"))
+    };
+    let (v, lo, hi) = (
+        at("mean_speed_mm_s"),
+        at("mean_speed_mm_s_lo"),
+        at("mean_speed_mm_s_hi"),
+    );
+    assert!(header.contains(&"regime_agrees"));
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 2);
+    for r in &rows {
+        let [x, l, h] = [v, lo, hi].map(|i| r[i].parse::<f64>().unwrap());
+        assert!(l <= x && x <= h && l < h, "{r:?}");
+    }
+    // A flow sweep has no gait to bound.
+    let d = root().join("scenes/model_d.toml");
+    let o = jetflex(
+        tmp.path(),
+        &[
+            "sweep",
+            d.to_str().unwrap(),
+            "--flow",
+            "30:60:30",
+            "--uncertainty",
+            "--out",
+            "f",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        error_line(&o).contains("--uncertainty"),
+        "{}",
+        error_line(&o)
+    );
+}

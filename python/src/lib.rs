@@ -451,7 +451,7 @@ fn sweep(
                 &sets,
                 &vary,
                 jobs,
-                spread,
+                spread.map(jetflex::spread::Bounds::Spread),
                 &|_, _| {},
             )?;
             Ok(jetflex::sweep::vary::to_csv(

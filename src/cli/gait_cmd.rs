@@ -13,8 +13,8 @@ pub(super) struct VaryArgs<'a> {
     pub vary: &'a [Vary],
     /// The `--set` overrides.
     pub set: &'a [SetField],
-    /// `--spread K`.
-    pub spread: Option<usize>,
+    /// `--spread K` or `--uncertainty`.
+    pub bounds: Option<crate::spread::Bounds>,
 }
 
 /// `jetflex sweep SCENE --vary …`.
@@ -27,7 +27,7 @@ pub(super) fn vary(
     shard: Option<crate::sweep::shard::Shard>,
     resume: bool,
 ) -> anyhow::Result<()> {
-    let VaryArgs { vary, set, spread } = *args;
+    let VaryArgs { vary, set, bounds } = *args;
     let bad = |arg: &'static str, message: &str| -> anyhow::Result<()> {
         Err(Error::BadArgument {
             arg,
@@ -61,7 +61,7 @@ pub(super) fn vary(
             shard,
             resume,
             jobs,
-            spread,
+            bounds,
             out,
             &|done, total| {
                 bar.set_length(total as u64);
@@ -73,7 +73,7 @@ pub(super) fn vary(
         return Ok(());
     }
     let rows =
-        crate::sweep::vary::run_to_dir(scene, set, vary, jobs, spread, out, &|done, total| {
+        crate::sweep::vary::run_to_dir(scene, set, vary, jobs, bounds, out, &|done, total| {
             bar.set_length(total as u64);
             bar.set_position(done as u64);
         })?;

@@ -190,36 +190,56 @@ pub fn turn(scene: &mut Scene, deg: f64) {
     }
 }
 
-/// Which members a run's intervals come from.
+/// Which members bound a run's (or a sweep cell's) gait numbers.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum RunMembers {
-    /// A plain run.
-    None,
+pub enum Bounds {
     /// `--spread K`: the first K of [`VARIANTS`] (the numerics).
     Spread(usize),
     /// `--uncertainty`: [`UNCERTAINTY`] (Table II's own uncertainty).
     Uncertainty,
 }
 
-/// `jetflex run` with `--spread k` or `--uncertainty` (or neither: a plain run): the members
-/// other than the nominal run in parallel once the output path is known to be replaceable, then
-/// the nominal run renders and writes its files with every gait number's interval
+impl Bounds {
+    /// Whether these members can run on `scene` (a rig; K in range).
+    pub fn check(self, scene: &Scene) -> Result<()> {
+        match self {
+            Bounds::Spread(k) => check(scene, k),
+            Bounds::Uncertainty => check_rig(scene, "--uncertainty"),
+        }
+    }
+
+    /// The members of `scene` other than the nominal, run in parallel (physics only).
+    pub fn others(self, scene: &Scene) -> Result<Members> {
+        match self {
+            Bounds::Spread(k) => run_others(scene, k),
+            Bounds::Uncertainty => run_uncertainty(scene),
+        }
+    }
+
+    /// The flag that asks for them: `--spread K` or `--uncertainty`.
+    pub fn flag(self) -> String {
+        match self {
+            Bounds::Spread(k) => format!("--spread {k}"),
+            Bounds::Uncertainty => "--uncertainty".into(),
+        }
+    }
+}
+
+/// `jetflex run` with `--spread k` or `--uncertainty` (`None`: a plain run): the members other
+/// than the nominal run in parallel once the output path is known to be replaceable, then the
+/// nominal run renders and writes its files with every gait number's interval
 /// ([`crate::run::run_to_dir`]).
 pub fn run_to_dir(
     scene: &Scene,
     opts: &crate::run::RunOptions,
-    members: RunMembers,
+    bounds: Option<Bounds>,
     progress: &mut dyn FnMut(crate::run::Progress),
 ) -> Result<crate::run::RunResult> {
-    match members {
-        RunMembers::None => crate::run::run_to_dir(scene, opts, progress),
-        RunMembers::Spread(k) => {
-            check(scene, k)?;
-            crate::run::run_to_dir_with(scene, opts, Some(&|| run_others(scene, k)), progress)
-        }
-        RunMembers::Uncertainty => {
-            check_rig(scene, "--uncertainty")?;
-            crate::run::run_to_dir_with(scene, opts, Some(&|| run_uncertainty(scene)), progress)
+    match bounds {
+        None => crate::run::run_to_dir(scene, opts, progress),
+        Some(b) => {
+            b.check(scene)?;
+            crate::run::run_to_dir_with(scene, opts, Some(&|| b.others(scene)), progress)
         }
     }
 }

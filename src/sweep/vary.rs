@@ -222,11 +222,14 @@ fn read_scene(path: &Path) -> Result<String> {
 
 /// Runs one case; with `spread` K, also its K − 1 other members ([`crate::spread`]), whose
 /// intervals go into the rig report.
-pub fn run_case(scene: &Scene, spread: Option<usize>) -> std::result::Result<VaryResult, String> {
+pub fn run_case(
+    scene: &Scene,
+    spread: Option<crate::spread::Bounds>,
+) -> std::result::Result<VaryResult, String> {
     let run = crate::run::simulate(scene, false, &mut |_, _| {}).map_err(|e| e.to_string())?;
     let mut rig = run.rig;
-    if let (Some(k), Some(r)) = (spread, rig.as_mut()) {
-        let members = crate::spread::run_others(scene, k).map_err(|e| e.to_string())?;
+    if let (Some(b), Some(r)) = (spread, rig.as_mut()) {
+        let members = b.others(scene).map_err(|e| e.to_string())?;
         r.spread = Some(members.with_nominal(r));
     }
     Ok(VaryResult {
@@ -244,7 +247,7 @@ pub fn run_grid(
     base: &[SetField],
     vary: &[Vary],
     jobs: usize,
-    spread: Option<usize>,
+    spread: Option<crate::spread::Bounds>,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<(Scene, Vec<VaryRow>)> {
     let cases = cases(path, src, base, vary)?;
@@ -252,8 +255,8 @@ pub fn run_grid(
         .first()
         .map(|c| c.1.clone())
         .expect("a grid has at least one case");
-    if let Some(k) = spread {
-        crate::spread::check(&scene, k)?;
+    if let Some(b) = spread {
+        b.check(&scene)?;
     }
     let rows = run(cases, jobs, spread, progress)?;
     Ok((scene, rows))
@@ -263,7 +266,7 @@ pub fn run_grid(
 pub fn run(
     cases: Vec<(Vec<f64>, Scene)>,
     jobs: usize,
-    spread: Option<usize>,
+    spread: Option<crate::spread::Bounds>,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Vec<VaryRow>> {
     let total = cases.len();
@@ -605,15 +608,15 @@ pub fn run_shard(
     shard: super::shard::Shard,
     resume: bool,
     jobs: usize,
-    spread: Option<usize>,
+    spread: Option<crate::spread::Bounds>,
     dir: &Path,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<super::shard::ShardOutcome> {
     let src = read_scene(path)?;
     let cases = cases(path, &src, base, vary)?;
     let scene = &cases.first().expect("a grid has at least one case").1;
-    if let Some(k) = spread {
-        crate::spread::check(scene, k)?;
+    if let Some(b) = spread {
+        b.check(scene)?;
     }
     let run = |i: usize| -> Result<String> {
         let (values, s) = &cases[i];
@@ -635,7 +638,7 @@ pub fn run_shard(
             .collect(),
         inputs: std::iter::once(src.clone())
             .chain(base.iter().map(|b| format!("{}={}", b.path, b.value)))
-            .chain(spread.map(|k| format!("--spread {k}")))
+            .chain(spread.map(crate::spread::Bounds::flag))
             .collect(),
         run: &run,
     };
@@ -650,7 +653,7 @@ pub fn run_to_dir(
     base: &[SetField],
     vary: &[Vary],
     jobs: usize,
-    spread: Option<usize>,
+    spread: Option<crate::spread::Bounds>,
     out: &Path,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Vec<VaryRow>> {
@@ -773,7 +776,7 @@ mod tests {
                 assert_eq!(at("uphill_speed_mm_s_lo"), at("cost_of_transport_hi") + 1);
                 assert_eq!(at("uphill_speed_mm_s_hi"), at("cost_of_transport_hi") + 2);
             }
-            let k = spread.then_some(2);
+            let k = spread.then_some(crate::spread::Bounds::Spread(2));
             let rows: Vec<VaryRow> = cases
                 .iter()
                 .map(|(v, s)| VaryRow::new(v.clone(), s, run_case(s, k)))
