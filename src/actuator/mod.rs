@@ -14,7 +14,8 @@ mod psi_law;
 pub use calibration::{ChainCalibration, ChainMatrices};
 pub use envelope::{Envelope, EnvelopeStatus, FlowVerdict, PAPER_STALL_BAND_LPM};
 pub use params::{
-    ActuatorParams, Hysteresis, PSI_READING_DEG, PsiExtrapolation, lpm_to_m3s, m3s_to_lpm,
+    AIR_DENSITY, ActuatorParams, Hysteresis, PSI_READING_DEG, PsiExtrapolation, lpm_to_m3s,
+    m3s_to_lpm,
 };
 pub use presets::{PRESET_NAMES, Preset, TABLE_II_FLOWS_LPM};
 pub use psi_law::{LooReport, PsiLaw, PsiPoint, static_deflection};

@@ -1,5 +1,9 @@
 //! The paper's rod parameters in SI units, and the hysteresis angle Ψ as a function of flow.
 
+/// Default air density ρ (kg/m³): dry air at about 20 °C and 1 atm. Table II's release law
+/// ([`super::PsiLaw`]) is fitted at it; [`crate::jet`] re-exports it.
+pub const AIR_DENSITY: f64 = 1.2;
+
 /// Converts a flow in litres per minute to m³/s.
 pub fn lpm_to_m3s(lpm: f64) -> f64 {
     lpm * 1.0e-3 / 60.0

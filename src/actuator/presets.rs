@@ -51,12 +51,9 @@ impl Preset {
     /// release law fitted to Table II ([`super::PsiLaw`]).
     pub fn params(self) -> ActuatorParams {
         let mut p = self.measured_params();
-        p.hysteresis = p.hysteresis.with_law(
-            crate::jet::AIR_DENSITY,
-            p.length,
-            p.channel_area,
-            p.stiffness,
-        );
+        p.hysteresis =
+            p.hysteresis
+                .with_law(super::AIR_DENSITY, p.length, p.channel_area, p.stiffness);
         p
     }
 

@@ -153,11 +153,11 @@ impl PsiLaw {
             .collect()
     }
 
-    /// The law fitted to Table II at ρ = [`crate::jet::AIR_DENSITY`] (computed once).
+    /// The law fitted to Table II at ρ = [`super::AIR_DENSITY`] (computed once).
     pub fn table_ii() -> Self {
         static LAW: OnceLock<PsiLaw> = OnceLock::new();
         *LAW.get_or_init(|| {
-            Self::fit(&Self::table_ii_points(), crate::jet::AIR_DENSITY)
+            Self::fit(&Self::table_ii_points(), super::AIR_DENSITY)
                 .expect("Table II's eight points fix both parameters")
         })
     }
@@ -166,7 +166,7 @@ impl PsiLaw {
     pub fn table_ii_report() -> &'static LooReport {
         static REPORT: OnceLock<LooReport> = OnceLock::new();
         REPORT.get_or_init(|| {
-            Self::report(&Self::table_ii_points(), crate::jet::AIR_DENSITY)
+            Self::report(&Self::table_ii_points(), super::AIR_DENSITY)
                 .expect("Table II's points leave three models in every fold")
         })
     }

@@ -7,8 +7,9 @@ pub use switch::{JetSide, JetSwitch};
 
 use crate::actuator::ActuatorParams;
 
-/// Default air density ρ (kg/m³): dry air at about 20 °C and 1 atm.
-pub const AIR_DENSITY: f64 = 1.2;
+/// Default air density ρ (kg/m³): dry air at about 20 °C and 1 atm (defined with the actuator's
+/// parameters, which Table II's release law is fitted with).
+pub use crate::actuator::AIR_DENSITY;
 
 /// One actuator's jet: constant thrust magnitude at the current flow, and its switch.
 #[derive(Clone, Debug, PartialEq)]
