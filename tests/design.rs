@@ -290,6 +290,42 @@ fn margins_run_each_candidate_off_nominal_and_the_score_is_the_documented_sum() 
 }
 
 #[test]
+fn uncertainty_margins_run_table_ii_members_and_are_in_the_score() {
+    // `--uncertainty-margins`: each feasible candidate also runs with k ±5%, c ±10% and Ψ ± its
+    // reading (one at a time, as `run --uncertainty`), and a member that does not step is
+    // penalised in the same sum as the flow and friction margins.
+    let tmp = tempfile::tempdir().unwrap();
+    let w = walker60();
+    let mut a = args(&w, "u", "4", &["--uncertainty-margins"]);
+    let s = a.iter().position(|a| *a == "2").unwrap();
+    a[s] = "1";
+    ok(&jetflex(tmp.path(), &a));
+    let design = json(&tmp.path().join("u/design.json"));
+    assert_eq!(design["margins"], false);
+    assert_eq!(design["uncertainty_margins"], true);
+    for c in design["top"].as_array().unwrap() {
+        let m = &c["measured"];
+        let labels: Vec<&str> = m["margins"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|r| r[0].as_str().unwrap())
+            .collect();
+        assert_eq!(
+            labels,
+            ["k +5%", "k −5%", "c +10%", "c −10%", "Ψ +σ", "Ψ −σ"]
+        );
+        let p = &m["penalties"];
+        let total: f64 = ["regime", "legs", "heading", "spread", "bounds", "margins"]
+            .iter()
+            .map(|k| p[k].as_f64().unwrap())
+            .sum();
+        let want = m["objective"].as_f64().unwrap() - 1000.0 * total;
+        assert!((c["score"].as_f64().unwrap() - want).abs() < 1e-6, "{c:#}");
+    }
+}
+
+#[test]
 fn a_terrain_scores_each_candidate_on_it_too_and_the_worst_score_counts() {
     let tmp = tempfile::tempdir().unwrap();
     let w = walker60();

@@ -585,6 +585,7 @@ def design_gait(
     sets: Union[None, Mapping[str, TomlValue], Sequence[str]] = None,
     margins: bool = False,
     terrains: Optional[Sequence[Union[Mapping[str, TomlValue], Sequence[str]]]] = None,
+    uncertainty_margins: bool = False,
 ) -> Design:
     """Searches a rig's fields for a robot that walks, as ``jetflex design gait`` does (CMA-ES,
     seeded, each generation's candidates in parallel), and returns the :class:`Design`.
@@ -616,6 +617,9 @@ def design_gait(
         sets: more fields set on every candidate, ``{field: value}`` or ``["FIELD=VALUE"]``.
         margins: also run each feasible candidate at flow ×0.9 and ×1.1 and ground friction
             ×0.8 and ×1.2, penalising a margin run that does not step (as ``--margins``).
+        uncertainty_margins: also run each feasible candidate with Table II's uncertainty (k
+            ±5%, c ±10%, Ψ ± its reading), penalising a member that does not step (as
+            ``--uncertainty-margins``).
         terrains: also score each candidate on these terrains, each a set of fields set on top
             of the candidate (``[{"ground.slope_deg": 3}]``, or ``[["ground.slope_deg=3"]]``);
             a candidate's score is the worst of its score on the scene and on each terrain (as
@@ -647,6 +651,7 @@ def design_gait(
         _set_args(sets),
         bool(margins),
         [_set_args(t) for t in (terrains or [])],
+        bool(uncertainty_margins),
     )
     return Design(figures)
 

@@ -68,6 +68,7 @@ def design_gait(
     sets: List[str],
     margins: bool,
     terrains: List[List[str]],
+    uncertainty_margins: bool = False,
 ) -> Dict[str, Any]: ...
 def compare(
     reference: Union[str, Tuple[int, int, bytes]],

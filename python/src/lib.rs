@@ -520,7 +520,7 @@ fn python_arg(e: Error) -> Error {
 /// `jetflex design gait`: searches `vary` (`FIELD=LO:HI[:STEP]`) of `scene` (a scene file, with
 /// its sets and `sets`) into `out`; returns the outcome's figures as a dict.
 #[pyfunction]
-#[pyo3(signature = (scene, vary, budget, out, objective, seed, spread, duration, population, max_flow_lpm, envelope, jobs, resume, sets, margins, terrains))]
+#[pyo3(signature = (scene, vary, budget, out, objective, seed, spread, duration, population, max_flow_lpm, envelope, jobs, resume, sets, margins, terrains, uncertainty_margins=false))]
 #[allow(clippy::too_many_arguments)]
 fn design_gait<'py>(
     py: Python<'py>,
@@ -540,6 +540,7 @@ fn design_gait<'py>(
     sets: Vec<String>,
     margins: bool,
     terrains: Vec<Vec<String>>,
+    uncertainty_margins: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     use jetflex::design::gait::{Bound as Field, DesignSpec, Objective};
     use jetflex::scene::EnvelopeMode;
@@ -606,6 +607,7 @@ fn design_gait<'py>(
         seed,
         spread,
         margins,
+        uncertainty_margins,
         terrains,
         duration,
         population,

@@ -451,7 +451,7 @@ def test_help_says_what_every_argument_is() -> None:
         (
             jetflex.design_gait,
             ["scene", "vary", "budget", "out", "objective", "seed", "spread", "duration", "population",
-             "max_flow_lpm", "envelope", "jobs", "resume", "sets", "margins"],
+             "max_flow_lpm", "envelope", "jobs", "resume", "sets", "margins", "uncertainty_margins"],
         ),
         (jetflex.Scene.set, ["field", "value"]),
     ]:

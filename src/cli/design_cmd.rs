@@ -37,6 +37,10 @@ pub struct GaitArgs {
     /// penalise a margin run that does not step (its speed may change; its gait should not).
     #[arg(long)]
     pub margins: bool,
+    /// Also run each candidate with Table II's uncertainty, one at a time (k ±5%, c ±10%, Ψ ±
+    /// its reading, as `run --uncertainty`), and penalise a member that does not step.
+    #[arg(long)]
+    pub uncertainty_margins: bool,
     /// Also score each candidate on a terrain: FIELD=VALUE[;FIELD=VALUE…] set on top of the
     /// candidate, e.g. 'ground.slope_deg=3' (repeatable). Its score is the worst of the scene's
     /// and each terrain's.
@@ -110,6 +114,7 @@ impl GaitArgs {
             seed: self.seed,
             spread: self.spread,
             margins: self.margins,
+            uncertainty_margins: self.uncertainty_margins,
             terrains: self.terrain,
             duration: self.duration,
             population: self.population,

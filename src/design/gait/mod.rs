@@ -140,6 +140,9 @@ pub struct DesignSpec {
     /// Also run each feasible candidate at flow ±10% and ground friction ±20%
     /// ([`crate::spread::MARGINS`]), penalising a margin run that does not step.
     pub margins: bool,
+    /// Also run each feasible candidate with Table II's uncertainty (k ±5%, c ±10%, Ψ ± its
+    /// reading: [`crate::spread::UNCERTAINTY`]), penalising a member that does not step.
+    pub uncertainty_margins: bool,
     /// Terrains each candidate is also scored on (`--terrain`): each a list of `--set`
     /// overrides applied on top of the candidate's (e.g. `ground.slope_deg=3`). The candidate's
     /// score is the worst of its score on the scene as given and on each terrain.
@@ -222,6 +225,10 @@ fn fingerprint(spec: &DesignSpec, src: &str, seed: u64, population: usize) -> St
         spec.duration,
         spec.envelope.name()
     ));
+    // Absent, the uncertainty margins leave the fingerprint (and older journals) as they were.
+    if spec.uncertainty_margins {
+        parts.push("uncertainty_margins".into());
+    }
     // FNV-1a, 64 bits, over the parts with separators.
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
     for p in &parts {
@@ -409,9 +416,15 @@ fn evaluate(spec: &DesignSpec, src: &str, x: &[f64], generation: usize) -> Resul
     let Some(mut m) = measured else {
         return Ok(infeasible("its runs have no solid speed to score".into()));
     };
-    if spec.margins {
-        let margins = &crate::spread::MARGINS;
-        let reports = match crate::spread::run_variants(&scene, margins) {
+    if spec.margins || spec.uncertainty_margins {
+        let mut margins: Vec<crate::spread::Variant> = Vec::new();
+        if spec.margins {
+            margins.extend(crate::spread::MARGINS);
+        }
+        if spec.uncertainty_margins {
+            margins.extend(&crate::spread::UNCERTAINTY[1..]);
+        }
+        let reports = match crate::spread::run_variants(&scene, &margins) {
             Ok(r) => r,
             Err(e @ Error::Interrupted { .. }) => return Err(e),
             Err(e) => return Ok(infeasible(format!("a margin run does not run: {e}"))),

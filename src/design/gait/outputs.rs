@@ -239,10 +239,15 @@ fn report_md(spec: &DesignSpec, o: &DesignOutcome) -> String {
         members(spec).join(", "),
         spec.duration
             .map_or(String::new(), |d| format!(", {d} s each")),
-        if spec.margins {
-            "; and flow ×0.9, ×1.1, ground friction ×0.8, ×1.2 (margins: must step too)"
-        } else {
-            ""
+        match (spec.margins, spec.uncertainty_margins) {
+            (true, false) => {
+                "; and flow ×0.9, ×1.1, ground friction ×0.8, ×1.2 (margins: must step too)"
+            }
+            (false, true) => "; and k ±5%, c ±10%, Ψ ± its reading (margins: must step too)",
+            (true, true) => {
+                "; and flow ×0.9, ×1.1, ground friction ×0.8, ×1.2, k ±5%, c ±10%, Ψ ± its reading (margins: must step too)"
+            }
+            (false, false) => "",
         },
         terrains,
         spec.envelope.name()
@@ -324,6 +329,7 @@ fn design_json(
         "resumed": o.resumed,
         "members": members(spec),
         "margins": spec.margins,
+        "uncertainty_margins": spec.uncertainty_margins,
         "terrains": spec.terrains.iter().map(|t| super::terrain_arg(t)).collect::<Vec<_>>(),
         "duration_s": spec.duration,
         "envelope": spec.envelope.name(),
