@@ -62,6 +62,27 @@ pub fn sustains(p: &ActuatorParams, force: f64, psi: f64, theta0: f64) -> bool {
     }
 }
 
+/// The first x in (0, `max`] at which `holds` turns true, to 0.1 (rounded up): scanned up from 1
+/// in steps of 1, then bisected between the last step that failed and the first that held;
+/// `None` if none does.
+fn first_from_zero(max: f64, holds: impl Fn(f64) -> bool) -> Option<f64> {
+    let mut lo = 0.0;
+    let mut x = 1.0;
+    while x <= max {
+        if holds(x) {
+            let mut hi = x;
+            while hi - lo > 0.05 {
+                let mid = 0.5 * (lo + hi);
+                if holds(mid) { hi = mid } else { lo = mid }
+            }
+            return Some((hi * 10.0).ceil() / 10.0);
+        }
+        lo = x;
+        x += 1.0;
+    }
+    None
+}
+
 /// The rod of `p` at flow `flow_lpm` (L/min), air density `rho` (kg/m³), from initial bend
 /// `theta0` (rad). `stalled(q)` says whether the jet is stalled at flow `q` (m³/s), where it has
 /// no thrust.
@@ -79,53 +100,11 @@ pub fn startup(
     };
     let sustains_here = at(flow_lpm, theta0);
     let starts = at(flow_lpm, 0.0);
-    // Up from 1 L/min in 1 L/min steps to the first flow that starts, then bisected to 0.1.
-    let start_flow_lpm = {
-        let mut lo = 0.0;
-        let mut found = None;
-        let mut q = 1.0;
-        while q <= MAX_START_FLOW_LPM {
-            if at(q, 0.0) {
-                found = Some(q);
-                break;
-            }
-            lo = q;
-            q += 1.0;
-        }
-        found.map(|mut hi| {
-            while hi - lo > 0.05 {
-                let mid = 0.5 * (lo + hi);
-                if at(mid, 0.0) { hi = mid } else { lo = mid }
-            }
-            (hi * 10.0).ceil() / 10.0
-        })
-    };
+    let start_flow_lpm = first_from_zero(MAX_START_FLOW_LPM, |lpm| at(lpm, 0.0));
     let min_bend_deg = if starts {
         None
     } else {
-        // Up in 1° steps to the first bend that sustains, then bisected to 0.1°.
-        let mut lo = 0.0;
-        let mut found = None;
-        let mut b = 1.0;
-        while b <= MAX_BEND_DEG {
-            if at(flow_lpm, f64::to_radians(b)) {
-                found = Some(b);
-                break;
-            }
-            lo = b;
-            b += 1.0;
-        }
-        found.map(|mut hi| {
-            while hi - lo > 0.05 {
-                let mid = 0.5 * (lo + hi);
-                if at(flow_lpm, mid.to_radians()) {
-                    hi = mid
-                } else {
-                    lo = mid
-                }
-            }
-            (hi * 10.0).ceil() / 10.0
-        })
+        first_from_zero(MAX_BEND_DEG, |deg| at(flow_lpm, deg.to_radians()))
     };
     Startup {
         flow_lpm,
@@ -267,5 +246,13 @@ mod tests {
         assert!(!sustains(&p, p.thrust(1.2, q), 0.0, 0.0));
         let s = startup(&p, 1.2, 900.0, 1.0, &|_| false);
         assert!(s.start_flow_lpm.is_some_and(|x| x > 1.0), "{s:?}");
+    }
+
+    #[test]
+    fn the_threshold_search_finds_the_first_x_to_a_tenth() {
+        let x = first_from_zero(100.0, |x| x >= 12.34).unwrap();
+        assert!((12.34..=12.44).contains(&x), "{x}");
+        assert_eq!(first_from_zero(100.0, |x| x >= 0.5), Some(0.5));
+        assert_eq!(first_from_zero(10.0, |x| x > 10.5), None);
     }
 }
