@@ -250,34 +250,26 @@ fn the_outputs_state_the_best_and_the_search_rises() {
     assert!(report.contains("## Top candidates") && report.contains("speed"));
 }
 
-#[test]
-fn margins_run_each_candidate_off_nominal_and_the_score_is_the_documented_sum() {
+/// A one-member search of walker60 with `flag`, out to `out`: its design.json, after checking
+/// that every top candidate ran the margin runs `labels` and scores the documented sum,
+/// score = median speed − 1000 × (regime + legs + heading + spread + bounds + margins).
+fn margin_search(flag: &str, out: &str, labels: &[&str]) -> serde_json::Value {
     let tmp = tempfile::tempdir().unwrap();
     let w = walker60();
-    let mut a = args(&w, "m", "4", &["--margins"]);
+    let mut a = args(&w, out, "4", &[flag]);
     let s = a.iter().position(|a| *a == "2").unwrap();
     a[s] = "1";
     ok(&jetflex(tmp.path(), &a));
-    let design = json(&tmp.path().join("m/design.json"));
-    assert_eq!(design["margins"], true);
+    let design = json(&tmp.path().join(out).join("design.json"));
     for c in design["top"].as_array().unwrap() {
         let m = &c["measured"];
-        let labels: Vec<&str> = m["margins"]
+        let ran: Vec<&str> = m["margins"]
             .as_array()
             .unwrap()
             .iter()
             .map(|r| r[0].as_str().unwrap())
             .collect();
-        assert_eq!(
-            labels,
-            [
-                "flow ×0.9",
-                "flow ×1.1",
-                "ground friction ×0.8",
-                "ground friction ×1.2"
-            ]
-        );
-        // score = median speed − 1000 × (regime + legs + heading + spread + bounds + margins).
+        assert_eq!(ran, labels);
         let p = &m["penalties"];
         let total: f64 = ["regime", "legs", "heading", "spread", "bounds", "margins"]
             .iter()
@@ -287,6 +279,22 @@ fn margins_run_each_candidate_off_nominal_and_the_score_is_the_documented_sum() 
         assert!((c["score"].as_f64().unwrap() - want).abs() < 1e-6, "{c:#}");
         assert_eq!(m["speed_mm_s"][0], m["objective"]);
     }
+    design
+}
+
+#[test]
+fn margins_run_each_candidate_off_nominal_and_the_score_is_the_documented_sum() {
+    let design = margin_search(
+        "--margins",
+        "m",
+        &[
+            "flow ×0.9",
+            "flow ×1.1",
+            "ground friction ×0.8",
+            "ground friction ×1.2",
+        ],
+    );
+    assert_eq!(design["margins"], true);
 }
 
 #[test]
@@ -294,35 +302,13 @@ fn uncertainty_margins_run_table_ii_members_and_are_in_the_score() {
     // `--uncertainty-margins`: each feasible candidate also runs with k ±5%, c ±10% and Ψ ± its
     // reading (one at a time, as `run --uncertainty`), and a member that does not step is
     // penalised in the same sum as the flow and friction margins.
-    let tmp = tempfile::tempdir().unwrap();
-    let w = walker60();
-    let mut a = args(&w, "u", "4", &["--uncertainty-margins"]);
-    let s = a.iter().position(|a| *a == "2").unwrap();
-    a[s] = "1";
-    ok(&jetflex(tmp.path(), &a));
-    let design = json(&tmp.path().join("u/design.json"));
+    let design = margin_search(
+        "--uncertainty-margins",
+        "u",
+        &["k +5%", "k −5%", "c +10%", "c −10%", "Ψ +σ", "Ψ −σ"],
+    );
     assert_eq!(design["margins"], false);
     assert_eq!(design["uncertainty_margins"], true);
-    for c in design["top"].as_array().unwrap() {
-        let m = &c["measured"];
-        let labels: Vec<&str> = m["margins"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|r| r[0].as_str().unwrap())
-            .collect();
-        assert_eq!(
-            labels,
-            ["k +5%", "k −5%", "c +10%", "c −10%", "Ψ +σ", "Ψ −σ"]
-        );
-        let p = &m["penalties"];
-        let total: f64 = ["regime", "legs", "heading", "spread", "bounds", "margins"]
-            .iter()
-            .map(|k| p[k].as_f64().unwrap())
-            .sum();
-        let want = m["objective"].as_f64().unwrap() - 1000.0 * total;
-        assert!((c["score"].as_f64().unwrap() - want).abs() < 1e-6, "{c:#}");
-    }
 }
 
 #[test]
