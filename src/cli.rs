@@ -882,6 +882,9 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                         _ => format!(": {}; {}", e.note(), e.range()),
                     }
                 );
+                if let Some(w) = &e.free_wall {
+                    println!("  {:<12} {}", "", w.describe());
+                }
             }
             for line in crate::scene::describe_terrain(s.ground.as_ref(), &s.terrain) {
                 println!("  {line}");

@@ -113,7 +113,14 @@ fn actuator(
         rotation: straight,
         half_extents: Vec3::new(0.011, 0.0096, 0.008),
     };
-    (base_box, ActuatorView { segments, jet })
+    (
+        base_box,
+        ActuatorView {
+            segments,
+            jet,
+            counter_jet: None,
+        },
+    )
 }
 
 pub(crate) fn frame(bend: f32, jet: Option<f32>, ground: bool) -> Frame {

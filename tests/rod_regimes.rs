@@ -25,6 +25,7 @@ fn rod(zeta: f64) -> (ActuatorParams, Rod) {
         damping: c,
         channel_area: 2.80e-5,
         hysteresis: Hysteresis::new(vec![(1e-3, psi)]).unwrap(),
+        free_wall: None,
     };
     (params, Rod { l, i, k, c, f, psi })
 }

@@ -61,6 +61,31 @@ impl EnvelopeStatus {
     }
 }
 
+/// Where an envelope's stall band comes from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum StallSource {
+    /// The scene's `stall_band_lpm`: the jet stalls there in the simulation.
+    Scene,
+    /// The paper's observed band, noted for a preset without one: the simulation still
+    /// vibrates there.
+    Paper,
+    /// The free wall's own output ([`crate::rod::start::free_wall_bands`]): the model stops
+    /// there.
+    FreeWall,
+}
+
+impl StallSource {
+    /// "scene", "paper" or "free-wall", as in `summary.json`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Scene => "scene",
+            Self::Paper => "paper",
+            Self::FreeWall => "free-wall",
+        }
+    }
+}
+
 /// An actuator's measured envelope.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Envelope {
@@ -68,6 +93,8 @@ pub struct Envelope {
     pub measured: Vec<(f64, f64)>,
     /// The stall band (L/min, inclusive), if any.
     pub stall_lpm: Option<(f64, f64)>,
+    /// Where the stall band comes from (meaningless without one).
+    pub stall_source: StallSource,
     /// The preset whose Table II row the points are, if the table is a preset's own.
     pub model: Option<Preset>,
 }
@@ -108,14 +135,32 @@ impl Envelope {
         // The table is the preset's own (not overridden) when its flows are Table II's.
         let model =
             preset.filter(|p| p.measured_params().hysteresis.points() == hysteresis.points());
-        let stall_lpm = match stall_band {
-            Some((lo, hi)) => Some((round_lpm(m3s_to_lpm(lo)), round_lpm(m3s_to_lpm(hi)))),
-            None => model.map(|_| PAPER_STALL_BAND_LPM),
+        let (stall_lpm, stall_source) = match stall_band {
+            Some((lo, hi)) => (
+                Some((round_lpm(m3s_to_lpm(lo)), round_lpm(m3s_to_lpm(hi)))),
+                StallSource::Scene,
+            ),
+            None => (model.map(|_| PAPER_STALL_BAND_LPM), StallSource::Paper),
         };
         Self {
             measured,
             stall_lpm,
+            stall_source,
             model,
+        }
+    }
+
+    /// The envelope of an actuator with a free wall and no stall band of its own: its band is
+    /// the one the wall gives, `band_lpm` (L/min, if any), not the paper's.
+    pub fn with_free_wall(
+        hysteresis: &Hysteresis,
+        preset: Option<Preset>,
+        band_lpm: Option<(f64, f64)>,
+    ) -> Self {
+        Self {
+            stall_lpm: band_lpm,
+            stall_source: StallSource::FreeWall,
+            ..Self::new(hysteresis, preset, None)
         }
     }
 
@@ -185,8 +230,10 @@ impl Envelope {
 
     /// "40–50 L/min", the stall band, if any.
     pub fn describe_stall(&self) -> Option<String> {
-        self.stall_lpm
-            .map(|(a, b)| format!("{}–{} L/min", num(a), num(b)))
+        self.stall_lpm.map(|(a, b)| match self.stall_source {
+            StallSource::FreeWall => format!("{}–{} L/min, the free wall's", num(a), num(b)),
+            _ => format!("{}–{} L/min", num(a), num(b)),
+        })
     }
 }
 

@@ -7,12 +7,14 @@
 
 mod calibration;
 mod envelope;
+mod free_wall;
 mod params;
 mod presets;
 mod psi_law;
 
 pub use calibration::{ChainCalibration, ChainMatrices};
-pub use envelope::{Envelope, EnvelopeStatus, FlowVerdict, PAPER_STALL_BAND_LPM};
+pub use free_wall::{FreeWall, Split};
+pub use envelope::{Envelope, EnvelopeStatus, FlowVerdict, PAPER_STALL_BAND_LPM, StallSource};
 pub use params::{
     AIR_DENSITY, ActuatorParams, Hysteresis, PSI_READING_DEG, PsiExtrapolation, lpm_to_m3s,
     m3s_to_lpm,

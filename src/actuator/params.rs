@@ -236,6 +236,10 @@ pub struct ActuatorParams {
     pub channel_area: f64,
     /// Switching angle Ψ as a function of flow.
     pub hysteresis: Hysteresis,
+    /// The free wall as a mechanism ([`super::FreeWall`]): it splits Q between the channels and
+    /// scales the thrust. `None` (the default): a rigid, sealed wall, all of Q through the open
+    /// channel, as in the paper's model.
+    pub free_wall: Option<super::FreeWall>,
 }
 
 impl ActuatorParams {
@@ -255,9 +259,20 @@ impl ActuatorParams {
         self.damping / (2.0 * (self.stiffness * self.inertia).sqrt())
     }
 
-    /// Jet thrust F = ρ·q²/A (N) for air density `rho` (kg/m³) and flow `q` (m³/s), Eq. (3).
+    /// Jet thrust F = ρ·q²/A (N) for air density `rho` (kg/m³) and flow `q` (m³/s), Eq. (3);
+    /// with a free wall, times its thrust factor at q ([`Self::split`]).
     pub fn thrust(&self, rho: f64, q: f64) -> f64 {
-        rho * q * q / self.channel_area
+        self.split(rho, q).thrust_factor * rho * q * q / self.channel_area
+    }
+
+    /// How flow `q` (m³/s) splits between the open and the closed channel in air of density
+    /// `rho` (kg/m³): the free wall's quasi-static split, or all of it through the open channel
+    /// without one.
+    pub fn split(&self, rho: f64, q: f64) -> super::Split {
+        match &self.free_wall {
+            Some(w) => w.split(q, rho, self.channel_area),
+            None => super::Split::sealed(q),
+        }
     }
 }
 

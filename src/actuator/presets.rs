@@ -96,6 +96,7 @@ impl Preset {
             damping,
             channel_area: 2.80e-5,
             hysteresis: Hysteresis::new(points).expect("Table II's hysteresis table is valid"),
+            free_wall: None,
         }
     }
 }

@@ -150,6 +150,7 @@ impl LengthLaws {
             channel_area: self.value(3, l_mm),
             hysteresis: Hysteresis::new(vec![(lpm_to_m3s(self.flow_lpm), psi)])
                 .expect("Ψ is finite and ≥ 0"),
+            free_wall: None,
         }
     }
 

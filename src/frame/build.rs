@@ -35,23 +35,43 @@ pub fn base_cuboid(spec: &ActuatorSpec) -> Cuboid {
     }
 }
 
-/// The jet cone at a tip with unit direction `dir` and unit lateral `lateral`, blowing to the
-/// side opposite the thrust sign `s` (±1). `None` without flow or inside the stall band.
-pub fn jet_view(
+/// The jet cones at a tip with unit direction `dir` and unit lateral `lateral`: the open
+/// channel's, blowing to the side opposite the thrust sign `s` (±1), and the closed channel's,
+/// blowing to the other side, each as long as its share of `flow` (m³/s) makes it (`shares`:
+/// open, closed). A channel carrying under 1% of the flow shows none; no flow shows neither.
+pub fn jet_views(
     spec: &ActuatorSpec,
     flow: f64,
-    stalled: bool,
+    shares: (f64, f64),
+    s: f32,
+    tip: Vec3,
+    dir: Vec3,
+    lateral: Vec3,
+) -> (Option<JetView>, Option<JetView>) {
+    (
+        jet_view(spec, flow, shares.0, s, tip, dir, lateral),
+        jet_view(spec, flow, shares.1, -s, tip, dir, lateral),
+    )
+}
+
+/// One channel's cone: `share` of `flow` leaving on the side opposite the thrust sign `s`.
+fn jet_view(
+    spec: &ActuatorSpec,
+    flow: f64,
+    share: f64,
     s: f32,
     tip: Vec3,
     dir: Vec3,
     lateral: Vec3,
 ) -> Option<JetView> {
-    if flow <= 0.0 || stalled {
+    /// The share below which a channel shows no plume.
+    const MIN_SHARE: f64 = 0.01;
+    if flow <= 0.0 || !(share >= MIN_SHARE) {
         return None;
     }
     let blow = (0.5 * dir - s * lateral).normalize();
-    let length =
-        (spec.params.length as f32 * 0.3 * (flow / JET_REFERENCE_FLOW) as f32).clamp(0.005, 0.2);
+    let length = (spec.params.length as f32 * 0.3 * (share * flow / JET_REFERENCE_FLOW) as f32)
+        .clamp(0.005, 0.2);
     Some(JetView {
         origin: tip - s * lateral * (0.25 * spec.thickness as f32),
         direction: blow,

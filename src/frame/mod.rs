@@ -9,7 +9,7 @@
 pub mod build;
 pub mod terrain;
 
-pub use build::{actuator_frame, base_cuboid, jet_view};
+pub use build::{actuator_frame, base_cuboid, jet_views};
 pub use terrain::terrain_view;
 
 use glam::{Quat, Vec3};
@@ -43,8 +43,11 @@ pub struct JetView {
 pub struct ActuatorView {
     /// The rigid segments, from the base to the tip.
     pub segments: Vec<Cuboid>,
-    /// The jet, or `None` when no air flows.
+    /// The open channel's jet, or `None` when no air flows through it.
     pub jet: Option<JetView>,
+    /// The nominally closed channel's jet, blowing to the other side: `None` for a sealed wall;
+    /// with a free wall, or in a stall band, the air it lets through.
+    pub counter_jet: Option<JetView>,
 }
 
 /// The shape of a free rigid body or loose object, in its local frame (m).

@@ -22,6 +22,9 @@ pub struct Jet {
     pub switch: JetSwitch,
     /// The flow is inside the actuator's stall band: no thrust, switch frozen.
     pub stalled: bool,
+    /// The open and the closed channel's shares of the flow (-): (1, 0) for a rigid sealed
+    /// wall, the free wall's split with one, (½, ½) in a scene's stall band (both vent).
+    pub shares: (f64, f64),
     /// Chord angle at the last update (rad).
     last_theta: f64,
     /// Thrust planned for the coming step, in units of F: s, or the blend of the two sides when
@@ -50,6 +53,7 @@ impl Jet {
             flow: q,
             switch: JetSwitch::new(p.hysteresis.psi(q), theta0),
             stalled,
+            shares: shares(p, rho, q, stalled),
             last_theta: theta0,
             planned: 0.0,
             owed: 0.0,
@@ -68,6 +72,7 @@ impl Jet {
     ) {
         self.stalled = stall_band.is_some_and(|(lo, hi)| (lo..=hi).contains(&q));
         self.thrust = if self.stalled { 0.0 } else { p.thrust(rho, q) };
+        self.shares = shares(p, rho, q, self.stalled);
         self.flow = q;
         self.switch.set_psi(p.hysteresis.psi(q));
     }
@@ -150,6 +155,16 @@ impl Jet {
             side.sign()
         };
         self
+    }
+}
+
+/// The channels' shares (open, closed) of flow `q`: half each when `stalled` by a scene's band
+/// (the wall held at the centre), otherwise the actuator's split.
+fn shares(p: &ActuatorParams, rho: f64, q: f64, stalled: bool) -> (f64, f64) {
+    if stalled {
+        (0.5, 0.5)
+    } else {
+        p.split(rho, q).shares()
     }
 }
 

@@ -5,7 +5,7 @@ use glam::Vec3;
 use super::sim::Sim;
 use crate::frame::{
     ActuatorView, Cuboid, Frame, SolidRole, SolidShape, SolidView, actuator_frame, base_cuboid,
-    jet_view,
+    jet_views,
 };
 use crate::scene::{Role, Shape};
 use rapier3d::prelude::Pose;
@@ -51,8 +51,13 @@ impl Sim {
                 .collect();
             let (tip, dir, lateral) = a.tip(bodies);
             let s = a.jet.switch.side().sign() as f32;
-            let jet = jet_view(&a.spec, a.jet.flow, a.jet.stalled, s, tip, dir, lateral);
-            frame.actuators.push(ActuatorView { segments, jet });
+            let (jet, counter_jet) =
+                jet_views(&a.spec, a.jet.flow, a.jet.shares, s, tip, dir, lateral);
+            frame.actuators.push(ActuatorView {
+                segments,
+                jet,
+                counter_jet,
+            });
         }
         for w in &self.worlds {
             for (k, s) in w.solids.iter().enumerate() {

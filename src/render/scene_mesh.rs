@@ -147,7 +147,10 @@ pub(super) fn build_mesh(
         for (s, seg) in act.segments.iter().enumerate() {
             finite_cuboid(seg, &|| format!("segment {s} of actuator {a}"))?;
         }
-        jets.push(check_jet(a, act.jet.as_ref())?);
+        jets.push((
+            check_jet(a, act.jet.as_ref())?,
+            check_jet(a, act.counter_jet.as_ref())?,
+        ));
     }
     for (i, s) in frame.solids.iter().enumerate() {
         check_solid(i, s)?;
@@ -195,7 +198,7 @@ pub(super) fn build_mesh(
     }
     let tint_color = linear3(TINT_SRGB);
     let mut segments = Vec::new();
-    for (a, (act, jet)) in frame.actuators.iter().zip(&jets).enumerate() {
+    for (a, (act, (jet, _))) in frame.actuators.iter().zip(&jets).enumerate() {
         segments.clear();
         segments.extend(act.segments.iter().map(|s| Cuboid {
             rotation: unit_rotation(s.rotation),
@@ -244,7 +247,7 @@ pub(super) fn build_mesh(
     }
     let trail = mesh.indices.len() as u32;
     let jet = linear3(JET_SRGB);
-    for &(origin, dir, length, radius) in jets.iter().flatten() {
+    for &(origin, dir, length, radius) in jets.iter().flat_map(|(o, c)| o.iter().chain(c)) {
         mesh::push_plume(
             mesh,
             origin,

@@ -86,6 +86,7 @@ fn frame_with(bend_deg: f32, jet_side: Option<f32>) -> Frame {
         actuators: vec![ActuatorView {
             segments: segs,
             jet,
+            counter_jet: None,
         }],
         solids: Vec::new(),
         trail: Vec::new(),
@@ -239,6 +240,7 @@ fn one_segment_rod_is_a_straight_beam() {
         actuators: vec![ActuatorView {
             segments: segs.clone(),
             jet: None,
+            counter_jet: None,
         }],
         ground_y: Some(0.0),
         ..Frame::default()
@@ -556,6 +558,7 @@ fn bad_frames_are_errors_not_panics() {
     f.actuators.push(ActuatorView {
         segments: Vec::new(),
         jet: None,
+        counter_jet: None,
     });
     r.render(&f, &camera()).expect("empty actuator");
 }
@@ -1073,6 +1076,7 @@ fn row_of_actuators(n: usize) -> Frame {
         f.actuators.push(ActuatorView {
             segments: segs,
             jet: Some(j),
+            counter_jet: None,
         });
     }
     f
@@ -1180,6 +1184,7 @@ fn solids_scene() -> Frame {
             radius: 0.007,
             ..j
         }),
+        counter_jet: None,
     });
     f.solids.push(SolidView {
         center: Vec3::new(0.115, 0.012, 0.03),

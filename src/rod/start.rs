@@ -116,6 +116,71 @@ pub fn startup(
     }
 }
 
+/// The flows scanned for a free wall's stop band (L/min): [`FREE_WALL_SCAN_LPM`]`.0` to `.1`.
+pub const FREE_WALL_SCAN_LPM: (f64, f64) = (5.0, 150.0);
+
+/// Whether flow `flow_lpm` (L/min) is in the free wall's stop band of `p`: the flap is lifted
+/// off its seat there, the rod with a rigid sealed wall sustains from `theta0` (rad) and the rod
+/// with the free wall's split does not. False without a free wall. The low-flow edge where even
+/// the rigid wall does not sustain (Model B at 20 L/min) is not the wall's doing and not in it.
+pub fn in_free_wall_band(p: &ActuatorParams, rho: f64, flow_lpm: f64, theta0: f64) -> bool {
+    let Some(_) = &p.free_wall else { return false };
+    let q = lpm_to_m3s(flow_lpm);
+    let psi = p.hysteresis.psi(q);
+    let rigid = ActuatorParams {
+        free_wall: None,
+        ..p.clone()
+    };
+    p.split(rho, q).lift > 0.0
+        && sustains(&rigid, rigid.thrust(rho, q), psi, theta0)
+        && !sustains(p, p.thrust(rho, q), psi, theta0)
+}
+
+/// The free wall's stop bands of `p` from `theta0` (rad) within `lo_lpm ..= hi_lpm`: each
+/// `(from, to)` in L/min (to 0.1, from a 1 L/min scan with its edges bisected) where
+/// [`in_free_wall_band`] holds. A band reaching `hi_lpm` may run on past it. Empty without a
+/// free wall or where it never stalls.
+pub fn free_wall_bands(
+    p: &ActuatorParams,
+    rho: f64,
+    theta0: f64,
+    lo_lpm: f64,
+    hi_lpm: f64,
+) -> Vec<(f64, f64)> {
+    if p.free_wall.is_none() || !(hi_lpm > lo_lpm) {
+        return Vec::new();
+    }
+    let held = |q: f64| in_free_wall_band(p, rho, q, theta0);
+    // The edge between a flow `out` outside the band and `inn` inside it, to 0.05 L/min.
+    let edge = |mut out: f64, mut inn: f64| {
+        while (inn - out).abs() > 0.05 {
+            let m = 0.5 * (out + inn);
+            if held(m) { inn = m } else { out = m }
+        }
+        (inn * 10.0).round() / 10.0
+    };
+    let n = (hi_lpm - lo_lpm).ceil() as usize;
+    let qs: Vec<f64> = (0..=n).map(|i| (lo_lpm + i as f64).min(hi_lpm)).collect();
+    let inside: Vec<bool> = qs.iter().map(|&q| held(q)).collect();
+    let mut bands = Vec::new();
+    let mut i = 0;
+    while i <= n {
+        if !inside[i] {
+            i += 1;
+            continue;
+        }
+        let start = if i == 0 { qs[0] } else { edge(qs[i - 1], qs[i]) };
+        let mut j = i;
+        while j < n && inside[j + 1] {
+            j += 1;
+        }
+        let end = if j == n { qs[n] } else { edge(qs[j + 1], qs[j]) };
+        bands.push((start, end));
+        i = j + 1;
+    }
+    bands
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

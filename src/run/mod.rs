@@ -305,10 +305,10 @@ fn rod_frame(
             half_extents: Vec3::new(0.5 * l, 0.5 * a.thickness as f32, 0.5 * a.width as f32),
         };
         let jet = jet_of(scene, a);
-        let jet = frame::jet_view(
+        let (jet, counter_jet) = frame::jet_views(
             a,
             a.flow,
-            jet.stalled,
+            jet.shares,
             side.sign() as f32,
             base + dir * l,
             dir,
@@ -318,6 +318,7 @@ fn rod_frame(
         frame.actuators.push(ActuatorView {
             segments: vec![rod],
             jet,
+            counter_jet,
         });
     }
     frame

@@ -3,14 +3,14 @@
 
 use glam::DVec3;
 
-use super::file::ActuatorFile;
+use super::file::{ActuatorFile, FreeWallFile};
 use super::solid::SolidSpec;
 use super::supply::Feed;
 use super::validate::{
     ActuatorSpec, Checker, DEFAULT_SEGMENTS, MAX_SEGMENTS, SimParams, check_name,
 };
 use crate::actuator::{
-    ActuatorParams, Hysteresis, PRESET_NAMES, Preset, PsiExtrapolation, lpm_to_m3s,
+    ActuatorParams, FreeWall, Hysteresis, PRESET_NAMES, Preset, PsiExtrapolation, lpm_to_m3s,
 };
 use crate::error::Result;
 
@@ -196,6 +196,12 @@ pub(super) fn validate_actuator(
             ));
         }
     };
+    let free_wall = match &a.free_wall {
+        Some(w) if w.enabled != Some(false) => {
+            Some(validate_free_wall(c, &f("free_wall"), w, channel_area)?)
+        }
+        _ => None,
+    };
     let foot_ratchet = c.range(
         &f("foot_ratchet"),
         a.foot_ratchet.unwrap_or(1.0),
@@ -231,6 +237,7 @@ pub(super) fn validate_actuator(
             damping,
             channel_area,
             hysteresis,
+            free_wall,
         },
         flow: lpm_to_m3s(flow_lpm),
         feed: feed.map(|f| f.1),
@@ -244,5 +251,74 @@ pub(super) fn validate_actuator(
         width,
         mount: mount.map(|m| m.0),
         foot_ratchet,
+    })
+}
+
+/// `[actuator.free_wall]` (field prefix `at`) into a [`FreeWall`] in SI units, every field
+/// checked against the geometry it must fit.
+fn validate_free_wall(
+    c: &Checker,
+    at: &str,
+    w: &FreeWallFile,
+    channel_area: f64,
+) -> Result<FreeWall> {
+    let d = FreeWall::default();
+    let f = |name: &str| format!("{at}.{name}");
+    let mm = |name: &str, v: Option<f64>, default: f64, lo_open: bool, hi: f64, why: &str| {
+        c.range(&f(name), v.unwrap_or(default * 1e3), 0.0, lo_open, hi, why)
+            .map(|v| v * 1e-3)
+    };
+    let youngs_modulus = c.range(
+        &f("youngs_modulus_mpa"),
+        w.youngs_modulus_mpa.unwrap_or(d.youngs_modulus * 1e-6),
+        0.0,
+        true,
+        1e5,
+        "the print's Young's modulus in MPa (Table I: 1)",
+    )? * 1e6;
+    let thickness = mm("thickness_mm", w.thickness_mm, d.thickness, true, 20.0, "the flap thickness in mm (default 1.0)")?;
+    let free_length = mm("length_mm", w.length_mm, d.free_length, true, 100.0, "the free tip's length in mm (Fig. 7: 9)")?;
+    let width = mm("width_mm", w.width_mm, d.width, true, 100.0, "the flap and channel width in mm (default 10)")?;
+    let slot = mm("slot_mm", w.slot_mm, channel_area / width, true, 50.0, "the open tip passage when latched, mm (default: the channel area over the width)")?;
+    let seat_gap = mm("seat_gap_mm", w.seat_gap_mm, d.seat_gap, false, 10.0, "the gap left at the latched seat in mm (default 0.125)")?;
+    let land = mm("land_mm", w.land_mm, d.land, false, 100.0, "the tip land in mm (default 1)")?;
+    if land >= free_length {
+        return Err(c.err(
+            &f("land_mm"),
+            format!(
+                "must be shorter than the free length ({} mm, got {} mm): the land is the tip's end of the flap",
+                free_length * 1e3,
+                land * 1e3
+            ),
+        ));
+    }
+    let preload = mm("preload_mm", w.preload_mm, d.preload, false, 100.0, "the seat preload in mm (default 2.3508, the flap lifting off at 40 L/min)")?;
+    let leak_ratio = c.range(
+        &f("leak_ratio"),
+        w.leak_ratio.unwrap_or(d.leak_ratio),
+        0.0,
+        false,
+        10.0,
+        "the leak's area as a fraction of the channel area (0 = sealed)",
+    )?;
+    let discharge_coefficient = c.range(
+        &f("discharge_coefficient"),
+        w.discharge_coefficient.unwrap_or(d.discharge_coefficient),
+        0.0,
+        true,
+        1.0,
+        "the tip passages' discharge coefficient (a sharp slot: 0.62)",
+    )?;
+    Ok(FreeWall {
+        youngs_modulus,
+        thickness,
+        free_length,
+        width,
+        slot,
+        seat_gap,
+        leak_ratio,
+        discharge_coefficient,
+        land,
+        preload,
     })
 }

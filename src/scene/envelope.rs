@@ -77,6 +77,12 @@ pub struct ActuatorEnvelope {
     /// rest, the flow it starts from rest from and the bend it needs below that
     /// ([`crate::rod::start`]); `None` without a jet (no flow, or stalled).
     pub startup: Option<Startup>,
+    /// Where the stall band comes from: "scene" (its `stall_band_lpm`), "paper" (the observed
+    /// band, noted; the simulation vibrates there) or "free-wall" (the model's own); `None`
+    /// without a band.
+    pub stall_source: Option<&'static str>,
+    /// With `[actuator.free_wall]`: the split at the verdict's flow and the bands it stops in.
+    pub free_wall: Option<FreeWallVerdict>,
     /// Where the flow is set in the scene (`actuator[i].flow_lpm` or `supply[j].flow_lpm`).
     #[serde(skip)]
     pub field: String,
@@ -88,6 +94,69 @@ pub struct ActuatorEnvelope {
     pub stall_text: Option<String>,
 }
 
+/// What an actuator's free wall does (`summary.json`'s `envelope.free_wall`).
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct FreeWallVerdict {
+    /// The flow the split is read at (L/min): the verdict's.
+    pub flow_lpm: f64,
+    /// The flap's lift there, 0 on its seat to 1 at the centre.
+    pub lift: f64,
+    /// The net thrust there in units of ρQ²/A.
+    pub thrust_factor: f64,
+    /// The open and the closed channel's shares of the flow there.
+    pub shares: [f64; 2],
+    /// The flow (L/min) at which the flap lifts off its seat, if within
+    /// [`crate::rod::start::FREE_WALL_SCAN_LPM`].
+    pub lift_off_lpm: Option<f64>,
+    /// The stop bands the wall gives from the actuator's initial bend (L/min,
+    /// [`crate::rod::start::free_wall_bands`] over [`crate::rod::start::FREE_WALL_SCAN_LPM`]).
+    pub bands_lpm: Vec<[f64; 2]>,
+}
+
+impl FreeWallVerdict {
+    /// "free wall: lifted 41% toward the centre at 60 L/min, channels 75% / 25%, thrust
+    /// 0.50·ρQ²/A; lifts off at 40.0 L/min; stops from 94.5 L/min on (past the 150 L/min
+    /// scanned)".
+    pub fn describe(&self) -> String {
+        let lift_off = match self.lift_off_lpm {
+            Some(q) => format!("lifts off its seat at {q:.1} L/min"),
+            None => format!(
+                "stays on its seat up to {:.0} L/min",
+                crate::rod::start::FREE_WALL_SCAN_LPM.1
+            ),
+        };
+        format!(
+            "free wall: lifted {:.0}% toward the centre at {:.1} L/min, channels {:.0}% / {:.0}%, thrust {:.2}·ρQ²/A; {lift_off}; {}",
+            100.0 * self.lift,
+            self.flow_lpm,
+            100.0 * self.shares[0],
+            100.0 * self.shares[1],
+            self.thrust_factor,
+            describe_bands(&self.bands_lpm)
+        )
+    }
+}
+
+/// "no stop band in 5–150 L/min", "stops in 61.0–70.5 L/min" or "stops from 94.5 L/min on
+/// (past the 150 L/min scanned)".
+fn describe_bands(bands: &[[f64; 2]]) -> String {
+    let (lo, hi) = crate::rod::start::FREE_WALL_SCAN_LPM;
+    if bands.is_empty() {
+        return format!("no stop band in {lo:.0}–{hi:.0} L/min");
+    }
+    let parts: Vec<String> = bands
+        .iter()
+        .map(|&[a, b]| {
+            if b >= hi {
+                format!("from {a:.1} L/min on (past the {hi:.0} L/min scanned)")
+            } else {
+                format!("in {a:.1}–{b:.1} L/min")
+            }
+        })
+        .collect();
+    format!("stops {}", parts.join(" and "))
+}
+
 impl ActuatorEnvelope {
     /// What `check` and `run` print about it: empty inside; "Ψ extrapolated to 26.0°, 16.0°
     /// from the nearest measured point (10.0° at 60 L/min)" or "in the stall band
@@ -95,10 +164,17 @@ impl ActuatorEnvelope {
     pub fn note(&self) -> String {
         let mut parts = Vec::new();
         if self.status == EnvelopeStatus::Stall {
-            parts.push(format!(
-                "in the stall band {}, where the paper's prototypes stopped",
-                self.stall_text.as_deref().unwrap_or("")
-            ));
+            let band = self.stall_text.as_deref().unwrap_or("");
+            parts.push(match &self.free_wall {
+                Some(w) if self.stall_source == Some("free-wall") => format!(
+                    "in the free wall's stop band {band}: its flap is lifted {:.0}% of the way to the centre, both channels vent ({:.0}% / {:.0}%) and the net thrust of {:.2}·ρQ²/A does not keep the rod going",
+                    100.0 * w.lift,
+                    100.0 * w.shares[0],
+                    100.0 * w.shares[1],
+                    w.thrust_factor
+                ),
+                _ => format!("in the stall band {band}, where the paper's prototypes stopped"),
+            });
         }
         if self.flow_beyond_lpm > 0.0 {
             parts.push(self.extrapolation_note());
@@ -220,24 +296,44 @@ fn flows(scene: &Scene, i: usize) -> (f64, f64, String) {
 
 /// Actuator `i` of `scene` against its envelope.
 pub fn actuator_envelope(scene: &Scene, i: usize) -> ActuatorEnvelope {
-    actuator_envelope_cached(scene, i, &mut Vec::new())
+    actuator_envelope_cached(scene, i, &mut Cache::default())
 }
 
-/// Rod start-up verdicts already computed: (parameters, flow (L/min), initial bend, stall band).
-type StartupCache = Vec<(
-    (
-        crate::actuator::ActuatorParams,
-        f64,
-        f64,
-        Option<(f64, f64)>,
-    ),
-    Startup,
-)>;
+/// Rod verdicts already computed: start-up (parameters, flow (L/min), initial bend, stall
+/// band), and free-wall bands (parameters, initial bend).
+#[derive(Default)]
+struct Cache {
+    startup: Vec<(
+        (
+            crate::actuator::ActuatorParams,
+            f64,
+            f64,
+            Option<(f64, f64)>,
+        ),
+        Startup,
+    )>,
+    bands: Vec<((crate::actuator::ActuatorParams, f64), Vec<(f64, f64)>)>,
+}
 
-fn actuator_envelope_cached(scene: &Scene, i: usize, cache: &mut StartupCache) -> ActuatorEnvelope {
+fn actuator_envelope_cached(scene: &Scene, i: usize, cache: &mut Cache) -> ActuatorEnvelope {
     let a: &ActuatorSpec = &scene.actuators[i];
     let h = &a.params.hysteresis;
-    let env = Envelope::new(h, a.preset, a.stall_band);
+    let rho = scene.sim.air_density;
+    // A free wall without a band of the scene's own: the band is the model's.
+    let wall_bands = (a.params.free_wall.is_some() && a.stall_band.is_none()).then(|| {
+        let key = (a.params.clone(), a.initial_angle);
+        if let Some((_, b)) = cache.bands.iter().find(|(k, _)| *k == key) {
+            return b.clone();
+        }
+        let (lo, hi) = crate::rod::start::FREE_WALL_SCAN_LPM;
+        let b = crate::rod::start::free_wall_bands(&a.params, rho, a.initial_angle, lo, hi);
+        cache.bands.push((key, b.clone()));
+        b
+    });
+    let env = match &wall_bands {
+        Some(b) => Envelope::with_free_wall(h, a.preset, b.first().copied()),
+        None => Envelope::new(h, a.preset, a.stall_band),
+    };
     let (lo, hi, field) = flows(scene, i);
     let (lo, hi) = (m3s_to_lpm(lo), m3s_to_lpm(hi));
     let mut verdicts: Vec<FlowVerdict> = Vec::new();
@@ -270,21 +366,18 @@ fn actuator_envelope_cached(scene: &Scene, i: usize, cache: &mut StartupCache) -
     let stalled = |q: f64| a.stall_band.is_some_and(|(lo, hi)| (lo..=hi).contains(&q));
     let startup = (hi > 0.0 && !stalled(crate::actuator::lpm_to_m3s(hi))).then(|| {
         let key = (a.params.clone(), hi, a.initial_angle, a.stall_band);
-        if let Some((_, s)) = cache.iter().find(|(k, _)| *k == key) {
+        if let Some((_, s)) = cache.startup.iter().find(|(k, _)| *k == key) {
             return *s;
         }
-        let s = crate::rod::start::startup(
-            &a.params,
-            scene.sim.air_density,
-            hi,
-            a.initial_angle,
-            &stalled,
-        );
-        cache.push((key, s));
+        let s = crate::rod::start::startup(&a.params, rho, hi, a.initial_angle, &stalled);
+        cache.startup.push((key, s));
         s
     });
+    // In the free wall's band the rod stops by the wall's doing: a stall, not a failure to
+    // sustain.
+    let wall_stall = wall_bands.is_some() && worst.status == EnvelopeStatus::Stall;
     let status = match startup {
-        Some(s) if !s.sustains => EnvelopeStatus::NoSustain,
+        Some(s) if !s.sustains && !wall_stall => EnvelopeStatus::NoSustain,
         Some(s) if !s.starts_from_rest => worst.status.max(EnvelopeStatus::NoStart),
         _ => worst.status,
     };
@@ -303,6 +396,24 @@ fn actuator_envelope_cached(scene: &Scene, i: usize, cache: &mut StartupCache) -
         psi_sigma_deg: worst.psi_sigma_deg,
         psi_rule: h.extrapolation().name(),
         startup,
+        stall_source: env.stall_lpm.map(|_| env.stall_source.name()),
+        free_wall: wall_bands.map(|bands| {
+            let q = crate::actuator::lpm_to_m3s(worst.flow_lpm);
+            let split = a.params.split(rho, q);
+            let (open, closed) = split.shares();
+            let (_, scan_hi) = crate::rod::start::FREE_WALL_SCAN_LPM;
+            let w = a.params.free_wall.as_ref().expect("a free wall's bands");
+            FreeWallVerdict {
+                flow_lpm: worst.flow_lpm,
+                lift: split.lift,
+                thrust_factor: split.thrust_factor,
+                shares: [open, closed],
+                lift_off_lpm: w
+                    .lift_off_flow(rho, a.params.channel_area, crate::actuator::lpm_to_m3s(scan_hi))
+                    .map(|q| (m3s_to_lpm(q) * 10.0).round() / 10.0),
+                bands_lpm: bands.iter().map(|&(x, y)| [x, y]).collect(),
+            }
+        }),
         field,
         range_text: env.describe_range(),
         stall_text: env.describe_stall(),
@@ -311,7 +422,7 @@ fn actuator_envelope_cached(scene: &Scene, i: usize, cache: &mut StartupCache) -
 
 /// Every actuator of `scene` against its envelope, in scene order.
 pub fn envelope(scene: &Scene) -> Vec<ActuatorEnvelope> {
-    let mut cache = Vec::new();
+    let mut cache = Cache::default();
     (0..scene.actuators.len())
         .map(|i| actuator_envelope_cached(scene, i, &mut cache))
         .collect()

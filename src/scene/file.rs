@@ -273,6 +273,39 @@ pub struct ActuatorFile {
     /// forward relative to its body (along the body's `forward`) is this fraction of its
     /// friction otherwise. Default 1 (an isotropic foot); mounted actuators only.
     pub foot_ratchet: Option<f64>,
+    /// `[actuator.free_wall]`: the free wall as a mechanism that splits the flow between the
+    /// two channels (`crate::actuator::FreeWall`). Default: none, a rigid sealed wall.
+    pub free_wall: Option<FreeWallFile>,
+}
+
+/// `[actuator.free_wall]`: the free tip of the inner wall (Fig. 7), in the paper's units. Every
+/// field defaults to the one parameter set jetflex uses for Models A–D.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FreeWallFile {
+    /// `false` turns it off (a rigid sealed wall) while keeping the table. Default true.
+    pub enabled: Option<bool>,
+    /// Young's modulus E of the print (MPa). Default 1 (Table I).
+    pub youngs_modulus_mpa: Option<f64>,
+    /// Flap thickness t (mm). Default 1.0 (assumed).
+    pub thickness_mm: Option<f64>,
+    /// Free length L (mm). Default 9 (Fig. 7).
+    pub length_mm: Option<f64>,
+    /// Flap and channel width w (mm). Default 10 (assumed).
+    pub width_mm: Option<f64>,
+    /// Tip slot, the open tip passage when latched (mm). Default A/w = 2.8 (assumed).
+    pub slot_mm: Option<f64>,
+    /// Residual gap between the latched tip and its seat (mm). Default 0.125 (assumed).
+    pub seat_gap_mm: Option<f64>,
+    /// Thrust-free leak area as a fraction of the channel area A. Default 0 (sealed bond).
+    pub leak_ratio: Option<f64>,
+    /// Discharge coefficient of the tip passages and the leak. Default 0.62 (sharp slot).
+    pub discharge_coefficient: Option<f64>,
+    /// Tip land that sees the tip-passage velocity (mm). Default 1 (assumed).
+    pub land_mm: Option<f64>,
+    /// Seat preload (mm): the one calibrated constant. Default 2.3508, the flap lifting off at
+    /// 40 L/min.
+    pub preload_mm: Option<f64>,
 }
 
 /// `[render]`.

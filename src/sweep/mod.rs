@@ -291,9 +291,24 @@ fn rows_of(scene: &Scene, case: &Case, oscillations: Vec<Oscillation>) -> Vec<Ro
         .zip(oscillations)
         .map(|(a, o)| {
             let h = &a.params.hysteresis;
-            let status = crate::actuator::Envelope::new(h, a.preset, a.stall_band)
-                .classify(h, case.flow_lpm)
-                .status;
+            let status = if a.params.free_wall.is_some() && a.stall_band.is_none() {
+                // The free wall's band, read at this flow: the model's own output.
+                let rho = scene.sim.air_density;
+                let stalls = crate::rod::start::in_free_wall_band(
+                    &a.params,
+                    rho,
+                    case.flow_lpm,
+                    a.initial_angle,
+                );
+                let band = stalls.then_some((case.flow_lpm, case.flow_lpm));
+                crate::actuator::Envelope::with_free_wall(h, a.preset, band)
+                    .classify(h, case.flow_lpm)
+                    .status
+            } else {
+                crate::actuator::Envelope::new(h, a.preset, a.stall_band)
+                    .classify(h, case.flow_lpm)
+                    .status
+            };
             // A flow the run itself shows dying out is not inside, whatever Ψ's table says.
             let envelope = if o.sustained == crate::analysis::Sustained::No
                 && status != crate::actuator::EnvelopeStatus::Stall
@@ -451,6 +466,18 @@ pub fn figure(rows: &[Row], measured: &[Measured]) -> FrequencyVsFlow {
             .position(|s| *s == name)
             .unwrap_or(scenes.len())
     };
+    let mut pairs: Vec<(&str, &str)> = Vec::new();
+    for r in rows {
+        if !pairs.contains(&(r.scene.as_str(), r.actuator.as_str())) {
+            pairs.push((&r.scene, &r.actuator));
+        }
+    }
+    let pair_index = |scene: &str, actuator: &str| {
+        pairs
+            .iter()
+            .position(|p| *p == (scene, actuator))
+            .unwrap_or(pairs.len())
+    };
     let mut segment_counts: Vec<usize> = rows
         .iter()
         .filter(|r| r.case.engine == Engine::Rapier)
@@ -464,7 +491,12 @@ pub fn figure(rows: &[Row], measured: &[Measured]) -> FrequencyVsFlow {
             .any(|q| q.scene == r.scene && q.actuator != r.actuator)
     });
     for r in rows {
-        let mut label = format!("{} {}", r.scene, r.case.engine.name());
+        // The scene's name only where there are several.
+        let mut label = if scenes.len() > 1 || !multi_actuator {
+            format!("{} {}", r.scene, r.case.engine.name())
+        } else {
+            r.case.engine.name().to_string()
+        };
         if r.case.engine == Engine::Rapier {
             let _ = write!(label, " N={}", r.case.segments);
         }
@@ -474,8 +506,13 @@ pub fn figure(rows: &[Row], measured: &[Measured]) -> FrequencyVsFlow {
         let idx = match model.iter().position(|(l, _)| *l == label) {
             Some(i) => i,
             None => {
-                // Colour per scene, solid rod and dashed Rapier, a marker per segment count.
-                let color = scene_index(&r.scene);
+                // Colour per scene (per actuator where a scene has several), solid rod and
+                // dashed Rapier, a marker per segment count.
+                let color = if multi_actuator {
+                    pair_index(&r.scene, &r.actuator)
+                } else {
+                    scene_index(&r.scene)
+                };
                 let marker = match r.case.engine {
                     Engine::Rod => 0,
                     Engine::Rapier => {
