@@ -7,6 +7,7 @@ mod cli;
 mod common;
 mod design;
 mod envelope;
+mod free_wall;
 mod fuzz;
 mod gait;
 mod golden;

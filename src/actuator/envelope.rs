@@ -230,10 +230,8 @@ impl Envelope {
 
     /// "40–50 L/min", the stall band, if any.
     pub fn describe_stall(&self) -> Option<String> {
-        self.stall_lpm.map(|(a, b)| match self.stall_source {
-            StallSource::FreeWall => format!("{}–{} L/min, the free wall's", num(a), num(b)),
-            _ => format!("{}–{} L/min", num(a), num(b)),
-        })
+        self.stall_lpm
+            .map(|(a, b)| format!("{}–{} L/min", num(a), num(b)))
     }
 }
 

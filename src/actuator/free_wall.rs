@@ -137,7 +137,7 @@ impl FreeWall {
 
     /// The default preload (m): [`Self::calibrated_preload`] of the default set at
     /// [`Self::CALIBRATION_LPM`], ρ = 1.2 kg/m³ and A = 2.8e-5 m² (a test recomputes it).
-    pub const DEFAULT_PRELOAD: f64 = 2.3508e-3;
+    pub const DEFAULT_PRELOAD: f64 = 2.3514e-3;
 
     /// A rigid, sealed wall: no lift, no leak; the paper's switch, all of Q through the open
     /// channel at ρQ²/A.

@@ -79,3 +79,38 @@ fn jet_view(
         radius: 0.35 * length,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn spec() -> ActuatorSpec {
+        crate::scene::Scene::parse(
+            std::path::Path::new("t.toml"),
+            "[[actuator]]\npreset = \"A\"\nflow_lpm = 60\n",
+            &Default::default(),
+        )
+        .expect("a one-actuator scene")
+        .actuators[0]
+            .clone()
+    }
+
+    #[test]
+    fn each_channel_blows_its_own_side_as_long_as_its_share() {
+        let a = spec();
+        let (tip, dir, lateral) = (Vec3::new(0.08, 0.0, 0.0), Vec3::X, Vec3::Y);
+        let q = 1.0e-3;
+        let (open, closed) = jet_views(&a, q, (0.75, 0.25), 1.0, tip, dir, lateral);
+        let (open, closed) = (open.unwrap(), closed.unwrap());
+        // The thrust is toward +lateral, so the open channel's air leaves toward −lateral and
+        // the closed channel's toward +lateral.
+        assert!(open.direction.dot(lateral) < 0.0 && closed.direction.dot(lateral) > 0.0);
+        assert!((open.length / closed.length - 3.0).abs() < 1e-5);
+        // A sealed wall: one plume, as long as before the free wall existed.
+        let (sealed, none) = jet_views(&a, q, (1.0, 0.0), 1.0, tip, dir, lateral);
+        assert!(none.is_none());
+        assert!((sealed.unwrap().length - 0.08 * 0.3).abs() < 1e-6);
+        // No flow: neither.
+        assert_eq!(jet_views(&a, 0.0, (0.5, 0.5), 1.0, tip, dir, lateral), (None, None));
+    }
+}

@@ -18,14 +18,38 @@ pub struct GaitMap {
     pub xs: Vec<f64>,
     /// Its values, increasing.
     pub ys: Vec<f64>,
-    /// Per case: x, y, forward speed (mm/s, `None`: no body or diverged), regime word.
+    /// Per case: x, y, the value coloured (`None`: none, or diverged), regime word.
     pub cells: Vec<(f64, f64, Option<f64>, &'static str)>,
+    /// What the cells' value is: the first body's forward speed, or for a scene without a
+    /// body the first actuator's frequency.
+    pub value: MapValue,
     /// Per case, in the order of `cells`: the members of a `--spread` found different regimes
     /// (the cell's letter gets a `*`). Empty without a spread.
     pub mixed: Vec<bool>,
     /// Per case, in the order of `cells`: some actuator is outside its measured envelope
     /// (the cell is shaded). Empty: none is.
     pub outside: Vec<bool>,
+}
+
+/// What a gait map's cells are coloured by.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum MapValue {
+    /// The first body's forward speed (mm/s), blue backward to red forward.
+    #[default]
+    Speed,
+    /// The first actuator's operating frequency (Hz), for a scene without a body: white at 0
+    /// to red; a cell where it does not sustain has none.
+    Frequency,
+}
+
+impl MapValue {
+    /// The scale's title.
+    pub fn title(self) -> &'static str {
+        match self {
+            Self::Speed => "speed (mm/s)",
+            Self::Frequency => "frequency (Hz)",
+        }
+    }
 }
 
 /// The shade over a cell outside the envelope.
@@ -148,11 +172,16 @@ impl Figure for GaitMap {
         }
         // Legend: the speed scale and the regime letters.
         let font = (FONT, 22).into_font();
-        side.draw(&Text::new("speed (mm/s)", (10, 30), font.clone()))
+        side.draw(&Text::new(self.value.title(), (10, 30), font.clone()))
             .map_err(msg)?;
         let (top, bottom) = (60, 330);
+        // A frequency is never negative: its scale runs from 0.
+        let s_min = match self.value {
+            MapValue::Speed => -1.0,
+            MapValue::Frequency => 0.0,
+        };
         for k in 0..=40 {
-            let s = 1.0 - 2.0 * k as f64 / 40.0;
+            let s = 1.0 - (1.0 - s_min) * k as f64 / 40.0;
             let y = top + (bottom - top) * k / 40;
             side.draw(&Rectangle::new(
                 [(20, y), (50, y + (bottom - top) / 40 + 1)],
@@ -160,9 +189,13 @@ impl Figure for GaitMap {
             ))
             .map_err(msg)?;
         }
-        for (s, y) in [(1.0, top), (0.0, (top + bottom) / 2), (-1.0, bottom)] {
+        let (mid, low) = (0.5 * (1.0 + s_min), s_min);
+        for (s, y) in [(1.0, top), (mid, (top + bottom) / 2), (low, bottom)] {
             side.draw(&Text::new(
-                format!("{:+.0}", s * vmax),
+                match self.value {
+                    MapValue::Speed => format!("{:+.0}", s * vmax),
+                    MapValue::Frequency => format!("{:.1}", s * vmax),
+                },
                 (58, y - 10),
                 font.clone(),
             ))

@@ -17,7 +17,7 @@ pub use convergence::{Convergence, ConvergenceSeries};
 pub use figures::{FrequencyVsFlow, HysteresisLoop, Series, Waveform, ZeroCrossingsPlot};
 pub use gait::{GaitDiagram, Trajectory};
 pub use gait_curve::{CurvePoint, GaitCurve};
-pub use gait_map::GaitMap;
+pub use gait_map::{GaitMap, MapValue};
 pub use run_dir::plot_run_dir;
 
 use std::path::Path;

@@ -294,6 +294,38 @@ fn jet_on_each_side_differs() {
 }
 
 #[test]
+fn a_venting_closed_channel_shows_a_second_plume() {
+    // A free wall lifted off its seat (or a stalled one) lets air out of both channels: the
+    // frame's counter jet is drawn as a second plume on the other side.
+    let mut r = renderer(W, H);
+    let none = r.render(&frame(None), &camera()).expect("render no jet");
+    let mut both = frame(Some(1.0));
+    let segs = both.actuators[0].segments.clone();
+    let tip = segs[SEGMENTS - 1].center
+        + segs[SEGMENTS - 1].rotation * Vec3::X * segs[SEGMENTS - 1].half_extents.x;
+    both.actuators[0].counter_jet = Some(jet(&segs, tip, -1.0));
+    let two = r.render(&both, &camera()).expect("render both");
+    let bluer = |a: &image::Rgba<u8>, b: &image::Rgba<u8>| {
+        i32::from(a[2]) - i32::from(a[0]) > i32::from(b[2]) - i32::from(b[0]) + 20
+    };
+    for s in [1.0, -1.0] {
+        let j = jet(&segs, tip, s);
+        let (x, y) = project(j.origin + j.direction * 0.012);
+        assert!(
+            bluer(two.get_pixel(x, y), none.get_pixel(x, y)),
+            "side {s}: {:?}",
+            two.get_pixel(x, y)
+        );
+    }
+    // A counter jet that is not finite is a bad frame, not a panic.
+    both.actuators[0].counter_jet = Some(JetView {
+        length: f32::NAN,
+        ..jet(&segs, tip, -1.0)
+    });
+    assert!(r.render(&both, &camera()).is_err());
+}
+
+#[test]
 fn channel_tint_colours_the_active_side() {
     let mut plain = renderer(W, H);
     let mut tinted = renderer_with(RenderSettings {

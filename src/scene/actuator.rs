@@ -264,18 +264,24 @@ fn validate_free_wall(
 ) -> Result<FreeWall> {
     let d = FreeWall::default();
     let f = |name: &str| format!("{at}.{name}");
-    let mm = |name: &str, v: Option<f64>, default: f64, lo_open: bool, hi: f64, why: &str| {
-        c.range(&f(name), v.unwrap_or(default * 1e3), 0.0, lo_open, hi, why)
-            .map(|v| v * 1e-3)
+    // A length given in mm, checked, in metres; the default (in metres) when absent.
+    let mm = |name: &str, v: Option<f64>, default: f64, lo_open: bool, hi: f64, why: &str| match v {
+        Some(v) => c.range(&f(name), v, 0.0, lo_open, hi, why).map(|v| v / 1e3),
+        None => Ok(default),
     };
-    let youngs_modulus = c.range(
-        &f("youngs_modulus_mpa"),
-        w.youngs_modulus_mpa.unwrap_or(d.youngs_modulus * 1e-6),
-        0.0,
-        true,
-        1e5,
-        "the print's Young's modulus in MPa (Table I: 1)",
-    )? * 1e6;
+    let youngs_modulus = match w.youngs_modulus_mpa {
+        Some(v) => {
+            c.range(
+                &f("youngs_modulus_mpa"),
+                v,
+                0.0,
+                true,
+                1e5,
+                "the print's Young's modulus in MPa (Table I: 1)",
+            )? * 1e6
+        }
+        None => d.youngs_modulus,
+    };
     let thickness = mm("thickness_mm", w.thickness_mm, d.thickness, true, 20.0, "the flap thickness in mm (default 1.0)")?;
     let free_length = mm("length_mm", w.length_mm, d.free_length, true, 100.0, "the free tip's length in mm (Fig. 7: 9)")?;
     let width = mm("width_mm", w.width_mm, d.width, true, 100.0, "the flap and channel width in mm (default 10)")?;
@@ -292,7 +298,7 @@ fn validate_free_wall(
             ),
         ));
     }
-    let preload = mm("preload_mm", w.preload_mm, d.preload, false, 100.0, "the seat preload in mm (default 2.3508, the flap lifting off at 40 L/min)")?;
+    let preload = mm("preload_mm", w.preload_mm, d.preload, false, 100.0, "the seat preload in mm (default 2.3514, the flap lifting off at 40 L/min)")?;
     let leak_ratio = c.range(
         &f("leak_ratio"),
         w.leak_ratio.unwrap_or(d.leak_ratio),

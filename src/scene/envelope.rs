@@ -179,7 +179,10 @@ impl ActuatorEnvelope {
         if self.flow_beyond_lpm > 0.0 {
             parts.push(self.extrapolation_note());
         }
-        if let Some(s) = &self.startup {
+        // In the free wall's band the stall says why it does not run.
+        let wall_stall =
+            self.status == EnvelopeStatus::Stall && self.stall_source == Some("free-wall");
+        if let Some(s) = self.startup.as_ref().filter(|_| !wall_stall) {
             parts.extend(startup_note(s));
         }
         parts.join("; ")
@@ -203,6 +206,9 @@ impl ActuatorEnvelope {
     /// "Model A's measured 30–60 L/min (stall band 40–50 L/min)".
     pub fn range(&self) -> String {
         match &self.stall_text {
+            Some(b) if self.stall_source == Some("free-wall") => {
+                format!("{} (the free wall's stop band {b})", self.range_text)
+            }
             Some(b) => format!("{} (stall band {b})", self.range_text),
             None => self.range_text.clone(),
         }
@@ -375,9 +381,15 @@ fn actuator_envelope_cached(scene: &Scene, i: usize, cache: &mut Cache) -> Actua
     });
     // In the free wall's band the rod stops by the wall's doing: a stall, not a failure to
     // sustain.
-    let wall_stall = wall_bands.is_some() && worst.status == EnvelopeStatus::Stall;
+    // It says why the rod stops, which "extrapolated" and "no-sustain" would not.
+    let wall_stall = hi > 0.0
+        && wall_bands.as_ref().is_some_and(|b| {
+            b.iter()
+                .any(|&(x, y)| [lo, hi].iter().any(|q| (x..=y).contains(q)) || (lo < x && hi > y))
+        });
     let status = match startup {
-        Some(s) if !s.sustains && !wall_stall => EnvelopeStatus::NoSustain,
+        _ if wall_stall => EnvelopeStatus::Stall,
+        Some(s) if !s.sustains => EnvelopeStatus::NoSustain,
         Some(s) if !s.starts_from_rest => worst.status.max(EnvelopeStatus::NoStart),
         _ => worst.status,
     };

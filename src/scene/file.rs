@@ -303,7 +303,7 @@ pub struct FreeWallFile {
     pub discharge_coefficient: Option<f64>,
     /// Tip land that sees the tip-passage velocity (mm). Default 1 (assumed).
     pub land_mm: Option<f64>,
-    /// Seat preload (mm): the one calibrated constant. Default 2.3508, the flap lifting off at
+    /// Seat preload (mm): the one calibrated constant. Default 2.3514, the flap lifting off at
     /// 40 L/min.
     pub preload_mm: Option<f64>,
 }

@@ -291,17 +291,20 @@ fn rows_of(scene: &Scene, case: &Case, oscillations: Vec<Oscillation>) -> Vec<Ro
         .zip(oscillations)
         .map(|(a, o)| {
             let h = &a.params.hysteresis;
-            let status = if a.params.free_wall.is_some() && a.stall_band.is_none() {
-                // The free wall's band, read at this flow: the model's own output.
-                let rho = scene.sim.air_density;
-                let stalls = crate::rod::start::in_free_wall_band(
+            // In the free wall's band (the model's own output) the reason it stops is the
+            // stall, wherever Ψ comes from.
+            let wall_stall = a.params.free_wall.is_some()
+                && a.stall_band.is_none()
+                && crate::rod::start::in_free_wall_band(
                     &a.params,
-                    rho,
+                    scene.sim.air_density,
                     case.flow_lpm,
                     a.initial_angle,
                 );
-                let band = stalls.then_some((case.flow_lpm, case.flow_lpm));
-                crate::actuator::Envelope::with_free_wall(h, a.preset, band)
+            let status = if wall_stall {
+                crate::actuator::EnvelopeStatus::Stall
+            } else if a.params.free_wall.is_some() && a.stall_band.is_none() {
+                crate::actuator::Envelope::with_free_wall(h, a.preset, None)
                     .classify(h, case.flow_lpm)
                     .status
             } else {

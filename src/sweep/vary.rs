@@ -418,6 +418,18 @@ pub fn row_line(scene: &Scene, r: &VaryRow, spread: bool) -> String {
 /// The gait map of a two-field sweep from its rows (the sweep itself draws the map from its
 /// CSV's text, as `merge` does: [`figure_from_csv`]).
 pub fn gait_map(vary: &[Vary], rows: &[VaryRow]) -> GaitMap {
+    // A scene without a body: the first actuator's frequency where it sustains.
+    let no_body = rows
+        .iter()
+        .all(|r| r.result.as_ref().map_or(true, |x| x.rig.is_none()));
+    let value = |r: &VaryRow| {
+        if no_body {
+            let o = r.result.as_ref().ok()?.oscillations.first()?;
+            o.sustained.is_yes().then_some(o.frequency_hz).flatten()
+        } else {
+            r.speed_mm_s()
+        }
+    };
     GaitMap {
         x_label: vary[0].path.clone(),
         y_label: vary[1].path.clone(),
@@ -425,12 +437,17 @@ pub fn gait_map(vary: &[Vary], rows: &[VaryRow]) -> GaitMap {
         ys: vary[1].values.clone(),
         cells: rows
             .iter()
-            .map(|r| (r.values[0], r.values[1], r.speed_mm_s(), r.regime()))
+            .map(|r| (r.values[0], r.values[1], value(r), r.regime()))
             .collect(),
+        value: if no_body {
+            crate::plot::MapValue::Frequency
+        } else {
+            crate::plot::MapValue::Speed
+        },
         mixed: rows.iter().map(VaryRow::regimes_differ).collect(),
         outside: rows
             .iter()
-            .map(|r| r.envelope != crate::actuator::EnvelopeStatus::Inside)
+            .map(|r| r.envelope > crate::actuator::EnvelopeStatus::NoStart)
             .collect(),
     }
 }
@@ -446,6 +463,8 @@ struct CsvCases {
 struct CsvCase {
     values: Vec<f64>,
     speed: Option<f64>,
+    /// The first actuator's frequency where it sustains (Hz).
+    frequency: Option<f64>,
     bounds: Option<(f64, f64)>,
     regime: &'static str,
     mixed: bool,
@@ -480,6 +499,12 @@ impl CsvCases {
             col("mean_speed_mm_s_hi"),
         );
         let (agrees, envelope) = (col("regime_agrees"), col("envelope"));
+        // The first actuator's frequency and whether it sustained.
+        let freq = header.iter().position(|h| h.ends_with("_frequency_hz"));
+        let sustained = freq.and_then(|i| {
+            let name = header[i].strip_suffix("_frequency_hz")?;
+            col(&format!("{name}_sustained"))
+        });
         let mut cases = Vec::new();
         for line in lines.filter(|l| !l.is_empty()) {
             let c: Vec<&str> = line.split(',').collect();
@@ -497,10 +522,12 @@ impl CsvCases {
             cases.push(CsvCase {
                 values,
                 speed: number(speed),
+                frequency: number(freq).filter(|_| cell(sustained) == Some("yes")),
                 bounds: number(lo).zip(number(hi)),
                 regime: regime_word(cell(Some(n))?),
                 mixed: cell(agrees) == Some("false"),
-                outside: cell(envelope).is_some_and(|v| v != "inside"),
+                // A flow it only would not start from rest at is within the envelope.
+                outside: cell(envelope).is_some_and(|v| v != "inside" && v != "no-start"),
             });
         }
         Some(Self {
@@ -526,6 +553,11 @@ pub fn gait_map_from_csv(text: &str) -> Option<GaitMap> {
     }
     xs.sort_by(f64::total_cmp);
     ys.sort_by(f64::total_cmp);
+    // No body (no speed in any row, and the regimes an actuator on a fixed base has): the map
+    // colours the first actuator's frequency.
+    let no_body = t.cases.iter().all(|c| {
+        c.speed.is_none() && matches!(c.regime, "vibrating" | "parked" | "diverged")
+    });
     Some(GaitMap {
         x_label,
         y_label,
@@ -534,8 +566,16 @@ pub fn gait_map_from_csv(text: &str) -> Option<GaitMap> {
         cells: t
             .cases
             .iter()
-            .map(|c| (c.values[0], c.values[1], c.speed, c.regime))
+            .map(|c| {
+                let v = if no_body { c.frequency } else { c.speed };
+                (c.values[0], c.values[1], v, c.regime)
+            })
             .collect(),
+        value: if no_body {
+            crate::plot::MapValue::Frequency
+        } else {
+            crate::plot::MapValue::Speed
+        },
         mixed: t.cases.iter().map(|c| c.mixed).collect(),
         outside: t.cases.iter().map(|c| c.outside).collect(),
     })
