@@ -20,7 +20,7 @@ fn main() {
         println!("lift-off at {:.2} L/min", m3s_to_lpm(q));
     }
     println!("\n  Q (L/min)   lift   thrust factor   open/closed share");
-    for lpm in (20..=80).step_by(5) {
+    for lpm in (20..=80).step_by(5).chain([100, 120, 150]) {
         let s = w.split(lpm_to_m3s(lpm as f64), AIR_DENSITY, area);
         let (o, c) = s.shares();
         println!(
