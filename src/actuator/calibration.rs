@@ -50,6 +50,9 @@ pub struct ChainCalibration {
     pub joint_damping: f64,
     /// Mass scale α relative to the uniform bar with the rod's inertia (1 for N = 1).
     pub mass_scale: f64,
+    /// Joint 0's (the clamp's) stiffness and damping over the others': 1 for the calibrated
+    /// chain, 2 for a beam ([`Self::beam`]).
+    pub clamp_factor: f64,
 }
 
 /// The linearised chain in joint coordinates: M q'' + D q' + K q = F·l·g for a tip force F.
@@ -163,7 +166,91 @@ impl ChainCalibration {
             joint_stiffness: kappa,
             joint_damping: damping / stiffness * kappa,
             mass_scale: alpha,
+            clamp_factor: 1.0,
         }
+    }
+
+    /// An `n`-segment discretisation of a clamped-free Euler–Bernoulli beam of length `length`
+    /// (m) with `props` (EI, μ), damped to the first-mode damping ratio `zeta` (the rod's).
+    ///
+    /// Each segment carries μ·h (h = l/N), as a thin bar (J = μh³/12), and each joint between
+    /// two segments EI/h: it stands for the curvature over the half segments either side of it.
+    /// The clamp's joint stands for the half segment on one side only, so it carries **2EI/h**.
+    /// With it the natural frequencies and the static tip deflection converge as O(1/N²)
+    /// (a uniform clamp joint, EI/h, would give O(1/N)); the tip needs no treatment, as the
+    /// curvature vanishes at a free end. Damping is stiffness-proportional, D = β·K, with β set
+    /// so that the discrete chain's first mode has `zeta`; mode n then has ζ·ωₙ/ω₁ (6.3ζ and
+    /// 17.5ζ for the second and third).
+    pub fn beam(length: f64, props: &super::BeamProps, zeta: f64, n: usize) -> Self {
+        assert!(n >= 1, "a chain has at least one segment");
+        let h = length / n as f64;
+        let (m, j) = (props.mu * h, props.mu * h * h * h / 12.0);
+        let kappa = props.ei / h;
+        let mut c = Self {
+            segments: n,
+            segment_length: h,
+            segment_mass: m,
+            segment_inertia: j,
+            joint_stiffness: kappa,
+            joint_damping: 0.0,
+            mass_scale: 1.0,
+            clamp_factor: 2.0,
+        };
+        let omega1 = c.first_natural_frequency() * std::f64::consts::TAU;
+        c.joint_damping = 2.0 * zeta / omega1 * kappa;
+        c
+    }
+
+    /// The chain for an actuator: a beam for `model = "beam"`, the calibrated chain otherwise.
+    pub fn for_model(p: &super::ActuatorParams, model: &super::Model, n: usize) -> Self {
+        match model {
+            super::Model::Chain => Self::for_params(p, n),
+            super::Model::Beam(b) => Self::beam(p.length, b, p.damping_ratio(), n),
+        }
+    }
+
+    /// Joint `j`'s torsional stiffness (N·m/rad).
+    pub fn stiffness_at(&self, j: usize) -> f64 {
+        if j == 0 {
+            self.clamp_factor * self.joint_stiffness
+        } else {
+            self.joint_stiffness
+        }
+    }
+
+    /// Joint `j`'s torsional damping (N·m·s/rad).
+    pub fn damping_at(&self, j: usize) -> f64 {
+        if j == 0 {
+            self.clamp_factor * self.joint_damping
+        } else {
+            self.joint_damping
+        }
+    }
+
+    /// The linearised chain's natural frequencies (Hz), lowest first: K·v = ω²·M·v solved as
+    /// the symmetric S = K^(−½)·M·K^(−½) (K is diagonal), by Jacobi rotations.
+    pub fn natural_frequencies(&self) -> Vec<f64> {
+        let m = self.matrices();
+        let n = m.n;
+        let mut a: Vec<f64> = (0..n * n)
+            .map(|i| m.mass[i] / (m.stiffness[i / n] * m.stiffness[i % n]).sqrt())
+            .collect();
+        jacobi_eigenvalues(&mut a, n);
+        let mut w: Vec<f64> = (0..n)
+            .map(|i| (1.0 / a[i * n + i]).sqrt() / std::f64::consts::TAU)
+            .collect();
+        w.sort_by(f64::total_cmp);
+        w
+    }
+
+    /// The linearised chain's first natural frequency (Hz).
+    pub fn first_natural_frequency(&self) -> f64 {
+        let m = self.matrices();
+        let n = m.n;
+        let scaled: Vec<f64> = (0..n * n)
+            .map(|i| m.mass[i] / (m.stiffness[i / n] * m.stiffness[i % n]).sqrt())
+            .collect();
+        lowest_eigenvalue(&scaled, n, 1.0).sqrt() / std::f64::consts::TAU
     }
 
     /// Calibrates for the given rod parameters.
@@ -182,8 +269,8 @@ impl ChainCalibration {
                 self.segment_mass,
                 self.segment_inertia,
             ),
-            stiffness: vec![self.joint_stiffness; n],
-            damping: vec![self.joint_damping; n],
+            stiffness: (0..n).map(|j| self.stiffness_at(j)).collect(),
+            damping: (0..n).map(|j| self.damping_at(j)).collect(),
             chord: (0..n).map(|j| (n - j) as f64 / n as f64).collect(),
         }
     }
@@ -194,7 +281,10 @@ impl ChainCalibration {
     /// way the paper's experimenter deflects the actuator.
     pub fn initial_joint_angles(&self, chord_angle: f64) -> Vec<f64> {
         let n = self.segments;
-        let shape: Vec<f64> = (0..n).map(|j| (n - j) as f64).collect();
+        // The tip force's moment at joint j over its stiffness.
+        let shape: Vec<f64> = (0..n)
+            .map(|j| (n - j) as f64 * self.joint_stiffness / self.stiffness_at(j))
+            .collect();
         if chord_angle == 0.0 {
             return vec![0.0; n];
         }
@@ -213,6 +303,43 @@ impl ChainCalibration {
         }
         let s = 0.5 * (lo + hi) * chord_angle.signum();
         shape.iter().map(|x| x * s).collect()
+    }
+}
+
+/// Overwrites the symmetric `n`×`n` matrix `a` (row-major) with its eigenvalues on the
+/// diagonal, by cyclic Jacobi rotations (a fixed number of sweeps at most, so deterministic).
+fn jacobi_eigenvalues(a: &mut [f64], n: usize) {
+    for _ in 0..100 {
+        let off: f64 = (0..n)
+            .flat_map(|p| ((p + 1)..n).map(move |q| (p, q)))
+            .map(|(p, q)| a[p * n + q] * a[p * n + q])
+            .sum();
+        let diag: f64 = (0..n).map(|p| a[p * n + p] * a[p * n + p]).sum();
+        if off <= 1e-30 * diag {
+            break;
+        }
+        for p in 0..n {
+            for q in (p + 1)..n {
+                let apq = a[p * n + q];
+                if apq == 0.0 {
+                    continue;
+                }
+                let theta = (a[q * n + q] - a[p * n + p]) / (2.0 * apq);
+                let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
+                let c = 1.0 / (t * t + 1.0).sqrt();
+                let s = t * c;
+                for k in 0..n {
+                    let (akp, akq) = (a[k * n + p], a[k * n + q]);
+                    a[k * n + p] = c * akp - s * akq;
+                    a[k * n + q] = s * akp + c * akq;
+                }
+                for k in 0..n {
+                    let (apk, aqk) = (a[p * n + k], a[q * n + k]);
+                    a[p * n + k] = c * apk - s * aqk;
+                    a[q * n + k] = s * apk + c * aqk;
+                }
+            }
+        }
     }
 }
 

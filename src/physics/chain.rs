@@ -141,7 +141,7 @@ impl ActuatorBody {
         contacts: Contacts,
     ) -> Self {
         let colliders = contacts != Contacts::None;
-        let cal = ChainCalibration::for_params(&spec.params, spec.segments);
+        let cal = ChainCalibration::for_model(&spec.params, &spec.model, spec.segments);
         let frame = crate::frame::actuator_frame(spec);
         let pivot = spec.base.as_vec3();
         let h = cal.segment_length as f32;
@@ -221,7 +221,8 @@ impl ActuatorBody {
         let mprops = MassProperties::new(Vec3::ZERO, m, principal);
 
         let q0 = cal.initial_joint_angles(spec.initial_angle);
-        let d_entry = (cal.joint_damping - cal.joint_stiffness * dt / substeps as f64) as f32;
+        // Joint j's damping less the κ·dt its implicit spring adds (module docs).
+        let d_entry = |j: usize| (cal.damping_at(j) - cal.stiffness_at(j) * dt / substeps as f64) as f32;
         let mut segments = Vec::with_capacity(spec.segments);
         let mut tip_collider = None;
         let mut tip_anchor = None;
@@ -266,8 +267,8 @@ impl ActuatorBody {
                 // (module docs, "Friction").
                 let joint = joint.motor_model(MotorModel::ForceBased).motor_position(
                     0.0,
-                    cal.joint_stiffness as f32,
-                    d_entry,
+                    cal.stiffness_at(i) as f32,
+                    d_entry(i),
                 );
                 world.impulse_joints.insert(parent, body, joint, true);
                 tip_anchor = Some((parent, anchor1));
@@ -299,9 +300,9 @@ impl ActuatorBody {
                     continue; // the root, or another actuator on the same body
                 };
                 // The straight pose (coordinate 0) is the spring's rest.
-                link.joint.set_spring(3, cal.joint_stiffness as f32, 0.0);
+                link.joint.set_spring(3, cal.stiffness_at(k) as f32, 0.0);
                 disp[link.assembly_id()] = q0[k] as f32;
-                dofs.push(link.assembly_id());
+                dofs.push((link.assembly_id(), k));
             }
             assert_eq!(
                 dofs.len(),
@@ -310,8 +311,8 @@ impl ActuatorBody {
             );
             let root_dofs = mb.ndofs() - mb.links().skip(1).map(|l| l.joint.ndofs()).sum::<usize>();
             for (k, d) in mb.damping_mut().iter_mut().enumerate() {
-                if dofs.contains(&k) {
-                    *d = d_entry;
+                if let Some(&(_, j)) = dofs.iter().find(|(dof, _)| *dof == k) {
+                    *d = d_entry(j);
                 } else if k < root_dofs {
                     // A free body's own coordinates: no joint damping.
                     *d = 0.0;

@@ -198,7 +198,7 @@ fn table_com_by_hand(s: &crate::scene::Scene) -> DVec3 {
     let body = &s.solids[0];
     let (mut m, mut mc) = (body.mass, body.position * body.mass);
     for a in &s.actuators {
-        let cal = ChainCalibration::for_params(&a.params, a.segments);
+        let cal = ChainCalibration::for_model(&a.params, &a.model, a.segments);
         let h = a.params.length / a.segments as f64;
         m += CLAMP_MASS;
         mc += a.base * CLAMP_MASS;

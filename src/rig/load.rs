@@ -65,7 +65,7 @@ pub struct LoadCapacity {
 
 /// Mass the simulation gives actuator `a`'s chain (kg).
 pub fn leg_mass(a: &ActuatorSpec) -> f64 {
-    let c = ChainCalibration::for_params(&a.params, a.segments);
+    let c = ChainCalibration::for_model(&a.params, &a.model, a.segments);
     c.segment_mass * a.segments as f64
 }
 

@@ -3,14 +3,14 @@
 
 use glam::DVec3;
 
-use super::file::{ActuatorFile, FreeWallFile};
+use super::file::{ActuatorFile, BeamFile, FreeWallFile};
 use super::solid::SolidSpec;
 use super::supply::Feed;
 use super::validate::{
     ActuatorSpec, Checker, DEFAULT_SEGMENTS, MAX_SEGMENTS, SimParams, check_name,
 };
 use crate::actuator::{
-    ActuatorParams, FreeWall, Hysteresis, PRESET_NAMES, Preset, PsiExtrapolation, lpm_to_m3s,
+    ActuatorParams, BeamProps, FreeWall, Hysteresis, Model, PRESET_NAMES, Section, Preset, PsiExtrapolation, lpm_to_m3s,
 };
 use crate::error::Result;
 
@@ -202,6 +202,36 @@ pub(super) fn validate_actuator(
         }
         _ => None,
     };
+    let model = match a.model.as_deref() {
+        None | Some("chain") => {
+            if a.beam.is_some() {
+                return Err(c.err(
+                    &f("beam"),
+                    "is set, but the actuator is a chain: add `model = \"beam\"` or remove [actuator.beam]",
+                ));
+            }
+            Model::Chain
+        }
+        Some("beam") => {
+            let rod = ActuatorParams {
+                length,
+                inertia,
+                stiffness,
+                damping,
+                channel_area,
+                hysteresis: hysteresis.clone(),
+                free_wall: None,
+            };
+            let section = (thickness, width);
+            Model::Beam(validate_beam(c, &f("beam"), a.beam.as_ref(), &rod, section)?)
+        }
+        Some(other) => {
+            return Err(c.err(
+                &f("model"),
+                format!("unknown model `{other}`: use \"chain\" (calibrated to the rod, the default) or \"beam\" (a discretised Euler–Bernoulli beam)"),
+            ));
+        }
+    };
     let foot_ratchet = c.range(
         &f("foot_ratchet"),
         a.foot_ratchet.unwrap_or(1.0),
@@ -251,6 +281,7 @@ pub(super) fn validate_actuator(
         width,
         mount: mount.map(|m| m.0),
         foot_ratchet,
+        model,
     })
 }
 
@@ -327,4 +358,73 @@ fn validate_free_wall(
         land,
         preload,
     })
+}
+
+/// `[actuator.beam]` (field prefix `at`) of an actuator with rod parameters `rod` and outer
+/// section `(thickness, width)` (m) into its EI and μ.
+fn validate_beam(
+    c: &Checker,
+    at: &str,
+    b: Option<&BeamFile>,
+    rod: &ActuatorParams,
+    (thickness, width): (f64, f64),
+) -> Result<BeamProps> {
+    let empty = BeamFile::default();
+    let b = b.unwrap_or(&empty);
+    let f = |name: &str| format!("{at}.{name}");
+    match b.source.as_deref() {
+        None | Some("table") => {
+            for (name, set) in [
+                ("youngs_modulus_mpa", b.youngs_modulus_mpa.is_some()),
+                ("density_kg_m3", b.density_kg_m3.is_some()),
+                ("shell_mm", b.shell_mm.is_some()),
+            ] {
+                if set {
+                    return Err(c.err(
+                        &f(name),
+                        "is only used with source = \"material\": set it, or remove this field",
+                    ));
+                }
+            }
+            Ok(BeamProps::from_table(rod))
+        }
+        Some("material") => {
+            let e = c.range(
+                &f("youngs_modulus_mpa"),
+                b.youngs_modulus_mpa.unwrap_or(1.0),
+                0.0,
+                true,
+                1e5,
+                "the print's Young's modulus in MPa (Table I: 1)",
+            )? * 1e6;
+            let density = c.range(
+                &f("density_kg_m3"),
+                b.density_kg_m3.unwrap_or(1150.0),
+                0.0,
+                true,
+                30000.0,
+                "the print's density in kg/m³ (an elastomer resin: about 1150)",
+            )?;
+            let shell = match b.shell_mm {
+                Some(v) => c.range(&f("shell_mm"), v, 0.0, false, 100.0, "the shell around the channels in mm (default 1)")? / 1e3,
+                None => 1e-3,
+            };
+            let section = Section {
+                thickness,
+                width,
+                shell,
+                channel_area: rod.channel_area,
+            };
+            BeamProps::from_material(e, density, &section).map_err(|m| {
+                c.err(
+                    &f("source"),
+                    format!("{m}: make `thickness_mm`/`width_mm` larger, or `shell_mm` or `channel_area` smaller"),
+                )
+            })
+        }
+        Some(other) => Err(c.err(
+            &f("source"),
+            format!("unknown source `{other}`: use \"table\" (EI = k·l/4, μ = 3I/l³, the default) or \"material\" (E, density and section)"),
+        )),
+    }
 }

@@ -273,9 +273,30 @@ pub struct ActuatorFile {
     /// forward relative to its body (along the body's `forward`) is this fraction of its
     /// friction otherwise. Default 1 (an isotropic foot); mounted actuators only.
     pub foot_ratchet: Option<f64>,
+    /// "chain" (default: segments calibrated to the rod's static bend, first mode and damping)
+    /// or "beam" (a discretised Euler–Bernoulli beam, `crate::actuator::ChainCalibration::beam`).
+    pub model: Option<String>,
+    /// `[actuator.beam]`: where a beam's EI and μ come from (`model = "beam"` only).
+    pub beam: Option<BeamFile>,
     /// `[actuator.free_wall]`: the free wall as a mechanism that splits the flow between the
     /// two channels (`crate::actuator::FreeWall`). Default: none, a rigid sealed wall.
     pub free_wall: Option<FreeWallFile>,
+}
+
+/// `[actuator.beam]`: a beam actuator's bending stiffness and mass per length.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BeamFile {
+    /// "table" (default: EI = k·l/4 and μ = 3I/l³ from the rod's k and I) or "material" (from
+    /// E, the density and the section).
+    pub source: Option<String>,
+    /// E of the print (MPa), for "material". Default 1 (Table I).
+    pub youngs_modulus_mpa: Option<f64>,
+    /// The print's density (kg/m³), for "material". Default 1150 (assumed: a photopolymer
+    /// elastomer).
+    pub density_kg_m3: Option<f64>,
+    /// The shell around the two channels (mm), for "material". Default 1 (assumed).
+    pub shell_mm: Option<f64>,
 }
 
 /// `[actuator.free_wall]`: the free tip of the inner wall (Fig. 7), in the paper's units. Every

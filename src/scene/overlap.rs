@@ -47,7 +47,7 @@ enum Owner {
 
 /// Centre and orientation of each segment of `a` at t = 0, base to tip (m).
 fn initial_segments(a: &ActuatorSpec) -> Vec<(DVec3, DQuat)> {
-    let cal = ChainCalibration::for_params(&a.params, a.segments);
+    let cal = ChainCalibration::for_model(&a.params, &a.model, a.segments);
     let h = cal.segment_length;
     // The straight actuator's frame: x = axis, y = lateral, z = bending normal.
     let q0 = crate::frame::actuator_frame(a).as_dquat();

@@ -195,6 +195,8 @@ pub struct ActuatorSpec {
     /// Directional foot: the tip's friction while it moves forward relative to its body is
     /// this fraction (0…1] of its friction otherwise; 1 is an isotropic foot.
     pub foot_ratchet: f64,
+    /// How its chain is built: calibrated to the rod (default) or a discretised beam.
+    pub model: crate::actuator::Model,
 }
 
 impl ActuatorSpec {
