@@ -2,6 +2,7 @@
 //! references, the CLI on the real binary, rendering on the machine's adapter.
 
 mod calibration;
+mod beam;
 mod chain;
 mod cli;
 mod common;

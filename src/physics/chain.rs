@@ -118,6 +118,9 @@ pub struct ActuatorBody {
     pub calibration: ChainCalibration,
     /// The jet (thrust and hysteresis switch).
     pub jet: Jet,
+    /// A constant force on the tip (N, world frame) besides the jet: a dead load
+    /// ([`super::Sim::set_tip_load`]); zero unless set.
+    pub tip_load: glam::Vec3,
     pub(crate) segments: Vec<RigidBodyHandle>,
     /// The tip segment's collider; none where the actuator can touch nothing.
     pub(crate) tip_collider: Option<ColliderHandle>,
@@ -127,6 +130,48 @@ pub struct ActuatorBody {
 }
 
 impl ActuatorBody {
+    /// Puts the chain at rest in the pose of relative joint angles `q` (rad, base to tip, 0
+    /// straight). `Err` says why it cannot: the wrong count, or a rig's tip segment on its
+    /// impulse joint, which is not a coordinate of the multibody.
+    pub(crate) fn set_joint_angles(
+        &self,
+        world: &mut PhysicsWorld,
+        q: &[f64],
+    ) -> std::result::Result<(), String> {
+        if q.len() != self.segments.len() {
+            return Err(format!(
+                "{} joint angles for {} segments",
+                q.len(),
+                self.segments.len()
+            ));
+        }
+        let link = *world
+            .multibody_joints
+            .rigid_body_link(self.segments[0])
+            .ok_or("the chain is not a multibody")?;
+        let mb = world
+            .multibody_joints
+            .get_multibody_mut(link.multibody)
+            .ok_or("the chain's multibody is gone")?;
+        let mut disp = vec![0.0f32; mb.ndofs()];
+        let mut set = 0;
+        for l in mb.links() {
+            if let Some(k) = self.segments.iter().position(|s| *s == l.rigid_body_handle()) {
+                // The revolute's one coordinate (AngX, as its spring in `insert`).
+                disp[l.assembly_id()] = q[k] as f32 - l.joint.coords()[3];
+                set += 1;
+            }
+        }
+        if set != q.len() {
+            return Err("the tip segment of a rig is not a multibody coordinate".into());
+        }
+        mb.apply_displacements(&disp);
+        mb.generalized_velocity_mut().fill(0.0);
+        mb.forward_kinematics(&world.bodies, true);
+        mb.update_rigid_bodies(&mut world.bodies, true);
+        Ok(())
+    }
+
     /// Inserts the actuator into `world`, bent to its initial chord angle through the joint
     /// coordinates and forward kinematics. Without `colliders` (an actuator that can touch
     /// nothing) neither its base nor its segments get one: their masses are set explicitly, so
@@ -342,6 +387,7 @@ impl ActuatorBody {
             spec: spec.clone(),
             calibration: cal,
             jet,
+            tip_load: glam::Vec3::ZERO,
             segments,
             tip_collider,
             root: base,

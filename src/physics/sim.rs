@@ -163,6 +163,22 @@ impl Sim {
         self.worlds[w].set_flow(k, q, None);
     }
 
+    /// Puts a constant force `force` (N, world frame) on actuator `i`'s tip from the next step
+    /// on, besides its jet: a dead load, as a test of the chain against the elastica applies.
+    /// Zero removes it.
+    pub fn set_tip_load(&mut self, i: usize, force: glam::DVec3) {
+        let (w, k) = self.actuator_at[i];
+        self.worlds[w].actuators[k].tip_load = force.as_vec3();
+    }
+
+    /// Puts actuator `i`'s chain at rest in the pose of relative joint angles `q` (rad, base to
+    /// tip; 0 is straight), e.g. a mode shape. `Err` for the wrong number of angles, or for a
+    /// rig's leg, whose tip segment is not a coordinate of the chain's multibody.
+    pub fn set_joint_angles(&mut self, i: usize, q: &[f64]) -> std::result::Result<(), String> {
+        let (w, k) = self.actuator_at[i];
+        self.worlds[w].set_joint_angles(k, q)
+    }
+
     /// Height of the scene's reference plane (m), if any.
     pub fn plane_y(&self) -> Option<f64> {
         self.plane_y

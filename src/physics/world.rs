@@ -307,6 +307,12 @@ impl World {
     }
 
     /// The Rapier world, to read (contacts, colliders) for the overlays.
+    /// Actuator `k`'s chain put at rest at joint angles `q` ([`ActuatorBody::set_joint_angles`]).
+    pub(super) fn set_joint_angles(&mut self, k: usize, q: &[f64]) -> std::result::Result<(), String> {
+        let (actuators, world) = (&self.actuators, &mut self.world);
+        actuators[k].set_joint_angles(world, q)
+    }
+
     pub(super) fn physics(&self) -> &PhysicsWorld {
         &self.world
     }
@@ -575,7 +581,10 @@ impl World {
         }
         for a in &self.actuators {
             let (tip, _, lateral) = a.tip(&self.world.bodies);
-            let force = lateral * a.jet.step_thrust() as f32; // 0 when stalled
+            let mut force = lateral * a.jet.step_thrust() as f32; // 0 when stalled
+            if a.tip_load != glam::Vec3::ZERO {
+                force += a.tip_load;
+            }
             let rb = &mut self.world.bodies[*a.segments.last().expect("at least one segment")];
             // Rapier keeps user forces until reset: clear both, then apply this step's thrust.
             rb.reset_forces(false);
