@@ -26,6 +26,7 @@ fn sweep(c: &mut Criterion) {
         engines: vec![Engine::Rod],
         segments: vec![1],
         flows: FlowRange::parse("10:80:2.5").expect("valid").flows(),
+        sets: Vec::new(),
     };
     let mut g = c.benchmark_group("sweep");
     g.bench_function("rod_4_models_29_flows_2_threads", |b| {

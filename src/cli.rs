@@ -594,9 +594,10 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             };
             crate::sweep::check_segments(&segments, "--segments")?;
             let jobs = crate::sweep::worker_count(jobs, "--jobs")?;
+            // `--set` applies to every case, as it does with --vary.
             let scenes = scenes
                 .iter()
-                .map(|p| Scene::load(p, &Overrides::default()))
+                .map(|p| Scene::load_with_sets(p, &Overrides::default(), &set))
                 .collect::<Result<Vec<_>, _>>()?;
             let measured = match &measured {
                 Some(p) => read_measured(p)?,
@@ -608,6 +609,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                 engines,
                 segments,
                 flows: flow.flows(),
+                sets: set.iter().map(SetField::arg).collect(),
             };
             let bar = progress_bar("sweep");
             let started = std::time::Instant::now();

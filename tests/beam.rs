@@ -246,3 +246,73 @@ fn the_rapier_beam_under_a_dead_tip_load_follows_the_elastica_to_60_degrees() {
         }
     }
 }
+
+#[test]
+fn a_flow_sweep_and_run_reach_the_beam_through_set_and_the_rod_engine_refuses_it() {
+    use crate::cli::{error_line, jetflex, stderr};
+    let tmp = tempfile::tempdir().unwrap();
+    let freq = |args: &[&str]| {
+        let out = tmp.path().join(format!("o{}", args.len()));
+        let mut all = vec!["sweep", "--flow", "60", "--engine", "rapier", "--segments", "16"];
+        all.extend_from_slice(args);
+        let scene = crate::common::scene_arg("model_d.toml");
+        all.push(&scene);
+        let o_arg = out.to_str().unwrap().to_string();
+        all.extend_from_slice(&["--out", &o_arg]);
+        let o = jetflex(tmp.path(), &all);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let csv = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+        csv.lines().nth(1).unwrap().split(',').nth(5).unwrap().parse::<f64>().unwrap()
+    };
+    let chain = freq(&[]);
+    let beam = freq(&["--set", "actuator[*].model=\"beam\""]);
+    // The beam bends a third more under the jet than the rod-calibrated chain: it runs faster.
+    assert!(beam > chain * 1.02, "beam {beam} Hz, chain {chain} Hz");
+    let o = jetflex(
+        tmp.path(),
+        &[
+            "run",
+            &crate::common::scene_arg("model_d.toml"),
+            "--engine",
+            "rod",
+            "--set",
+            "actuator[*].model=\"beam\"",
+            "--no-render",
+            "--out",
+            tmp.path().join("rod").to_str().unwrap(),
+        ],
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(error_line(&o).contains("is a beam"), "{}", error_line(&o));
+    assert!(!tmp.path().join("rod").exists());
+}
+
+#[test]
+fn beam_fields_are_checked_where_they_are_written() {
+    let parse = |extra: &str| {
+        Scene::parse(
+            Path::new("t.toml"),
+            &format!("[[actuator]]\npreset = \"D\"\nflow_lpm = 60\n{extra}"),
+            &Overrides::default(),
+        )
+    };
+    for (extra, needle) in [
+        ("model = \"rod\"\n", "actuator[0].model"),
+        ("[actuator.beam]\nsource = \"table\"\n", "actuator[0].beam"),
+        ("model = \"beam\"\n[actuator.beam]\nsource = \"cad\"\n", "actuator[0].beam.source"),
+        ("model = \"beam\"\n[actuator.beam]\ndensity_kg_m3 = 1100\n", "actuator[0].beam.density_kg_m3"),
+        ("model = \"beam\"\nthickness_mm = 8\n[actuator.beam]\nsource = \"material\"\n", "central wall"),
+    ] {
+        let e = parse(extra).unwrap_err().to_string();
+        assert!(e.contains(needle) && !e.contains('\n'), "{extra}: {e}");
+    }
+    let m = parse("model = \"beam\"\n[actuator.beam]\nsource = \"material\"\n").unwrap();
+    match &m.actuators[0].model {
+        jetflex::actuator::Model::Beam(b) => {
+            // E·(box − channels) and ρ·area for the 12 × 10 mm section, 1 mm shell.
+            assert!((b.ei / (1e6 * 791.333e-12) - 1.0).abs() < 1e-5, "{}", b.ei);
+            assert!((b.mu - 1150.0 * 64e-6).abs() < 1e-12);
+        }
+        other => panic!("{other:?}"),
+    }
+}

@@ -29,6 +29,7 @@ fn sweep(
         engines: vec![engine],
         segments: vec![segments],
         flows: FlowRange::parse(flows).unwrap().flows(),
+        sets: Vec::new(),
     };
     run(&spec, 2, &|_, _| {}).unwrap()
 }

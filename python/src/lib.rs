@@ -490,6 +490,7 @@ fn sweep(
         engines,
         segments,
         flows: flow.flows(),
+        sets: Vec::new(),
     };
     interruptible(py, || {
         jetflex::sweep::run(&spec, jobs, &|_, _| {}).map(|rows| jetflex::sweep::to_csv(&rows))

@@ -142,6 +142,9 @@ pub struct SweepSpec {
     pub segments: Vec<usize>,
     /// Flows (L/min).
     pub flows: Vec<f64>,
+    /// The `--set` overrides the scenes were loaded with, as written (`--set FIELD=VALUE`):
+    /// part of a shard's fingerprint, so a resumed shard runs the same cases.
+    pub sets: Vec<String>,
 }
 
 impl SweepSpec {
@@ -447,6 +450,7 @@ pub fn run_shard(
             .scenes
             .iter()
             .map(|s| std::fs::read_to_string(&s.path).unwrap_or_default())
+            .chain(spec.sets.iter().cloned())
             .collect(),
         run: &run,
     };
