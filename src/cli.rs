@@ -9,19 +9,39 @@ mod gait_cmd;
 pub fn run_report(s: &Scene, result: &crate::run::RunResult) -> String {
     use std::fmt::Write as _;
     let mut out = String::new();
+    // A beam's frequency has the rod's beside it: a wider column.
+    let fw = if s.actuators.iter().any(|a| a.model != crate::actuator::Model::Chain) {
+        24
+    } else {
+        12
+    };
     let _ = writeln!(
         out,
-        "  {:<12} {:>4} {:>9} {:>12} {:>13} {:>9}  {}",
+        "  {:<12} {:>4} {:>9} {:>fw$} {:>13} {:>9}  {}",
         "actuator", "N", "Q L/min", "f (Hz)", "amplitude °", "sustained", "envelope"
     );
     let envelope = crate::scene::envelope::envelope(s);
+    // Beside a beam, the paper's rod at the same flow from the same bend.
     for ((a, o), e) in s.actuators.iter().zip(&result.oscillations).zip(&envelope) {
         let f = o
             .frequency_hz
             .map_or_else(|| "—".to_string(), |f| format!("{f:.3}"));
+        let f = match &a.model {
+            crate::actuator::Model::Beam(_) => {
+                let rod = crate::analysis::analyse_events(
+                    &crate::run::solve_actuator(s, a).events,
+                    crate::run::TRANSIENT_FRACTION * s.sim.duration,
+                );
+                let rod_f = rod
+                    .frequency_hz
+                    .map_or_else(|| "—".to_string(), |f| format!("{f:.3}"));
+                format!("{f} (rod {rod_f})")
+            }
+            crate::actuator::Model::Chain => f,
+        };
         let _ = writeln!(
             out,
-            "  {:<12} {:>4} {:>9.1} {:>12} {:>13.1} {:>9}  {}",
+            "  {:<12} {:>4} {:>9.1} {:>fw$} {:>13.1} {:>9}  {}",
             a.name,
             match s.sim.engine {
                 Engine::Rapier => a.segments,

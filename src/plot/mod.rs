@@ -6,6 +6,7 @@
 //!
 //! Reads plain series only; knows nothing of scenes or engines.
 
+mod beam;
 mod convergence;
 mod figures;
 mod gait;
@@ -13,6 +14,7 @@ mod gait_curve;
 mod gait_map;
 mod run_dir;
 
+pub use beam::{Centrelines, ErrorSeries, ErrorVsSegments};
 pub use convergence::{Convergence, ConvergenceSeries};
 pub use figures::{FrequencyVsFlow, HysteresisLoop, Series, Waveform, ZeroCrossingsPlot};
 pub use gait::{GaitDiagram, Trajectory};
