@@ -364,10 +364,18 @@ def snapshot(scene: Union[Scene, PathLike], at: float = 1.0) -> np.ndarray:
 _DEFAULT_FLOW: Tuple[float, float, float] = (10.0, 80.0, 5.0)
 
 
-def _cell(text: str) -> Any:
-    """A ``sweep.csv`` cell as a Python value: empty → None, integers, floats, else str."""
+def _cell(text: str, column: str = "") -> Any:
+    """A ``sweep.csv`` cell as a Python value: empty → None, ``true``/``false`` → bool (and in a
+    ``sustained`` column ``yes``/``no`` → bool, ``unknown`` → None), integers, floats, else str."""
     if text == "":
         return None
+    if text in ("true", "false"):
+        return text == "true"
+    if column == "sustained" or column.endswith("_sustained"):
+        if text in ("yes", "no"):
+            return text == "yes"
+        if text == "unknown":
+            return None
     for kind in (int, float):
         try:
             return kind(text)
@@ -435,7 +443,7 @@ def sweep(
     )
     reader = csv.reader(io.StringIO(text))
     header = next(reader)
-    return [{k: _cell(v) for k, v in zip(header, row)} for row in reader]
+    return [{k: _cell(v, k) for k, v in zip(header, row)} for row in reader]
 
 
 def _arg_error(argument: str, message: str) -> ArgumentError:

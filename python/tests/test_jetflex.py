@@ -114,14 +114,26 @@ def test_compare_gives_the_clis_verdict_and_figures(model_d: Path, cli: Path, tm
         jetflex.compare(a, a[:10])
 
 
-def _value(text: str) -> object:
-    """A CSV cell as the test reads it: empty is None, a number a float, else the text."""
+def _value(text: str, column: str = "") -> object:
+    """A CSV cell as the test reads it: empty is None, true/false (and yes/no in a sustained
+    column) a bool, a number a float, else the text."""
     if text == "":
         return None
+    if text in ("true", "false"):
+        return text == "true"
+    if (column == "sustained" or column.endswith("_sustained")) and text in ("yes", "no"):
+        return text == "yes"
     try:
         return float(text)
     except ValueError:
         return text
+
+
+def _num(v: object) -> object:
+    """A value of jetflex.sweep's rows as the test compares it: numbers (not bools) as floats."""
+    if isinstance(v, (int, float)) and not isinstance(v, bool):
+        return float(v)
+    return v
 
 
 def test_a_flow_sweeps_rows_equal_the_clis_sweep_csv(root: Path, cli: Path, tmp_path: Path) -> None:
@@ -137,9 +149,9 @@ def test_a_flow_sweeps_rows_equal_the_clis_sweep_csv(root: Path, cli: Path, tmp_
     assert len(got) == len(want) == 10
     for g, w in zip(got, want):
         assert list(g) == list(w)
-        assert {k: (None if v is None else float(v) if isinstance(v, (int, float)) else v) for k, v in g.items()} == {
-            k: _value(v) for k, v in w.items()
-        }
+        # Booleans are bools, not the strings "true"/"false".
+        assert isinstance(g["sustained"], bool) and g["sustained"] == (w["sustained"] == "true")
+        assert {k: _num(v) for k, v in g.items()} == {k: _value(v, k) for k, v in w.items()}
 
 
 def test_a_vary_sweeps_rows_equal_the_clis(root: Path, cli: Path, tmp_path: Path) -> None:
@@ -165,9 +177,9 @@ def test_a_vary_sweeps_rows_equal_the_clis(root: Path, cli: Path, tmp_path: Path
     assert len(got) == len(want) == 2
     for g, w in zip(got, want):
         assert list(g) == list(w)
-        assert {k: (float(v) if isinstance(v, (int, float)) else v) for k, v in g.items()} == {
-            k: _value(v) for k, v in w.items()
-        }
+        sustained = [k for k in g if k.endswith("_sustained")]
+        assert sustained and all(isinstance(g[k], bool) for k in sustained)
+        assert {k: _num(v) for k, v in g.items()} == {k: _value(v, k) for k, v in w.items()}
     with pytest.raises(jetflex.ArgumentError, match="flow"):
         jetflex.sweep(s, vary=["ground.friction=0.4:0.6:0.2"], flow=(10, 20, 5))
 
