@@ -103,3 +103,29 @@ fn bundled_models_lie_in_a_horizontal_bending_plane() {
         }
     }
 }
+
+#[test]
+fn every_bundled_scene_opens_with_a_short_header_that_names_its_manual_page() {
+    let summary = std::fs::read_to_string(root().join("docs/src/SUMMARY.md")).unwrap();
+    for path in bundled() {
+        let text = std::fs::read_to_string(&path).unwrap();
+        let header: Vec<&str> = text.lines().take_while(|l| l.starts_with('#')).collect();
+        assert!(
+            (1..=15).contains(&header.len()),
+            "{}: a {}-line header; at most 15, the rest belongs on its manual page",
+            path.display(),
+            header.len()
+        );
+        let joined = header.join(" ");
+        let page = joined
+            .split("docs/src/")
+            .nth(1)
+            .and_then(|rest| rest.split(".md").next())
+            .unwrap_or_else(|| panic!("{}: the header names no docs/src/ page", path.display()));
+        assert!(
+            root().join(format!("docs/src/{page}.md")).exists() && summary.contains(&format!("({page}.md)")),
+            "{}: docs/src/{page}.md is not a page of the manual",
+            path.display()
+        );
+    }
+}

@@ -565,7 +565,9 @@ class Design:
     @property
     def convergence(self) -> List[Dict[str, Any]]:
         """``convergence.csv``'s rows, one per generation: ``generation``, ``evaluated``,
-        ``best_score``, ``median_score``, ``best_so_far``."""
+        ``best_score``, ``median_score``, ``best_so_far``, ``best_objective_so_far`` and
+        ``median_objective`` (the feasible, unpenalised candidates' objective; ``None`` where
+        there is none), ``infeasible`` and ``penalised`` (counts)."""
         with open(self.dir / "convergence.csv", newline="", encoding="utf-8") as f:
             return [{k: _cell(v) for k, v in row.items()} for row in csv.DictReader(f)]
 

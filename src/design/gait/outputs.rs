@@ -3,8 +3,9 @@
 //!
 //! - `best.toml`: the scene with the best candidate's fields written in (runnable as it is), its
 //!   score, intervals and the search's settings in a header comment;
-//! - `convergence.csv` (`generation,evaluated,best_score,median_score,best_so_far`) and
-//!   `convergence.png`/`.svg` (the best score so far and each generation's median);
+//! - `convergence.csv` ([`CONVERGENCE_COLUMNS`]) and `convergence.png`/`.svg`: the best
+//!   feasible objective so far and each generation's median on the objective's own axis, and
+//!   below it how many candidates each generation had infeasible or penalised;
 //! - `report.md`: the settings, the top candidates with their intervals and gait lines, and
 //!   why the infeasible ones were;
 //! - `design.json`: the same numbers for programs.
@@ -12,7 +13,7 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use super::{Candidate, DesignOutcome, DesignSpec, INFEASIBLE, sets_at};
+use super::{Candidate, DesignOutcome, DesignSpec, sets_at};
 use crate::error::{Error, Result};
 use crate::output::{record_in, write_atomic};
 use crate::plot::{Convergence, ConvergenceSeries};
@@ -30,24 +31,128 @@ pub const FILES: [&str; 6] = [
 /// How many candidates `report.md` and `design.json` list.
 const TOP: usize = 8;
 
-/// Per generation: (generation, evaluated, best score, median score, best so far).
-pub fn convergence(candidates: &[Candidate]) -> Vec<(usize, usize, f64, f64, f64)> {
+/// One generation of a search, as `convergence.csv` and `design.json` hold it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Generation {
+    /// The generation (0-based).
+    pub generation: usize,
+    /// Candidates evaluated in it.
+    pub evaluated: usize,
+    /// Its best score (penalties in).
+    pub best_score: f64,
+    /// Its median score.
+    pub median_score: f64,
+    /// The best score so far.
+    pub best_so_far: f64,
+    /// The objective of the best-scoring feasible, unpenalised candidate so far (`None` before
+    /// the first): what the search has found, on the objective's own scale.
+    pub best_objective_so_far: Option<f64>,
+    /// The median objective of the generation's feasible, unpenalised candidates.
+    pub median_objective: Option<f64>,
+    /// Candidates ruled out before running (outside the envelope, or a scene that does not
+    /// validate).
+    pub infeasible: usize,
+    /// Candidates run but penalised (a leg not stepping, another regime, drift, spread).
+    pub penalised: usize,
+}
+
+/// `convergence.csv`'s columns after any `restart`.
+pub const CONVERGENCE_COLUMNS: &str = "generation,evaluated,best_score,median_score,best_so_far,best_objective_so_far,median_objective,infeasible,penalised";
+
+impl Generation {
+    /// Its `convergence.csv` cells ([`CONVERGENCE_COLUMNS`]; an absent objective is empty).
+    fn csv(&self) -> String {
+        let opt = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v:.6}"));
+        format!(
+            "{},{},{:.6},{:.6},{:.6},{},{},{},{}",
+            self.generation,
+            self.evaluated,
+            self.best_score,
+            self.median_score,
+            self.best_so_far,
+            opt(self.best_objective_so_far),
+            opt(self.median_objective),
+            self.infeasible,
+            self.penalised
+        )
+    }
+
+    /// Its `design.json` object.
+    fn json(&self) -> serde_json::Value {
+        serde_json::json!({
+            "generation": self.generation, "evaluated": self.evaluated,
+            "best_score": self.best_score, "median_score": self.median_score,
+            "best_so_far": self.best_so_far,
+            "best_objective_so_far": self.best_objective_so_far,
+            "median_objective": self.median_objective,
+            "infeasible": self.infeasible, "penalised": self.penalised,
+        })
+    }
+
+    /// Read back from [`Self::json`]; a `design.json` from before the objective columns gives
+    /// `None` and 0 for them.
+    fn from_json(r: &serde_json::Value) -> Self {
+        Self {
+            generation: r["generation"].as_u64().unwrap_or(0) as usize,
+            evaluated: r["evaluated"].as_u64().unwrap_or(0) as usize,
+            best_score: r["best_score"].as_f64().unwrap_or(f64::NAN),
+            median_score: r["median_score"].as_f64().unwrap_or(f64::NAN),
+            best_so_far: r["best_so_far"].as_f64().unwrap_or(f64::NAN),
+            best_objective_so_far: r["best_objective_so_far"].as_f64(),
+            median_objective: r["median_objective"].as_f64(),
+            infeasible: r["infeasible"].as_u64().unwrap_or(0) as usize,
+            penalised: r["penalised"].as_u64().unwrap_or(0) as usize,
+        }
+    }
+}
+
+/// Per generation: its scores, the objective of the feasible, unpenalised candidates, and how
+/// many were infeasible or penalised.
+pub fn convergence(candidates: &[Candidate]) -> Vec<Generation> {
     let last = candidates.iter().map(|c| c.generation).max().unwrap_or(0);
     let mut out = Vec::new();
     let mut so_far = f64::NEG_INFINITY;
+    // (score, objective) of the best clean candidate so far.
+    let mut clean_best: Option<(f64, f64)> = None;
     for g in 0..=last {
-        let mut s: Vec<f64> = candidates
-            .iter()
-            .filter(|c| c.generation == g)
-            .map(|c| c.score)
-            .collect();
+        let cands: Vec<&Candidate> = candidates.iter().filter(|c| c.generation == g).collect();
+        let mut s: Vec<f64> = cands.iter().map(|c| c.score).collect();
         if s.is_empty() {
             continue;
         }
         s.sort_by(f64::total_cmp);
         let best = s[s.len() - 1];
         so_far = so_far.max(best);
-        out.push((g, s.len(), best, crate::gait::median(&s), so_far));
+        let clean: Vec<(f64, f64)> = cands
+            .iter()
+            .filter_map(|c| {
+                let m = c.measured.as_ref()?;
+                (c.infeasible.is_none() && m.penalties.total() == 0.0)
+                    .then_some((c.score, m.objective))
+            })
+            .collect();
+        for &(score, objective) in &clean {
+            if clean_best.is_none_or(|(b, _)| score > b) {
+                clean_best = Some((score, objective));
+            }
+        }
+        let mut objectives: Vec<f64> = clean.iter().map(|c| c.1).collect();
+        objectives.sort_by(f64::total_cmp);
+        let infeasible = cands
+            .iter()
+            .filter(|c| c.infeasible.is_some() || c.measured.is_none())
+            .count();
+        out.push(Generation {
+            generation: g,
+            evaluated: s.len(),
+            best_score: best,
+            median_score: crate::gait::median(&s),
+            best_so_far: so_far,
+            best_objective_so_far: clean_best.map(|c| c.1),
+            median_objective: (!objectives.is_empty()).then(|| crate::gait::median(&objectives)),
+            infeasible,
+            penalised: cands.len() - infeasible - clean.len(),
+        });
     }
     out
 }
@@ -168,10 +273,10 @@ pub fn best_scene(spec: &DesignSpec, src: &str, o: &DesignOutcome) -> Result<Str
     Ok(head + &text)
 }
 
-fn convergence_csv(rows: &[(usize, usize, f64, f64, f64)]) -> String {
-    let mut out = "generation,evaluated,best_score,median_score,best_so_far\n".to_string();
-    for (g, n, b, m, s) in rows {
-        let _ = writeln!(out, "{g},{n},{b:.6},{m:.6},{s:.6}");
+fn convergence_csv(rows: &[Generation]) -> String {
+    let mut out = format!("{CONVERGENCE_COLUMNS}\n");
+    for r in rows {
+        let _ = writeln!(out, "{}", r.csv());
     }
     out
 }
@@ -183,20 +288,19 @@ fn figure(y_label: &str, series: Vec<ConvergenceSeries>) -> Convergence {
     }
 }
 
-/// The figure's series for one search: best so far and medians, infeasible candidates' −10⁶
-/// drawn at the lowest feasible score (it would flatten the figure).
-fn series(label: &str, rows: &[(usize, usize, f64, f64, f64)]) -> ConvergenceSeries {
-    let floor = rows
-        .iter()
-        .flat_map(|r| [r.2, r.3, r.4])
-        .filter(|&v| v > INFEASIBLE / 2.0)
-        .fold(f64::INFINITY, f64::min);
-    let clip = |v: f64| if floor.is_finite() { v.max(floor) } else { v };
+/// The figure's series for one search: the best feasible objective so far and the
+/// generation's median objective on the objective's own axis (penalised and infeasible
+/// candidates left out of it), and per generation how many were infeasible or penalised.
+fn series(label: &str, rows: &[Generation]) -> ConvergenceSeries {
     ConvergenceSeries {
         label: label.to_string(),
         points: rows
             .iter()
-            .map(|r| (r.0 as f64, clip(r.4), clip(r.3)))
+            .map(|r| (r.generation as f64, r.best_objective_so_far, r.median_objective))
+            .collect(),
+        counts: rows
+            .iter()
+            .map(|r| (r.generation as f64, r.infeasible, r.penalised))
             .collect(),
     }
 }
@@ -310,7 +414,7 @@ fn top(candidates: &[Candidate]) -> Vec<&Candidate> {
 fn design_json(
     spec: &DesignSpec,
     o: &DesignOutcome,
-    rows: &[(usize, usize, f64, f64, f64)],
+    rows: &[Generation],
 ) -> String {
     let v = serde_json::json!({
         "scene": spec.scene.display().to_string(),
@@ -336,10 +440,7 @@ fn design_json(
         "best": o.best,
         "best_gait": gait_line(&o.best),
         "top": top(&o.candidates),
-        "convergence": rows.iter().map(|r| serde_json::json!({
-            "generation": r.0, "evaluated": r.1, "best_score": r.2, "median_score": r.3,
-            "best_so_far": r.4,
-        })).collect::<Vec<_>>(),
+        "convergence": rows.iter().map(Generation::json).collect::<Vec<_>>(),
     });
     serde_json::to_string_pretty(&v).expect("a JSON value serialises") + "\n"
 }
@@ -354,7 +455,7 @@ pub fn write(spec: &DesignSpec, src: &str, o: &DesignOutcome) -> Result<()> {
         convergence_csv(&rows).as_bytes(),
     )?;
     crate::plot::save(
-        &figure(spec.objective.unit(), vec![series("", &rows)]),
+        &figure(spec.objective.objective_label(), vec![series("", &rows)]),
         dir,
         "convergence",
     )?;
@@ -440,32 +541,24 @@ pub fn merge(dir: &Path) -> Result<Vec<String>> {
         source,
     })?;
     write_atomic(&dir.join("best.toml"), &best_toml)?;
-    let mut csv = "restart,generation,evaluated,best_score,median_score,best_so_far\n".to_string();
+    let mut csv = format!("restart,{CONVERGENCE_COLUMNS}\n");
     let mut all_series = Vec::new();
     for (name, v) in &runs {
-        let rows: Vec<(usize, usize, f64, f64, f64)> = v["convergence"]
+        let rows: Vec<Generation> = v["convergence"]
             .as_array()
             .into_iter()
             .flatten()
-            .map(|r| {
-                (
-                    r["generation"].as_u64().unwrap_or(0) as usize,
-                    r["evaluated"].as_u64().unwrap_or(0) as usize,
-                    r["best_score"].as_f64().unwrap_or(f64::NAN),
-                    r["median_score"].as_f64().unwrap_or(f64::NAN),
-                    r["best_so_far"].as_f64().unwrap_or(f64::NAN),
-                )
-            })
+            .map(Generation::from_json)
             .collect();
-        for (g, n, b, m, s) in &rows {
-            let _ = writeln!(csv, "{name},{g},{n},{b:.6},{m:.6},{s:.6}");
+        for r in &rows {
+            let _ = writeln!(csv, "{name},{}", r.csv());
         }
         all_series.push(series(&format!("restart {name}"), &rows));
     }
     write_atomic(&dir.join("convergence.csv"), csv.as_bytes())?;
     let unit = match objective.as_ref().and_then(|o| o.as_str()) {
-        Some("cot") => "score (−cost of transport)",
-        _ => "score (mm/s)",
+        Some("cot") => "cost of transport",
+        _ => "forward speed (mm/s)",
     };
     crate::plot::save(&figure(unit, all_series), dir, "convergence")?;
     let mut md = format!(

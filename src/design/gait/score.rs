@@ -70,6 +70,14 @@ impl Objective {
             Self::CostOfTransport => "score (−cost of transport)",
         }
     }
+
+    /// The objective itself, without penalties, as the convergence figure's axis reads it.
+    pub fn objective_label(self) -> &'static str {
+        match self {
+            Self::Speed | Self::SpeedAtFlow => "forward speed (mm/s)",
+            Self::CostOfTransport => "cost of transport",
+        }
+    }
 }
 
 /// A candidate's violations (see the module docs).
