@@ -245,7 +245,19 @@ pub(crate) fn check_start(
             )
             .ok()
             .flatten();
-            if let Some(hit) = hit.filter(|h| (h.dist as f64) < -allowed) {
+            // As for pairs of items: a penetration must also be an intersection (not tested
+            // for a heightfield, whose flush contacts are handled by the lift).
+            let intersects = || {
+                lift != DVec3::ZERO
+                    || parry3d::query::intersection_test(
+                        &pose(it.centre, it.rotation, it.centre),
+                        it.shape.as_ref(),
+                        &pose(centre, rotation, it.centre),
+                        shape.as_ref(),
+                    )
+                    .map_or(true, |i| i.intersecting)
+            };
+            if let Some(hit) = hit.filter(|h| (h.dist as f64) < -allowed && intersects()) {
                 let (field, what) = field_of(it.owner, actuators, solids);
                 // A heightfield's depth, by bisection on how far up the item must go to be
                 // clear (parry's depth there is unreliable, as above); others, parry's.
@@ -302,7 +314,19 @@ pub(crate) fn check_start(
             )
             .ok()
             .flatten();
-            if let Some(hit) = hit.filter(|h| (h.dist as f64) < -TOLERANCE) {
+            // parry3d's cuboid–cuboid `contact` reports a penetration for some separated pairs
+            // in one argument order (the conveyor turned 9°: −2.2 mm one way, no contact the
+            // other, no intersection): an overlap must also be an intersection.
+            let intersects = || {
+                parry3d::query::intersection_test(
+                    &pose(a.centre, a.rotation, a.centre),
+                    a.shape.as_ref(),
+                    &pose(b.centre, b.rotation, a.centre),
+                    b.shape.as_ref(),
+                )
+                .map_or(true, |i| i.intersecting)
+            };
+            if let Some(hit) = hit.filter(|h| (h.dist as f64) < -TOLERANCE && intersects()) {
                 // Name the later thing in the file (solids come after actuators).
                 let (field, what) = field_of(b.owner, actuators, solids);
                 let (_, other) = field_of(a.owner, actuators, solids);
@@ -317,4 +341,36 @@ pub(crate) fn check_start(
         }
     }
     Ok(())
+}
+
+/// [`check_start`] on a validated scene, e.g. one turned to another heading after validation
+/// (a `--spread` member): its errors name the fields, without a line.
+pub(crate) fn recheck(scene: &super::Scene) -> Result<()> {
+    let c = Checker::new(&scene.path, "");
+    check_start(&c, &scene.actuators, &scene.solids, scene.ground.as_ref(), &scene.terrain)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn bundled(name: &str) -> super::super::Scene {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes").join(name);
+        super::super::Scene::load(&path, &Default::default()).unwrap()
+    }
+
+    #[test]
+    fn a_bundled_rig_turned_to_any_heading_still_starts_clear() {
+        // Turning the whole scene about the vertical moves nothing relative to anything else.
+        for name in ["conveyor.toml", "quadruped.toml"] {
+            let s = bundled(name);
+            for deg in 0..360 {
+                let mut t = s.clone();
+                crate::spread::turn(&mut t, deg as f64);
+                if let Err(e) = recheck(&t) {
+                    panic!("{name} turned {deg}°: {e}");
+                }
+            }
+        }
+    }
 }

@@ -243,7 +243,12 @@ pub(crate) struct Checker<'a> {
     src: &'a str,
 }
 
-impl Checker<'_> {
+impl<'a> Checker<'a> {
+    /// The checker of the scene file `path` whose text is `src` (empty: no locations).
+    pub(crate) fn new(path: &'a Path, src: &'a str) -> Self {
+        Self { path, src }
+    }
+
     pub(crate) fn err(&self, field: &str, message: impl Into<String>) -> Error {
         Error::SceneField {
             path: self.path.to_path_buf(),

@@ -277,7 +277,12 @@ pub fn run_variants(scene: &Scene, variants: &[Variant]) -> Result<Vec<RigReport
     let reports: Vec<Result<RigReport>> = variants
         .par_iter()
         .map(|v| {
-            let r = crate::run::simulate(&v.apply(scene), false, &mut |_, _| {})?;
+            let member = v.apply(scene);
+            // A turned member is checked as the scene was: nothing may start overlapping.
+            if matches!(v, Variant::Turned(_) | Variant::FinerAndTurned(_)) {
+                crate::scene::recheck_start(&member)?;
+            }
+            let r = crate::run::simulate(&member, false, &mut |_, _| {})?;
             r.rig.ok_or_else(|| Error::BadArgument {
                 arg: "--spread",
                 message:

@@ -617,7 +617,14 @@ mod tests {
             entry(1, 1.5),
         ];
         let rows = convergence(&c);
-        assert_eq!(rows, vec![(0, 3, 3.0, 2.0, 3.0), (1, 2, 1.5, 1.0, 3.0)]);
+        let scores: Vec<_> = rows
+            .iter()
+            .map(|r| (r.generation, r.evaluated, r.best_score, r.median_score, r.best_so_far))
+            .collect();
+        assert_eq!(scores, vec![(0, 3, 3.0, 2.0, 3.0), (1, 2, 1.5, 1.0, 3.0)]);
+        // None was measured: each counts as infeasible, and no objective is known.
+        assert!(rows.iter().all(|r| r.infeasible == r.evaluated && r.penalised == 0));
+        assert!(rows.iter().all(|r| r.best_objective_so_far.is_none() && r.median_objective.is_none()));
         assert_eq!(best_entry(&c).map(|e| e.score), Some(3.0));
         // Equal scores: the earliest wins.
         let tie = [entry(0, 2.0), entry(1, 2.0)];
