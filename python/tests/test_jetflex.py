@@ -121,8 +121,8 @@ def _value(text: str, column: str = "") -> object:
         return None
     if text in ("true", "false"):
         return text == "true"
-    if (column == "sustained" or column.endswith("_sustained")) and text in ("yes", "no"):
-        return text == "yes"
+    if (column == "sustained" or column.endswith("_sustained")) and text in ("yes", "no", "unknown"):
+        return None if text == "unknown" else text == "yes"
     try:
         return float(text)
     except ValueError:
@@ -178,7 +178,8 @@ def test_a_vary_sweeps_rows_equal_the_clis(root: Path, cli: Path, tmp_path: Path
     for g, w in zip(got, want):
         assert list(g) == list(w)
         sustained = [k for k in g if k.endswith("_sustained")]
-        assert sustained and all(isinstance(g[k], bool) for k in sustained)
+        # yes/no are bools, unknown (too short a run to tell) is None: never a string.
+        assert sustained and all(g[k] is None or isinstance(g[k], bool) for k in sustained)
         assert {k: _num(v) for k, v in g.items()} == {k: _value(v, k) for k, v in w.items()}
     with pytest.raises(jetflex.ArgumentError, match="flow"):
         jetflex.sweep(s, vary=["ground.friction=0.4:0.6:0.2"], flow=(10, 20, 5))
