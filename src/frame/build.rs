@@ -66,7 +66,7 @@ fn jet_view(
 ) -> Option<JetView> {
     /// The share below which a channel shows no plume.
     const MIN_SHARE: f64 = 0.01;
-    if flow <= 0.0 || !(share >= MIN_SHARE) {
+    if flow <= 0.0 || share.is_nan() || share < MIN_SHARE {
         return None;
     }
     let blow = (0.5 * dir - s * lateral).normalize();

@@ -147,7 +147,7 @@ pub fn free_wall_bands(
     lo_lpm: f64,
     hi_lpm: f64,
 ) -> Vec<(f64, f64)> {
-    if p.free_wall.is_none() || !(hi_lpm > lo_lpm) {
+    if p.free_wall.is_none() || hi_lpm.is_nan() || lo_lpm.is_nan() || hi_lpm <= lo_lpm {
         return Vec::new();
     }
     let held = |q: f64| in_free_wall_band(p, rho, q, theta0);
