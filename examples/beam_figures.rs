@@ -33,12 +33,17 @@ fn rapier_mode(n: usize, m: usize, l: f64) -> f64 {
     ));
     let a = &s.actuators[0];
     let h = l / n as f64;
-    let raw: Vec<f64> = (0..n).map(|i| mode_slope(m, (i as f64 + 0.5) * h, l)).collect();
+    let raw: Vec<f64> = (0..n)
+        .map(|i| mode_slope(m, (i as f64 + 0.5) * h, l))
+        .collect();
     let top = raw.iter().fold(0.0f64, |x, v| x.max(v.abs()));
     let phi: Vec<f64> = raw.iter().map(|v| 5e-3 * v / top).collect();
-    let q: Vec<f64> = (0..n).map(|i| if i == 0 { phi[0] } else { phi[i] - phi[i - 1] }).collect();
+    let q: Vec<f64> = (0..n)
+        .map(|i| if i == 0 { phi[0] } else { phi[i] - phi[i - 1] })
+        .collect();
     let mut sim = Sim::new(&s);
-    sim.set_joint_angles(0, &q).expect("a chain on a fixed base");
+    sim.set_joint_angles(0, &q)
+        .expect("a chain on a fixed base");
     let (_, ei, mu) = d();
     let f_eb = BETA_L[m].powi(2) * (ei / (mu * l.powi(4))).sqrt() / std::f64::consts::TAU;
     let mut y = Vec::new();
@@ -93,14 +98,21 @@ fn turning_shape(src: &str, from: f64) -> (Vec<(f64, f64)>, f64) {
 }
 
 fn main() {
-    let dir = PathBuf::from(std::env::args().nth(1).unwrap_or_else(|| "screenshots".into()));
+    let dir = PathBuf::from(
+        std::env::args()
+            .nth(1)
+            .unwrap_or_else(|| "screenshots".into()),
+    );
     std::fs::create_dir_all(&dir).expect("the output folder");
     let (l, ei, mu) = d();
     let props = BeamProps::from_table(&Preset::D.params());
     let f_eb: Vec<f64> = (0..3)
         .map(|m| BETA_L[m].powi(2) * (ei / (mu * l.powi(4))).sqrt() / std::f64::consts::TAU)
         .collect();
-    println!("Model D beam: EI = {ei:.4e} N·m², μ = {mu:.4} kg/m; Euler–Bernoulli {:.4} / {:.4} / {:.4} Hz", f_eb[0], f_eb[1], f_eb[2]);
+    println!(
+        "Model D beam: EI = {ei:.4e} N·m², μ = {mu:.4} kg/m; Euler–Bernoulli {:.4} / {:.4} / {:.4} Hz",
+        f_eb[0], f_eb[1], f_eb[2]
+    );
     let mut series = Vec::new();
     for m in 0..3 {
         let lin: Vec<(f64, f64)> = [4, 8, 16, 32, 64]
@@ -116,19 +128,34 @@ fn main() {
             .collect();
         println!("mode {}: linearised {lin:?}", m + 1);
         println!("mode {}: Rapier     {rap:?}", m + 1);
-        series.push(ErrorSeries { label: format!("mode {}, linearised", m + 1), points: lin, dashed: true, color: m });
-        series.push(ErrorSeries { label: format!("mode {}, Rapier", m + 1), points: rap, dashed: false, color: m });
+        series.push(ErrorSeries {
+            label: format!("mode {}, linearised", m + 1),
+            points: lin,
+            dashed: true,
+            color: m,
+        });
+        series.push(ErrorSeries {
+            label: format!("mode {}, Rapier", m + 1),
+            points: rap,
+            dashed: false,
+            color: m,
+        });
     }
     for s in &series {
         println!("  {}: slope {:.2}", s.label, s.slope());
     }
-    let fig = ErrorVsSegments { y_label: "|f / f_Euler–Bernoulli − 1|".into(), series };
+    let fig = ErrorVsSegments {
+        y_label: "|f / f_Euler–Bernoulli − 1|".into(),
+        series,
+    };
     save(&fig, &dir, "beam_convergence").expect("the figure");
     // Model D at 60 L/min from 1 rad: its centreline at a turning point after 5 s.
     let base = "[sim]\ndt = 0.001\nduration = 10.0\n[[actuator]]\npreset = \"D\"\nflow_lpm = 60\n";
     let (beam, bt) = turning_shape(&format!("{base}model = \"beam\"\nsegments = 32\n"), 5.0);
     let (chain, ct) = turning_shape(&format!("{base}segments = 8\n"), 5.0);
-    let rod_s = scene(&format!("[sim]\nengine = \"rod\"\nduration = 10.0\n[[actuator]]\npreset = \"D\"\nflow_lpm = 60\n"));
+    let rod_s = scene(&format!(
+        "[sim]\nengine = \"rod\"\nduration = 10.0\n[[actuator]]\npreset = \"D\"\nflow_lpm = 60\n"
+    ));
     let rod = jetflex::run::simulate(&rod_s, false, &mut |_, _| {}).expect("the rod");
     let amp = rod.oscillations[0].amplitude_deg;
     let th = amp.to_radians();

@@ -28,11 +28,20 @@ fn main() {
             s.lift, s.thrust_factor, o, c
         );
     }
-    println!("\nstop bands from 1 rad, {}–{} L/min:", FREE_WALL_SCAN_LPM.0, FREE_WALL_SCAN_LPM.1);
+    println!(
+        "\nstop bands from 1 rad, {}–{} L/min:",
+        FREE_WALL_SCAN_LPM.0, FREE_WALL_SCAN_LPM.1
+    );
     for p in Preset::ALL {
         let mut params = p.params();
         params.free_wall = Some(w.clone());
-        let bands = free_wall_bands(&params, AIR_DENSITY, 1.0, FREE_WALL_SCAN_LPM.0, FREE_WALL_SCAN_LPM.1);
+        let bands = free_wall_bands(
+            &params,
+            AIR_DENSITY,
+            1.0,
+            FREE_WALL_SCAN_LPM.0,
+            FREE_WALL_SCAN_LPM.1,
+        );
         println!("  Model {}: {bands:?}", p.name());
     }
 }

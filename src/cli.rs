@@ -10,7 +10,11 @@ pub fn run_report(s: &Scene, result: &crate::run::RunResult) -> String {
     use std::fmt::Write as _;
     let mut out = String::new();
     // A beam's frequency has the rod's beside it: a wider column.
-    let fw = if s.actuators.iter().any(|a| a.model != crate::actuator::Model::Chain) {
+    let fw = if s
+        .actuators
+        .iter()
+        .any(|a| a.model != crate::actuator::Model::Chain)
+    {
         24
     } else {
         12

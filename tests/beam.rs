@@ -65,13 +65,20 @@ fn the_linearised_beam_converges_to_euler_bernoulli_at_second_order() {
     for m in 0..3 {
         for (k, n) in [16, 32, 64].iter().enumerate() {
             if *n >= 32 {
-                assert!(errors[k][m].abs() < 0.01, "mode {m}, N = {n}: {:e}", errors[k][m]);
+                assert!(
+                    errors[k][m].abs() < 0.01,
+                    "mode {m}, N = {n}: {:e}",
+                    errors[k][m]
+                );
             }
         }
         // The observed order, log₂ of the error's ratio as N doubles.
         for k in 0..2 {
             let order = (errors[k][m] / errors[k + 1][m]).abs().log2();
-            assert!((1.9..2.1).contains(&order), "mode {m}: order {order} ({errors:?})");
+            assert!(
+                (1.9..2.1).contains(&order),
+                "mode {m}: order {order} ({errors:?})"
+            );
         }
     }
     // The same chain with the clamp's joint at EI/h, like the others, is first order.
@@ -127,10 +134,14 @@ fn the_rapier_beam_rings_at_the_euler_bernoulli_frequencies() {
             // Absolute segment angles of at most 0.005 rad, small enough that the chain is
             // linear (at 0.2 rad the third mode's frequency falls by 1%); joint angles are
             // their steps.
-            let raw: Vec<f64> = (0..n).map(|i| mode_slope(m, (i as f64 + 0.5) * h, l)).collect();
+            let raw: Vec<f64> = (0..n)
+                .map(|i| mode_slope(m, (i as f64 + 0.5) * h, l))
+                .collect();
             let top = raw.iter().fold(0.0f64, |a, b| a.max(b.abs()));
             let phi: Vec<f64> = raw.iter().map(|v| 5e-3 * v / top).collect();
-            let q: Vec<f64> = (0..n).map(|i| if i == 0 { phi[0] } else { phi[i] - phi[i - 1] }).collect();
+            let q: Vec<f64> = (0..n)
+                .map(|i| if i == 0 { phi[0] } else { phi[i] - phi[i - 1] })
+                .collect();
             let mut sim = Sim::new(&s);
             sim.set_joint_angles(0, &q).unwrap();
             let span = 12.0 / eb(m);
@@ -176,7 +187,11 @@ fn elastica(l: f64, ei: f64, tip: f64) -> (f64, f64, f64) {
     let den = |z: f64| (1.0 - (wl - z * z).powi(2)).sqrt();
     let a = simpson(&|z| 2.0 / den(z));
     let yint = simpson(&|z| 2.0 * (wl - z * z) / den(z));
-    (ei * a * a / (2.0 * l * l), 2.0 * wl.sqrt() * l / a, yint * l / a)
+    (
+        ei * a * a / (2.0 * l * l),
+        2.0 * wl.sqrt() * l / a,
+        yint * l / a,
+    )
 }
 
 #[test]
@@ -198,18 +213,30 @@ fn the_reference_elastica_is_the_small_deflection_cantilever_in_its_limit() {
                 let k2 = f(add(u, k1, 0.5 * h));
                 let k3 = f(add(u, k2, 0.5 * h));
                 let k4 = f(add(u, k3, h));
-                u = [0, 1, 2, 3].map(|i| u[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]));
+                u = [0, 1, 2, 3]
+                    .map(|i| u[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]));
             }
             u
         };
         let (mut lo, mut hi) = (0.0, 1.5 * p);
         for _ in 0..60 {
             let mid = 0.5 * (lo + hi);
-            if run(mid)[1] > 0.0 { hi = mid } else { lo = mid }
+            if run(mid)[1] > 0.0 {
+                hi = mid
+            } else {
+                lo = mid
+            }
         }
         let u = run(0.5 * (lo + hi));
-        assert!((u[0].to_degrees() - deg).abs() < 1e-6, "{deg}: {}", u[0].to_degrees());
-        assert!((u[2] - x).abs() < 1e-8 && (u[3] - y).abs() < 1e-8, "{deg}: {u:?} vs {x} {y}");
+        assert!(
+            (u[0].to_degrees() - deg).abs() < 1e-6,
+            "{deg}: {}",
+            u[0].to_degrees()
+        );
+        assert!(
+            (u[2] - x).abs() < 1e-8 && (u[3] - y).abs() < 1e-8,
+            "{deg}: {u:?} vs {x} {y}"
+        );
     }
 }
 
@@ -241,7 +268,10 @@ fn the_rapier_beam_under_a_dead_tip_load_follows_the_elastica_to_60_degrees() {
                     "N = {n}, {tip_deg}°: tip ({tx:.5}, {ty:.5}) m, elastica ({x:.5}, {y:.5})"
                 );
             } else {
-                assert!((ty / y - 1.0).abs() < 0.03, "N = {n}, {tip_deg}°: {ty} vs {y}");
+                assert!(
+                    (ty / y - 1.0).abs() < 0.03,
+                    "N = {n}, {tip_deg}°: {ty} vs {y}"
+                );
             }
         }
     }
@@ -253,7 +283,15 @@ fn a_flow_sweep_and_run_reach_the_beam_through_set_and_the_rod_engine_refuses_it
     let tmp = tempfile::tempdir().unwrap();
     let freq = |args: &[&str]| {
         let out = tmp.path().join(format!("o{}", args.len()));
-        let mut all = vec!["sweep", "--flow", "60", "--engine", "rapier", "--segments", "16"];
+        let mut all = vec![
+            "sweep",
+            "--flow",
+            "60",
+            "--engine",
+            "rapier",
+            "--segments",
+            "16",
+        ];
         all.extend_from_slice(args);
         let scene = crate::common::scene_arg("model_d.toml");
         all.push(&scene);
@@ -262,7 +300,14 @@ fn a_flow_sweep_and_run_reach_the_beam_through_set_and_the_rod_engine_refuses_it
         let o = jetflex(tmp.path(), &all);
         assert!(o.status.success(), "{}", stderr(&o));
         let csv = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
-        csv.lines().nth(1).unwrap().split(',').nth(5).unwrap().parse::<f64>().unwrap()
+        csv.lines()
+            .nth(1)
+            .unwrap()
+            .split(',')
+            .nth(5)
+            .unwrap()
+            .parse::<f64>()
+            .unwrap()
     };
     let chain = freq(&[]);
     let beam = freq(&["--set", "actuator[*].model=\"beam\""]);
@@ -299,9 +344,18 @@ fn beam_fields_are_checked_where_they_are_written() {
     for (extra, needle) in [
         ("model = \"rod\"\n", "actuator[0].model"),
         ("[actuator.beam]\nsource = \"table\"\n", "actuator[0].beam"),
-        ("model = \"beam\"\n[actuator.beam]\nsource = \"cad\"\n", "actuator[0].beam.source"),
-        ("model = \"beam\"\n[actuator.beam]\ndensity_kg_m3 = 1100\n", "actuator[0].beam.density_kg_m3"),
-        ("model = \"beam\"\nthickness_mm = 8\n[actuator.beam]\nsource = \"material\"\n", "central wall"),
+        (
+            "model = \"beam\"\n[actuator.beam]\nsource = \"cad\"\n",
+            "actuator[0].beam.source",
+        ),
+        (
+            "model = \"beam\"\n[actuator.beam]\ndensity_kg_m3 = 1100\n",
+            "actuator[0].beam.density_kg_m3",
+        ),
+        (
+            "model = \"beam\"\nthickness_mm = 8\n[actuator.beam]\nsource = \"material\"\n",
+            "central wall",
+        ),
     ] {
         let e = parse(extra).unwrap_err().to_string();
         assert!(e.contains(needle) && !e.contains('\n'), "{extra}: {e}");

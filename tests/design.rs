@@ -214,8 +214,15 @@ fn the_outputs_state_the_best_and_the_search_rises() {
     let csv = std::fs::read_to_string(d.join("convergence.csv")).unwrap();
     let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
     let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
-    let cells: Vec<Vec<&str>> = csv.lines().skip(1).map(|l| l.split(',').collect()).collect();
-    let so_far: Vec<f64> = cells.iter().map(|c| c[col("best_so_far")].parse().unwrap()).collect();
+    let cells: Vec<Vec<&str>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    let so_far: Vec<f64> = cells
+        .iter()
+        .map(|c| c[col("best_so_far")].parse().unwrap())
+        .collect();
     assert_eq!(so_far.len(), 3, "12 evaluations in generations of 4");
     assert!(so_far.windows(2).all(|w| w[1] >= w[0]), "{csv}");
     assert!((so_far[2] - best).abs() < 1e-6);
@@ -223,10 +230,17 @@ fn the_outputs_state_the_best_and_the_search_rises() {
     // clean, and the best clean objective so far never falls.
     for c in &cells {
         let n: usize = c[col("evaluated")].parse().unwrap();
-        let (i, p): (usize, usize) = (c[col("infeasible")].parse().unwrap(), c[col("penalised")].parse().unwrap());
+        let (i, p): (usize, usize) = (
+            c[col("infeasible")].parse().unwrap(),
+            c[col("penalised")].parse().unwrap(),
+        );
         assert!(i + p <= n, "{csv}");
         let has_median = !c[col("median_objective")].is_empty();
-        assert_eq!(has_median, i + p < n, "a median objective where some candidate is clean: {csv}");
+        assert_eq!(
+            has_median,
+            i + p < n,
+            "a median objective where some candidate is clean: {csv}"
+        );
     }
     let objective: Vec<f64> = cells
         .iter()

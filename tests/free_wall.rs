@@ -72,10 +72,26 @@ fn each_models_band_is_where_an_independent_rk4_stops_and_a_rigid_wall_runs() {
             }
             r.run(1.0, 20.0, 2e-4).sustained()
         };
-        assert!(rod_at(from - 1.0, true), "Model {} below {from}", preset.name());
-        assert!(!rod_at(from + 1.0, true), "Model {} above {from}", preset.name());
-        assert!(!rod_at(from + 20.0, true), "Model {} well above {from}", preset.name());
-        assert!(rod_at(from + 1.0, false), "Model {}: a rigid wall runs", preset.name());
+        assert!(
+            rod_at(from - 1.0, true),
+            "Model {} below {from}",
+            preset.name()
+        );
+        assert!(
+            !rod_at(from + 1.0, true),
+            "Model {} above {from}",
+            preset.name()
+        );
+        assert!(
+            !rod_at(from + 20.0, true),
+            "Model {} well above {from}",
+            preset.name()
+        );
+        assert!(
+            rod_at(from + 1.0, false),
+            "Model {}: a rigid wall runs",
+            preset.name()
+        );
         // The wall is off its seat there, and the channels' split is what cancels the thrust.
         let s = p.split(AIR_DENSITY, lpm_to_m3s(from + 1.0));
         assert!(s.lift > 0.5 && s.shares().1 > 0.3, "{s:?}");
@@ -111,12 +127,23 @@ fn check_and_the_summary_say_what_the_wall_does() {
     );
     assert!(o.status.success(), "{}", stderr(&o));
     let out = String::from_utf8_lossy(&o.stdout);
-    assert_eq!(out.matches("envelope stall: in the free wall's stop band").count(), 4, "{out}");
+    assert_eq!(
+        out.matches("envelope stall: in the free wall's stop band")
+            .count(),
+        4,
+        "{out}"
+    );
     assert!(out.contains("lifts off its seat at 40.0 L/min"), "{out}");
     let dir = tmp.path().join("run");
     let o = jetflex(
         tmp.path(),
-        &["run", &scene_arg("free_wall_b.toml"), "--no-render", "--out", dir.to_str().unwrap()],
+        &[
+            "run",
+            &scene_arg("free_wall_b.toml"),
+            "--no-render",
+            "--out",
+            dir.to_str().unwrap(),
+        ],
     );
     assert!(o.status.success(), "{}", stderr(&o));
     let j: serde_json::Value =
@@ -124,7 +151,10 @@ fn check_and_the_summary_say_what_the_wall_does() {
     let e = &j["actuators"][0]["envelope"];
     assert_eq!(e["stall_source"], "free-wall", "{e}");
     let w = &e["free_wall"];
-    assert!((w["lift_off_lpm"].as_f64().unwrap() - 40.0).abs() < 0.05, "{w}");
+    assert!(
+        (w["lift_off_lpm"].as_f64().unwrap() - 40.0).abs() < 0.05,
+        "{w}"
+    );
     let band = w["bands_lpm"][0].as_array().unwrap();
     assert_eq!(band[1].as_f64().unwrap(), FREE_WALL_SCAN_LPM.1);
     assert_eq!(e["stall_band_lpm"][0], band[0]);
@@ -142,8 +172,14 @@ fn free_wall_fields_are_checked_where_they_are_written() {
         ("thickness_mm = -1", "actuator[0].free_wall.thickness_mm"),
         ("thicknes_mm = 1", "thicknes_mm"),
         ("land_mm = 9", "actuator[0].free_wall.land_mm"),
-        ("discharge_coefficient = 1.5", "actuator[0].free_wall.discharge_coefficient"),
-        ("youngs_modulus_mpa = 0", "actuator[0].free_wall.youngs_modulus_mpa"),
+        (
+            "discharge_coefficient = 1.5",
+            "actuator[0].free_wall.discharge_coefficient",
+        ),
+        (
+            "youngs_modulus_mpa = 0",
+            "actuator[0].free_wall.youngs_modulus_mpa",
+        ),
     ] {
         let e = parse(&format!("{head}{field}\n")).unwrap_err().to_string();
         assert!(e.starts_with("t.toml:5:"), "{field}: {e}");
@@ -243,6 +279,10 @@ fn the_wall_chart_fields_sweep_and_a_bad_one_is_refused() {
         ],
     );
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-    assert!(error_line(&o).contains("actuator[0].free_wall.thickness_mm"), "{}", error_line(&o));
+    assert!(
+        error_line(&o).contains("actuator[0].free_wall.thickness_mm"),
+        "{}",
+        error_line(&o)
+    );
     assert!(!tmp.path().join("bad").exists());
 }

@@ -1,8 +1,8 @@
 //! jetflex's integration tests, one binary (one link on 2 cores): physics against independent
 //! references, the CLI on the real binary, rendering on the machine's adapter.
 
-mod calibration;
 mod beam;
+mod calibration;
 mod chain;
 mod cli;
 mod common;

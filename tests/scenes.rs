@@ -123,7 +123,8 @@ fn every_bundled_scene_opens_with_a_short_header_that_names_its_manual_page() {
             .and_then(|rest| rest.split(".md").next())
             .unwrap_or_else(|| panic!("{}: the header names no docs/src/ page", path.display()));
         assert!(
-            root().join(format!("docs/src/{page}.md")).exists() && summary.contains(&format!("({page}.md)")),
+            root().join(format!("docs/src/{page}.md")).exists()
+                && summary.contains(&format!("({page}.md)")),
             "{}: docs/src/{page}.md is not a page of the manual",
             path.display()
         );

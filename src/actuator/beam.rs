@@ -17,7 +17,11 @@
 //! distributed load.
 
 /// βₙl of a clamped-free Euler–Bernoulli beam's first three modes: ωₙ = (βₙl)²·√(EI/(μl⁴)).
-pub const CLAMPED_FREE_BETA_L: [f64; 3] = [1.875_104_068_711_961, 4.694_091_132_974_174, 7.854_757_438_237_613];
+pub const CLAMPED_FREE_BETA_L: [f64; 3] = [
+    1.875_104_068_711_961,
+    4.694_091_132_974_174,
+    7.854_757_438_237_613,
+];
 
 /// Where a beam's EI and μ come from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
@@ -141,7 +145,10 @@ mod tests {
             let b = BeamProps::from_table(&r);
             // 1.8751²/√12 = 1.01499…
             let ratio = b.natural_frequency(r.length, 0) / r.natural_frequency();
-            assert!((ratio - 1.8751_f64.powi(2) / 12f64.sqrt()).abs() < 1e-4, "{ratio}");
+            assert!(
+                (ratio - 1.8751_f64.powi(2) / 12f64.sqrt()).abs() < 1e-4,
+                "{ratio}"
+            );
             // The self-weight sag the paper measured k by: δ/l under μgl²/2 is k's reading.
             let g = 9.81;
             let sag = b.mu * g * r.length.powi(4) / (8.0 * b.ei);
@@ -163,11 +170,23 @@ mod tests {
         // Channels 8 × 3.5 mm, central wall 3 mm, centres 3.25 mm off the axis.
         assert!((s.channel_height() - 3.5e-3).abs() < 1e-12);
         assert!((s.central_wall() - 3e-3).abs() < 1e-12);
-        let expect = 10.0 * 12f64.powi(3) / 12.0 - 2.0 * (8.0 * 3.5f64.powi(3) / 12.0 + 28.0 * 3.25f64.powi(2));
-        assert!((s.second_moment() * 1e12 - expect).abs() < 1e-6, "{}", s.second_moment() * 1e12);
+        let expect = 10.0 * 12f64.powi(3) / 12.0
+            - 2.0 * (8.0 * 3.5f64.powi(3) / 12.0 + 28.0 * 3.25f64.powi(2));
+        assert!(
+            (s.second_moment() * 1e12 - expect).abs() < 1e-6,
+            "{}",
+            s.second_moment() * 1e12
+        );
         let b = BeamProps::from_material(1e6, 1150.0, &s).unwrap();
         assert!((b.mu - 1150.0 * 64e-6).abs() < 1e-12);
-        let tight = Section { thickness: 8e-3, ..s };
-        assert!(BeamProps::from_material(1e6, 1150.0, &tight).unwrap_err().contains("central wall"));
+        let tight = Section {
+            thickness: 8e-3,
+            ..s
+        };
+        assert!(
+            BeamProps::from_material(1e6, 1150.0, &tight)
+                .unwrap_err()
+                .contains("central wall")
+        );
     }
 }

@@ -224,7 +224,13 @@ impl FreeWall {
         let s = self.split_at(q, area, y);
         let (a_o, a_c) = self.passages(y);
         let cd = self.discharge_coefficient;
-        let v2 = |qi: f64, a: f64| if a > 0.0 { (qi / (cd * a)).powi(2) } else { 0.0 };
+        let v2 = |qi: f64, a: f64| {
+            if a > 0.0 {
+                (qi / (cd * a)).powi(2)
+            } else {
+                0.0
+            }
+        };
         let face = self.width
             * (self.free_length - self.land)
             * 0.5
@@ -384,7 +390,10 @@ mod tests {
             // The load balances the spring there, to the bisection's precision.
             let scale = w.stiffness() * w.preload;
             assert!(w.net_load(q, RHO, AREA, y).abs() < 1e-9 * scale, "{lpm}");
-            assert!(s.lift > 0.0 && s.lift < 1.0 && s.thrust_factor < last, "{lpm}: {s:?}");
+            assert!(
+                s.lift > 0.0 && s.lift < 1.0 && s.thrust_factor < last,
+                "{lpm}: {s:?}"
+            );
             last = s.thrust_factor;
         }
     }

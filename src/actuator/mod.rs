@@ -15,8 +15,8 @@ mod psi_law;
 
 pub use beam::{BeamProps, BeamSource, CLAMPED_FREE_BETA_L, Section};
 pub use calibration::{ChainCalibration, ChainMatrices};
-pub use free_wall::{FreeWall, Split};
 pub use envelope::{Envelope, EnvelopeStatus, FlowVerdict, PAPER_STALL_BAND_LPM, StallSource};
+pub use free_wall::{FreeWall, Split};
 pub use params::{
     AIR_DENSITY, ActuatorParams, Hysteresis, PSI_READING_DEG, PsiExtrapolation, lpm_to_m3s,
     m3s_to_lpm,

@@ -111,6 +111,9 @@ mod tests {
         assert!(none.is_none());
         assert!((sealed.unwrap().length - 0.08 * 0.3).abs() < 1e-6);
         // No flow: neither.
-        assert_eq!(jet_views(&a, 0.0, (0.5, 0.5), 1.0, tip, dir, lateral), (None, None));
+        assert_eq!(
+            jet_views(&a, 0.0, (0.5, 0.5), 1.0, tip, dir, lateral),
+            (None, None)
+        );
     }
 }

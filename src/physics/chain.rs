@@ -156,7 +156,11 @@ impl ActuatorBody {
         let mut disp = vec![0.0f32; mb.ndofs()];
         let mut set = 0;
         for l in mb.links() {
-            if let Some(k) = self.segments.iter().position(|s| *s == l.rigid_body_handle()) {
+            if let Some(k) = self
+                .segments
+                .iter()
+                .position(|s| *s == l.rigid_body_handle())
+            {
                 // The revolute's one coordinate (AngX, as its spring in `insert`).
                 disp[l.assembly_id()] = q[k] as f32 - l.joint.coords()[3];
                 set += 1;
@@ -267,7 +271,8 @@ impl ActuatorBody {
 
         let q0 = cal.initial_joint_angles(spec.initial_angle);
         // Joint j's damping less the κ·dt its implicit spring adds (module docs).
-        let d_entry = |j: usize| (cal.damping_at(j) - cal.stiffness_at(j) * dt / substeps as f64) as f32;
+        let d_entry =
+            |j: usize| (cal.damping_at(j) - cal.stiffness_at(j) * dt / substeps as f64) as f32;
         let mut segments = Vec::with_capacity(spec.segments);
         let mut tip_collider = None;
         let mut tip_anchor = None;

@@ -308,7 +308,11 @@ impl World {
 
     /// The Rapier world, to read (contacts, colliders) for the overlays.
     /// Actuator `k`'s chain put at rest at joint angles `q` ([`ActuatorBody::set_joint_angles`]).
-    pub(super) fn set_joint_angles(&mut self, k: usize, q: &[f64]) -> std::result::Result<(), String> {
+    pub(super) fn set_joint_angles(
+        &mut self,
+        k: usize,
+        q: &[f64],
+    ) -> std::result::Result<(), String> {
         let (actuators, world) = (&self.actuators, &mut self.world);
         actuators[k].set_joint_angles(world, q)
     }

@@ -52,7 +52,12 @@ pub struct ErrorVsSegments {
 impl Figure for ErrorVsSegments {
     fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), String> {
         area.fill(&WHITE).map_err(msg)?;
-        let pts = || self.series.iter().flat_map(|s| s.points.iter()).filter(|p| p.1 > 0.0);
+        let pts = || {
+            self.series
+                .iter()
+                .flat_map(|s| s.points.iter())
+                .filter(|p| p.1 > 0.0)
+        };
         let (x0, x1) = pts().fold((f64::INFINITY, 0.0f64), |a, p| (a.0.min(p.0), a.1.max(p.0)));
         let (y0, y1) = pts().fold((f64::INFINITY, 0.0f64), |a, p| (a.0.min(p.1), a.1.max(p.1)));
         if !x0.is_finite() {
@@ -87,7 +92,9 @@ impl Figure for ErrorVsSegments {
                     .draw_series(DashedLineSeries::new(line.clone(), 12, 8, style))
                     .map_err(msg)?
                     .label(label)
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 30, y)], c.stroke_width(3)));
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 30, y)], c.stroke_width(3))
+                    });
                 chart
                     .draw_series(line.iter().map(|&p| TriangleMarker::new(p, 9, c.filled())))
                     .map_err(msg)?;
@@ -96,7 +103,9 @@ impl Figure for ErrorVsSegments {
                     .draw_series(LineSeries::new(line.clone(), style))
                     .map_err(msg)?
                     .label(label)
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 30, y)], c.stroke_width(3)));
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 30, y)], c.stroke_width(3))
+                    });
                 chart
                     .draw_series(line.iter().map(|&p| Circle::new(p, 7, c.filled())))
                     .map_err(msg)?;
@@ -134,7 +143,10 @@ impl Figure for Centrelines {
             .margin(24)
             .x_label_area_size(70)
             .y_label_area_size(90)
-            .build_cartesian_2d(-0.05 * span..span, -0.1 * span * h as f64 / w as f64..0.9 * span * h as f64 / w as f64)
+            .build_cartesian_2d(
+                -0.05 * span..span,
+                -0.1 * span * h as f64 / w as f64..0.9 * span * h as f64 / w as f64,
+            )
             .map_err(msg)?;
         chart
             .configure_mesh()
@@ -150,7 +162,9 @@ impl Figure for Centrelines {
                 .draw_series(LineSeries::new(pts.iter().copied(), c.stroke_width(5)))
                 .map_err(msg)?
                 .label(label.clone())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 30, y)], c.stroke_width(5)));
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 30, y)], c.stroke_width(5))
+                });
         }
         chart
             .configure_series_labels()

@@ -91,20 +91,30 @@ impl Figure for Convergence {
         for (k, s) in self.series.iter().enumerate() {
             let c = PALETTE[k % PALETTE.len()];
             let best: Vec<(f64, f64)> = s.points.iter().filter_map(|p| Some((p.0, p.1?))).collect();
-            let median: Vec<(f64, f64)> = s.points.iter().filter_map(|p| Some((p.0, p.2?))).collect();
+            let median: Vec<(f64, f64)> =
+                s.points.iter().filter_map(|p| Some((p.0, p.2?))).collect();
             chart
                 .draw_series(LineSeries::new(best.iter().copied(), c.stroke_width(4)))
                 .map_err(msg)?
                 .label(name(s, "best feasible so far"))
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 30, y)], c.stroke_width(4)));
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 30, y)], c.stroke_width(4))
+                });
             chart
                 .draw_series(best.iter().map(|&p| Circle::new(p, 5, c.filled())))
                 .map_err(msg)?;
             chart
-                .draw_series(DashedLineSeries::new(median.iter().copied(), 9, 6, c.stroke_width(2)))
+                .draw_series(DashedLineSeries::new(
+                    median.iter().copied(),
+                    9,
+                    6,
+                    c.stroke_width(2),
+                ))
                 .map_err(msg)?
                 .label(name(s, "generation median (feasible)"))
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 30, y)], c.stroke_width(2)));
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 30, y)], c.stroke_width(2))
+                });
         }
         chart
             .configure_series_labels()
@@ -143,15 +153,24 @@ impl Figure for Convergence {
                 .draw_series(LineSeries::new(inf.iter().copied(), c.stroke_width(3)))
                 .map_err(msg)?
                 .label(name(s, "infeasible"))
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 30, y)], c.stroke_width(3)));
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 30, y)], c.stroke_width(3))
+                });
             counts
                 .draw_series(inf.iter().map(|&p| TriangleMarker::new(p, 7, c.filled())))
                 .map_err(msg)?;
             counts
-                .draw_series(DashedLineSeries::new(pen.iter().copied(), 9, 6, c.stroke_width(2)))
+                .draw_series(DashedLineSeries::new(
+                    pen.iter().copied(),
+                    9,
+                    6,
+                    c.stroke_width(2),
+                ))
                 .map_err(msg)?
                 .label(name(s, "penalised"))
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 30, y)], c.stroke_width(2)));
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 30, y)], c.stroke_width(2))
+                });
         }
         counts
             .configure_series_labels()

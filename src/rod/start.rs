@@ -169,12 +169,20 @@ pub fn free_wall_bands(
             i += 1;
             continue;
         }
-        let start = if i == 0 { qs[0] } else { edge(qs[i - 1], qs[i]) };
+        let start = if i == 0 {
+            qs[0]
+        } else {
+            edge(qs[i - 1], qs[i])
+        };
         let mut j = i;
         while j < n && inside[j + 1] {
             j += 1;
         }
-        let end = if j == n { qs[n] } else { edge(qs[j + 1], qs[j]) };
+        let end = if j == n {
+            qs[n]
+        } else {
+            edge(qs[j + 1], qs[j])
+        };
         bands.push((start, end));
         i = j + 1;
     }

@@ -114,7 +114,11 @@ pub fn simulate_streaming(
             if !scene.solids.is_empty() {
                 return Err(refuse("the rod engine simulates actuators on fixed bases only, but the scene has [[body]] or [[object]] tables: use engine = \"rapier\"".into()));
             }
-            if let Some(a) = scene.actuators.iter().find(|a| a.model != crate::actuator::Model::Chain) {
+            if let Some(a) = scene
+                .actuators
+                .iter()
+                .find(|a| a.model != crate::actuator::Model::Chain)
+            {
                 return Err(refuse(format!(
                     "the rod engine has only the paper's rigid rod, but actuator `{}` is a beam (model = \"beam\"): use engine = \"rapier\" (--engine rapier)",
                     a.name

@@ -10,7 +10,8 @@ use super::validate::{
     ActuatorSpec, Checker, DEFAULT_SEGMENTS, MAX_SEGMENTS, SimParams, check_name,
 };
 use crate::actuator::{
-    ActuatorParams, BeamProps, FreeWall, Hysteresis, Model, PRESET_NAMES, Section, Preset, PsiExtrapolation, lpm_to_m3s,
+    ActuatorParams, BeamProps, FreeWall, Hysteresis, Model, PRESET_NAMES, Preset, PsiExtrapolation,
+    Section, lpm_to_m3s,
 };
 use crate::error::Result;
 
@@ -223,7 +224,13 @@ pub(super) fn validate_actuator(
                 free_wall: None,
             };
             let section = (thickness, width);
-            Model::Beam(validate_beam(c, &f("beam"), a.beam.as_ref(), &rod, section)?)
+            Model::Beam(validate_beam(
+                c,
+                &f("beam"),
+                a.beam.as_ref(),
+                &rod,
+                section,
+            )?)
         }
         Some(other) => {
             return Err(c.err(
@@ -313,12 +320,54 @@ fn validate_free_wall(
         }
         None => d.youngs_modulus,
     };
-    let thickness = mm("thickness_mm", w.thickness_mm, d.thickness, true, 20.0, "the flap thickness in mm (default 1.0)")?;
-    let free_length = mm("length_mm", w.length_mm, d.free_length, true, 100.0, "the free tip's length in mm (Fig. 7: 9)")?;
-    let width = mm("width_mm", w.width_mm, d.width, true, 100.0, "the flap and channel width in mm (default 10)")?;
-    let slot = mm("slot_mm", w.slot_mm, channel_area / width, true, 50.0, "the open tip passage when latched, mm (default: the channel area over the width)")?;
-    let seat_gap = mm("seat_gap_mm", w.seat_gap_mm, d.seat_gap, false, 10.0, "the gap left at the latched seat in mm (default 0.125)")?;
-    let land = mm("land_mm", w.land_mm, d.land, false, 100.0, "the tip land in mm (default 1)")?;
+    let thickness = mm(
+        "thickness_mm",
+        w.thickness_mm,
+        d.thickness,
+        true,
+        20.0,
+        "the flap thickness in mm (default 1.0)",
+    )?;
+    let free_length = mm(
+        "length_mm",
+        w.length_mm,
+        d.free_length,
+        true,
+        100.0,
+        "the free tip's length in mm (Fig. 7: 9)",
+    )?;
+    let width = mm(
+        "width_mm",
+        w.width_mm,
+        d.width,
+        true,
+        100.0,
+        "the flap and channel width in mm (default 10)",
+    )?;
+    let slot = mm(
+        "slot_mm",
+        w.slot_mm,
+        channel_area / width,
+        true,
+        50.0,
+        "the open tip passage when latched, mm (default: the channel area over the width)",
+    )?;
+    let seat_gap = mm(
+        "seat_gap_mm",
+        w.seat_gap_mm,
+        d.seat_gap,
+        false,
+        10.0,
+        "the gap left at the latched seat in mm (default 0.125)",
+    )?;
+    let land = mm(
+        "land_mm",
+        w.land_mm,
+        d.land,
+        false,
+        100.0,
+        "the tip land in mm (default 1)",
+    )?;
     if land >= free_length {
         return Err(c.err(
             &f("land_mm"),
@@ -329,7 +378,14 @@ fn validate_free_wall(
             ),
         ));
     }
-    let preload = mm("preload_mm", w.preload_mm, d.preload, false, 100.0, "the seat preload in mm (default 2.3514, the flap lifting off at 40 L/min)")?;
+    let preload = mm(
+        "preload_mm",
+        w.preload_mm,
+        d.preload,
+        false,
+        100.0,
+        "the seat preload in mm (default 2.3514, the flap lifting off at 40 L/min)",
+    )?;
     let leak_ratio = c.range(
         &f("leak_ratio"),
         w.leak_ratio.unwrap_or(d.leak_ratio),

@@ -421,7 +421,11 @@ fn actuator_envelope_cached(scene: &Scene, i: usize, cache: &mut Cache) -> Actua
                 thrust_factor: split.thrust_factor,
                 shares: [open, closed],
                 lift_off_lpm: w
-                    .lift_off_flow(rho, a.params.channel_area, crate::actuator::lpm_to_m3s(scan_hi))
+                    .lift_off_flow(
+                        rho,
+                        a.params.channel_area,
+                        crate::actuator::lpm_to_m3s(scan_hi),
+                    )
                     .map(|q| (m3s_to_lpm(q) * 10.0).round() / 10.0),
                 bands_lpm: bands.iter().map(|&(x, y)| [x, y]).collect(),
             }

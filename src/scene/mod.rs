@@ -20,11 +20,11 @@ pub use file::{
     ActuatorFile, CameraFile, GroundFile, HeightfieldFile, ObstacleFile, RenderFile, RoughFile,
     SceneFile, SimFile, SolidFile, StairsFile, SupplyFile,
 };
+pub(crate) use overlap::recheck as recheck_start;
 pub use render::{DEFAULT_OVERLAY_MM_PER_NEWTON, Overlay, RenderSpec, VideoFormat};
 pub use set::{SetField, apply as apply_sets};
 pub use solid::{Role, Shape, SolidSpec};
 pub use supply::{Feed, SupplySpec};
-pub(crate) use overlap::recheck as recheck_start;
 pub(crate) use terrain::rotate_contents;
 pub use terrain::{
     GroundSpec, MAX_OBSTACLES, MAX_SLOPE_DEG, MAX_STEPS, describe as describe_terrain,

@@ -347,7 +347,13 @@ pub(crate) fn check_start(
 /// (a `--spread` member): its errors name the fields, without a line.
 pub(crate) fn recheck(scene: &super::Scene) -> Result<()> {
     let c = Checker::new(&scene.path, "");
-    check_start(&c, &scene.actuators, &scene.solids, scene.ground.as_ref(), &scene.terrain)
+    check_start(
+        &c,
+        &scene.actuators,
+        &scene.solids,
+        scene.ground.as_ref(),
+        &scene.terrain,
+    )
 }
 
 #[cfg(test)]
@@ -355,7 +361,9 @@ mod tests {
     use super::*;
 
     fn bundled(name: &str) -> super::super::Scene {
-        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes").join(name);
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("scenes")
+            .join(name);
         super::super::Scene::load(&path, &Default::default()).unwrap()
     }
 

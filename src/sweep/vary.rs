@@ -555,9 +555,10 @@ pub fn gait_map_from_csv(text: &str) -> Option<GaitMap> {
     ys.sort_by(f64::total_cmp);
     // No body (no speed in any row, and the regimes an actuator on a fixed base has): the map
     // colours the first actuator's frequency.
-    let no_body = t.cases.iter().all(|c| {
-        c.speed.is_none() && matches!(c.regime, "vibrating" | "parked" | "diverged")
-    });
+    let no_body = t
+        .cases
+        .iter()
+        .all(|c| c.speed.is_none() && matches!(c.regime, "vibrating" | "parked" | "diverged"));
     Some(GaitMap {
         x_label,
         y_label,

@@ -783,8 +783,14 @@ mod tests {
         }
         // The best so far rises: the last generation's best beats the first's by far.
         let rows = outputs::convergence(&all);
-        assert!(rows.windows(2).all(|w| w[1].best_so_far >= w[0].best_so_far));
-        assert!(rows[rows.len() - 1].best_so_far > rows[0].best_so_far + 0.01, "{rows:?}");
+        assert!(
+            rows.windows(2)
+                .all(|w| w[1].best_so_far >= w[0].best_so_far)
+        );
+        assert!(
+            rows[rows.len() - 1].best_so_far > rows[0].best_so_far + 0.01,
+            "{rows:?}"
+        );
         // The same seed: the same candidates, bit for bit.
         let dir2 = tempfile::tempdir().unwrap();
         let j2 = Journal::create(dir2.path(), "fp").unwrap();

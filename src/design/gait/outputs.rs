@@ -296,7 +296,13 @@ fn series(label: &str, rows: &[Generation]) -> ConvergenceSeries {
         label: label.to_string(),
         points: rows
             .iter()
-            .map(|r| (r.generation as f64, r.best_objective_so_far, r.median_objective))
+            .map(|r| {
+                (
+                    r.generation as f64,
+                    r.best_objective_so_far,
+                    r.median_objective,
+                )
+            })
             .collect(),
         counts: rows
             .iter()
@@ -411,11 +417,7 @@ fn top(candidates: &[Candidate]) -> Vec<&Candidate> {
     v
 }
 
-fn design_json(
-    spec: &DesignSpec,
-    o: &DesignOutcome,
-    rows: &[Generation],
-) -> String {
+fn design_json(spec: &DesignSpec, o: &DesignOutcome, rows: &[Generation]) -> String {
     let v = serde_json::json!({
         "scene": spec.scene.display().to_string(),
         "objective": spec.objective.name(),
@@ -619,12 +621,26 @@ mod tests {
         let rows = convergence(&c);
         let scores: Vec<_> = rows
             .iter()
-            .map(|r| (r.generation, r.evaluated, r.best_score, r.median_score, r.best_so_far))
+            .map(|r| {
+                (
+                    r.generation,
+                    r.evaluated,
+                    r.best_score,
+                    r.median_score,
+                    r.best_so_far,
+                )
+            })
             .collect();
         assert_eq!(scores, vec![(0, 3, 3.0, 2.0, 3.0), (1, 2, 1.5, 1.0, 3.0)]);
         // None was measured: each counts as infeasible, and no objective is known.
-        assert!(rows.iter().all(|r| r.infeasible == r.evaluated && r.penalised == 0));
-        assert!(rows.iter().all(|r| r.best_objective_so_far.is_none() && r.median_objective.is_none()));
+        assert!(
+            rows.iter()
+                .all(|r| r.infeasible == r.evaluated && r.penalised == 0)
+        );
+        assert!(
+            rows.iter()
+                .all(|r| r.best_objective_so_far.is_none() && r.median_objective.is_none())
+        );
         assert_eq!(best_entry(&c).map(|e| e.score), Some(3.0));
         // Equal scores: the earliest wins.
         let tie = [entry(0, 2.0), entry(1, 2.0)];
