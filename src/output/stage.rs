@@ -280,15 +280,82 @@ pub fn fresh_dir(dir: &Path, command: &str) -> Result<()> {
 /// marker is taken as it is; otherwise it must be absent or empty (or provably jetflex's), and
 /// it is created with a marker of its own. Nothing else is touched.
 pub fn marked_dir(dir: &Path, command: &str) -> Result<()> {
-    if Marker::read(dir).is_some() {
+    let marked = || Marker::read(dir).is_some();
+    if marked() {
         return Ok(());
     }
-    may_replace_dir(dir)?;
-    std::fs::create_dir_all(dir).map_err(io(dir, "cannot create output directory"))?;
-    if Marker::read(dir).is_none() {
-        Marker::new(command).write(dir)?;
+    // Another shard of the array may be half-way through making it: its marker still a
+    // temporary file, or its `shards/` made. The marker is read again after the scan, as it
+    // may land meanwhile (as the sweep's shards do, `sweep::shard`).
+    if !only_in_flight(dir) && !marked() {
+        may_replace_dir(dir)?;
     }
-    Ok(())
+    std::fs::create_dir_all(dir).map_err(io(dir, "cannot create output directory"))?;
+    locked(dir, || {
+        if !marked() {
+            Marker::new(command).write(dir)?;
+        }
+        Ok(())
+    })
+}
+
+/// Whether `dir` is absent or holds only what the shards of one array write before its marker
+/// is in place: temporary files of [`write_atomic`] (`.NAME.tmp-PID-N`) and a `shards/` of
+/// subdirectories, each empty, marked or holding such temporary files.
+fn only_in_flight(dir: &Path) -> bool {
+    let temp = |e: &std::fs::DirEntry| {
+        let n = e.file_name().to_string_lossy().into_owned();
+        n.starts_with('.') && n.contains(".tmp-") && e.file_type().is_ok_and(|t| t.is_file())
+    };
+    let Ok(top) = std::fs::read_dir(dir) else {
+        // Absent (or vanished): nothing of a user's to protect.
+        return !dir.exists();
+    };
+    top.flatten().all(|e| {
+        if temp(&e) {
+            return true;
+        }
+        if e.file_name() != "shards" || !e.file_type().is_ok_and(|t| t.is_dir()) {
+            return false;
+        }
+        let Ok(shards) = std::fs::read_dir(e.path()) else {
+            return false;
+        };
+        shards.flatten().all(|s| {
+            s.file_type().is_ok_and(|t| t.is_dir())
+                && std::fs::read_dir(s.path())
+                    .is_ok_and(|inner| inner.flatten().all(|f| temp(&f) || f.file_name() == MARKER))
+        })
+    })
+}
+
+/// Runs `f` holding an exclusive lock on the directory `dir` (`flock` on it, where there is
+/// one), so that the shards of one array, which may start at the same instant, read, change and
+/// write its marker one at a time and none loses another's entry.
+fn locked<T>(dir: &Path, f: impl FnOnce() -> Result<T>) -> Result<T> {
+    #[cfg(unix)]
+    {
+        use std::os::unix::io::AsRawFd as _;
+        let handle = match std::fs::File::open(dir) {
+            Ok(h) => h,
+            // No directory, no marker to guard: what `f` does there needs no lock.
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return f(),
+            Err(e) => return Err(io(dir, "cannot open output directory")(e)),
+        };
+        // SAFETY: `flock` on a descriptor this function owns; the lock goes with it, closed
+        // when `handle` drops after `f`.
+        let rc = unsafe { libc::flock(handle.as_raw_fd(), libc::LOCK_EX) };
+        if rc != 0 {
+            return Err(io(dir, "cannot lock output directory")(
+                std::io::Error::last_os_error(),
+            ));
+        }
+        let out = f();
+        drop(handle);
+        out
+    }
+    #[cfg(not(unix))]
+    f()
 }
 
 /// Checks that `dir` is a directory jetflex wrote (it carries jetflex's marker and nothing
@@ -315,39 +382,45 @@ fn starts_with(path: &Path, head: &str) -> bool {
 /// Records in `dir`'s marker that jetflex keeps rewriting the file `name` (a journal): it is
 /// jetflex's whatever its size, as long as it starts with `head`.
 pub fn record_growing_in(dir: &Path, name: &str, head: &str) -> Result<()> {
-    let Some(mut marker) = Marker::read(dir) else {
-        return Ok(());
-    };
-    marker.growing.insert(name.to_string(), head.to_string());
-    marker.write(dir)
+    locked(dir, || {
+        let Some(mut marker) = Marker::read(dir) else {
+            return Ok(());
+        };
+        marker.growing.insert(name.to_string(), head.to_string());
+        marker.write(dir)
+    })
 }
 
 /// Records the subdirectory `name` of `dir` (just made by jetflex) in `dir`'s marker.
 pub fn record_dir_in(dir: &Path, name: &str) -> Result<()> {
-    let Some(mut marker) = Marker::read(dir) else {
-        return Ok(());
-    };
-    if !marker.dirs.iter().any(|d| d == name) {
-        marker.dirs.push(name.to_string());
-    }
-    marker.write(dir)
+    locked(dir, || {
+        let Some(mut marker) = Marker::read(dir) else {
+            return Ok(());
+        };
+        if !marker.dirs.iter().any(|d| d == name) {
+            marker.dirs.push(name.to_string());
+        }
+        marker.write(dir)
+    })
 }
 
 /// Records the files `names` (relative to `dir`, just written by jetflex) in `dir`'s marker, so
 /// that a later command may replace them. A directory without a marker is not jetflex's: it gets
 /// none.
 pub fn record_in(dir: &Path, names: &[&str]) -> Result<()> {
-    let Some(mut marker) = Marker::read(dir) else {
-        return Ok(());
-    };
-    for name in names {
-        let path = dir.join(name);
-        let len = std::fs::metadata(&path)
-            .map_err(io(&path, "cannot inspect output file"))?
-            .len();
-        marker.files.insert((*name).to_string(), len);
-    }
-    marker.write(dir)
+    locked(dir, || {
+        let Some(mut marker) = Marker::read(dir) else {
+            return Ok(());
+        };
+        for name in names {
+            let path = dir.join(name);
+            let len = std::fs::metadata(&path)
+                .map_err(io(&path, "cannot inspect output file"))?
+                .len();
+            marker.files.insert((*name).to_string(), len);
+        }
+        marker.write(dir)
+    })
 }
 
 /// Whether process `pid` may still be running (a PID that cannot be checked counts as alive).
@@ -536,6 +609,61 @@ impl Drop for StagedDir {
 
 #[cfg(test)]
 mod tests {
+
+    #[test]
+    fn shards_making_one_parent_at_the_same_instant_all_get_in_and_none_loses_its_entry() {
+        // As `design gait --shard` does for each of an array's tasks: the parent (absent, or
+        // half-made by another), its `shards/`, then the shard's own fresh directory, each
+        // recorded in the parent's marker. Eight at once, twenty times over.
+        for round in 0..20 {
+            let tmp = tempfile::tempdir().unwrap();
+            let parent = tmp.path().join("out");
+            let barrier = std::sync::Barrier::new(8);
+            std::thread::scope(|s| {
+                for k in 0..8 {
+                    let (parent, barrier) = (&parent, &barrier);
+                    s.spawn(move || {
+                        barrier.wait();
+                        marked_dir(parent, "jetflex design gait --shard")
+                            .unwrap_or_else(|e| panic!("round {round}, shard {k}: {e}"));
+                        let shards = parent.join("shards");
+                        std::fs::create_dir_all(&shards).unwrap();
+                        record_dir_in(parent, "shards").unwrap();
+                        let mine = shards.join(format!("{k}-of-8"));
+                        fresh_dir(&mine, "jetflex design gait --shard").unwrap();
+                        record_dir_in(parent, &format!("shards/{k}-of-8")).unwrap();
+                    });
+                }
+            });
+            let marker = Marker::read(&parent).unwrap();
+            for k in 0..8 {
+                let name = format!("shards/{k}-of-8");
+                assert!(
+                    marker.dirs.contains(&name),
+                    "round {round}: {name} lost: {:?}",
+                    marker.dirs
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_users_directory_is_still_refused_as_a_shards_parent() {
+        let tmp = tempfile::tempdir().unwrap();
+        let mine = tmp.path().join("mine");
+        std::fs::create_dir_all(mine.join("shards/notes")).unwrap();
+        std::fs::write(mine.join("shards/notes/todo.txt"), "mine").unwrap();
+        assert!(marked_dir(&mine, "jetflex design gait --shard").is_err());
+        std::fs::write(mine.join(".x.tmp-1-1"), "").unwrap();
+        std::fs::remove_dir_all(mine.join("shards")).unwrap();
+        std::fs::write(mine.join("paper.tex"), "mine").unwrap();
+        assert!(marked_dir(&mine, "jetflex design gait --shard").is_err());
+        assert_eq!(
+            std::fs::read_to_string(mine.join("paper.tex")).unwrap(),
+            "mine"
+        );
+    }
+
     use super::*;
 
     fn count(dir: &Path) -> usize {
