@@ -262,7 +262,14 @@ impl ActuatorParams {
     /// Jet thrust F = ρ·q²/A (N) for air density `rho` (kg/m³) and flow `q` (m³/s), Eq. (3);
     /// with a free wall, times its thrust factor at q ([`Self::split`]).
     pub fn thrust(&self, rho: f64, q: f64) -> f64 {
-        self.split(rho, q).thrust_factor * rho * q * q / self.channel_area
+        self.thrust_and_split(rho, q).0
+    }
+
+    /// [`Self::thrust`] and [`Self::split`] at once: the free wall's equilibrium is solved
+    /// once for both.
+    pub fn thrust_and_split(&self, rho: f64, q: f64) -> (f64, super::Split) {
+        let split = self.split(rho, q);
+        (split.thrust_factor * rho * q * q / self.channel_area, split)
     }
 
     /// How flow `q` (m³/s) splits between the open and the closed channel in air of density

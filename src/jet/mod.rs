@@ -48,12 +48,13 @@ impl Jet {
         theta0: f64,
     ) -> Self {
         let stalled = stall_band.is_some_and(|(lo, hi)| (lo..=hi).contains(&q));
+        let (thrust, shares) = thrust_and_shares(p, rho, q, stalled);
         Self {
-            thrust: if stalled { 0.0 } else { p.thrust(rho, q) },
+            thrust,
             flow: q,
             switch: JetSwitch::new(p.hysteresis.psi(q), theta0),
             stalled,
-            shares: shares(p, rho, q, stalled),
+            shares,
             last_theta: theta0,
             planned: 0.0,
             owed: 0.0,
@@ -71,8 +72,7 @@ impl Jet {
         stall_band: Option<(f64, f64)>,
     ) {
         self.stalled = stall_band.is_some_and(|(lo, hi)| (lo..=hi).contains(&q));
-        self.thrust = if self.stalled { 0.0 } else { p.thrust(rho, q) };
-        self.shares = shares(p, rho, q, self.stalled);
+        (self.thrust, self.shares) = thrust_and_shares(p, rho, q, self.stalled);
         self.flow = q;
         self.switch.set_psi(p.hysteresis.psi(q));
     }
@@ -158,13 +158,15 @@ impl Jet {
     }
 }
 
-/// The channels' shares (open, closed) of flow `q`: half each when `stalled` by a scene's band
-/// (the wall held at the centre), otherwise the actuator's split.
-fn shares(p: &ActuatorParams, rho: f64, q: f64, stalled: bool) -> (f64, f64) {
+/// The thrust (N) at flow `q` and the channels' shares (open, closed) of it: none and half each
+/// when `stalled` by a scene's band (the wall held at the centre), otherwise the actuator's,
+/// its free wall's equilibrium solved once (a scheduled supply sets the flow every step).
+fn thrust_and_shares(p: &ActuatorParams, rho: f64, q: f64, stalled: bool) -> (f64, (f64, f64)) {
     if stalled {
-        (0.5, 0.5)
+        (0.0, (0.5, 0.5))
     } else {
-        p.split(rho, q).shares()
+        let (thrust, split) = p.thrust_and_split(rho, q);
+        (thrust, split.shares())
     }
 }
 

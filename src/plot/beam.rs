@@ -177,3 +177,20 @@ impl Figure for Centrelines {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_slope_is_the_order_of_a_power_law() {
+        let s = |p: i32| ErrorSeries {
+            points: [4.0, 8.0, 16.0, 32.0]
+                .iter()
+                .map(|&n: &f64| (n, 3.0 * n.powi(-p)))
+                .collect(),
+            ..Default::default()
+        };
+        assert!((s(2).slope() + 2.0).abs() < 1e-12 && (s(1).slope() + 1.0).abs() < 1e-12);
+    }
+}
