@@ -1,6 +1,7 @@
 //! The continuum actuator's figures for the manual ("A continuum actuator"): the beam's error
 //! against Euler–Bernoulli over N (linearised chain and Rapier, modes 1–3, log–log), and Model
-//! D's centreline at its turning point, rod, calibrated chain and beam. Prints the numbers.
+//! D's centreline at its turning point, rod, calibrated chain and beam; walker60's left leg in
+//! mid-stance, on chain and on beam legs. Prints the numbers.
 //!
 //! `cargo run --release --example beam_figures -- screenshots` (about a minute)
 
@@ -84,17 +85,59 @@ fn turning_shape(src: &str, from: f64) -> (Vec<(f64, f64)>, f64) {
         rising = th > last;
         last = th;
     }
-    let f = sim.frame();
+    let pts = centreline(&sim, a, |p| p);
+    (pts, sim.states()[0].chord_angle.to_degrees())
+}
+
+/// Actuator 0's centreline (along its straight axis, across it in its bending plane; mm): the
+/// pivot, then each segment's far end, each first moved by `undo` (world → the t = 0 frame).
+fn centreline(
+    sim: &Sim,
+    a: &jetflex::scene::ActuatorSpec,
+    undo: impl Fn(glam::Vec3) -> glam::Vec3,
+) -> Vec<(f64, f64)> {
     let to_plane = |p: DVec3| {
         let r = p - a.base;
         (r.dot(a.axis) * 1e3, r.dot(a.lateral()) * 1e3)
     };
     let mut pts = vec![(0.0, 0.0)];
-    for c in &f.actuators[0].segments {
+    for c in &sim.frame().actuators[0].segments {
         let end = c.center + c.rotation * glam::Vec3::X * c.half_extents.x;
-        pts.push(to_plane(end.as_dvec3()));
+        pts.push(to_plane(undo(end).as_dvec3()));
     }
-    (pts, sim.states()[0].chord_angle.to_degrees())
+    pts
+}
+
+/// walker60's left leg (actuator 0 of `path`, with `sets`) in mid-stance: its centreline (mm)
+/// in the leg's own clamp frame (along the straight leg, across it in its bending plane), the
+/// first time after 3 s that its tip has been on the ground for `into` s. Returns the line and
+/// the time.
+fn stance_shape(path: &Path, sets: &[&str], into: f64) -> (Vec<(f64, f64)>, f64) {
+    let sets: Vec<jetflex::scene::SetField> = sets
+        .iter()
+        .map(|s| jetflex::scene::SetField::parse(s).expect("a --set"))
+        .collect();
+    let s = Scene::load_with_sets(path, &Overrides::default(), &sets).expect("the scene");
+    let a = &s.actuators[0];
+    let mut sim = Sim::new(&s);
+    let mut since = None;
+    loop {
+        sim.step().expect("a run");
+        let on = sim.tip_contacts()[0];
+        since = match (on, since) {
+            (true, None) => Some(sim.time()),
+            (true, k) => k,
+            (false, _) => None,
+        };
+        if sim.time() > 3.0 && since.is_some_and(|t0| sim.time() - t0 >= into) {
+            break;
+        }
+    }
+    // The clamp has moved with the chassis: undo its motion since t = 0.
+    let (b0, b) = (jetflex::frame::base_cuboid(a), sim.frame().bases[0]);
+    let undo = b0.rotation * b.rotation.inverse();
+    let pts = centreline(&sim, a, |p| undo * (p - b.center) + b0.center);
+    (pts, sim.time())
 }
 
 fn main() {
@@ -145,6 +188,8 @@ fn main() {
         println!("  {}: slope {:.2}", s.label, s.slope());
     }
     let fig = ErrorVsSegments {
+        x_label: String::new(),
+        legend_lower_right: false,
         y_label: "|f / f_Euler–Bernoulli − 1|".into(),
         series,
     };
@@ -169,5 +214,41 @@ fn main() {
         ],
     };
     save(&fig, &dir, "beam_shape_model_d").expect("the figure");
+    // walker60's left leg 40 ms into a stance (a stance lasts about 90 ms).
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
+    let mut lines = Vec::new();
+    for (k, (file, sets, label)) in [
+        ("walker60.toml", vec![], "chain N = 4 (walker60)"),
+        ("walker60_beam.toml", vec![], "beam N = 8 (walker60_beam)"),
+        (
+            "walker60_beam.toml",
+            vec!["actuator[*].segments=16"],
+            "beam N = 16",
+        ),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let (line, t) = stance_shape(&root.join(file), &sets, 0.04);
+        let tip = line[line.len() - 1];
+        let angles: Vec<String> = line
+            .windows(2)
+            .map(|w| {
+                format!(
+                    "{:.0}",
+                    (w[1].1 - w[0].1).atan2(w[1].0 - w[0].0).to_degrees()
+                )
+            })
+            .collect();
+        println!(
+            "walker60 stance, {label}: t = {t:.4} s, tip ({:.1}, {:.1}) mm in the clamp frame, \
+             segments at {}° to the straight leg",
+            tip.0,
+            tip.1,
+            angles.join(", ")
+        );
+        lines.push((format!("{label}, t = {t:.3} s"), line, k));
+    }
+    save(&Centrelines { lines }, &dir, "beam_stance_walker60").expect("the figure");
     println!("→ {}", dir.display());
 }

@@ -370,3 +370,40 @@ fn beam_fields_are_checked_where_they_are_written() {
         other => panic!("{other:?}"),
     }
 }
+
+#[test]
+fn walker60_on_beam_legs_steps_at_its_manual_row() {
+    // The manual, "Beam legs in the rigs" (docs/src/beam.md), and the scene's header:
+    // `jetflex run scenes/walker60_beam.toml` steps at 10.2 mm/s, heading +0.0°, duty factors
+    // 0.29 / 0.29. A change to the physics moves these, and then this test fails until the
+    // manual's row is rerun.
+    let path = crate::common::root().join("scenes/walker60_beam.toml");
+    let s = Scene::load(&path, &Overrides::default()).unwrap();
+    for a in &s.actuators {
+        assert!(matches!(a.model, jetflex::actuator::Model::Beam(_)) && a.segments == 8);
+    }
+    let rig = jetflex::run::simulate(&s, false, &mut |_, _| {})
+        .unwrap()
+        .rig
+        .unwrap();
+    let b = &rig.solids[0];
+    let (v, drift) = (b.mean_speed_mm_s.unwrap(), b.heading_drift_deg.unwrap());
+    let duty: Vec<f64> = rig
+        .actuators
+        .iter()
+        .map(|a| a.leg.gait.duty_factor)
+        .collect();
+    eprintln!(
+        "walker60 on beam legs: {} {v:.2} mm/s, heading {drift:+.2}°, duty {duty:?}",
+        rig.regime.name()
+    );
+    assert_eq!(rig.regime.name(), "stepping");
+    assert!(
+        (v / 10.2 - 1.0).abs() < 0.1,
+        "{v} mm/s vs the manual's 10.2"
+    );
+    assert!(drift.abs() < 2.0, "{drift}°");
+    for d in duty {
+        assert!((0.2..0.4).contains(&d), "duty factor {d}");
+    }
+}

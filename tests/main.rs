@@ -2,6 +2,7 @@
 //! references, the CLI on the real binary, rendering on the machine's adapter.
 
 mod beam;
+mod beam_contact;
 mod calibration;
 mod chain;
 mod cli;

@@ -40,13 +40,17 @@ impl ErrorSeries {
     }
 }
 
-/// Error against N, log–log.
+/// Error (or any positive quantity) against N, log–log, each series with its fitted slope.
 #[derive(Clone, Debug, Default)]
 pub struct ErrorVsSegments {
+    /// The x axis; empty: "segments N".
+    pub x_label: String,
     /// The y axis.
     pub y_label: String,
     /// The series.
     pub series: Vec<ErrorSeries>,
+    /// The legend in the lower right corner (default: lower left).
+    pub legend_lower_right: bool,
 }
 
 impl Figure for ErrorVsSegments {
@@ -74,9 +78,21 @@ impl Figure for ErrorVsSegments {
             .map_err(msg)?;
         chart
             .configure_mesh()
-            .x_desc("segments N")
+            .x_desc(if self.x_label.is_empty() {
+                "segments N"
+            } else {
+                &self.x_label
+            })
             .y_desc(&self.y_label)
-            .x_label_formatter(&|x| format!("{x:.0}"))
+            // 1, 2 and 5 in each decade: every minor value's label would overrun its neighbours.
+            .x_label_formatter(&|x| {
+                let m = x / 10f64.powf(x.log10().floor());
+                if [1.0, 2.0, 5.0].iter().any(|d| (m - d).abs() < 1e-6) {
+                    format!("{x:.0}")
+                } else {
+                    String::new()
+                }
+            })
             .y_label_formatter(&|y| format!("{y:.0e}"))
             .label_style((FONT, 24))
             .axis_desc_style((FONT, 28))
@@ -113,7 +129,11 @@ impl Figure for ErrorVsSegments {
         }
         chart
             .configure_series_labels()
-            .position(SeriesLabelPosition::LowerLeft)
+            .position(if self.legend_lower_right {
+                SeriesLabelPosition::LowerRight
+            } else {
+                SeriesLabelPosition::LowerLeft
+            })
             .background_style(WHITE.mix(0.9))
             .border_style(BLACK)
             .label_font((FONT, 20))
