@@ -537,3 +537,46 @@ fn bad_arguments_are_one_line_errors_and_touch_nothing() {
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(error_line(&o).contains("not a rig"), "{}", error_line(&o));
 }
+
+#[test]
+fn a_job_step_evaluates_one_candidate_as_the_search_does_and_srun_needs_an_allocation() {
+    // `--launcher srun` outside a Slurm allocation: a one-line error naming the flag and the fix,
+    // and nothing written. (scripts/test-slurm runs the search across a real allocation.)
+    let tmp = tempfile::tempdir().unwrap();
+    let w = walker60();
+    let o = Command::new(env!("CARGO_BIN_EXE_jetflex"))
+        .args(args(&w, "s", "4", &["--launcher", "srun"]))
+        .current_dir(tmp.path())
+        .env_remove("SLURM_JOB_ID")
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let e = error_line(&o);
+    assert!(
+        e.contains("--launcher") && e.contains("sbatch --ntasks"),
+        "{e}"
+    );
+    assert!(!tmp.path().join("s").exists());
+    // What a job step prints for a candidate is the journal entry the search itself wrote.
+    let out = ok(&jetflex(tmp.path(), &args(&w, "j", "4", &[])));
+    assert!(out.contains("best score"), "{out}");
+    let entries = journal(&tmp.path().join("j"));
+    let first: serde_json::Value = serde_json::from_str(&entries[0]).unwrap();
+    let key: Vec<&str> = first["x"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_str().unwrap())
+        .collect();
+    let point = format!("{}:{}", first["generation"], key.join(","));
+    let step = ok(&jetflex(
+        tmp.path(),
+        &args(&w, "unused", "4", &["--evaluate-one", &point]),
+    ));
+    let printed: serde_json::Value = serde_json::from_str(step.trim()).unwrap();
+    assert_eq!(printed, first);
+    assert!(
+        !tmp.path().join("unused").exists(),
+        "a job step writes nothing"
+    );
+}

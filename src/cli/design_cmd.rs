@@ -2,6 +2,7 @@
 
 use std::path::PathBuf;
 
+use crate::design::gait::launcher::{self, Launcher};
 use crate::design::gait::{Bound, DesignSpec, Objective};
 use crate::scene::SetField;
 
@@ -66,6 +67,15 @@ pub struct GaitArgs {
     /// takes K and N from a Slurm job array. Keep the best with `jetflex merge OUT`.
     #[arg(long, value_name = "K/N|auto")]
     pub shard: Option<String>,
+    /// Where candidates are evaluated: `local` (this process's threads) or `srun` (inside a
+    /// Slurm allocation, `sbatch --ntasks=N`: each candidate a one-task job step, --jobs
+    /// defaulting to the allocation's tasks; the journal and outputs stay with this process).
+    #[arg(long, value_enum, default_value_t = LauncherArg::Local)]
+    pub launcher: LauncherArg,
+    /// (A `--launcher srun` job step's own: evaluate one candidate, GENERATION:KEY, and print
+    /// its journal entry as JSON.)
+    #[arg(long, hide = true, value_name = "GENERATION:KEY")]
+    pub evaluate_one: Option<String>,
     /// Override a scene field in every candidate: FIELD=VALUE (repeatable).
     #[arg(long = "set", value_name = "FIELD=VALUE", value_parser = super::parse_set)]
     pub set: Vec<SetField>,
@@ -73,6 +83,15 @@ pub struct GaitArgs {
     /// design.json. Replaced if it exists and jetflex wrote it (unless --resume).
     #[arg(long)]
     pub out: PathBuf,
+}
+
+/// `--launcher`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum LauncherArg {
+    /// On this process's threads.
+    Local,
+    /// Each candidate an `srun` job step of the Slurm allocation the search runs in.
+    Srun,
 }
 
 /// `--objective`.
@@ -104,6 +123,32 @@ impl GaitArgs {
             .as_deref()
             .map(|s| crate::sweep::shard::Shard::parse(s, |k| std::env::var(k).ok()))
             .transpose()?;
+        let launcher = match self.launcher {
+            LauncherArg::Local => Launcher::Local,
+            LauncherArg::Srun if self.evaluate_one.is_none() => {
+                if std::env::var_os("SLURM_JOB_ID").is_none() {
+                    return Err(crate::Error::BadArgument {
+                        arg: "--launcher",
+                        message: "`srun` spreads candidates over a Slurm allocation, and this \
+                                  is not inside one (SLURM_JOB_ID is not set): submit the \
+                                  search with sbatch --ntasks=N, or drop --launcher"
+                            .into(),
+                    });
+                }
+                Launcher::Srun {
+                    worker: launcher::worker_args(std::env::args().skip(1)),
+                }
+            }
+            LauncherArg::Srun => Launcher::Local,
+        };
+        // With srun, as many candidates out at once as the allocation has tasks.
+        let jobs = match (self.jobs, &launcher) {
+            (None, Launcher::Srun { .. }) => std::env::var("SLURM_NTASKS")
+                .ok()
+                .and_then(|n| n.parse().ok())
+                .unwrap_or(1),
+            (jobs, _) => crate::sweep::worker_count(jobs, "--jobs")?,
+        };
         Ok(DesignSpec {
             scene: self.scene,
             sets: self.set,
@@ -119,16 +164,25 @@ impl GaitArgs {
             duration: self.duration,
             population: self.population,
             envelope: self.envelope.into(),
-            jobs: crate::sweep::worker_count(self.jobs, "--jobs")?,
+            jobs,
             out: self.out,
             resume: self.resume,
             shard,
+            launcher,
         })
     }
 }
 
 /// Runs the search with a progress bar and prints where the results are.
 pub fn gait(args: GaitArgs) -> anyhow::Result<()> {
+    if let Some(point) = args.evaluate_one.clone() {
+        // A `--launcher srun` job step: one candidate, its entry on stdout, nothing written.
+        let (generation, x) = launcher::parse_point(&point)?;
+        let spec = args.spec()?;
+        let entry = crate::design::gait::evaluate_point(&spec, generation, &x)?;
+        println!("{}", serde_json::to_string(&entry)?);
+        return Ok(());
+    }
     let spec = args.spec()?;
     let bar = super::progress_bar("design");
     let started = std::time::Instant::now();
@@ -153,6 +207,12 @@ pub fn gait(args: GaitArgs) -> anyhow::Result<()> {
         spec.jobs,
         o.dir.display()
     );
+    if let Launcher::Srun { .. } = spec.launcher {
+        println!(
+            "  each candidate a one-task srun job step, up to {} at once",
+            spec.jobs
+        );
+    }
     println!("best score {:.3}", o.best.score);
     println!("  {}", crate::design::gait::outputs::gait_line(&o.best));
     println!(

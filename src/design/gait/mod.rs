@@ -25,6 +25,7 @@
 //! comment (`best.toml`), `convergence.csv` and `.png`, `report.md` and `design.json`.
 
 pub mod journal;
+pub mod launcher;
 pub mod outputs;
 pub mod score;
 
@@ -161,6 +162,8 @@ pub struct DesignSpec {
     pub resume: bool,
     /// This process's restart of an independent set.
     pub shard: Option<Shard>,
+    /// Where candidates are evaluated: this process's threads, or `srun` job steps.
+    pub launcher: launcher::Launcher,
 }
 
 /// One evaluated candidate, as the outputs read it.
@@ -362,6 +365,14 @@ pub fn parse_terrain(s: &str) -> std::result::Result<Vec<SetField>, String> {
     Ok(sets)
 }
 
+/// Evaluates one candidate of `spec`'s search, its point `x` sampled in `generation`, exactly as
+/// the search does on a thread: what a `--launcher srun` job step runs ([`launcher`]). It writes
+/// nothing.
+pub fn evaluate_point(spec: &DesignSpec, generation: usize, x: &[f64]) -> Result<Entry> {
+    let (src, _) = check(spec)?;
+    evaluate(spec, &src, x, generation)
+}
+
 /// Evaluates the candidate at `x` (generation `generation`): `Err` only for an interruption.
 fn evaluate(spec: &DesignSpec, src: &str, x: &[f64], generation: usize) -> Result<Entry> {
     let (values, sets) = sets_at(spec, x);
@@ -534,7 +545,10 @@ pub fn run(spec: &DesignSpec, progress: &(dyn Fn(Progress) + Sync)) -> Result<De
     let ran = search(
         &plan,
         &journal,
-        &|x, g| evaluate(spec, &src, x, g),
+        &|x, g| match &spec.launcher {
+            launcher::Launcher::Local => evaluate(spec, &src, x, g),
+            launcher::Launcher::Srun { worker } => launcher::srun(worker, x, g),
+        },
         progress,
     )
     .map_err(|e| match e {
