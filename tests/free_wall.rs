@@ -286,3 +286,36 @@ fn the_wall_chart_fields_sweep_and_a_bad_one_is_refused() {
     );
     assert!(!tmp.path().join("bad").exists());
 }
+
+#[test]
+fn check_names_the_free_walls_thrust_factor_in_the_load_capacity_and_prints_that_thrust() {
+    let tmp = tempfile::tempdir().unwrap();
+    let path = crate::common::root().join("scenes/free_wall.toml");
+    let o = jetflex(tmp.path(), &["check", path.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains("load capacity (F = TF·ρq²/A"), "{out}");
+    // Each jet's F is the wall's split of ρq²/A at its flow, to the printed 3 decimals.
+    let s = Scene::load(&path, &Overrides::default()).unwrap();
+    for a in &s.actuators {
+        let line = out
+            .lines()
+            .find(|l| l.trim_start().starts_with(&a.name) && l.contains(" F = "))
+            .unwrap_or_else(|| panic!("{out}"));
+        // The number after `label` on the line.
+        let after = |label: &str| -> f64 {
+            let rest = line.split(label).nth(1).unwrap();
+            rest.split(' ').next().unwrap().parse().unwrap()
+        };
+        let (f, q) = (after(" F = "), after(" at "));
+        let want = a.params.thrust(AIR_DENSITY, lpm_to_m3s(q));
+        let sealed = AIR_DENSITY * lpm_to_m3s(q).powi(2) / a.params.channel_area;
+        assert!(
+            (f - want).abs() <= 0.0005 && want < 0.9 * sealed,
+            "{line}: {want} of {sealed}"
+        );
+    }
+    let walker = crate::common::root().join("scenes/walker60.toml");
+    let o = jetflex(tmp.path(), &["check", walker.to_str().unwrap()]);
+    assert!(String::from_utf8_lossy(&o.stdout).contains("load capacity (F = ρq²/A at"));
+}

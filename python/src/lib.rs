@@ -617,6 +617,7 @@ fn design_gait<'py>(
         out,
         resume,
         shard: None,
+        launcher: jetflex::design::gait::launcher::Launcher::Local,
     };
     let o = interruptible(py, || {
         jetflex::design::gait::run(&spec, &|_| {}).map_err(python_arg)

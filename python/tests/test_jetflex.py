@@ -242,6 +242,31 @@ def test_a_set_flow_gives_the_clis_numbers(model_d: Path, cli: Path, tmp_path: P
     assert got == want and got["actuators"][0]["flow_lpm"] == pytest.approx(30.0)
 
 
+def test_every_beam_field_is_set_as_the_clis_set(model_d: Path, cli: Path, tmp_path: Path) -> None:
+    sets = {
+        "actuator[0].model": "beam",
+        "actuator[0].segments": 16,
+        "actuator[0].beam.source": "material",
+        "actuator[0].beam.youngs_modulus_mpa": 1.2,
+        "actuator[0].beam.density_kg_m3": 1100.0,
+        "actuator[0].beam.shell_mm": 1.1,
+        "sim.duration": 1.0,
+    }
+    args = ["run", str(model_d), "--no-render", "--out", "o"]
+    for k, v in sets.items():
+        args += ["--set", f"{k}={json.dumps(v)}"]
+    run_cli(cli, args, cwd=tmp_path)
+    want = json.loads((tmp_path / "o" / "summary.json").read_text())
+    scene = jetflex.Scene.load(model_d)
+    for k, v in sets.items():
+        scene = scene.set(k, v)
+    assert jetflex.run(scene).summary == want
+    # A bad modulus is refused, naming its field, as the CLI refuses it.
+    with pytest.raises(jetflex.SceneError) as e:
+        jetflex.Scene.load(model_d).set("actuator[0].model", "beam").set("actuator[0].beam.youngs_modulus_mpa", -1.0)
+    assert e.value.field == "actuator[0].beam.youngs_modulus_mpa"
+
+
 def test_every_terrain_field_is_set_as_the_clis_set(root: Path, cli: Path, tmp_path: Path) -> None:
     q = root / "scenes" / "quadruped.toml"
     sets = {

@@ -104,8 +104,14 @@ pub(super) fn vary(
 /// The load-capacity lines of `jetflex check`.
 pub(super) fn print_load(s: &Scene) {
     let load = crate::rig::load_capacity(s);
+    // With a free wall the thrust is its split's share TF of ρq²/A (TF = 1 for a sealed wall).
+    let law = if s.actuators.iter().any(|a| a.params.free_wall.is_some()) {
+        "F = TF·ρq²/A, TF the free wall's thrust factor (1 for a sealed wall),"
+    } else {
+        "F = ρq²/A"
+    };
     println!(
-        "  load capacity (F = ρq²/A at each jet's largest flow; margin F·l/(k·Ψ), < 1: switching relies on overshoot):"
+        "  load capacity ({law} at each jet's largest flow; margin F·l/(k·Ψ), < 1: switching relies on overshoot):"
     );
     for a in &load.actuators {
         let margin = a
