@@ -174,6 +174,15 @@ pub enum Command {
         /// fit; an MP4 keeps every frame and lowers its bitrate.
         #[arg(long)]
         max_kib: Option<usize>,
+        /// Also write the run as a 3D file: `gltf` writes `<scene>.glb` (binary glTF 2.0: the
+        /// meshes, the renderer's colours, the motion as an animation, the jets and the camera;
+        /// metres, Y up), for Blender, three.js and other glTF readers (docs/src/rendering.md).
+        #[arg(long, value_enum)]
+        export: Option<ExportArg>,
+        /// Samples per simulated second of the exported animation [default: the frames'
+        /// capture rate, render.fps / render.playback].
+        #[arg(long, value_name = "HZ", requires = "export")]
+        export_rate: Option<f64>,
         /// For a rig: also run it K−1 other ways that should not matter (dt/2, 2× substeps,
         /// turned 90° and 45°, …; docs/src/spread.md) and report each gait number as
         /// median [min, max] (2..=12).
@@ -434,6 +443,41 @@ impl StillTweaks {
         };
         Scene::load_with_sets(scene, &ov, &self.set)
     }
+}
+
+/// `--export`: the 3D file formats a run can be written as.
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+pub enum ExportArg {
+    /// Binary glTF 2.0 (`<scene>.glb`).
+    Gltf,
+}
+
+/// The glTF export of a run of `scene` at `rate` samples per simulated second (the frames'
+/// capture rate when `None`), checked.
+fn gltf_export(scene: &Scene, rate: Option<f64>) -> anyhow::Result<crate::run::GltfExport> {
+    let rate = rate.unwrap_or(1.0 / scene.render.capture_interval());
+    let samples = scene.sim.duration * rate;
+    if !(rate.is_finite() && rate > 0.0) || rate > 1.0 / scene.sim.dt * (1.0 + 1e-9) {
+        return Err(crate::Error::BadArgument {
+            arg: "--export-rate",
+            message: format!(
+                "{rate} Hz: give a rate above 0 and at most the step rate, 1/sim.dt = {} Hz",
+                1.0 / scene.sim.dt
+            ),
+        }
+        .into());
+    }
+    if samples > 1.0e6 {
+        return Err(crate::Error::BadArgument {
+            arg: "--export-rate",
+            message: format!(
+                "{rate} Hz over {} s is {samples:.0} samples, more than the 10⁶ a .glb is allowed: lower --export-rate",
+                scene.sim.duration
+            ),
+        }
+        .into());
+    }
+    Ok(crate::run::GltfExport { rate })
 }
 
 /// `--video`.
@@ -929,6 +973,8 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             duration,
             engine,
             no_render,
+            export,
+            export_rate,
             video,
             max_kib,
             spread,
@@ -963,6 +1009,9 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                     out: out.clone(),
                     render: !no_render,
                     max_kib,
+                    gltf: export
+                        .map(|ExportArg::Gltf| gltf_export(&s, export_rate))
+                        .transpose()?,
                 },
                 bounds(spread, uncertainty),
                 &mut |p| match p {

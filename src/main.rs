@@ -14,11 +14,18 @@ fn main() -> std::process::ExitCode {
         Err(e) if !e.use_stderr() => e.exit(), // --help, --version
         Err(e) => {
             // One line: clap's message without its usage hint.
+            // A message that ends in a colon ("the following required arguments were not
+            // provided:") lists its arguments on the indented lines below: they join it.
             let text = e.render().to_string();
-            let line = text
-                .lines()
-                .find(|l| !l.trim().is_empty())
-                .unwrap_or("invalid arguments");
+            let mut lines = text.lines().skip_while(|l| l.trim().is_empty());
+            let mut line = lines.next().unwrap_or("invalid arguments").to_string();
+            if line.ends_with(':') {
+                let items: Vec<&str> = lines
+                    .take_while(|l| l.starts_with(char::is_whitespace) && !l.trim().is_empty())
+                    .map(str::trim)
+                    .collect();
+                line = format!("{line} {}", items.join(", "));
+            }
             eprintln!(
                 "error: {} (see jetflex --help)",
                 line.trim_start_matches("error: ")

@@ -80,7 +80,7 @@ const CORNER_SHARE: f32 = 0.35;
 /// Rings per segment along the body.
 pub(crate) const SUBDIVISIONS: u32 = 4;
 /// Radius of the plume at the nozzle, as a share of its radius at the open end.
-const PLUME_NOZZLE: f32 = 0.18;
+pub(crate) const PLUME_NOZZLE: f32 = 0.18;
 /// Slices around the axis of a capsule or sphere.
 pub(crate) const ROUND_SLICES: u32 = 24;
 /// Stacks from pole to pole of a sphere (even: a capsule splits them at the equator).

@@ -16,6 +16,7 @@
 
 mod camera;
 mod error;
+pub mod gltf;
 mod gpu;
 mod look;
 mod marks;

@@ -420,6 +420,44 @@ pub struct RunOptions {
     /// Largest video allowed (KiB), each file: a GIF's frame rate, then its size, are lowered
     /// to fit; an MP4's bitrate is.
     pub max_kib: Option<usize>,
+    /// Also write `<scene>.glb` (`--export gltf`), sampled as this says.
+    pub gltf: Option<GltfExport>,
+}
+
+/// `--export gltf`: the run as a binary glTF file, `<scene>.glb`, beside its other outputs
+/// ([`crate::render::gltf`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GltfExport {
+    /// Samples of the animation per simulated second, > 0 and at most the step rate (each
+    /// sample is taken at the nearest step).
+    pub rate: f64,
+}
+
+/// The times (s) a [`GltfExport`] samples: every 1/rate from 0 to the duration, each at its
+/// nearest step, no step twice.
+pub fn export_times(scene: &Scene, export: &GltfExport) -> Vec<f64> {
+    let (dt, steps) = (scene.sim.dt, scene.sim.steps());
+    let per_sample = 1.0 / (export.rate * dt);
+    let mut ks: Vec<usize> = (0..)
+        .map(|j| (j as f64 * per_sample).round() as usize)
+        .take_while(|&k| k <= steps)
+        .collect();
+    ks.dedup();
+    ks.into_iter().map(|k| k as f64 * dt).collect()
+}
+
+/// `frames` (as captured) as the scene draws them, each with its camera, written as
+/// `<scene>.glb` into `dir`.
+fn write_gltf(scene: &Scene, frames: &[Frame], dir: &Path) -> Result<()> {
+    let start = frames.first().map(rig_centre);
+    let drawn: Vec<(Frame, crate::frame::Camera)> =
+        frames.iter().map(|f| as_drawn(scene, start, f)).collect();
+    let look = crate::render::gltf::GltfLook {
+        aspect: scene.render.width as f32 / scene.render.height as f32,
+        theme: scene.render.theme,
+    };
+    let bytes = crate::render::gltf::glb(&drawn, look, &scene.name)?;
+    write_atomic(&dir.join(format!("{}.glb", scene.name)), &bytes)
 }
 
 /// The other members of a rig's spread, run by whoever asks for them ([`crate::spread`] is the
@@ -484,9 +522,17 @@ pub fn run_to_dir_with(
     let spread = spread.as_ref();
     let result = match renderer.as_mut() {
         None => {
-            let result = simulate(scene, false, &mut |done, total| {
+            let capture = match &opts.gltf {
+                Some(g) => Capture::At(export_times(scene, g)),
+                None => Capture::None,
+            };
+            let mut result = simulate_with(scene, &capture, &mut |done, total| {
                 progress(Progress::Simulating { done, total })
             })?;
+            let frames = std::mem::take(&mut result.frames);
+            if opts.gltf.is_some() {
+                write_gltf(scene, &frames, &dir)?;
+            }
             write_run_files(scene, result, &dir, spread)?
         }
         Some(r) => {
@@ -499,8 +545,20 @@ pub fn run_to_dir_with(
                 })?;
             }
             let frames_dir = want_frames.then_some(frames_dir.as_path());
-            let (result, images) =
-                simulate_and_render(scene, r, frames_dir, want_video, &dir, spread, progress)?;
+            let export = opts.gltf.as_ref().map(|g| export_times(scene, g));
+            let (result, images, exported) = simulate_and_render(
+                scene,
+                r,
+                frames_dir,
+                want_video,
+                export.as_deref(),
+                &dir,
+                spread,
+                progress,
+            )?;
+            if opts.gltf.is_some() {
+                write_gltf(scene, &exported, &dir)?;
+            }
             if want_video {
                 write_videos(scene, &images, &dir, opts.max_kib, &mut |f| {
                     progress(Progress::Encoding(f))
@@ -603,12 +661,34 @@ fn simulate_and_render(
     renderer: &mut Renderer,
     frames_dir: Option<&Path>,
     keep: bool,
+    export: Option<&[f64]>,
     dir: &Path,
     spread: Option<&crate::rig::intervals::Members>,
     progress: &mut dyn FnMut(Progress),
-) -> Result<(RunResult, Vec<image::RgbaImage>)> {
+) -> Result<(RunResult, Vec<image::RgbaImage>, Vec<Frame>)> {
     let total = frame_steps(scene).count();
-    std::thread::scope(|s| {
+    // The frames to render and those to export (at their steps), taken in one pass: a frame
+    // both need is captured once.
+    let mut wanted: Vec<(usize, bool, bool)> =
+        frame_steps(scene).map(|k| (k, true, false)).collect();
+    for t in export.unwrap_or_default() {
+        wanted.push(((t / scene.sim.dt).round() as usize, false, true));
+    }
+    wanted.sort_by_key(|w| w.0);
+    let mut plan: Vec<(usize, bool, bool)> = Vec::with_capacity(wanted.len());
+    for (k, render, exported) in wanted {
+        match plan.last_mut() {
+            Some(last) if last.0 == k => {
+                last.1 |= render;
+                last.2 |= exported;
+            }
+            _ => plan.push((k, render, exported)),
+        }
+    }
+    let capture = Capture::At(plan.iter().map(|p| p.0 as f64 * scene.sim.dt).collect());
+    let mut exported = Vec::new();
+    let mut next = 0;
+    let (result, images) = std::thread::scope(|s| {
         let (frame_tx, frame_rx) = std::sync::mpsc::sync_channel::<Frame>(FRAME_QUEUE);
         let (done_tx, done_rx) = std::sync::mpsc::channel::<usize>();
         let render = s.spawn(move || {
@@ -618,10 +698,18 @@ fn simulate_and_render(
         });
         let simulated = simulate_streaming(
             scene,
-            &Capture::Fps,
+            &capture,
             &mut |done, total| progress(Progress::Simulating { done, total }),
             // The renderer hung up: it failed, and its error (below) is the one reported.
             &mut |f| {
+                let (_, render, export) = plan[next];
+                next += 1;
+                if export {
+                    exported.push(f.clone());
+                }
+                if !render {
+                    return Ok(());
+                }
                 frame_tx.send(f).map_err(|_| {
                     Error::Render(RenderError::Gpu {
                         action: "rendering the frames".into(),
@@ -642,7 +730,8 @@ fn simulate_and_render(
             (_, Err(e)) | (Err(e), Ok(_)) => Err(e),
             (Ok(result), Ok(images)) => Ok((result, images)),
         }
-    })
+    })?;
+    Ok((result, images, exported))
 }
 
 /// Renders `frames` in order and returns the images when `keep` (for the videos); `done(k)` after
