@@ -127,7 +127,7 @@ use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::actuator::m3s_to_lpm;
-use crate::run::{Progress, RunOptions, default_out_dir};
+use crate::run::{GltfExport, Progress, RunOptions, default_out_dir};
 use crate::scene::{Engine, Overrides, Scene, SetField};
 use crate::sweep::{FlowRange, SweepSpec, Vary, read_measured};
 
@@ -316,6 +316,11 @@ pub enum Command {
         /// as one file: a GIF or an MP4 as its name ends (.gif, .mp4).
         #[arg(long, value_name = "FILE")]
         video: Option<PathBuf>,
+        /// Also write the clip from t = 0 to --at as a 3D file: `gltf` writes a binary glTF
+        /// beside --out (or --video), the same name ending in .glb, its animation sampled at
+        /// the frames' capture rate and its last pose the frame at --at (docs/src/rendering.md).
+        #[arg(long, value_enum)]
+        export: Option<ExportArg>,
         /// Engine, flow and field overrides.
         #[command(flatten)]
         tweaks: StillTweaks,
@@ -450,34 +455,6 @@ impl StillTweaks {
 pub enum ExportArg {
     /// Binary glTF 2.0 (`<scene>.glb`).
     Gltf,
-}
-
-/// The glTF export of a run of `scene` at `rate` samples per simulated second (the frames'
-/// capture rate when `None`), checked.
-fn gltf_export(scene: &Scene, rate: Option<f64>) -> anyhow::Result<crate::run::GltfExport> {
-    let rate = rate.unwrap_or(1.0 / scene.render.capture_interval());
-    let samples = scene.sim.duration * rate;
-    if !(rate.is_finite() && rate > 0.0) || rate > 1.0 / scene.sim.dt * (1.0 + 1e-9) {
-        return Err(crate::Error::BadArgument {
-            arg: "--export-rate",
-            message: format!(
-                "{rate} Hz: give a rate above 0 and at most the step rate, 1/sim.dt = {} Hz",
-                1.0 / scene.sim.dt
-            ),
-        }
-        .into());
-    }
-    if samples > 1.0e6 {
-        return Err(crate::Error::BadArgument {
-            arg: "--export-rate",
-            message: format!(
-                "{rate} Hz over {} s is {samples:.0} samples, more than the 10⁶ a .glb is allowed: lower --export-rate",
-                scene.sim.duration
-            ),
-        }
-        .into());
-    }
-    Ok(crate::run::GltfExport { rate })
 }
 
 /// `--video`.
@@ -827,12 +804,22 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             at,
             out,
             video,
+            export,
             tweaks,
         } => {
             let s = tweaks.load(&scene)?;
             if let Some(v) = &video {
                 // Both paths checked before either is written.
                 crate::output::check_video_path(v, "--video")?;
+            }
+            let glb = export.map(|ExportArg::Gltf| {
+                out.as_ref()
+                    .or(video.as_ref())
+                    .expect("clap requires --out or --video")
+                    .with_extension("glb")
+            });
+            if let Some(g) = &glb {
+                crate::snapshot::check_gltf_path(g)?;
             }
             if let Some(out) = &out {
                 crate::snapshot::snapshot(&s, at, out)?;
@@ -844,6 +831,14 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                     "{} from 0 to {at} s → {} ({n} frames)",
                     scene.display(),
                     v.display()
+                );
+            }
+            if let Some(glb) = &glb {
+                let n = crate::snapshot::snapshot_gltf(&s, at, glb)?;
+                println!(
+                    "{} from 0 to {at} s → {} ({n} samples)",
+                    scene.display(),
+                    glb.display()
                 );
             }
             Ok(())
@@ -1010,7 +1005,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                     render: !no_render,
                     max_kib,
                     gltf: export
-                        .map(|ExportArg::Gltf| gltf_export(&s, export_rate))
+                        .map(|ExportArg::Gltf| GltfExport::new(&s, export_rate, "--export-rate"))
                         .transpose()?,
                 },
                 bounds(spread, uncertainty),

@@ -64,6 +64,40 @@ pub fn snapshot_video(scene: &Scene, at: f64, out: &Path) -> Result<usize> {
     Ok(images.len())
 }
 
+/// Writes the clip from t = 0 to `at` as a binary glTF at `out` (atomically), sampled at the
+/// frames' capture rate, its last pose the frame at `at`; returns how many samples it holds.
+pub fn snapshot_gltf(scene: &Scene, at: f64, out: &Path) -> Result<usize> {
+    check_at(at)?;
+    check_gltf_path(out)?;
+    let short = scene.with_overrides(&Overrides {
+        duration: Some(at.max(scene.sim.dt)),
+        ..Default::default()
+    })?;
+    let export = crate::run::GltfExport::new(&short, None, "--export")?;
+    // The last sample is the frame at `at`, even where the capture rate does not divide it.
+    let mut times = export.times(&short);
+    let end = (short.sim.duration / short.sim.dt).round() * short.sim.dt;
+    if times
+        .last()
+        .is_none_or(|&t| (t - end).abs() > 0.5 * short.sim.dt)
+    {
+        times.push(end);
+    }
+    let result =
+        crate::run::simulate_with(&short, &crate::run::Capture::At(times), &mut |_, _| {})?;
+    let bytes = crate::run::glb_of_frames(&short, &result.frames)?;
+    crate::output::write_atomic(out, &bytes)?;
+    Ok(result.frames.len())
+}
+
+/// Fails unless `path` may take a `.glb`: it does not exist, or it is a `.glb` jetflex wrote
+/// (its `asset.generator` says so).
+pub fn check_gltf_path(path: &Path) -> Result<()> {
+    may_replace_file(path, "glTF file", |p| {
+        std::fs::read(p).is_ok_and(|b| crate::render::gltf::is_ours(&b))
+    })
+}
+
 /// `--at` must be a time between 0 and [`MAX_AT`].
 fn check_at(at: f64) -> Result<()> {
     if !(at.is_finite() && (0.0..=MAX_AT).contains(&at)) {

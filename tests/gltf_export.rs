@@ -276,3 +276,78 @@ fn an_impossible_export_rate_is_refused_before_anything_is_written() {
     );
     assert!(!o.status.success() && stderr(&o).contains("--export"));
 }
+
+#[test]
+fn snapshot_exports_the_clip_to_its_time_and_leaves_a_glb_it_did_not_write_alone() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = scene_arg("model_d.toml");
+    let o = jetflex(
+        tmp.path(),
+        &[
+            "snapshot", &scene, "--at", "0.62", "--out", "s.png", "--export", "gltf",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(tmp.path().join("s.png").is_file());
+    let glb = Glb::open(&tmp.path().join("s.glb"));
+    let (times, motion) = glb.motion();
+    // Every capture of the clip, then the frame at --at itself.
+    assert!(
+        (times.last().copied().unwrap() - 0.62).abs() < 1e-6,
+        "{times:?}"
+    );
+    assert!((times[times.len() - 2] - 0.60).abs() < 1e-6, "{times:?}");
+    // Its last pose is the run's at that time.
+    let o = jetflex(
+        tmp.path(),
+        &[
+            "run",
+            &scene,
+            "--no-render",
+            "--duration",
+            "0.62",
+            "--export",
+            "gltf",
+            "--export-rate",
+            "1000",
+            "--out",
+            "r",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let run = Glb::open(&tmp.path().join("r/model_d.glb"));
+    let (run_times, run_motion) = run.motion();
+    let tip = |g: &Glb, m: &HashMap<usize, (Vec<[f32; 3]>, Vec<[f32; 4]>)>, k: usize| {
+        m[&g.node("actuator 0 segment 7").index()].0[k]
+    };
+    assert_eq!(
+        tip(&glb, &motion, times.len() - 1),
+        tip(&run, &run_motion, run_times.len() - 1)
+    );
+    // A .glb jetflex did not write is refused before anything is written, and left as it was.
+    std::fs::write(tmp.path().join("mine.glb"), b"a user's model").unwrap();
+    let o = jetflex(
+        tmp.path(),
+        &[
+            "snapshot", &scene, "--at", "0.1", "--out", "mine.png", "--export", "gltf",
+        ],
+    );
+    let err = stderr(&o);
+    assert!(
+        !o.status.success() && err.contains("mine.glb") && err.contains("glTF"),
+        "{err}"
+    );
+    assert_eq!(
+        std::fs::read(tmp.path().join("mine.glb")).unwrap(),
+        b"a user's model"
+    );
+    assert!(!tmp.path().join("mine.png").exists());
+    // Its own .glb it replaces.
+    let o = jetflex(
+        tmp.path(),
+        &[
+            "snapshot", &scene, "--at", "0.3", "--out", "s.png", "--export", "gltf",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+}

@@ -287,6 +287,19 @@ class Result:
             self._videos[format] = data
         return self._videos[format]
 
+    def gltf(self, rate: Optional[float] = None) -> bytes:
+        """The run as a binary glTF 2.0 file (``.glb``), the bytes ``jetflex run --export gltf``
+        writes as ``<scene>.glb``: the meshes in the renderer's colours, the motion as an
+        animation sampled ``rate`` times per simulated second (the frames' capture rate when
+        ``None``; ``--export-rate``), the jets and the camera, in metres with Y up. Open it in
+        Blender, three.js or any glTF viewer; save it with ``Path("walk.glb").write_bytes(r.gltf())``.
+        The run is simulated again to sample it (the same motion: runs are deterministic), with
+        or without ``render``.
+
+        Raises :class:`ArgumentError` for a rate that is not above 0 or is above the step rate.
+        """
+        return self._native.gltf(rate)
+
     def trace_csv(self) -> str:
         """``trace.csv``'s text, byte for byte."""
         return self._native.trace_csv()

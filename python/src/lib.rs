@@ -341,6 +341,18 @@ impl NativeResult {
         Ok(Some(PyBytes::new(py, &bytes)))
     }
 
+    /// The `.glb` `run --export gltf [--export-rate RATE]` writes, as bytes: the run simulated
+    /// again (the same motion), sampled at `rate` per simulated second (the frames' capture
+    /// rate when `None`).
+    #[pyo3(signature = (rate=None))]
+    fn gltf<'py>(&self, py: Python<'py>, rate: Option<f64>) -> PyResult<Bound<'py, PyBytes>> {
+        let bytes = interruptible(py, || {
+            let export = jetflex::run::GltfExport::new(&self.scene, rate, "rate")?;
+            jetflex::run::gltf_bytes(&self.scene, &export)
+        })?;
+        Ok(PyBytes::new(py, &bytes))
+    }
+
     /// The scene's `render.video`: "gif", "mp4", "both" or "none".
     #[getter]
     fn video_format(&self) -> &'static str {

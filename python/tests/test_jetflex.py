@@ -342,6 +342,18 @@ def test_a_rendered_run_gives_the_clis_gif_frames_and_files(model_d: Path, cli: 
     r.save(tmp_path / "py")
 
 
+def test_gltf_is_the_clis_glb_at_either_rate_and_a_bad_rate_is_refused(model_d: Path, cli: Path, tmp_path: Path) -> None:
+    run_cli(cli, ["run", str(model_d), "--duration", "1", "--no-render", "--export", "gltf", "--out", "a"], cwd=tmp_path)
+    run_cli(cli, ["run", str(model_d), "--duration", "1", "--no-render", "--export", "gltf", "--export-rate", "100", "--out", "b"], cwd=tmp_path)
+    r = jetflex.run(model_d, duration=1.0)
+    glb = r.gltf()
+    assert glb[:4] == b"glTF" and glb == (tmp_path / "a" / "model_d.glb").read_bytes()
+    assert r.gltf(rate=100) == (tmp_path / "b" / "model_d.glb").read_bytes()
+    for rate in (0.0, -1.0, float("nan"), 1e9):
+        with pytest.raises(jetflex.ArgumentError, match="rate"):
+            r.gltf(rate=rate)
+
+
 def test_the_mp4_decodes_in_ffmpeg_to_the_runs_frames(model_d: Path, cli: Path, tmp_path: Path) -> None:
     """The MP4 read by FFmpeg (PyAV), a decoder and demuxer independent of the ones that wrote
     it: H.264 Constrained Baseline, yuv420p, limited range, BT.601 (SMPTE 170M) at this size,

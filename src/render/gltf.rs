@@ -250,6 +250,19 @@ pub fn glb(frames: &[(Frame, Camera)], look: GltfLook, name: &str) -> Result<Vec
     b.finish(name, nodes)
 }
 
+/// What every `.glb` jetflex writes says in its `asset.generator`, before its version.
+const GENERATOR: &str = "jetflex";
+
+/// Whether `bytes` are a `.glb` jetflex wrote: a binary glTF whose `asset.generator` is
+/// jetflex's.
+pub fn is_ours(bytes: &[u8]) -> bool {
+    gltf::binary::Glb::from_slice(bytes)
+        .ok()
+        .and_then(|glb| json::Root::from_slice(&glb.json).ok())
+        .and_then(|root| root.asset.generator)
+        .is_some_and(|g| g.split(' ').next() == Some(GENERATOR))
+}
+
 /// Rings along the exported plume: enough for its alpha to follow the renderer's fade.
 const PLUME_RINGS: u32 = 8;
 
@@ -830,7 +843,7 @@ impl Builder {
         name: &str,
         nodes: Vec<json::Index<json::Node>>,
     ) -> Result<Vec<u8>, RenderError> {
-        self.root.asset.generator = Some(format!("jetflex {}", env!("CARGO_PKG_VERSION")));
+        self.root.asset.generator = Some(format!("{GENERATOR} {}", env!("CARGO_PKG_VERSION")));
         self.root.push(json::Buffer {
             byte_length: USize64::from(self.bin.len()),
             extensions: Default::default(),

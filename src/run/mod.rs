@@ -433,22 +433,57 @@ pub struct GltfExport {
     pub rate: f64,
 }
 
-/// The times (s) a [`GltfExport`] samples: every 1/rate from 0 to the duration, each at its
-/// nearest step, no step twice.
-pub fn export_times(scene: &Scene, export: &GltfExport) -> Vec<f64> {
-    let (dt, steps) = (scene.sim.dt, scene.sim.steps());
-    let per_sample = 1.0 / (export.rate * dt);
-    let mut ks: Vec<usize> = (0..)
-        .map(|j| (j as f64 * per_sample).round() as usize)
-        .take_while(|&k| k <= steps)
-        .collect();
-    ks.dedup();
-    ks.into_iter().map(|k| k as f64 * dt).collect()
+impl GltfExport {
+    /// The export of a run of `scene` at `rate` samples per simulated second (`None`: the
+    /// frames' capture rate, `render.fps / render.playback`), checked; `arg` names the rate in
+    /// the error (`--export-rate`, or a Python argument).
+    ///
+    /// # Errors
+    ///
+    /// [`Error::BadArgument`] for a rate that is not above 0, above the step rate 1/`sim.dt`, or
+    /// that would sample the run more than 10⁶ times.
+    pub fn new(scene: &Scene, rate: Option<f64>, arg: &'static str) -> Result<GltfExport> {
+        let rate = rate.unwrap_or(1.0 / scene.render.capture_interval());
+        let step_rate = 1.0 / scene.sim.dt;
+        if !(rate.is_finite() && rate > 0.0) || rate > step_rate * (1.0 + 1e-9) {
+            return Err(Error::BadArgument {
+                arg,
+                message: format!(
+                    "{rate} Hz: give a rate above 0 and at most the step rate, 1/sim.dt = {step_rate} Hz"
+                ),
+            });
+        }
+        let samples = scene.sim.duration * rate;
+        if samples > 1.0e6 {
+            return Err(Error::BadArgument {
+                arg,
+                message: format!(
+                    "{rate} Hz over {} s is {samples:.0} samples, more than the 10⁶ a .glb is allowed: lower the rate",
+                    scene.sim.duration
+                ),
+            });
+        }
+        Ok(GltfExport { rate })
+    }
+
+    /// The times (s) this export samples: every 1/rate from 0 to the scene's duration, each at
+    /// its nearest step, no step twice.
+    pub fn times(&self, scene: &Scene) -> Vec<f64> {
+        let (dt, steps) = (scene.sim.dt, scene.sim.steps());
+        let per_sample = 1.0 / (self.rate * dt);
+        let mut ks: Vec<usize> = (0..)
+            .map(|j| (j as f64 * per_sample).round() as usize)
+            .take_while(|&k| k <= steps)
+            .collect();
+        ks.dedup();
+        ks.into_iter().map(|k| k as f64 * dt).collect()
+    }
 }
 
-/// `frames` (as captured) as the scene draws them, each with its camera, written as
-/// `<scene>.glb` into `dir`.
-fn write_gltf(scene: &Scene, frames: &[Frame], dir: &Path) -> Result<()> {
+/// The `.glb` of `frames` (as captured, in time order) as the scene draws them: each with its
+/// camera (following the rig from the first frame, as `run`'s does), the scene's aspect and
+/// theme.
+pub fn glb_of_frames(scene: &Scene, frames: &[Frame]) -> Result<Vec<u8>> {
     let start = frames.first().map(rig_centre);
     let drawn: Vec<(Frame, crate::frame::Camera)> =
         frames.iter().map(|f| as_drawn(scene, start, f)).collect();
@@ -456,7 +491,18 @@ fn write_gltf(scene: &Scene, frames: &[Frame], dir: &Path) -> Result<()> {
         aspect: scene.render.width as f32 / scene.render.height as f32,
         theme: scene.render.theme,
     };
-    let bytes = crate::render::gltf::glb(&drawn, look, &scene.name)?;
+    Ok(crate::render::gltf::glb(&drawn, look, &scene.name)?)
+}
+
+/// Simulates `scene` and returns the `.glb` that `run --export gltf` writes for `export`.
+pub fn gltf_bytes(scene: &Scene, export: &GltfExport) -> Result<Vec<u8>> {
+    let result = simulate_with(scene, &Capture::At(export.times(scene)), &mut |_, _| {})?;
+    glb_of_frames(scene, &result.frames)
+}
+
+/// `frames` written as `<scene>.glb` into `dir` ([`glb_of_frames`]).
+fn write_gltf(scene: &Scene, frames: &[Frame], dir: &Path) -> Result<()> {
+    let bytes = glb_of_frames(scene, frames)?;
     write_atomic(&dir.join(format!("{}.glb", scene.name)), &bytes)
 }
 
@@ -523,7 +569,7 @@ pub fn run_to_dir_with(
     let result = match renderer.as_mut() {
         None => {
             let capture = match &opts.gltf {
-                Some(g) => Capture::At(export_times(scene, g)),
+                Some(g) => Capture::At(g.times(scene)),
                 None => Capture::None,
             };
             let mut result = simulate_with(scene, &capture, &mut |done, total| {
@@ -545,7 +591,7 @@ pub fn run_to_dir_with(
                 })?;
             }
             let frames_dir = want_frames.then_some(frames_dir.as_path());
-            let export = opts.gltf.as_ref().map(|g| export_times(scene, g));
+            let export = opts.gltf.as_ref().map(|g| g.times(scene));
             let (result, images, exported) = simulate_and_render(
                 scene,
                 r,
