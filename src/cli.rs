@@ -567,6 +567,115 @@ pub(crate) fn progress_bar(prefix: &'static str) -> ProgressBar {
     bar
 }
 
+/// The command line this process was started with, as a shell would take it back (an argument
+/// with a space or a quote in single quotes).
+pub fn command_line() -> String {
+    std::env::args()
+        .enumerate()
+        .map(|(k, a)| {
+            let a = if k == 0 {
+                std::path::Path::new(&a)
+                    .file_name()
+                    .map_or(a.clone(), |n| n.to_string_lossy().into_owned())
+            } else {
+                a
+            };
+            let plain = !a.is_empty()
+                && a.chars()
+                    .all(|c| c.is_ascii_alphanumeric() || "-_./=:,+@%".contains(c));
+            if plain {
+                a
+            } else {
+                format!("'{}'", a.replace('\'', "'\\''"))
+            }
+        })
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+/// `report.html` in a run's folder: the command, the report table (actuators, envelope, a rig's
+/// gait with its intervals), the video, the figures and a link to the `.glb`.
+fn run_report_page(
+    dir: &std::path::Path,
+    s: &Scene,
+    result: &crate::run::RunResult,
+) -> anyhow::Result<()> {
+    use crate::output::report::{Block, Page};
+    let page = Page::from_dir(
+        dir,
+        &format!("jetflex run: {}", s.name),
+        &command_line(),
+        vec![
+            Block::Heading(
+                if s.is_rig() {
+                    "Actuators and gait"
+                } else {
+                    "Actuators"
+                }
+                .into(),
+            ),
+            Block::Pre(run_report(s, result)),
+        ],
+        Vec::new(),
+    )?;
+    page.write(dir)?;
+    Ok(())
+}
+
+/// `report.html` in a sweep's folder: the command, the figures and `sweep.csv` as a table.
+fn sweep_report_page(dir: &std::path::Path) -> anyhow::Result<()> {
+    use crate::output::report::{Block, Page};
+    let csv = dir.join("sweep.csv");
+    let text =
+        std::fs::read_to_string(&csv).with_context(|| format!("{}: cannot read", csv.display()))?;
+    let page = Page::from_dir(
+        dir,
+        "jetflex sweep",
+        &command_line(),
+        Vec::new(),
+        vec![
+            Block::Heading("Cases".into()),
+            Block::Csv {
+                name: "sweep.csv".into(),
+                text,
+            },
+        ],
+    )?;
+    page.write(dir)?;
+    Ok(())
+}
+
+/// `report.html` in a design's folder: the command, its `report.md`, the convergence figure, the
+/// best scene and `convergence.csv` as a table.
+pub(crate) fn design_report(dir: &std::path::Path) -> anyhow::Result<()> {
+    use crate::output::report::{Block, Page};
+    if !dir.join("report.md").is_file() {
+        // A shard of a design: `jetflex merge` writes the page with the merged outputs.
+        return Ok(());
+    }
+    let read = |name: &str| {
+        let p = dir.join(name);
+        std::fs::read_to_string(&p).with_context(|| format!("{}: cannot read", p.display()))
+    };
+    let page = Page::from_dir(
+        dir,
+        "jetflex design gait",
+        &command_line(),
+        vec![Block::Markdown(read("report.md")?)],
+        vec![
+            Block::Heading("The best design: best.toml".into()),
+            Block::Pre(read("best.toml")?),
+            Block::Heading("Every generation".into()),
+            Block::Csv {
+                name: "convergence.csv".into(),
+                text: read("convergence.csv")?,
+            },
+        ],
+    )?;
+    page.write(dir)?;
+    Ok(())
+}
+
 /// Runs the parsed command line.
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
@@ -685,6 +794,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                 started.elapsed().as_secs_f64(),
                 out.display()
             );
+            sweep_report_page(&out)?;
             Ok(())
         }
         Command::Design {
@@ -790,6 +900,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                 for f in files {
                     println!("  {}", dir.join(f).display());
                 }
+                design_report(&dir)?;
                 return Ok(());
             }
             let files = crate::sweep::merge_to_dir(&dir, &measured)?;
@@ -797,6 +908,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             for f in files {
                 println!("  {}", f.display());
             }
+            sweep_report_page(&dir)?;
             Ok(())
         }
         Command::Snapshot {
@@ -1035,6 +1147,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                 s.sim.engine.name()
             );
             print!("{}", run_report(&s, &result));
+            run_report_page(&out, &s, &result)?;
             for ext in ["gif", "mp4"] {
                 let path = out.join(format!("{}.{ext}", s.name));
                 if let Ok(m) = std::fs::metadata(&path) {

@@ -19,6 +19,7 @@ mod golden_meta;
 mod golden_terrain;
 mod parallel;
 mod render;
+mod report;
 mod rig_convergence;
 mod rigs;
 mod rod_engine;

@@ -220,5 +220,6 @@ pub fn gait(args: GaitArgs) -> anyhow::Result<()> {
         o.dir.join("best.toml").display(),
         o.dir.join("best.toml").display()
     );
+    super::design_report(&o.dir)?;
     Ok(())
 }

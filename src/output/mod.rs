@@ -4,6 +4,7 @@
 
 mod gif_out;
 mod mp4_out;
+pub mod report;
 mod stage;
 
 pub use gif_out::{GifFit, encode_gif, gif_delays_cs, gif_is_ours, write_gif, write_gif_within};
