@@ -357,6 +357,10 @@ pub enum Command {
         /// its name ends (.gif, .mp4).
         #[arg(long, value_name = "FILE")]
         record: Option<PathBuf>,
+        /// Also write each recording (G, or --record) as a 3D file: `gltf` writes a binary
+        /// glTF beside the video, the same name ending in .glb (docs/src/rendering.md).
+        #[arg(long, value_enum)]
+        export: Option<ExportArg>,
         /// Scripted: play input events into the window at simulated times, one a line:
         /// `T press X Y [ctrl] [right]`, `T move X Y`, `T move-by DX DY`, `T release`,
         /// `T key NAME [ctrl]` (X Y: pixels of the 3D view, or @NAME for where a body is
@@ -993,6 +997,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             size,
             record_s,
             record,
+            export,
             script,
             trace,
         } => {
@@ -1006,6 +1011,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                 size,
                 record_s,
                 record,
+                export_gltf: matches!(export, Some(ExportArg::Gltf)),
                 script,
                 trace,
             })?;

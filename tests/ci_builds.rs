@@ -1,9 +1,11 @@
-//! CI builds the crate's dependencies once: `pip install ./python` (maturin, the `jetflex-python`
-//! package alone) after `cargo test --release` (jetflex with its dev-dependencies) finds every
-//! shared dependency built with the same features, so it compiles only the Python binding (was
-//! about 4 minutes of rebuilding everything on 2 cores). This holds while python/Cargo.toml names
-//! the features jetflex's dev-dependencies add and the root Cargo.toml's [build-dependencies]
-//! names the host features pyo3's macros add; cargo's resolver says whether it still does.
+//! CI builds the crate's dependencies once: `cargo build --release --bin jetflex` (the scripts
+//! after the tests) and `pip install ./python` (maturin, the `jetflex-python` package alone)
+//! after `cargo test --release` (jetflex with its dev-dependencies) find every shared dependency
+//! built with the same features, so the first builds nothing and the second only the Python
+//! binding (they had rebuilt everything: about 2.5 and 4 minutes on 2 cores). This holds while
+//! the root Cargo.toml's [dependencies] name the features the dev-dependencies add and its
+//! [build-dependencies] the host features pyo3's macros add; cargo's resolver says whether it
+//! still does.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::process::Command;
@@ -45,26 +47,37 @@ fn features(args: &[&str]) -> BTreeMap<String, BTreeSet<String>> {
 }
 
 #[test]
-fn the_wheel_build_resolves_every_shared_dependency_with_the_tests_features() {
+fn the_binary_and_the_wheel_resolve_every_shared_dependency_with_the_tests_features() {
     let tests = features(&["-p", "jetflex", "-e", "features,normal,dev,build"]);
-    let wheel = features(&["-p", "jetflex-python", "-e", "features,normal,build"]);
-    let differ: Vec<String> = tests
-        .iter()
-        .filter_map(|(p, f)| {
-            let w = wheel.get(p)?;
-            (w != f).then(|| format!("{p}: tests {f:?}, wheel {w:?}"))
-        })
-        .collect();
-    assert!(
-        tests.len() > 100 && wheel.len() > 100,
-        "{} and {} packages",
-        tests.len(),
-        wheel.len()
-    );
-    assert!(
-        differ.is_empty(),
-        "add these features to python/Cargo.toml (or the root's [build-dependencies] for a host \
-         crate) so that the wheel reuses the tests' build:\n{}",
-        differ.join("\n")
-    );
+    let builds = [
+        (
+            "cargo build",
+            features(&["-p", "jetflex", "-e", "features,normal,build"]),
+        ),
+        (
+            "the wheel",
+            features(&["-p", "jetflex-python", "-e", "features,normal,build"]),
+        ),
+    ];
+    for (what, other) in &builds {
+        let differ: Vec<String> = tests
+            .iter()
+            .filter_map(|(p, f)| {
+                let w = other.get(p)?;
+                (w != f).then(|| format!("{p}: tests {f:?}, {what} {w:?}"))
+            })
+            .collect();
+        assert!(
+            tests.len() > 100 && other.len() > 100,
+            "{} and {} packages",
+            tests.len(),
+            other.len()
+        );
+        assert!(
+            differ.is_empty(),
+            "add these features to the root Cargo.toml's [dependencies] (or its \
+             [build-dependencies] for a host crate) so that {what} reuses the tests' build:\n{}",
+            differ.join("\n")
+        );
+    }
 }

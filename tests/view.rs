@@ -266,6 +266,63 @@ fn a_scripted_recording_is_the_run_as_mp4_or_gif_and_never_replaces_a_foreign_fi
     assert!(!tmp.path().join("rec.avi").exists() && !tmp.path().join("new.mp4").exists());
 }
 
+#[test]
+fn a_recording_with_export_gltf_writes_its_frames_as_a_glb_beside_the_video() {
+    let x = Xvfb::start();
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = root().join("scenes/model_d.toml");
+    let s = scene.to_str().unwrap();
+    let d = Some(x.display.as_str());
+    ok(&jetflex(
+        tmp.path(),
+        d,
+        &[
+            "view", s, "--until", "1", "--record", "rec.gif", "--export", "gltf",
+        ],
+    ));
+    let gif = gif::DecodeOptions::new()
+        .read_info(std::fs::File::open(tmp.path().join("rec.gif")).unwrap())
+        .unwrap()
+        .into_iter()
+        .count();
+    let bytes = std::fs::read(tmp.path().join("rec.glb")).unwrap();
+    assert!(jetflex::render::gltf::is_ours(&bytes));
+    let g = gltf::Gltf::from_slice(&bytes).unwrap();
+    let blob = g.blob.clone().unwrap();
+    let anim = g.document.animations().next().expect("an animation");
+    let times: Vec<f32> = anim
+        .channels()
+        .next()
+        .unwrap()
+        .reader(|_| Some(&blob[..]))
+        .read_inputs()
+        .unwrap()
+        .collect();
+    // One sample per recorded frame, over the recording's second.
+    assert_eq!(times.len(), gif, "{times:?}");
+    assert!((times.last().unwrap() - 1.0).abs() < 0.06, "{times:?}");
+    // A .glb jetflex did not write is refused before the window opens, and left alone.
+    std::fs::write(tmp.path().join("mine.glb"), b"my model").unwrap();
+    let o = jetflex(
+        tmp.path(),
+        d,
+        &[
+            "view", s, "--until", "1", "--record", "mine.gif", "--export", "gltf",
+        ],
+    );
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert_eq!(
+        std::fs::read(tmp.path().join("mine.glb")).unwrap(),
+        b"my model"
+    );
+    assert!(!tmp.path().join("mine.gif").exists());
+}
+
 /// `view SCENE --until UNTIL --script S --trace view.csv` in `dir` (the scene given relative
 /// to the repository, or inside `dir`), the script's text written to `dir/script.txt`; the
 /// session's stderr and its trace.

@@ -48,6 +48,11 @@ struct App {
     /// The whole window's pixels, once asked for (scripted --window-screenshot).
     window_pixels: Option<Arc<std::sync::Mutex<Option<Arc<egui::ColorImage>>>>>,
     recorded: Vec<image::RgbaImage>,
+    /// With `--export gltf`: the recording's frames as drawn, each with its camera, for the
+    /// `.glb` beside the video.
+    recorded_frames: Option<Vec<(Frame, crate::frame::Camera)>>,
+    /// The scene's theme, for the `.glb`'s colours.
+    theme: crate::render::Theme,
     /// Scripted `--record`: the file the recording from the start to `until` goes to, until
     /// it is written.
     record_to: Option<PathBuf>,
@@ -136,6 +141,8 @@ pub fn run(opts: ViewOptions, live: Live, events: Vec<script::Event>) -> Result<
         crate::output::VideoKind::Gif
     };
     let record_settings = crate::run::mp4_settings(&live.scene);
+    let export_gltf = opts.export_gltf;
+    let live_theme = live.scene.render.theme;
     let screenshot = opts.screenshot.clone();
     let window_shot = opts.window_screenshot.clone();
     let ran = eframe::run_native(
@@ -191,6 +198,8 @@ pub fn run(opts: ViewOptions, live: Live, events: Vec<script::Event>) -> Result<
                     window_shot,
                     window_pixels: None,
                     recorded: Vec::new(),
+                    recorded_frames: export_gltf.then(Vec::new),
+                    theme: live_theme,
                     record_to,
                     record_kind,
                     record_settings,
@@ -351,6 +360,9 @@ impl App {
                 match self.draw(&f, &c) {
                     Ok(img) => self.recorded.push(img),
                     Err(e) => self.status = e.to_string(),
+                }
+                if let Some(r) = self.recorded_frames.as_mut() {
+                    r.push((f, c));
                 }
             }
             if finished {
@@ -888,9 +900,27 @@ impl App {
             fps,
             ..self.record_settings.clone()
         };
-        let written = crate::output::write_video(kind, &path, &frames, &settings);
+        let mut written = crate::output::write_video(kind, &path, &frames, &settings);
+        let mut glb = None;
+        if let Some(recorded) = self.recorded_frames.as_mut().map(std::mem::take) {
+            let g = path.with_extension("glb");
+            let look = crate::render::gltf::GltfLook {
+                aspect: self.size.0 as f32 / self.size.1 as f32,
+                theme: self.theme,
+            };
+            written = written
+                .and_then(|()| crate::snapshot::check_gltf_path(&g))
+                .and_then(|()| Ok(crate::render::gltf::glb(&recorded, look, &self.scene_name)?))
+                .and_then(|bytes| crate::output::write_atomic(&g, &bytes));
+            glb = Some(g);
+        }
         match written {
-            Ok(()) => self.status = format!("saved {} ({} frames)", path.display(), frames.len()),
+            Ok(()) => {
+                self.status = format!("saved {} ({} frames)", path.display(), frames.len());
+                if let Some(g) = glb {
+                    self.status += &format!(" and {}", g.display());
+                }
+            }
             // Scripted: a recording that cannot be written fails the run.
             Err(e) if scripted => self.error = Some(e),
             Err(e) => self.status = e.to_string(),

@@ -51,6 +51,9 @@ pub struct ViewOptions {
     /// Scripted mode: record the run from its start to `until` into this file, a GIF or an
     /// MP4 as its name ends.
     pub record: Option<PathBuf>,
+    /// Also write each recording as a binary glTF beside its video (`--export gltf`): the same
+    /// name ending in `.glb`.
+    pub export_gltf: bool,
     /// Scripted mode: input events played into the window at simulated times
     /// (the format is in the manual's Live window page, "Scripted").
     pub script: Option<PathBuf>,
@@ -127,6 +130,9 @@ pub fn view(opts: ViewOptions) -> Result<ViewStats> {
             });
         }
         crate::output::check_video_path(p, "--record")?;
+        if opts.export_gltf {
+            crate::snapshot::check_gltf_path(&p.with_extension("glb"))?;
+        }
     }
     if let Some(p) = &opts.trace {
         if opts.until.is_none() {
