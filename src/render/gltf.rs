@@ -122,6 +122,13 @@ pub fn glb(frames: &[(Frame, Camera)], look: GltfLook, name: &str) -> Result<Vec
         mesh::push_box(local, &c, [1.0; 4], mesh::KIND_SOLID);
         b.mesh(what, local, mat)
     };
+    // A capsule along local x (half_length 0: a sphere), as the renderer draws it.
+    let capsule_mesh =
+        |b: &mut Builder, local: &mut MeshData, what: &str, radius: f32, half_length: f32, mat| {
+            local.clear();
+            mesh::push_capsule(local, Vec3::ZERO, Quat::IDENTITY, radius, half_length, [1.0; 4]);
+            b.mesh(what, local, mat)
+        };
     for (i, base) in first.bases.iter().enumerate() {
         let mat = mats.get(&mut b, Paint::Base);
         let mesh = box_mesh(
@@ -156,29 +163,9 @@ pub fn glb(frames: &[(Frame, Camera)], look: GltfLook, name: &str) -> Result<Vec
             SolidShape::Capsule {
                 radius,
                 half_length,
-            } => {
-                local.clear();
-                mesh::push_capsule(
-                    &mut local,
-                    Vec3::ZERO,
-                    Quat::IDENTITY,
-                    radius,
-                    half_length,
-                    [1.0; 4],
-                );
-                b.mesh(&what, &local, mat)
-            }
+            } => capsule_mesh(&mut b, &mut local, &what, radius, half_length, mat),
             SolidShape::Sphere { radius } => {
-                local.clear();
-                mesh::push_capsule(
-                    &mut local,
-                    Vec3::ZERO,
-                    Quat::IDENTITY,
-                    radius,
-                    0.0,
-                    [1.0; 4],
-                );
-                b.mesh(&what, &local, mat)
+                capsule_mesh(&mut b, &mut local, &what, radius, 0.0, mat)
             }
         };
         tracks.push(Track::new(&mut b, &what, mesh, frames, Step::Linear, |f| {
