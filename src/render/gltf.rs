@@ -126,7 +126,14 @@ pub fn glb(frames: &[(Frame, Camera)], look: GltfLook, name: &str) -> Result<Vec
     let capsule_mesh =
         |b: &mut Builder, local: &mut MeshData, what: &str, radius: f32, half_length: f32, mat| {
             local.clear();
-            mesh::push_capsule(local, Vec3::ZERO, Quat::IDENTITY, radius, half_length, [1.0; 4]);
+            mesh::push_capsule(
+                local,
+                Vec3::ZERO,
+                Quat::IDENTITY,
+                radius,
+                half_length,
+                [1.0; 4],
+            );
             b.mesh(what, local, mat)
         };
     for (i, base) in first.bases.iter().enumerate() {
