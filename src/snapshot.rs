@@ -27,10 +27,7 @@ pub fn snapshot_image(scene: &Scene, at: f64) -> Result<image::RgbaImage> {
     check_at(at)?;
     // The adapter first, so a machine without one fails before simulating.
     let mut renderer = Renderer::new(scene.render.settings())?;
-    let short = scene.with_overrides(&Overrides {
-        duration: Some(at.max(scene.sim.dt)),
-        ..Default::default()
-    })?;
+    let short = clip(scene, at)?;
     let run = simulate_with(&short, &Capture::At(vec![0.0, at]), &mut |_, _| {})?;
     let first = run
         .frames
@@ -51,10 +48,7 @@ pub fn snapshot_image(scene: &Scene, at: f64) -> Result<image::RgbaImage> {
 pub fn snapshot_video(scene: &Scene, at: f64, out: &Path) -> Result<usize> {
     check_at(at)?;
     let kind = crate::output::check_video_path(out, "--video")?;
-    let mut short = scene.with_overrides(&Overrides {
-        duration: Some(at.max(scene.sim.dt)),
-        ..Default::default()
-    })?;
+    let mut short = clip(scene, at)?;
     // The clip is drawn whatever the scene itself writes (its frames and videos may be off).
     short.render.frames = true;
     // The frame budget, then the adapter, are checked before simulating, as for `run`.
@@ -69,10 +63,7 @@ pub fn snapshot_video(scene: &Scene, at: f64, out: &Path) -> Result<usize> {
 pub fn snapshot_gltf(scene: &Scene, at: f64, out: &Path) -> Result<usize> {
     check_at(at)?;
     check_gltf_path(out)?;
-    let short = scene.with_overrides(&Overrides {
-        duration: Some(at.max(scene.sim.dt)),
-        ..Default::default()
-    })?;
+    let short = clip(scene, at)?;
     let export = crate::run::GltfExport::new(&short, None, "--export")?;
     // The last sample is the frame at `at`, even where the capture rate does not divide it.
     let mut times = export.times(&short);
@@ -88,6 +79,15 @@ pub fn snapshot_gltf(scene: &Scene, at: f64, out: &Path) -> Result<usize> {
     let bytes = crate::run::glb_of_frames(&short, &result.frames)?;
     crate::output::write_atomic(out, &bytes)?;
     Ok(result.frames.len())
+}
+
+/// `scene` cut to the clip from t = 0 to `at` (at least one step), as `--video` and `--export`
+/// take it.
+fn clip(scene: &Scene, at: f64) -> Result<Scene> {
+    scene.with_overrides(&Overrides {
+        duration: Some(at.max(scene.sim.dt)),
+        ..Default::default()
+    })
 }
 
 /// Fails unless `path` may take a `.glb`: it does not exist, or it is a `.glb` jetflex wrote
