@@ -4,7 +4,10 @@
 # the real-time factor while running, the frames drawn per second and where a frame's time went,
 # as `view` reports them; then, in the same sitting, the off-screen renderer's frame rate on the
 # same frames at the same size and settings (examples/render_fps.rs: render only, the physics
-# stepped beforehand) and the ratio window / off-screen.
+# stepped beforehand), and again with the same physics stepped in real time beside it (as the
+# window's simulation thread does), and the ratios: window / off-screen, window / off-screen
+# capped at the window's 60 Hz publication rate (a window shows no more frames than the
+# simulation publishes), window / off-screen beside the physics.
 #
 #   benches/view.sh [SECONDS]     (needs xvfb: scripts/setup; builds the release binary)
 set -euo pipefail
@@ -30,10 +33,13 @@ for args in "scenes/model_d.toml" \
   echo "$window"
   off="$("$offscreen" "$scene" "$secs" "$@" | sed "s|$OLDPWD/||")"
   echo "$off"
-  python3 - "$window" "$off" <<'PY'
+  beside="$("$offscreen" "$scene" "$secs" "$@" --beside-physics | sed "s|$OLDPWD/||")"
+  echo "$beside"
+  python3 - "$window" "$off" "$beside" <<'PY'
 import re, sys
 w = float(re.search(r"\(([0-9.]+) fps\)", sys.argv[1]).group(1))
 o = float(re.search(r": ([0-9.]+) fps", sys.argv[2]).group(1))
-print(f"  window {w:.1f} fps / off-screen {o:.1f} fps = {w / o:.2f}")
+b = float(re.search(r": ([0-9.]+) fps", sys.argv[3]).group(1))
+print(f"  window {w:.1f} fps / off-screen {o:.1f} fps = {w / o:.2f}; / min(off-screen, 60) = {w / min(o, 60.0):.2f}; / off-screen beside the physics {b:.1f} fps = {w / b:.2f}")
 PY
 done

@@ -1025,7 +1025,13 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                 stats.fps,
                 shot.map_or(String::new(), |p| format!(" → {}", p.display()))
             );
-            println!("view frame time: {}", stats.breakdown);
+            println!(
+                "view frame time: {}; egui painted the window in {} of {} passes ({:.1} a second)",
+                stats.breakdown,
+                stats.painted,
+                stats.passes,
+                stats.painted as f64 / stats.wall_s.max(1e-9)
+            );
             Ok(())
         }
         Command::Check {

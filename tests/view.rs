@@ -124,6 +124,78 @@ fn the_view_draws_terrain_as_the_snapshot_does() {
     view_equals_snapshot("tests/data/terrain/stairs.toml", "0.3");
 }
 
+/// The window is composited by copies (src/view/shell.rs): the view's pixels sit in the window
+/// 1:1, the panel is painted by egui beside them, and egui paints on input and otherwise at most
+/// ten times a second however often the view changes.
+#[test]
+fn the_window_holds_the_view_pixel_for_pixel_and_paints_the_panel_at_its_own_rate() {
+    let x = Xvfb::start();
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = root().join("scenes/model_d.toml");
+    let o = jetflex(
+        tmp.path(),
+        Some(&x.display),
+        &[
+            "view",
+            scene.to_str().unwrap(),
+            "--until",
+            "3",
+            "--screenshot",
+            "v.png",
+            "--window-screenshot",
+            "w.png",
+        ],
+    );
+    ok(&o);
+    let out = String::from_utf8_lossy(&o.stdout).to_string();
+    let view = image::open(tmp.path().join("v.png")).unwrap().to_rgba8();
+    let window = image::open(tmp.path().join("w.png")).unwrap().to_rgba8();
+    assert!(
+        window.width() > view.width() + 300,
+        "the panel beside the view"
+    );
+    // The view's place: egui lays it out at the central panel's margin; found by search, so
+    // that a margin of another egui version changes nothing here.
+    let at = (0..32u32)
+        .flat_map(|y| (0..32u32).map(move |x| (x, y)))
+        .find(|&(ox, oy)| {
+            view.enumerate_pixels()
+                .all(|(x, y, p)| window.get_pixel(ox + x, oy + y) == p)
+        });
+    assert!(at.is_some(), "the view is not in the window 1:1");
+    // The panel's text is there: dark pixels right of the view.
+    let panel_ink = window
+        .enumerate_pixels()
+        .filter(|(x, _, p)| *x > view.width() + 40 && p.0[0] < 80)
+        .count();
+    assert!(panel_ink > 400, "{panel_ink} dark panel pixels");
+    // "… egui painted the window in P of N passes (R a second)".
+    let counts = out
+        .split("egui painted the window in ")
+        .nth(1)
+        .unwrap_or_else(|| panic!("{out}"));
+    let num = |s: &str| s.trim().parse::<f64>().unwrap();
+    let painted = num(counts.split(" of ").next().unwrap());
+    let per_s = num(counts
+        .split('(')
+        .nth(1)
+        .unwrap()
+        .split(" a second")
+        .next()
+        .unwrap());
+    let passes = num(counts
+        .split(" of ")
+        .nth(1)
+        .unwrap()
+        .split(" passes")
+        .next()
+        .unwrap());
+    // Ten a second and the passes with input (the window's first, its focus): never one per
+    // view, whatever the view's rate.
+    assert!(per_s <= 12.0, "egui painted {per_s} times a second: {out}");
+    assert!(painted >= 5.0 && passes > painted, "{out}");
+}
+
 #[test]
 fn no_display_is_one_line_and_exit_1() {
     let tmp = tempfile::tempdir().unwrap();

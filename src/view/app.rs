@@ -1,6 +1,7 @@
-//! The window (eframe: winit + egui + egui-wgpu): the 3D view is the project's
-//! [`Renderer`] drawing the published `Frame` off-screen, shown 1:1 as a texture beside the
-//! panel; keys and the mouse become [`Controls`] for the simulation thread and camera moves.
+//! The window (winit + egui + egui-wgpu, in the [`shell`](super::shell)): the 3D view is the
+//! project's [`Renderer`] drawing the published `Frame` off-screen, shown 1:1 beside the panel
+//! (the shell copies its pixels into the window); keys and the mouse become [`Controls`] for
+//! the simulation thread and camera moves.
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -33,8 +34,10 @@ struct App {
     /// Wakes the drawer when the camera moves, and gives it the window's last second.
     waker: Arc<super::drawer::Waker>,
     size: (u32, u32),
-    texture: Option<egui::TextureHandle>,
+    /// The view shown: its pixels at the view's size, and their version (counted up with each
+    /// new view, for the shell to copy it in).
     image: Option<image::RgbaImage>,
+    image_version: u64,
     seq: u64,
     orbit: Orbit,
     drawn_orbit: Orbit,
@@ -107,16 +110,11 @@ pub fn run(opts: ViewOptions, live: Live, events: Vec<script::Event>) -> Result<
     let scene_path = opts.scene.clone();
     let result: Arc<std::sync::Mutex<Option<(ViewStats, Option<Error>)>>> = Default::default();
     let out = result.clone();
-    let options = eframe::NativeOptions {
-        viewport: egui::ViewportBuilder::default()
-            .with_title(format!("jetflex view — {}", scene_path.display()))
-            .with_inner_size([
-                size.0 as f32 + PANEL_W + 16.0,
-                (size.1 as f32 + 16.0).max(720.0),
-            ]),
-        renderer: eframe::Renderer::Wgpu,
-        ..Default::default()
-    };
+    let title = format!("jetflex view — {}", scene_path.display());
+    let inner_size = [
+        size.0 as f32 + PANEL_W + 16.0,
+        (size.1 as f32 + 16.0).max(720.0),
+    ];
     let sim_shared = shared.clone();
     let until = opts.until;
     // Scripted `--record`: the recording starts with the run and lasts until `until`.
@@ -145,98 +143,101 @@ pub fn run(opts: ViewOptions, live: Live, events: Vec<script::Event>) -> Result<
     let live_theme = live.scene.render.theme;
     let screenshot = opts.screenshot.clone();
     let window_shot = opts.window_screenshot.clone();
-    let ran = eframe::run_native(
-        "jetflex view",
-        options,
-        Box::new(move |cc| {
-            let ctx = cc.egui_ctx.clone();
-            ctx.set_visuals(egui::Visuals::light());
-            let watch_shared = sim_shared.clone();
-            let watch = super::reload::watch(&scene_path, move || {
-                watch_shared.controls.lock().expect("controls").reload = true;
-                watch_shared.wake.notify_all();
-            });
-            // A published frame wakes the drawing thread, which repaints the window once
-            // the view is drawn.
-            let waker: Arc<super::drawer::Waker> = Default::default();
-            let wake_drawer = waker.clone();
-            let thread_shared = sim_shared.clone();
-            let sim = std::thread::Builder::new()
-                .name("jetflex-sim".into())
-                .spawn(move || {
-                    stepper::run(live, thread_shared, until, record_s, trace, &move || {
-                        wake_drawer.set(|w| w.published += 1)
-                    })
-                })
-                .map_err(|e| format!("cannot start the simulation thread: {e}"))?;
-            Ok(Box::new(Running {
-                app: App {
-                    shared: sim_shared.clone(),
-                    drawer: super::drawer::Drawer::new(
-                        renderer,
-                        ctx.clone(),
-                        sim_shared.clone(),
-                        waker.clone(),
-                    )
-                    .map_err(|e| e.to_string())?,
-                    waker,
-                    size,
-                    texture: None,
-                    image: None,
-                    seq: 0,
-                    orbit: Orbit::default(),
-                    drawn_orbit: Orbit::default(),
-                    follow,
-                    help: false,
-                    status: match &watch {
-                        Ok(_) => String::new(),
-                        Err(e) => format!("hot reload off: {e}"),
-                    },
-                    scene_name,
-                    out_dir: PathBuf::from("."),
-                    screenshot,
-                    window_shot,
-                    window_pixels: None,
-                    recorded: Vec::new(),
-                    recorded_frames: export_gltf.then(Vec::new),
-                    theme: live_theme,
-                    record_to,
-                    record_kind,
-                    record_settings,
-                    frames: 0,
-                    passes: 0,
-                    opened: Instant::now(),
-                    error: None,
-                    saved: false,
-                    view_rect: None,
-                    hover_px: None,
-                    drop_mass_g: 20.0,
-                    grabbing: None,
-                    script: events.into(),
-                    script_cursor: egui::Pos2::ZERO,
-                    script_button: None,
-                    fired: false,
-                    notice_seen: 0,
-                    scripted,
-                    timing: Default::default(),
-                    quality_note: None,
-                },
-                sim: Some(sim),
-                _watch: watch.ok(),
-                out,
-            }))
-        }),
-    );
-    if let Err(e) = ran {
-        return Err(Error::Window {
-            message: one_line(&e.to_string()),
+    let ran = super::shell::run(&title, inner_size, move |ctx: &egui::Context, shown| {
+        let ctx = ctx.clone();
+        ctx.set_visuals(egui::Visuals::light());
+        let watch_shared = sim_shared.clone();
+        let watch = super::reload::watch(&scene_path, move || {
+            watch_shared.controls.lock().expect("controls").reload = true;
+            watch_shared.wake.notify_all();
         });
+        // A published frame wakes the drawing thread, which repaints the window once
+        // the view is drawn.
+        let waker: Arc<super::drawer::Waker> = Default::default();
+        let wake_drawer = waker.clone();
+        let thread_shared = sim_shared.clone();
+        let sim = std::thread::Builder::new()
+            .name("jetflex-sim".into())
+            .spawn(move || {
+                stepper::run(live, thread_shared, until, record_s, trace, &move || {
+                    wake_drawer.set(|w| w.published += 1)
+                })
+            })
+            .map_err(|e| format!("cannot start the simulation thread: {e}"))?;
+        Ok(Running {
+            app: App {
+                shared: sim_shared.clone(),
+                drawer: super::drawer::Drawer::new(
+                    renderer,
+                    shown,
+                    sim_shared.clone(),
+                    waker.clone(),
+                )
+                .map_err(|e| e.to_string())?,
+                waker,
+                size,
+                image: None,
+                image_version: 0,
+                seq: 0,
+                orbit: Orbit::default(),
+                drawn_orbit: Orbit::default(),
+                follow,
+                help: false,
+                status: match &watch {
+                    Ok(_) => String::new(),
+                    Err(e) => format!("hot reload off: {e}"),
+                },
+                scene_name,
+                out_dir: PathBuf::from("."),
+                screenshot,
+                window_shot,
+                window_pixels: None,
+                recorded: Vec::new(),
+                recorded_frames: export_gltf.then(Vec::new),
+                theme: live_theme,
+                record_to,
+                record_kind,
+                record_settings,
+                frames: 0,
+                passes: 0,
+                opened: Instant::now(),
+                error: None,
+                saved: false,
+                view_rect: None,
+                hover_px: None,
+                drop_mass_g: 20.0,
+                grabbing: None,
+                script: events.into(),
+                script_cursor: egui::Pos2::ZERO,
+                script_button: None,
+                fired: false,
+                notice_seen: 0,
+                scripted,
+                timing: Default::default(),
+                quality_note: None,
+            },
+            sim: Some(sim),
+            _watch: watch.ok(),
+            out,
+            last_cpu: None,
+        })
+    });
+    let shell = ran.map_err(|e| Error::Window {
+        message: one_line(&e),
+    })?;
+    if std::env::var_os("JETFLEX_VIEW_DEBUG").is_some() {
+        eprintln!(
+            "{} shell passes, egui painted in {}, {} presented",
+            shell.passes, shell.painted, shell.presented
+        );
     }
-    let (stats, error) = result
+    let (mut stats, error) = result
         .lock()
         .expect("result")
         .take()
         .unwrap_or((ViewStats::default(), None));
+    stats.passes = shell.passes;
+    stats.painted = shell.painted;
     match error {
         Some(e) => Err(e),
         None => Ok(stats),
@@ -259,6 +260,8 @@ struct Running {
     sim: Option<std::thread::JoinHandle<()>>,
     _watch: Option<super::reload::SceneWatch>,
     out: Arc<std::sync::Mutex<Option<(ViewStats, Option<Error>)>>>,
+    /// The shell's CPU time for the last pass (s).
+    last_cpu: Option<f32>,
 }
 
 impl Running {
@@ -281,6 +284,7 @@ impl Running {
             frames: self.app.frames,
             fps: self.app.frames as f64 / wall.max(1e-9),
             breakdown: self.app.timing.session(),
+            ..ViewStats::default()
         };
         if std::env::var_os("JETFLEX_VIEW_DEBUG").is_some() {
             eprintln!(
@@ -292,21 +296,37 @@ impl Running {
     }
 }
 
-impl eframe::App for Running {
-    fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
-        self.app.timing.begin(frame.info().cpu_usage);
+impl super::shell::Client for Running {
+    fn pass(&mut self, ui: &mut egui::Ui) -> bool {
+        self.app.timing.begin(self.last_cpu.take());
         let close = self.app.ui(ui);
         self.app.timing.end();
-        if close {
-            ui.ctx().send_viewport_cmd(egui::ViewportCommand::Close);
-        }
+        close
     }
 
-    fn on_exit(&mut self) {
+    fn pass_cpu(&mut self, seconds: f32) {
+        self.last_cpu = Some(seconds);
+    }
+
+    fn view(&self) -> Option<(egui::Rect, u64, &image::RgbaImage)> {
+        Some((
+            self.app.view_rect?,
+            self.app.image_version,
+            self.app.image.as_ref()?,
+        ))
+    }
+
+    fn exit(&mut self) {
         self.stop();
     }
 
-    fn raw_input_hook(&mut self, ctx: &egui::Context, raw: &mut egui::RawInput) {
+    fn eager(&self) -> bool {
+        // A script's events are delivered one a pass: its passes are not held to the panel's
+        // rate.
+        !self.app.script.is_empty()
+    }
+
+    fn input_hook(&mut self, ctx: &egui::Context, raw: &mut egui::RawInput) {
         if self.app.scripted {
             // A scripted session hears only its script: the display's own pointer (where
             // the X server happens to have it) and keys must not move what the script does.
@@ -370,16 +390,13 @@ impl App {
             }
         }
         // The newest view the drawer finished (live frames at the quality that keeps the
-        // frame rate, the scripted run's last frame, its screenshot, at full quality), into
-        // egui's texture.
+        // frame rate, the scripted run's last frame, its screenshot, at full quality), for the
+        // shell to copy into the window.
         match self.drawer.take() {
             Some(Ok(d)) => {
                 let handing = Instant::now();
-                match &mut self.texture {
-                    Some(t) => t.set(d.color, d.options),
-                    None => self.texture = Some(ctx.load_texture("view", d.color, d.options)),
-                }
                 self.image = Some(d.image);
+                self.image_version += 1;
                 self.quality_note = d.note;
                 self.timing
                     .drew(d.render, handing.elapsed().as_secs_f64(), d.lowered);
@@ -522,14 +539,11 @@ impl App {
         self.shared.wake.notify_all();
         let central = unfilled(egui::Frame::central_panel(ui.style()));
         egui::CentralPanel::default().frame(central).show(ui, |ui| {
-            if let Some(t) = &self.texture {
+            if self.image.is_some() {
+                // The view's place: the shell copies its pixels there (egui paints nothing).
                 let size = egui::Vec2::new(self.size.0 as f32, self.size.1 as f32)
                     / ctx.pixels_per_point();
-                let r = ui.add(
-                    egui::Image::new((t.id(), size))
-                        .fit_to_exact_size(size)
-                        .sense(Sense::click_and_drag()),
-                );
+                let (_, r) = ui.allocate_exact_size(size, Sense::click_and_drag());
                 self.view_rect = Some(r.rect);
                 self.mouse(&ctx, &r);
             } else {

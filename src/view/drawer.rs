@@ -11,8 +11,6 @@ use std::sync::mpsc::{Receiver, channel};
 use std::sync::{Arc, Condvar, Mutex};
 use std::thread::JoinHandle;
 
-use eframe::egui;
-
 use crate::error::{Error, Result};
 use crate::render::{RenderTiming, Renderer};
 
@@ -62,12 +60,8 @@ impl Waker {
 
 /// A view drawn.
 pub struct Drawn {
-    /// The pixels, as saved by a screenshot.
+    /// The pixels at the view's size (a view drawn at half the size is scaled up to it).
     pub image: image::RgbaImage,
-    /// The same, as egui takes them.
-    pub color: egui::ColorImage,
-    /// How egui samples it (a half-size view is upscaled smoothly).
-    pub options: egui::TextureOptions,
     /// The renderer's times for it.
     pub render: RenderTiming,
     /// Drawn at a lowered quality.
@@ -89,10 +83,10 @@ pub struct Drawer {
 impl Drawer {
     /// Starts the thread: it draws the newest frame `shared` publishes (at full quality once
     /// the scripted run is done), with the camera moves `waker` is given, whenever either
-    /// changes and it is free; `ctx` is asked to repaint when a view is done.
+    /// changes and it is free; `shown` asks the window for a pass when a view is done.
     pub fn new(
         renderer: Renderer,
-        ctx: egui::Context,
+        shown: super::shell::ViewWaker,
         shared: Arc<Shared>,
         waker: Arc<Waker>,
     ) -> Result<Self> {
@@ -140,17 +134,22 @@ impl Drawer {
                         quality.draw(renderer, &frame, &camera, full).map(|image| {
                             let (render, lowered) = quality.timing(renderer);
                             let note = quality.note();
-                            (image, render, lowered, quality.texture_options(), note)
+                            let size = (renderer.width(), renderer.height());
+                            (image, render, lowered, note, size)
                         })
                     };
-                    let out = out.map(|(image, render, lowered, options, note)| Drawn {
+                    let out = out.map(|(image, render, lowered, note, (w, h))| Drawn {
                         note,
-                        color: egui::ColorImage::from_rgba_unmultiplied(
-                            [image.width() as usize, image.height() as usize],
-                            image.as_raw(),
-                        ),
-                        image,
-                        options,
+                        image: if image.dimensions() == (w, h) {
+                            image
+                        } else {
+                            image::imageops::resize(
+                                &image,
+                                w,
+                                h,
+                                image::imageops::FilterType::Triangle,
+                            )
+                        },
                         render,
                         lowered,
                         tag,
@@ -158,7 +157,7 @@ impl Drawer {
                     if finished.send(out).is_err() {
                         return;
                     }
-                    ctx.request_repaint();
+                    shown.wake();
                 }
             })
             .map_err(|e| Error::Window {

@@ -19,6 +19,7 @@ mod reload;
 mod rewind;
 pub mod sandbox;
 mod script;
+mod shell;
 mod stepper;
 mod timing;
 
@@ -76,6 +77,12 @@ pub struct ViewStats {
     pub fps: f64,
     /// Where a frame's time went, averaged over the session.
     pub breakdown: Breakdown,
+    /// Window passes run, and those in which egui painted the window (the panel is painted on
+    /// input and otherwise at most ten times a second; the 3D view is copied in whenever the
+    /// drawer has a new one).
+    pub passes: usize,
+    /// Of [`Self::passes`], those in which egui painted the window.
+    pub painted: usize,
 }
 
 /// Opens the window and runs until it is closed (or, scripted, until `until`).

@@ -339,15 +339,6 @@ impl Quality {
         }
     }
 
-    /// How egui should sample the view's texture: a half-size view is upscaled smoothly.
-    pub fn texture_options(&self) -> egui::TextureOptions {
-        if self.drew > 0 && LOWER[self.drew - 1].2 > 1 {
-            egui::TextureOptions::LINEAR
-        } else {
-            egui::TextureOptions::NEAREST
-        }
-    }
-
     /// The last live frame drawn again at full quality, if it was drawn lowered (for a
     /// screenshot); `None` when it was at full quality already or cannot be drawn.
     pub fn full_quality(&mut self, renderer: &mut Renderer) -> Option<image::RgbaImage> {
