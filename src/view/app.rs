@@ -227,8 +227,8 @@ pub fn run(opts: ViewOptions, live: Live, events: Vec<script::Event>) -> Result<
     })?;
     if std::env::var_os("JETFLEX_VIEW_DEBUG").is_some() {
         eprintln!(
-            "{} shell passes, egui painted in {}, {} presented",
-            shell.passes, shell.painted, shell.presented
+            "{} shell passes, egui painted in {}, {} presented (by {})",
+            shell.passes, shell.painted, shell.presented, shell.present_by
         );
     }
     let (mut stats, error) = result

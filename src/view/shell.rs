@@ -70,6 +70,9 @@ pub struct ShellStats {
     pub painted: usize,
     /// Passes that presented a new image.
     pub presented: usize,
+    /// How the composite reaches the surface: "copy", or "draw" where the surface cannot be
+    /// copied into.
+    pub present_by: &'static str,
 }
 
 /// Wakes the event loop.
@@ -187,6 +190,11 @@ impl<C: Client> Shell<C> {
         );
         let make = self.make.take().ok_or("the window opened twice")?;
         self.client = Some(make(&self.ctx, ViewWaker(self.proxy.clone()))?);
+        self.stats.present_by = if gpu.present.is_none() {
+            "copy"
+        } else {
+            "draw"
+        };
         self.gpu = Some(gpu);
         self.state = Some(state);
         window.request_redraw();
