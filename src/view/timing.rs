@@ -31,15 +31,16 @@ pub fn add_physics(d: Duration) {
 pub struct Breakdown {
     /// Stepping the physics (its own thread, beside the others).
     pub physics_ms: f64,
-    /// The renderer: meshes, passes and the GPU until it finished (or, for a view left on the
-    /// GPU, the recording and submission only: its GPU work runs with egui's painting).
+    /// The renderer: meshes, passes and the GPU until it finished (the drawing thread, beside
+    /// the window's).
     pub render_ms: f64,
-    /// Readback to the CPU and the upload into egui's texture (the hand-over).
+    /// The readback to the CPU (the drawing thread) and the view's pixels handed to the window.
     pub hand_over_ms: f64,
-    /// The panel and egui painting the window (tessellation, recording; the submission and the
-    /// presentation are in `other_ms`).
+    /// The window's passes: the panel's layout and, where egui painted, its tessellation and
+    /// recording (the submission and the presentation are in `other_ms`).
     pub ui_ms: f64,
-    /// The rest of a frame's wall time: presenting, waiting for the next frame.
+    /// The rest of a frame's wall time on the window's thread: copying into the window,
+    /// presenting, waiting for the next view.
     pub other_ms: f64,
     /// 3D frames drawn per second.
     pub fps: f64,
@@ -73,6 +74,9 @@ struct Pass {
     physics: f64,
     render: f64,
     hand_over: f64,
+    /// The part of `hand_over` spent on the window's thread (the rest, the readback, is the
+    /// drawing thread's).
+    in_pass: f64,
     ui: f64,
 }
 
@@ -81,6 +85,7 @@ impl Pass {
         self.physics += o.physics;
         self.render += o.render;
         self.hand_over += o.hand_over;
+        self.in_pass += o.in_pass;
         self.ui += o.ui;
     }
 }
@@ -148,6 +153,7 @@ impl FrameTiming {
             p.lowered = lowered;
             p.render += render.build_s + render.gpu_s;
             p.hand_over += render.readback_s + hand_over;
+            p.in_pass += hand_over;
         }
     }
 
@@ -158,7 +164,8 @@ impl FrameTiming {
         };
         let now = Instant::now();
         self.last_ui = (now - began).as_secs_f64();
-        p.ui = (self.last_ui - p.render - p.hand_over).max(0.0);
+        // The render and the readback ran on the drawing thread, not in this pass.
+        p.ui = (self.last_ui - p.in_pass).max(0.0);
         self.total.add(&p);
         if p.drew {
             self.frames += 1;
@@ -232,7 +239,8 @@ fn breakdown(sum: &Pass, frames: usize, lowered: usize, wall: f64, fps: f64) -> 
         render_ms: render,
         hand_over_ms: hand_over,
         ui_ms: ui,
-        other_ms: (frame_ms - render - hand_over - ui).max(0.0),
+        // The window's thread: what of a frame's wall time its UI and hand-over leave.
+        other_ms: (frame_ms - per(sum.in_pass) - ui).max(0.0),
         fps,
         lowered: if frames > 0 {
             lowered as f64 / frames as f64
