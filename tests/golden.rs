@@ -298,7 +298,12 @@ fn golden_orthographic_and_perspective() {
 fn golden_short_physics_run() {
     // Model D, 8 segments, 0.3 s of Rapier: short, so float noise cannot grow through the
     // hysteresis into a visible difference.
-    let s = load(&root().join("scenes/model_d.toml"), None, None, Some(0.3));
+    let s = crate::common::rapier_chain(load(
+        &root().join("scenes/model_d.toml"),
+        None,
+        None,
+        Some(0.3),
+    ));
     let run = jetflex::run::simulate(&s, true, &mut |_, _| {}).unwrap();
     let mut f = run.frames.last().unwrap().clone();
     f.overlay = vec![format!("t = {:.2} s", f.time)];
@@ -496,7 +501,12 @@ fn golden_strobe() {
     // `render --strobe`: six poses of Model D over one period, composited over the background
     // (older poses fainter), through the library call the CLI makes. 3 s of physics: the period
     // comes from the last two upward crossings.
-    let mut s = load(&root().join("scenes/model_d.toml"), None, None, Some(3.0));
+    let mut s = crate::common::rapier_chain(load(
+        &root().join("scenes/model_d.toml"),
+        None,
+        None,
+        Some(3.0),
+    ));
     s.render.width = W;
     s.render.height = H;
     let tmp = tempfile::tempdir().unwrap();

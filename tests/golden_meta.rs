@@ -198,7 +198,12 @@ fn golden_meta_every_defect_fails_against_both_machines_references() {
         holed(&base, &mask, &behind),
     ));
     // The overlay, on the physics golden.
-    let s = load(&root().join("scenes/model_d.toml"), None, None, Some(0.3));
+    let s = crate::common::rapier_chain(load(
+        &root().join("scenes/model_d.toml"),
+        None,
+        None,
+        Some(0.3),
+    ));
     let run = jetflex::run::simulate(&s, true, &mut |_, _| {}).unwrap();
     let mut f = run.frames.last().unwrap().clone();
     let mut plain = Renderer::new(settings()).unwrap();

@@ -43,6 +43,9 @@ fn a_blow_up_names_the_same_actuator_whatever_the_threads() {
     let src = r#"
 [sim]
 duration = 0.2
+# The two wild chains blow up at the same step only where one solver steps both: `wild1` can
+# touch `facing`, so Rapier's multibody steps it, and `wild2` is a lone chain.
+chain_solver = "rapier"
 [[actuator]]
 name = "calm"
 preset = "A"

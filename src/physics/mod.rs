@@ -15,6 +15,7 @@ mod history;
 mod overlay_tests;
 mod overlays;
 mod partition;
+mod planar;
 mod push;
 mod sandbox;
 mod sim;

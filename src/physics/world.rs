@@ -133,6 +133,9 @@ pub(crate) struct World {
     /// The force and torque the push applied in the last step (N, N·m), and the world point
     /// the force acted at.
     pub(crate) pushed: Option<super::push::Pushed>,
+    /// A world of lone chains (no colliders, fixed bases): each chain stepped in its own
+    /// reduced coordinates ([`super::planar`]) instead of by Rapier; `None` otherwise.
+    planar: Option<Vec<super::planar::PlanarChain>>,
 }
 
 impl World {
@@ -267,7 +270,18 @@ impl World {
             })
             .collect();
         let hooks = super::feet::RigHooks::for_actuators(&mut world, &actuators, &solids);
+        let lone = !part.colliders
+            && !part.solids
+            && actuators.iter().all(|a| world.bodies[a.root].is_fixed())
+            && scene.sim.chain_solver == crate::scene::ChainSolver::Planar;
+        let planar = lone.then(|| {
+            actuators
+                .iter()
+                .map(|a| super::planar::PlanarChain::new(a, &world.bodies))
+                .collect()
+        });
         let mut w = Self {
+            planar,
             hooks,
             failed: None,
             ground,
@@ -466,6 +480,7 @@ impl World {
             has_solids: self.has_solids,
             push: None,
             pushed: None,
+            planar: self.planar.clone(),
         }
     }
 
@@ -597,7 +612,24 @@ impl World {
         }
         // The sandbox's push, after the thrust (which resets its segment's forces first).
         self.pushed = self.push.and_then(|p| p.apply(&mut self.world.bodies));
-        self.world.step_with_events(&self.hooks, &());
+        match self.planar.as_mut() {
+            Some(chains) => {
+                // Rapier's substeps, as Rapier would take them (the queued forces held).
+                let g = self.world.gravity.as_dvec3();
+                let substeps = self
+                    .world
+                    .integration_parameters
+                    .num_solver_iterations
+                    .max(1);
+                let h = self.dt / substeps as f64;
+                for c in chains {
+                    for _ in 0..substeps {
+                        c.step(&mut self.world.bodies, h, g);
+                    }
+                }
+            }
+            None => self.world.step_with_events(&self.hooks, &()),
+        }
         if let Some(p) = self.push {
             // A user force lasts one step: the next step applies the push anew.
             if let Some(rb) = self.world.bodies.get_mut(p.body()) {

@@ -376,6 +376,8 @@ pub fn summary_json(scene: &Scene, result: &RunResult) -> String {
     let v = serde_json::json!({
         "scene": scene.name,
         "engine": scene.sim.engine.name(),
+        // How the chains that can touch nothing were stepped (the others: Rapier's multibody).
+        "chain_solver": scene.sim.chain_solver.name(),
         "dt_s": scene.sim.dt,
         "duration_s": scene.sim.duration,
         "playback": scene.render.playback,

@@ -216,6 +216,9 @@ pub struct SimFile {
     pub air_density: Option<f64>,
     /// "rapier" (the segment chain, default) or "rod" (the paper's 1-DOF model, closed form).
     pub engine: Option<String>,
+    /// How a chain that can touch nothing is stepped: "planar" (jetflex's own reduced
+    /// coordinates, default) or "rapier" (Rapier's multibody).
+    pub chain_solver: Option<String>,
     /// "warn" (default: an actuator whose flow is outside its model's measured range, or in
     /// the stall band, runs and is reported as such) or "strict" (such a scene is refused).
     pub envelope: Option<String>,

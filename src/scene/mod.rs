@@ -30,5 +30,6 @@ pub use terrain::{
     GroundSpec, MAX_OBSTACLES, MAX_SLOPE_DEG, MAX_STEPS, describe as describe_terrain,
 };
 pub use validate::{
-    ActuatorSpec, Engine, MAX_COORDINATE_MM, MAX_SEGMENTS, Overrides, Scene, SimParams, limits,
+    ActuatorSpec, ChainSolver, Engine, MAX_COORDINATE_MM, MAX_SEGMENTS, Overrides, Scene,
+    SimParams, limits,
 };

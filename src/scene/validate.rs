@@ -101,6 +101,27 @@ impl Engine {
     }
 }
 
+/// How a chain that can touch nothing (a fixed base, no collider: nothing within reach) is
+/// stepped. Chains that can touch something are always Rapier's multibodies.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum ChainSolver {
+    /// jetflex's own reduced coordinates in the chain's bending plane (`physics/planar.rs`):
+    /// the same discrete model, without Rapier's general multibody algebra.
+    Planar,
+    /// Rapier's multibody.
+    Rapier,
+}
+
+impl ChainSolver {
+    /// "planar" or "rapier".
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Planar => "planar",
+            Self::Rapier => "rapier",
+        }
+    }
+}
+
 /// Command-line overrides applied on top of the file, checked like the file's own fields.
 #[derive(Clone, Debug, Default)]
 pub struct Overrides {
@@ -138,6 +159,8 @@ pub struct SimParams {
     pub air_density: f64,
     /// The engine.
     pub engine: Engine,
+    /// How a chain that can touch nothing is stepped.
+    pub chain_solver: ChainSolver,
     /// Whether an actuator outside its measured envelope is refused ([`super::envelope`]).
     pub envelope: EnvelopeMode,
 }
@@ -588,6 +611,18 @@ impl Scene {
                 )
             })?,
         };
+        let chain_solver = match s.chain_solver.as_deref() {
+            None | Some("planar") => ChainSolver::Planar,
+            Some("rapier") => ChainSolver::Rapier,
+            Some(name) => {
+                return Err(c.err(
+                    "sim.chain_solver",
+                    format!(
+                        "unknown chain solver `{name}`: use \"planar\" (jetflex's own, the default) or \"rapier\" (Rapier's multibody)"
+                    ),
+                ));
+            }
+        };
         let envelope = match &s.envelope {
             None => EnvelopeMode::Warn,
             Some(name) => EnvelopeMode::from_name(name).ok_or_else(|| {
@@ -608,6 +643,7 @@ impl Scene {
             contact,
             air_density,
             engine,
+            chain_solver,
             envelope,
         };
 

@@ -236,6 +236,15 @@ pub fn turned_rig(scene: &jetflex::scene::Scene, deg: f64) -> jetflex::rig::RigR
 }
 
 /// Loads a scene with overrides.
+/// `s` with its lone chains stepped by Rapier's multibody (`sim.chain_solver = "rapier"`): the
+/// golden images and the other machine's renders of them (`../shared/renders/`) were made so,
+/// and the cross-machine bounds hold only for the same poses. The planar solver that steps such
+/// chains by default follows Rapier's to about 0.1° (`physics/planar.rs`), a few pixels' edge.
+pub fn rapier_chain(mut s: jetflex::scene::Scene) -> jetflex::scene::Scene {
+    s.sim.chain_solver = jetflex::scene::ChainSolver::Rapier;
+    s
+}
+
 pub fn load(
     path: &Path,
     segments: Option<usize>,
