@@ -53,6 +53,11 @@ pub(crate) struct PlanarChain {
     /// Scratch: the N×N system and the right-hand side.
     a: Vec<f64>,
     rhs: Vec<f64>,
+    /// Scratch: absolute angles and rates, generalised forces, the angles' sines and cosines.
+    phi: Vec<f64>,
+    omega: Vec<f64>,
+    q: Vec<f64>,
+    sc: Vec<(f64, f64)>,
 }
 
 impl PlanarChain {
@@ -90,6 +95,10 @@ impl PlanarChain {
             written: Vec::new(),
             a: vec![0.0; n * n],
             rhs: vec![0.0; n],
+            phi: vec![0.0; n],
+            omega: vec![0.0; n],
+            q: vec![0.0; n],
+            sc: vec![(0.0, 1.0); n],
         };
         c.read(bodies);
         c
@@ -134,8 +143,7 @@ impl PlanarChain {
         let n = self.segments.len();
         let inv = self.frame.inverse();
         // Absolute angles and rates.
-        let mut phi = vec![0.0; n];
-        let mut omega = vec![0.0; n];
+        let (phi, omega, q, sc) = (&mut self.phi, &mut self.omega, &mut self.q, &mut self.sc);
         let (mut p, mut w) = (0.0, 0.0);
         for k in 0..n {
             p += self.theta[k];
@@ -145,7 +153,7 @@ impl PlanarChain {
         }
         // Generalised forces in the absolute coordinates: Q_i = Σ_{k ≥ i} a_ki e⊥(φ_i)·F_k + τ_i.
         let weight = inv * (gravity * self.m);
-        let mut q = vec![0.0; n];
+
         // Suffix sums of the segments' planar forces: F_{≥ i} and F_i itself.
         let mut beyond = DVec2::ZERO;
         for i in (0..n).rev() {
@@ -159,7 +167,9 @@ impl PlanarChain {
             beyond += f2;
         }
         // sin and cos of the differences from each angle's own (N sincos, not N² of each).
-        let sc: Vec<(f64, f64)> = phi.iter().map(|p| p.sin_cos()).collect();
+        for (s, p) in sc.iter_mut().zip(phi.iter()) {
+            *s = p.sin_cos();
+        }
         // q − b, b_i = Σ_l B_il sin(φ_i − φ_l) ω_l²; A in absolute coordinates.
         let a = &mut self.a;
         for i in 0..n {
