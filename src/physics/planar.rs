@@ -377,6 +377,20 @@ bend_normal = [0.0, 0.0, 1.0]
         }
     }
 
+    /// A misspelt solver is one line naming the field, its place and the two values.
+    #[test]
+    fn an_unknown_chain_solver_is_one_error_naming_the_field() {
+        let src = "[sim]\nchain_solver = \"mujoco\"\n[[actuator]]\npreset = \"D\"\n";
+        let e = Scene::parse(std::path::Path::new("s.toml"), src, &Overrides::default())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("s.toml") && e.contains("sim.chain_solver") && e.contains("\"planar\""),
+            "{e}"
+        );
+        assert!(e.contains("\"rapier\"") && !e.contains('\n'), "{e}");
+    }
+
     /// A chain put at new joint angles from outside (as a rewind or `set_joint_angles` does)
     /// goes on from there: its state is taken from the bodies again, and it moves as Rapier's
     /// does from the same pose, here under a constant tip load with no jet (flow 0).
