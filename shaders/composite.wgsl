@@ -1,7 +1,8 @@
 // jetflex composite shader: lays the multisampled pass's resolved image (solids, trail, plumes,
 // premultiplied, over a transparent clear) over the single-sampled ground pass's image, one
 // texel per pixel, with premultiplied-alpha blending. A full-screen triangle, no vertex buffer,
-// drawn with the viewport on the region of the frame the image covers.
+// drawn with the viewport on the region of the frame the image covers. The live window draws its
+// composite on a surface that cannot be copied into with it too (origin 0, no blending).
 
 @group(0) @binding(0) var overlay: texture_2d<f32>;
 // xy: the frame pixel of the image's texel (0, 0).

@@ -388,7 +388,7 @@ struct Gpu {
     /// The 3D view's last pixels, in the surface's format, and their version.
     view: Option<(wgpu::Texture, u64)>,
     /// Where the surface cannot be copied into: the pipeline that draws the composite on it.
-    present: Option<(wgpu::RenderPipeline, wgpu::BindGroupLayout)>,
+    present: Option<Present>,
     staging: Vec<u8>,
     config: wgpu::SurfaceConfiguration,
     surface: wgpu::Surface<'static>,
@@ -454,9 +454,9 @@ impl Gpu {
             view_formats: vec![],
         };
         surface.configure(&device, &config);
-        let present = (!copy).then(|| present_pipeline(&device, format));
         let egui = egui_wgpu::Renderer::new(&device, format, egui_wgpu::RendererOptions::default());
         let composite = composite_texture(&device, format, config.width, config.height);
+        let present = (!copy).then(|| Present::new(&device, format, &composite));
         Ok(Gpu {
             egui,
             composite,
@@ -484,6 +484,9 @@ impl Gpu {
         self.config.height = h;
         self.surface.configure(&self.device, &self.config);
         self.composite = composite_texture(&self.device, self.config.format, w, h);
+        if let Some(p) = self.present.as_mut() {
+            p.bind = p.bind_group(&self.device, &self.composite);
+        }
     }
 
     /// Puts a pass on the screen: egui's painting (if any) into the composite with the view
@@ -690,23 +693,12 @@ impl Gpu {
                 target.as_image_copy(),
                 size,
             ),
-            Some((pipeline, layout)) => {
-                let source = self
-                    .composite
-                    .create_view(&wgpu::TextureViewDescriptor::default());
-                let bind = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
-                    label: Some("present"),
-                    layout,
-                    entries: &[wgpu::BindGroupEntry {
-                        binding: 0,
-                        resource: wgpu::BindingResource::TextureView(&source),
-                    }],
-                });
+            Some(p) => {
                 let view = target.create_view(&wgpu::TextureViewDescriptor::default());
                 let load = attachment(&view, wgpu::LoadOp::Load);
                 let mut rp = encoder.begin_render_pass(&pass(&load));
-                rp.set_pipeline(pipeline);
-                rp.set_bind_group(0, &bind, &[]);
+                rp.set_pipeline(&p.pipeline);
+                rp.set_bind_group(0, &p.bind, &[]);
                 rp.draw(0..3, 0..1);
             }
         }
@@ -807,53 +799,116 @@ fn composite_texture(
     })
 }
 
-/// The pipeline that draws the composite on a surface that cannot be copied into.
-fn present_pipeline(
-    device: &wgpu::Device,
-    format: wgpu::TextureFormat,
-) -> (wgpu::RenderPipeline, wgpu::BindGroupLayout) {
-    let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-        label: Some("present"),
-        source: wgpu::ShaderSource::Wgsl(include_str!("../../shaders/present.wgsl").into()),
-    });
-    let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-        label: Some("present"),
-        entries: &[wgpu::BindGroupLayoutEntry {
-            binding: 0,
-            visibility: wgpu::ShaderStages::FRAGMENT,
-            ty: wgpu::BindingType::Texture {
-                sample_type: wgpu::TextureSampleType::Float { filterable: false },
-                view_dimension: wgpu::TextureViewDimension::D2,
-                multisampled: false,
+/// Where the surface cannot be a copy's destination: the renderer's composite shader
+/// (`shaders/composite.wgsl`, one texel per pixel, here with its origin at 0 and no blending)
+/// draws the window's composite on it; its bind group follows the composite.
+struct Present {
+    pipeline: wgpu::RenderPipeline,
+    layout: wgpu::BindGroupLayout,
+    /// The shader's origin: (0, 0), the composite covers the surface.
+    origin: wgpu::Buffer,
+    bind: wgpu::BindGroup,
+}
+
+impl Present {
+    fn new(device: &wgpu::Device, format: wgpu::TextureFormat, composite: &wgpu::Texture) -> Self {
+        let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("composite.wgsl (present)"),
+            source: wgpu::ShaderSource::Wgsl(include_str!("../../shaders/composite.wgsl").into()),
+        });
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("present"),
+            entries: &[
+                wgpu::BindGroupLayoutEntry {
+                    binding: 0,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                        multisampled: false,
+                    },
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 1,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: false,
+                        min_binding_size: wgpu::BufferSize::new(16),
+                    },
+                    count: None,
+                },
+            ],
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("present"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("present"),
+            layout: Some(&pipeline_layout),
+            vertex: wgpu::VertexState {
+                module: &shader,
+                entry_point: Some("vs_fullscreen"),
+                compilation_options: Default::default(),
+                buffers: &[],
             },
-            count: None,
-        }],
-    });
-    let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            fragment: Some(wgpu::FragmentState {
+                module: &shader,
+                entry_point: Some("fs_composite"),
+                compilation_options: Default::default(),
+                targets: &[Some(format.into())],
+            }),
+            primitive: wgpu::PrimitiveState::default(),
+            depth_stencil: None,
+            multisample: wgpu::MultisampleState::default(),
+            multiview_mask: None,
+            cache: None,
+        });
+        // A new buffer is zeroed: the origin (0, 0, 0, 0).
+        let origin = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("present origin"),
+            size: 16,
+            usage: wgpu::BufferUsages::UNIFORM,
+            mapped_at_creation: false,
+        });
+        let bind = present_bind_group(device, &layout, &origin, composite);
+        Present {
+            pipeline,
+            layout,
+            origin,
+            bind,
+        }
+    }
+
+    /// The bind group that reads `composite`.
+    fn bind_group(&self, device: &wgpu::Device, composite: &wgpu::Texture) -> wgpu::BindGroup {
+        present_bind_group(device, &self.layout, &self.origin, composite)
+    }
+}
+
+/// The present shader's bindings: `composite` and the zero origin.
+fn present_bind_group(
+    device: &wgpu::Device,
+    layout: &wgpu::BindGroupLayout,
+    origin: &wgpu::Buffer,
+    composite: &wgpu::Texture,
+) -> wgpu::BindGroup {
+    let view = composite.create_view(&wgpu::TextureViewDescriptor::default());
+    device.create_bind_group(&wgpu::BindGroupDescriptor {
         label: Some("present"),
-        bind_group_layouts: &[Some(&layout)],
-        immediate_size: 0,
-    });
-    let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-        label: Some("present"),
-        layout: Some(&pipeline_layout),
-        vertex: wgpu::VertexState {
-            module: &shader,
-            entry_point: Some("vs_fullscreen"),
-            compilation_options: Default::default(),
-            buffers: &[],
-        },
-        fragment: Some(wgpu::FragmentState {
-            module: &shader,
-            entry_point: Some("fs_present"),
-            compilation_options: Default::default(),
-            targets: &[Some(format.into())],
-        }),
-        primitive: wgpu::PrimitiveState::default(),
-        depth_stencil: None,
-        multisample: wgpu::MultisampleState::default(),
-        multiview_mask: None,
-        cache: None,
-    });
-    (pipeline, layout)
+        layout,
+        entries: &[
+            wgpu::BindGroupEntry {
+                binding: 0,
+                resource: wgpu::BindingResource::TextureView(&view),
+            },
+            wgpu::BindGroupEntry {
+                binding: 1,
+                resource: origin.as_entire_binding(),
+            },
+        ],
+    })
 }
