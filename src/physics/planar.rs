@@ -377,6 +377,35 @@ bend_normal = [0.0, 0.0, 1.0]
         }
     }
 
+    /// The scheme is first order in the step, as Rapier's chain is (manual: In Rapier): Model D
+    /// of 10 segments at dt = 1, 0.5, 0.25 and 0.125 ms, 10 s each. The frequency's change halves
+    /// with each halving of dt (measured ratios 2.01 and 2.00 between 0.25 and 1 ms, with
+    /// `summary.json`'s frequency; here from the zero crossings after 2 s).
+    #[test]
+    fn the_planar_chain_converges_at_first_order_in_the_step() {
+        let body = "
+[[actuator]]
+preset = \"D\"
+flow_lpm = 60.0
+segments = 10
+initial_angle_deg = 57.3
+";
+        let f: Vec<f64> = [0.001, 0.0005, 0.00025, 0.000125]
+            .iter()
+            .map(|dt| {
+                let mut s = sim(&format!("dt = {dt}\n{body}"), "planar");
+                let steps = (10.0 / dt) as usize;
+                let trace = run(&mut s, steps);
+                frequency(&trace, 0, *dt, (2.0 / dt) as usize)
+            })
+            .collect();
+        let d: Vec<f64> = f.windows(2).map(|w| w[0] - w[1]).collect();
+        for w in d.windows(2) {
+            let ratio = w[0] / w[1];
+            assert!((1.6..2.5).contains(&ratio), "{f:?}: change ratio {ratio}");
+        }
+    }
+
     /// A misspelt solver is one line naming the field, its place and the two values.
     #[test]
     fn an_unknown_chain_solver_is_one_error_naming_the_field() {
