@@ -1026,11 +1026,12 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                 shot.map_or(String::new(), |p| format!(" → {}", p.display()))
             );
             println!(
-                "view frame time: {}; egui painted the window in {} of {} passes ({:.1} a second)",
+                "view frame time: {}; egui painted the window in {} of {} passes ({:.1} a second), {} passes brought the view alone",
                 stats.breakdown,
                 stats.painted,
                 stats.passes,
-                stats.painted as f64 / stats.wall_s.max(1e-9)
+                stats.painted as f64 / stats.wall_s.max(1e-9),
+                stats.view_only
             );
             Ok(())
         }

@@ -126,7 +126,8 @@ fn the_view_draws_terrain_as_the_snapshot_does() {
 
 /// The window is composited by copies (src/view/shell.rs): the view's pixels sit in the window
 /// 1:1, the panel is painted by egui beside them, and egui paints on input and otherwise at most
-/// ten times a second however often the view changes.
+/// ten times a second however often the view changes; between its paintings a new view is
+/// copied in by a pass that lays no UI out.
 #[test]
 fn the_window_holds_the_view_pixel_for_pixel_and_paints_the_panel_at_its_own_rate() {
     let x = Xvfb::start();
@@ -194,6 +195,19 @@ fn the_window_holds_the_view_pixel_for_pixel_and_paints_the_panel_at_its_own_rat
     // view, whatever the view's rate.
     assert!(per_s <= 12.0, "egui painted {per_s} times a second: {out}");
     assert!(painted >= 5.0 && passes > painted, "{out}");
+    // "…, V passes brought the view alone": a new view between the panel's paintings is
+    // copied in without egui laying the UI out.
+    let alone = num(counts
+        .split("), ")
+        .nth(1)
+        .unwrap()
+        .split(" passes brought")
+        .next()
+        .unwrap());
+    assert!(
+        alone >= 10.0 && alone + painted <= passes,
+        "{alone} view-only passes: {out}"
+    );
 }
 
 #[test]

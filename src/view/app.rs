@@ -227,8 +227,8 @@ pub fn run(opts: ViewOptions, live: Live, events: Vec<script::Event>) -> Result<
     })?;
     if std::env::var_os("JETFLEX_VIEW_DEBUG").is_some() {
         eprintln!(
-            "{} shell passes, egui painted in {}, {} presented (by {})",
-            shell.passes, shell.painted, shell.presented, shell.present_by
+            "{} shell passes ({} the view alone), egui painted in {}, {} presented (by {})",
+            shell.passes, shell.view_only, shell.painted, shell.presented, shell.present_by
         );
     }
     let (mut stats, error) = result
@@ -238,6 +238,7 @@ pub fn run(opts: ViewOptions, live: Live, events: Vec<script::Event>) -> Result<
         .unwrap_or((ViewStats::default(), None));
     stats.passes = shell.passes;
     stats.painted = shell.painted;
+    stats.view_only = shell.view_only;
     match error {
         Some(e) => Err(e),
         None => Ok(stats),
@@ -304,6 +305,13 @@ impl super::shell::Client for Running {
         close
     }
 
+    fn view_only(&mut self) -> bool {
+        self.app.timing.begin(self.last_cpu.take());
+        let only = self.app.view_only();
+        self.app.timing.end();
+        only
+    }
+
     fn pass_cpu(&mut self, seconds: f32) {
         self.last_cpu = Some(seconds);
     }
@@ -354,6 +362,46 @@ impl super::shell::Client for Running {
 }
 
 impl App {
+    /// A pass without the UI (see [`super::shell::Client::view_only`]): the drawer's new view
+    /// taken, if any; false where a whole pass is needed: a failure, the run's end, a
+    /// recording's frames, a script, a view of another size or of another camera.
+    fn view_only(&mut self) -> bool {
+        if self.error.is_some() || !self.script.is_empty() {
+            return false;
+        }
+        {
+            let p = self.shared.published.lock().expect("published");
+            if p.done || p.recording.is_some() || p.error.is_some() {
+                return false;
+            }
+        }
+        let size = self.image.as_ref().map(image::RgbaImage::dimensions);
+        match self.drawer.take() {
+            Some(Ok(d)) => {
+                let same = size == Some(d.image.dimensions());
+                self.took(d);
+                same && self.orbit == self.drawn_orbit
+            }
+            Some(Err(e)) => {
+                self.error = Some(e);
+                false
+            }
+            None => true,
+        }
+    }
+
+    /// The drawer's new view, now the one the window shows.
+    fn took(&mut self, d: super::drawer::Drawn) {
+        let handing = Instant::now();
+        self.image = Some(d.image);
+        self.image_version += 1;
+        self.quality_note = d.note;
+        self.timing
+            .drew(d.render, handing.elapsed().as_secs_f64(), d.lowered);
+        self.frames += 1;
+        (self.seq, self.drawn_orbit) = d.tag;
+    }
+
     /// One pass of the window; true to close it.
     fn ui(&mut self, ui: &mut egui::Ui) -> bool {
         let ctx = ui.ctx().clone();
@@ -393,16 +441,7 @@ impl App {
         // frame rate, the scripted run's last frame, its screenshot, at full quality), for the
         // shell to copy into the window.
         match self.drawer.take() {
-            Some(Ok(d)) => {
-                let handing = Instant::now();
-                self.image = Some(d.image);
-                self.image_version += 1;
-                self.quality_note = d.note;
-                self.timing
-                    .drew(d.render, handing.elapsed().as_secs_f64(), d.lowered);
-                self.frames += 1;
-                (self.seq, self.drawn_orbit) = d.tag;
-            }
+            Some(Ok(d)) => self.took(d),
             Some(Err(e)) => {
                 self.error = Some(e);
                 return true;

@@ -83,6 +83,9 @@ pub struct ViewStats {
     pub passes: usize,
     /// Of [`Self::passes`], those in which egui painted the window.
     pub painted: usize,
+    /// Of [`Self::passes`], those that only brought a new 3D view into the window (no UI laid
+    /// out, nothing painted).
+    pub view_only: usize,
 }
 
 /// Opens the window and runs until it is closed (or, scripted, until `until`).

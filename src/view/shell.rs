@@ -15,7 +15,10 @@
 //! [`ViewWaker`]), and for egui's own repaint requests (its animations, a layout that settles, the
 //! panel's request to show its numbers again) no sooner than the panel's next painting, unless the
 //! client is [`eager`](Client::eager): each pass lays the whole UI out, and on two cores a pass per
-//! request of egui's had cost a fifth of a core.
+//! request of egui's had cost a fifth of a core. A pass for a new view while egui has nothing
+//! due (no input, nothing over the view, the panel painted under [`PANEL_EVERY`] ago) lays no UI
+//! out: the client takes the view ([`Client::view_only`]) and the shell copies it into the place
+//! the last whole pass gave it (on two cores the layout had been 2–3 ms of each frame).
 
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -34,6 +37,12 @@ pub const PANEL_EVERY: Duration = Duration::from_millis(100);
 pub trait Client {
     /// One pass of the UI; true to close the window.
     fn pass(&mut self, ui: &mut egui::Ui) -> bool;
+    /// A pass without the UI, run when nothing egui shows is due (no input, no window over
+    /// the view, the panel painted less than [`PANEL_EVERY`] ago): takes the 3D view's new
+    /// pixels, if any, for the shell to copy into the window at the place the last pass laid
+    /// out. False when the client needs a whole pass instead (anything but a new view of the
+    /// same size changed); the shell then runs one at once.
+    fn view_only(&mut self) -> bool;
     /// Changes this pass's input before egui sees it.
     fn input_hook(&mut self, ctx: &egui::Context, raw: &mut egui::RawInput);
     /// The colour the window is cleared to.
@@ -68,6 +77,8 @@ pub struct ShellStats {
     pub passes: usize,
     /// Passes in which egui painted (the panel and whatever is over the view).
     pub painted: usize,
+    /// Passes that only brought a new 3D view (no UI laid out; [`Client::view_only`]).
+    pub view_only: usize,
     /// Passes that presented a new image.
     pub presented: usize,
     /// How the composite reaches the surface: "copy", or "draw" where the surface cannot be
@@ -121,6 +132,8 @@ pub fn run<C: Client>(
         next_pass: None,
         last_paint: None,
         paint_next: true,
+        overlaid: false,
+        pixels_per_point: 1.0,
         last_cpu: None,
         stats: ShellStats::default(),
         error: None,
@@ -156,6 +169,10 @@ struct Shell<C: Client> {
     last_paint: Option<Instant>,
     /// Something egui shows changed (input, a resize): it paints in the next pass.
     paint_next: bool,
+    /// The last whole pass left a window, menu or tooltip over the view.
+    overlaid: bool,
+    /// egui's pixels per point in the last whole pass.
+    pixels_per_point: f32,
     last_cpu: Option<f32>,
     stats: ShellStats,
     error: Option<String>,
@@ -216,6 +233,32 @@ impl<C: Client> Shell<C> {
         if let Some(c) = self.last_cpu.take() {
             client.pass_cpu(c);
         }
+        // Only the 3D view can have changed: no layout, no painting, its pixels copied in.
+        let due = self.paint_next
+            || self.overlaid
+            || client.eager()
+            || self.last_paint.is_none_or(|t| t.elapsed() >= PANEL_EVERY);
+        if !due && client.view_only() {
+            let shown = gpu.frame(Paint {
+                primitives: None,
+                textures: egui::TexturesDelta::default(),
+                pixels_per_point: self.pixels_per_point,
+                clear: [0.0; 4],
+                view: client.view(),
+                screenshots: Vec::new(),
+                started,
+            });
+            self.stats.passes += 1;
+            self.stats.view_only += 1;
+            match shown {
+                Ok((presented, cpu)) => {
+                    self.stats.presented += usize::from(presented);
+                    self.last_cpu = Some(cpu);
+                }
+                Err(e) => self.fail(event_loop, e),
+            }
+            return;
+        }
         let mut raw = state.take_egui_input(window);
         client.input_hook(&self.ctx, &mut raw);
         let input = !raw.events.is_empty() || !raw.dropped_files.is_empty();
@@ -235,7 +278,7 @@ impl<C: Client> Shell<C> {
             }
         }
         // A window, menu or tooltip may lie over the view: egui paints over each new view.
-        let overlaid = self.ctx.memory(|m| {
+        self.overlaid = self.ctx.memory(|m| {
             m.areas()
                 .visible_layer_ids()
                 .iter()
@@ -243,10 +286,11 @@ impl<C: Client> Shell<C> {
         });
         let paint = self.paint_next
             || input
-            || overlaid
+            || self.overlaid
             || !screenshots.is_empty()
             || self.last_paint.is_none_or(|t| t.elapsed() >= PANEL_EVERY);
         let ppp = out.pixels_per_point;
+        self.pixels_per_point = ppp;
         let primitives = if paint {
             self.ctx.tessellate(std::mem::take(&mut out.shapes), ppp)
         } else {
