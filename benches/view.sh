@@ -24,7 +24,10 @@ xvfb=$!
 trap 'kill "$xvfb" 2>/dev/null || true' EXIT
 tmp="$(mktemp -d)"
 cd "$tmp"
+# model_d at 800x600 without multisampling or shadows: drawn under the 60 Hz publication rate
+# and with next to no physics (planar, 0.3 ms a frame), so its ratio is the window's own cost.
 for args in "scenes/model_d.toml" \
+            "scenes/model_d.toml --size 800x600 --set render.msaa=1 --set render.shadows=false" \
             "scenes/quadruped.toml --size 640x480" \
             "scenes/quadruped.toml --size 640x480 --set render.msaa=1 --set render.shadows=false"; do
   set -- $args

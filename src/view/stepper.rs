@@ -226,7 +226,10 @@ pub fn run(
     let until_step = until.map(|t| (t / live.dt()).round() as usize);
     let mut recording: Option<(Recording, usize, usize)> = None; // (frames, next capture, last)
     let mut ran = (0.0, 0.0);
-    let mut published_at: Option<Instant> = None;
+    // When the next frame is due: on a fixed 60 Hz schedule (a publication waits for the loop
+    // to come round, so timing each from the last one's instant drifted to 16.7 ms plus half
+    // the wait below: 53 frames a second).
+    let mut publish_at: Option<Instant> = None;
     // The rewind ring, the state shown while scrubbing, the body grabbed (with the plane
     // its pull's target moves in), the script's clock, the status line.
     let mut ring = Rewind::new(&live);
@@ -543,7 +546,7 @@ pub fn run(
                 }
             }
         }
-        let due = published_at.is_none_or(|t| t.elapsed().as_secs_f64() >= PUBLISH_EVERY_S);
+        let due = publish_at.is_none_or(|t| Instant::now() >= t);
         let reached_goal = live.steps() >= goal;
         let mut fresh = false;
         {
@@ -558,7 +561,7 @@ pub fn run(
                 || done != p.done
             {
                 unpublished = false;
-                published_at = Some(Instant::now());
+                publish_at = Some(next_publication(publish_at, Instant::now()));
                 fresh = true;
                 seq += 1;
                 p.seq = seq;
@@ -618,8 +621,12 @@ pub fn run(
             repaint();
         }
         if running && reached_goal {
-            // Ahead of real time: wait for it (briefly, to stay responsive to the controls).
-            std::thread::sleep(Duration::from_millis(4));
+            // Ahead of real time: wait for it (briefly, to stay responsive to the controls),
+            // and no later than the next publication.
+            let next = publish_at.map_or(Duration::ZERO, |t| {
+                t.saturating_duration_since(Instant::now())
+            });
+            std::thread::sleep(next.clamp(Duration::from_micros(500), Duration::from_millis(4)));
         }
         if !running && step_frames == 0 && recording.is_none() {
             // Nothing to do until a control changes.
@@ -629,6 +636,19 @@ pub fn run(
                 .wait_timeout(c, Duration::from_millis(50))
                 .expect("controls");
         }
+    }
+}
+
+/// When the next publication is due after one made at `now`, the last due at `due`: one
+/// interval after `due`; after `now` where this one came over an interval late (a pause, a slow
+/// step), so that late frames are not made up in a burst; still `due` where this one came early
+/// (a control's frame).
+fn next_publication(due: Option<Instant>, now: Instant) -> Instant {
+    let every = Duration::from_secs_f64(PUBLISH_EVERY_S);
+    match due {
+        Some(t) if now < t => t,
+        Some(t) if now < t + every => t + every,
+        _ => now + every,
     }
 }
 
@@ -680,4 +700,42 @@ fn panel_numbers(live: &Live) -> PanelNumbers {
         (r, bouts)
     });
     (actuators, rig)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A loop that looks at the clock every 0.3–4.3 ms (stepping, then sleeping as the stepper
+    /// does) publishes 60 frames a second on the schedule; timing each publication from the
+    /// last one's instant gives about 1 / (16.7 ms + the mean wait) instead.
+    #[test]
+    fn publications_keep_60_a_second_whatever_the_loops_wait() {
+        let t0 = Instant::now();
+        let (mut scheduled, mut from_last) = (0usize, 0usize);
+        let (mut due, mut last): (Option<Instant>, Option<Instant>) = (None, None);
+        let every = Duration::from_secs_f64(PUBLISH_EVERY_S);
+        // A fixed pseudo-random sequence of loop periods (no clock read, no sleep).
+        let mut x: u32 = 12345;
+        let mut now = t0;
+        while now < t0 + Duration::from_secs(10) {
+            x = x.wrapping_mul(1_103_515_245).wrapping_add(12_345);
+            now += Duration::from_micros(300 + u64::from(x >> 8) % 4000);
+            if due.is_none_or(|t| now >= t) {
+                scheduled += 1;
+                due = Some(next_publication(due, now));
+            }
+            if last.is_none_or(|t| now - t >= every) {
+                from_last += 1;
+                last = Some(now);
+            }
+        }
+        assert!((599..=601).contains(&scheduled), "{scheduled} in 10 s");
+        assert!(from_last < 560, "the old way: {from_last} in 10 s");
+        // Over an interval late (a pause): the next one interval after it, not a burst.
+        let late = t0 + 5 * every;
+        assert_eq!(next_publication(Some(t0), late), late + every);
+        // Early (a control's frame): the scheduled one still comes.
+        assert_eq!(next_publication(Some(t0 + every), t0), t0 + every);
+    }
 }
