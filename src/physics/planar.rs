@@ -406,6 +406,64 @@ initial_angle_deg = 57.3
         }
     }
 
+    /// The velocities written into the segments' bodies (what a pull's damper, the overlays and
+    /// the trace read) are the time derivatives of the poses written: against the finite
+    /// difference of each segment's centre and angle over one 0.1 ms step, the upright Model D
+    /// chain of the test above, under its jet, sampled every 50 ms for 2 s. The angle's is exact
+    /// (θ ← θ + dt·θ̇) but for the poses' f32 rounding (0.0016 rad/s measured); the centre's
+    /// differs by the chain's curvature over the step, about ω·dt/2 of the speed (0.0015 m/s at
+    /// up to 1.9 m/s measured, 0.08 %).
+    #[test]
+    fn the_velocities_written_are_the_derivatives_of_the_poses() {
+        let scene = "
+dt = 0.0001
+
+[[actuator]]
+preset = \"D\"
+flow_lpm = 60.0
+segments = 10
+initial_angle_deg = 30.0
+axis = [0.0, 1.0, 0.0]
+bend_normal = [0.0, 0.0, 1.0]
+";
+        let mut s = sim(scene, "planar");
+        let dt = s.dt();
+        let poses = |s: &Sim| -> Vec<(glam::Vec3, glam::Quat, glam::Vec3, glam::Vec3)> {
+            s.actuators_in_worlds()
+                .flat_map(|(a, bodies)| {
+                    a.segments.iter().map(move |&h| {
+                        let rb = &bodies[h];
+                        let p = rb.position();
+                        (p.translation, p.rotation, rb.linvel(), rb.angvel())
+                    })
+                })
+                .collect()
+        };
+        let (mut worst_v, mut worst_w, mut fastest) = (0.0f32, 0.0f32, 0.0f32);
+        for _ in 0..40 {
+            run(&mut s, 499);
+            let before = poses(&s);
+            run(&mut s, 1);
+            let after = poses(&s);
+            assert_eq!(before.len(), 10);
+            for ((x0, q0, _, _), (x1, q1, v, w)) in before.iter().zip(&after) {
+                let fd_v = (*x1 - *x0) / dt as f32;
+                let turn = *q1 * q0.inverse();
+                let (axis, angle) = turn.to_axis_angle();
+                let fd_w = axis * angle / dt as f32;
+                worst_v = worst_v.max((fd_v - *v).length());
+                worst_w = worst_w.max((fd_w - *w).length());
+                fastest = fastest.max(v.length());
+            }
+        }
+        assert!(fastest > 0.5, "the chain moves: {fastest} m/s");
+        assert!(
+            worst_v < 0.003 * fastest,
+            "linear: {worst_v} m/s off, at up to {fastest} m/s"
+        );
+        assert!(worst_w < 0.01, "angular: {worst_w} rad/s off");
+    }
+
     /// A misspelt solver is one line naming the field, its place and the two values.
     #[test]
     fn an_unknown_chain_solver_is_one_error_naming_the_field() {
