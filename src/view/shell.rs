@@ -250,13 +250,7 @@ impl<C: Client> Shell<C> {
             });
             self.stats.passes += 1;
             self.stats.view_only += 1;
-            match shown {
-                Ok((presented, cpu)) => {
-                    self.stats.presented += usize::from(presented);
-                    self.last_cpu = Some(cpu);
-                }
-                Err(e) => self.fail(event_loop, e),
-            }
+            self.shown(event_loop, shown);
             return;
         }
         let mut raw = state.take_egui_input(window);
@@ -312,15 +306,8 @@ impl<C: Client> Shell<C> {
             self.last_paint = Some(Instant::now());
             self.paint_next = false;
         }
-        match shown {
-            Ok((presented, cpu)) => {
-                self.stats.presented += usize::from(presented);
-                self.last_cpu = Some(cpu);
-            }
-            Err(e) => {
-                self.fail(event_loop, e);
-                return;
-            }
+        if !self.shown(event_loop, shown) {
+            return;
         }
         if close {
             event_loop.exit();
@@ -328,6 +315,22 @@ impl<C: Client> Shell<C> {
         }
         if let Some(at) = Instant::now().checked_add(delay) {
             self.egui_wants(at);
+        }
+    }
+
+    /// What a pass's [`Gpu::frame`] gave: counted where it presented, its CPU time kept for
+    /// the next pass; false (the window closing) where it failed.
+    fn shown(&mut self, event_loop: &ActiveEventLoop, shown: Result<(bool, f32), String>) -> bool {
+        match shown {
+            Ok((presented, cpu)) => {
+                self.stats.presented += usize::from(presented);
+                self.last_cpu = Some(cpu);
+                true
+            }
+            Err(e) => {
+                self.fail(event_loop, e);
+                false
+            }
         }
     }
 
