@@ -464,6 +464,53 @@ bend_normal = [0.0, 0.0, 1.0]
         assert!(worst_w < 0.01, "angular: {worst_w} rad/s off");
     }
 
+    /// The state is read from the bodies again whenever they were moved from outside: a chain
+    /// whose bodies are given another chain's poses and velocities mid-swing goes on as that one
+    /// does. Model D of 8 segments under its jet, let go curled at 0.6 rad a joint (4.8 rad at
+    /// the tip, so the segments' absolute angles cross atan2's cut at ±π), copied at 0.3 s while
+    /// it swings (29 rad/s), compared over the next 0.3 s: 4 × 10⁻⁸ m apart at most, measured
+    /// (the f32 rounding of the copied bodies). Reading a joint's rate as the sum of the two
+    /// segments' rates, or unwrapping the angle the wrong way, fails it (the wrong unwrapping:
+    /// 0.47 mm apart).
+    #[test]
+    fn a_chain_given_anothers_bodies_goes_on_as_that_one_does() {
+        let scene = "
+[[actuator]]
+preset = \"D\"
+flow_lpm = 60.0
+segments = 8
+initial_angle_deg = 0.0
+";
+        let (mut a, mut b) = (sim(scene, "planar"), sim(scene, "planar"));
+        a.set_joint_angles(0, &[0.6; 8]).unwrap();
+        run(&mut a, 300);
+        let segments = a.actuators().next().unwrap().segments.clone();
+        let mut fastest = 0.0f32;
+        for &h in &segments {
+            let from = &a.worlds[0].bodies()[h];
+            let (pose, v, w) = (*from.position(), from.linvel(), from.angvel());
+            fastest = fastest.max(w.length());
+            let to = &mut b.worlds[0].bodies_mut()[h];
+            to.set_position(pose, false);
+            to.set_linvel(v, false);
+            to.set_angvel(w, false);
+        }
+        assert!(fastest > 1.0, "copied mid-swing: {fastest} rad/s");
+        let mut worst = 0.0f32;
+        for _ in 0..300 {
+            a.step().unwrap();
+            b.step().unwrap();
+            for &h in &segments {
+                let (pa, pb) = (
+                    a.worlds[0].bodies()[h].translation(),
+                    b.worlds[0].bodies()[h].translation(),
+                );
+                worst = worst.max((pa - pb).length());
+            }
+        }
+        assert!(worst < 1e-6, "{worst} m apart after the copy");
+    }
+
     /// A misspelt solver is one line naming the field, its place and the two values.
     #[test]
     fn an_unknown_chain_solver_is_one_error_naming_the_field() {
