@@ -41,5 +41,6 @@ pub use crate::frame::{
 pub use camera::CameraPreset;
 pub use error::RenderError;
 pub use look::Theme;
+pub(crate) use pipelines::{composite_bind_group_layout, composite_shader};
 pub use renderer::{RenderTiming, Renderer};
 pub use settings::{MAX_SIDE, RenderSettings};

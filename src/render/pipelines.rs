@@ -289,38 +289,8 @@ impl Pipelines {
             jet: make_pipeline("jet", "fs_jet", true, sample_count, true),
         };
         let split = (sample_count > 1).then(|| {
-            let composite_layout =
-                device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-                    label: Some("composite"),
-                    entries: &[
-                        wgpu::BindGroupLayoutEntry {
-                            binding: 0,
-                            visibility: wgpu::ShaderStages::FRAGMENT,
-                            ty: wgpu::BindingType::Texture {
-                                sample_type: wgpu::TextureSampleType::Float { filterable: false },
-                                view_dimension: wgpu::TextureViewDimension::D2,
-                                multisampled: false,
-                            },
-                            count: None,
-                        },
-                        wgpu::BindGroupLayoutEntry {
-                            binding: 1,
-                            visibility: wgpu::ShaderStages::FRAGMENT,
-                            ty: wgpu::BindingType::Buffer {
-                                ty: wgpu::BufferBindingType::Uniform,
-                                has_dynamic_offset: false,
-                                min_binding_size: wgpu::BufferSize::new(16),
-                            },
-                            count: None,
-                        },
-                    ],
-                });
-            let composite_shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-                label: Some("composite.wgsl"),
-                source: wgpu::ShaderSource::Wgsl(
-                    include_str!("../../shaders/composite.wgsl").into(),
-                ),
-            });
+            let composite_layout = composite_bind_group_layout(device, "composite");
+            let composite_shader = composite_shader(device, "composite.wgsl");
             let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
                 label: Some("composite"),
                 bind_group_layouts: &[Some(&composite_layout)],
@@ -415,4 +385,46 @@ impl Pipelines {
             shadow_bind_group,
         }
     }
+}
+
+/// The bind group layout of `shaders/composite.wgsl`: the texture laid over (binding 0, read by
+/// `textureLoad`) and its origin in the target (binding 1, 16 bytes). The window's present
+/// (`view::shell`) draws with the same shader and layout.
+pub(crate) fn composite_bind_group_layout(
+    device: &wgpu::Device,
+    label: &str,
+) -> wgpu::BindGroupLayout {
+    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some(label),
+        entries: &[
+            wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Texture {
+                    sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                    view_dimension: wgpu::TextureViewDimension::D2,
+                    multisampled: false,
+                },
+                count: None,
+            },
+            wgpu::BindGroupLayoutEntry {
+                binding: 1,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: wgpu::BufferSize::new(16),
+                },
+                count: None,
+            },
+        ],
+    })
+}
+
+/// `shaders/composite.wgsl`, compiled on `device`.
+pub(crate) fn composite_shader(device: &wgpu::Device, label: &str) -> wgpu::ShaderModule {
+    device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some(label),
+        source: wgpu::ShaderSource::Wgsl(include_str!("../../shaders/composite.wgsl").into()),
+    })
 }
